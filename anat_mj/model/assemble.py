@@ -1,0 +1,327 @@
+"""Assemble ANAT arms from module MJCF files with MuJoCo's MjSpec.
+
+The hardware is modular (modules releasably connected in any number, US patent
+6,323,615); so is the model: every configuration is built by attaching copies of
+``models/modules/{prismatic,rotary,wrist}.xml`` at the previous module's ``tip``
+site. Names that are part of the contract are set afterwards: joint ``q<i>``
+(thesis numbering from the base), actuator ``q<i>`` and encoder sensor ``q<i>``
+(addressed by their joint), body ``link<i>``, tool site ``tool``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from anat_mj.errors import ModelParameterError
+from anat_mj.model.parameters import MAX_TRUNK_MODULES, ModelParameters
+from anat_mj.paths import modules_dir
+
+#: Name of the ``user`` sensor that makes MuJoCo call ``mjcb_sensor`` (stage pos).
+FAULT_HOOK_SENSOR = "fault_hook"
+#: Prefix of the custom numerics holding each encoder's resolution [m or rad].
+RESOLUTION_PREFIX = "encoder_resolution_"
+#: Height of the lift carriage in the ``home`` keyframe [m].
+HOME_LIFT_HEIGHT = 0.9
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """Which modules make the arm: ``trunk`` rotary modules (1..32), with or
+    without the lift (prismatic) module below and the 3-DOF wrist above."""
+
+    trunk: int = 3
+    prismatic: bool = True
+    wrist: bool = True
+
+    def __post_init__(self) -> None:
+        if isinstance(self.trunk, bool) or not isinstance(self.trunk, int):
+            raise ModelParameterError(f"trunk: expected an integer 1..32, got {self.trunk!r}")
+        if not 1 <= self.trunk <= MAX_TRUNK_MODULES:
+            raise ModelParameterError(
+                f"trunk: expected 1..{MAX_TRUNK_MODULES} modules, got {self.trunk}"
+            )
+
+    @property
+    def name(self) -> str:
+        parts = ["anat", f"t{self.trunk}"]
+        if not self.prismatic:
+            parts.append("noprismatic")
+        if not self.wrist:
+            parts.append("nowrist")
+        return "_".join(parts)
+
+    @property
+    def njoints(self) -> int:
+        return int(self.prismatic) + self.trunk + 3 * int(self.wrist)
+
+
+def _load_module(name: str) -> mujoco.MjSpec:
+    path = modules_dir() / f"{name}.xml"
+    return mujoco.MjSpec.from_file(str(path))
+
+
+def _rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
+    """Give a freshly attached module's joints, actuators, sensors, bodies, geoms
+    and sites their contract names. Returns the number of joints renamed."""
+    suffixes = ["", "_b", "_c"]
+    renamed = 0
+    for offset, suffix in enumerate(suffixes):
+        joint = spec.joint(f"{prefix}joint{suffix}")
+        if joint is None:
+            break
+        q = f"q{first_joint + offset}"
+        joint.name = q
+        actuator = spec.actuator(f"{prefix}motor{suffix}")
+        actuator.name, actuator.target = q, q
+        sensor = spec.sensor(f"{prefix}encoder{suffix}")
+        sensor.name, sensor.objname = q, q
+        body = spec.body(f"{prefix}link{suffix}")
+        body.name = f"link{first_joint + offset}"
+        for geom in body.geoms:
+            stem = geom.name.removeprefix(prefix).removesuffix(suffix) or "geom"
+            geom.name = f"{body.name}_{stem}"
+        for site in body.sites:
+            site.name = "tool" if site.name == f"{prefix}tool" else f"{body.name}_tip"
+        renamed += 1
+    return renamed
+
+
+def _adopt_root_classes(spec: mujoco.MjSpec, prefixes: list[str]) -> None:
+    """Point attached elements at the root's default classes and drop the
+    per-module copies that attach makes, so the file has one set of classes."""
+    groups = (spec.bodies, spec.joints, spec.geoms, spec.sites, spec.actuators)
+    for elements in groups:
+        for element in elements:
+            if element.classname is None:
+                continue
+            name = element.classname.name
+            for prefix in prefixes:
+                if name.startswith(prefix):
+                    element.classname = spec.find_default(name.removeprefix(prefix))
+                    break
+    for body in spec.bodies:
+        for prefix in prefixes:
+            if body.childclass.startswith(prefix):
+                body.childclass = body.childclass.removeprefix(prefix)
+    for geom in spec.geoms:
+        for prefix in prefixes:
+            if geom.material.startswith(prefix):
+                geom.material = geom.material.removeprefix(prefix)
+    for material in list(spec.materials):
+        if any(material.name.startswith(prefix) for prefix in prefixes):
+            spec.delete(material)
+    for prefix in prefixes:
+        main = spec.find_default(f"{prefix}main")
+        if main is not None:
+            spec.delete(main)
+
+
+def _apply_joint_class(
+    spec: mujoco.MjSpec,
+    cls: str,
+    armature: float,
+    damping: float,
+    frictionloss: float,
+    limit: float,
+) -> None:
+    default = spec.find_default(cls)
+    default.joint.armature = armature
+    default.joint.damping = [damping, 0.0, 0.0]
+    default.joint.frictionloss = frictionloss
+    default.actuator.ctrlrange = [-limit, limit]
+    default.actuator.forcerange = [-limit, limit]
+
+
+def _apply_parameters(spec: mujoco.MjSpec, p: ModelParameters, cfg: Configuration) -> None:
+    """Write the parameters onto the attached elements (and the classes, so the
+    written MJCF stays compact)."""
+    classes = {
+        "lift": (p.lift_armature, p.lift_damping, p.lift_frictionloss, None),
+        "rotary": (
+            p.rotary_armature,
+            p.rotary_damping,
+            p.rotary_frictionloss,
+            p.rotary_torque_limit,
+        ),
+        "wrist": (p.wrist_armature, p.wrist_damping, p.wrist_frictionloss, p.wrist_torque_limit),
+    }
+    total_mass = _total_mass(p, cfg)
+    lift_force = p.lift_force(total_mass)
+    for cls, (arm, damp, fric, limit) in classes.items():
+        _apply_joint_class(spec, cls, arm, damp, fric, lift_force if limit is None else limit)
+    for joint in spec.joints:
+        cls = joint.classname.name
+        arm, damp, fric, limit = classes[cls]
+        joint.armature, joint.damping, joint.frictionloss = arm, [damp, 0.0, 0.0], fric
+        actuator = spec.actuator(joint.name)
+        limit = lift_force if limit is None else limit
+        actuator.ctrlrange = [-limit, limit]
+        actuator.forcerange = [-limit, limit]
+        sensor = spec.sensor(joint.name)
+        lift = cls == "lift"
+        sensor.noise = p.lift_encoder_noise if lift else p.rotary_encoder_noise
+        resolution = p.lift_encoder_resolution if lift else p.rotary_encoder_resolution
+        spec.add_numeric(name=f"{RESOLUTION_PREFIX}{joint.name}", data=[resolution])
+
+
+def _total_mass(p: ModelParameters, cfg: Configuration) -> float:
+    mass = cfg.trunk * p.module_mass
+    mass += p.lift_mass if cfg.prismatic else 0.0
+    mass += sum(p.wrist_masses) if cfg.wrist else 0.0
+    return mass
+
+
+def _shape_lift(body: mujoco.MjsBody, p: ModelParameters) -> None:
+    body.mass = p.lift_mass
+    body.ipos = [p.l1, 0, 0]
+    body.inertia = [p.module_ixx, p.module_ixx, p.module_izz]
+    body.sites[0].pos = [p.l1, 0, 0]
+    arm = next(g for g in body.geoms if g.name.endswith("_arm"))
+    arm.size = [p.l1 / 2, 0.02, 0.02]
+    arm.pos = [p.l1 / 2, 0, 0]
+
+
+def _shape_rotary(body: mujoco.MjsBody, p: ModelParameters) -> None:
+    length = p.link_length
+    body.mass = p.module_mass
+    body.ipos = [length, 0, 0]
+    body.inertia = [p.module_ixx, p.module_ixx, p.module_izz]
+    body.sites[0].pos = [length, 0, 0]
+    for geom in body.geoms:
+        stem = geom.name.split("_", 1)[1]
+        if stem.startswith("plate"):
+            geom.size = [length / 2, geom.size[1], geom.size[2]]
+            geom.pos = [length / 2, 0, geom.pos[2]]
+        elif stem == "web":
+            geom.pos = [length, 0, 0]
+        elif stem == "hull":
+            geom.fromto = [0, 0, 0, length, 0, 0]
+
+
+def _shape_wrist(spec: mujoco.MjSpec, first: int, p: ModelParameters) -> None:
+    a, b, c = (spec.body(f"link{first + k}") for k in range(3))
+    a.pos = [0, 0, p.l2]
+    a.mass, a.ipos, a.inertia = p.wrist_masses[0], [p.l3, 0, 0], [p.wrist_inertias[0]] * 3
+    b.pos = [p.l3, 0, 0]
+    b.mass, b.ipos, b.inertia = p.wrist_masses[1], [0, -p.l4, 0], [p.wrist_inertias[1]] * 3
+    c.pos = [0, -p.l4, 0]
+    c.mass, c.ipos, c.inertia = p.wrist_masses[2], [0, 0, -p.l5], [p.wrist_inertias[2]] * 3
+    for geom in a.geoms:
+        if geom.name.endswith("_hull"):
+            geom.fromto = [0, 0, 0, p.l3, 0, 0]
+    for geom in b.geoms:
+        if geom.name.endswith("_hull"):
+            geom.fromto = [0, 0, 0, 0, -p.l4, 0]
+
+
+def build_spec(
+    trunk: int = 3,
+    prismatic: bool = True,
+    wrist: bool = True,
+    params: ModelParameters | None = None,
+) -> mujoco.MjSpec:
+    """Assemble an ANAT arm as an MjSpec (not compiled). See :func:`build`."""
+    cfg = Configuration(trunk=trunk, prismatic=prismatic, wrist=wrist)
+    p = params if params is not None else ModelParameters()
+    spec = mujoco.MjSpec.from_file(str(modules_dir() / "defaults.xml"))
+    spec.modelname = cfg.name
+    prefixes: list[str] = []
+    next_joint = 1
+    if prismatic:
+        mount = spec.worldbody.add_site(name="mount")
+        lift = _load_module("prismatic")
+        mount.attach_body(lift.body("base"), "lift_", "")
+        prefixes.append("lift_")
+        next_joint += _rename_module(spec, "lift_", next_joint)
+        spec.body("lift_base").name = "base"
+        spec.delete(spec.site("mount"))
+        _shape_lift(spec.body("link1"), p)
+        tip = spec.site("link1_tip")
+    else:
+        base = spec.worldbody.add_body(name="base", childclass="anat")
+        h = p.pedestal_height
+        base.add_geom(
+            name="pedestal",
+            default=spec.find_default("visual"),
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[0.04, h / 2, 0],
+            pos=[0, 0, h / 2],
+            material="anat_column",
+        )
+        tip = base.add_site(name="base_tip", pos=[0, 0, h])
+    for k in range(trunk):
+        prefix = f"trunk{k + 1}_"
+        tip.attach_body(_load_module("rotary").body("link"), prefix, "")
+        prefixes.append(prefix)
+        index = next_joint
+        next_joint += _rename_module(spec, prefix, next_joint)
+        _shape_rotary(spec.body(f"link{index}"), p)
+        tip = spec.site(f"link{index}_tip")
+    if wrist:
+        tip.attach_body(_load_module("wrist").body("link"), "wrist_", "")
+        prefixes.append("wrist_")
+        first = next_joint
+        next_joint += _rename_module(spec, "wrist_", next_joint)
+        _shape_wrist(spec, first, p)
+    if not wrist:
+        # Arms without the wrist end at the last module's tip: mark it as the tool.
+        tip.parent.add_site(name="tool", pos=list(tip.pos))
+    _adopt_root_classes(spec, prefixes)
+    _apply_parameters(spec, p, cfg)
+    _add_fault_hook(spec)
+    _add_home_key(spec, cfg)
+    return spec
+
+
+def _add_fault_hook(spec: mujoco.MjSpec) -> None:
+    """A ``user`` sensor at the position stage: without one, MuJoCo never calls
+    ``mjcb_sensor``. It is computed after the encoders, so the callback can
+    overwrite their readings."""
+    spec.add_sensor(
+        name=FAULT_HOOK_SENSOR,
+        type=mujoco.mjtSensor.mjSENS_USER,
+        needstage=mujoco.mjtStage.mjSTAGE_POS,
+        dim=1,
+    )
+
+
+def _add_home_key(spec: mujoco.MjSpec, cfg: Configuration) -> None:
+    qpos = np.zeros(cfg.njoints)
+    if cfg.prismatic:
+        qpos[0] = HOME_LIFT_HEIGHT
+    spec.add_key(name="home", qpos=qpos.tolist(), ctrl=np.zeros(cfg.njoints).tolist())
+
+
+def build(
+    trunk: int = 3,
+    prismatic: bool = True,
+    wrist: bool = True,
+    params: ModelParameters | None = None,
+) -> mujoco.MjModel:
+    """Build and compile an ANAT arm.
+
+    Args:
+        trunk: Number of rotary trunk modules, 1..32.
+        prismatic: Put the lift (joint q1) below the trunk.
+        wrist: Put the 3-DOF wrist above the trunk.
+        params: Physical parameters; the documented defaults when None.
+
+    Returns:
+        The compiled model. Joints are ``q1..qn`` from the base.
+    """
+    return build_spec(trunk, prismatic, wrist, params).compile()
+
+
+def to_xml(
+    trunk: int = 3,
+    prismatic: bool = True,
+    wrist: bool = True,
+    params: ModelParameters | None = None,
+) -> str:
+    """The MJCF text of an assembled arm, as checked into ``models/``."""
+    spec = build_spec(trunk, prismatic, wrist, params)
+    spec.compile()
+    return spec.to_xml()
