@@ -1,0 +1,96 @@
+"""The nominal model: what a real controller knows about the arm.
+
+Observers and controllers get a :class:`NominalModel`, never the plant. It wraps a
+second MjModel (optionally with mismatched parameters, see
+:func:`anat_mj.model_error.apply_model_error`) and its own scratch MjData, and
+answers the rigid-body questions of eq. 1.17: M(q), and the bias forces
+C(q, q̇)q̇ + G(q) plus the nominal viscous damping.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from anat_mj.errors import ModelParameterError
+
+
+class NominalModel:
+    """A controller-side MuJoCo model of the arm.
+
+    Args:
+        model: The nominal MjModel (same joints as the plant, possibly other
+            masses, inertias, damping and friction).
+        control_period: The control period dt [s] the stages run at.
+
+    Attributes:
+        n: Number of joints (= nv; every ANAT joint has one DOF).
+        joint_names: ``("q1", ..., "qn")``.
+        torque_limit: (n,) symmetric actuator limit [N or N·m].
+        q_range: (n, 2) joint limits [m or rad]; ±inf where unlimited.
+        dt: The control period [s].
+    """
+
+    def __init__(self, model: mujoco.MjModel, control_period: float) -> None:
+        if model.nq != model.nv:
+            raise ModelParameterError(
+                f"NominalModel: expected nq == nv (hinge/slide joints only), "
+                f"got nq={model.nq}, nv={model.nv}"
+            )
+        if not control_period > 0:
+            raise ModelParameterError(
+                f"NominalModel.control_period: expected > 0 s, got {control_period!r}"
+            )
+        self.model = model
+        self._data = mujoco.MjData(model)
+        self.n = model.nv
+        self.dt = float(control_period)
+        self.joint_names = tuple(model.joint(i).name for i in range(model.njnt))
+        self.torque_limit = np.abs(model.actuator_forcerange[:, 1]).copy()
+        q_range = model.jnt_range.copy()
+        q_range[~model.jnt_limited.astype(bool)] = [-np.inf, np.inf]
+        self.q_range = q_range
+        self._M = np.zeros((self.n, self.n))
+        self._h = np.zeros(self.n)
+
+    def _set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
+        d = self._data
+        d.qpos[:] = q
+        d.qvel[:] = qd
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q), shape (n, n), including the nominal armature. The returned array
+        is reused by the next call: copy it to keep it."""
+        self._set_state(q, np.zeros(self.n))
+        mujoco.mj_crb(self.model, self._data)
+        mujoco.mj_fullM(self.model, self._data, self._M)
+        return self._M
+
+    def bias_forces(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """C(q, q̇)q̇ + G(q) + D q̇, shape (n,) [N or N·m]: MuJoCo's ``qfrc_bias``
+        minus its passive forces (joint damping). Reused by the next call."""
+        self._set_state(q, qd)
+        mujoco.mj_comVel(self.model, self._data)
+        mujoco.mj_rne(self.model, self._data, 0, self._h)
+        mujoco.mj_passive(self.model, self._data)
+        self._h -= self._data.qfrc_passive
+        return self._h
+
+    def dynamics(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M(q), C q̇ + G + D q̇) at one state, in one kinematics pass."""
+        self._set_state(q, qd)
+        d = self._data
+        mujoco.mj_crb(self.model, d)
+        mujoco.mj_fullM(self.model, d, self._M)
+        mujoco.mj_comVel(self.model, d)
+        mujoco.mj_rne(self.model, d, 0, self._h)
+        mujoco.mj_passive(self.model, d)
+        self._h -= d.qfrc_passive
+        return self._M, self._h
+
+    def forward_acceleration(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ = M(q)⁻¹ (τ − C q̇ − G − D q̇), shape (n,), a fresh array."""
+        M, h = self.dynamics(q, qd)
+        return np.linalg.solve(M, tau - h)

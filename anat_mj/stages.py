@@ -1,0 +1,162 @@
+"""The small typed interfaces of the closed loop's stages.
+
+One control tick runs, in this order (DESIGN.md):
+plant → observer → detector → supervisor → controller.
+
+Every stage sees only what a real controller sees: the measured positions ``y``,
+the torque it commanded, the reference and a :class:`~anat_mj.nominal.NominalModel`.
+None of these interfaces carries the plant, its MjData or its true state, which is
+what makes information separation structural: a stage has nothing to reach through.
+
+Arrays are NumPy float64. ``n`` is the number of joints, ``r`` the number of
+residuals. Stages preallocate in ``reset`` and may return views of their own arrays
+from ``update``; the runner copies what it records.
+
+A user's own stage is any class deriving from one of these bases, named in a
+scenario as ``module:Class`` (see docs/extending.md).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from anat_mj.nominal import NominalModel
+
+
+@dataclass
+class ObserverOutput:
+    """What an observer gives the rest of the loop after one update.
+
+    Attributes:
+        qhat: (n,) position estimate [m or rad].
+        qdhat: (n,) velocity estimate [m/s or rad/s].
+        fhat: (n,) estimated unknown input / actuator fault [N or N·m]; zeros if the
+            observer does not reconstruct one.
+        residuals: (r,) non-negative residual values, ordered as ``residual_names``.
+    """
+
+    qhat: np.ndarray
+    qdhat: np.ndarray
+    fhat: np.ndarray
+    residuals: np.ndarray
+
+
+class Observer(ABC):
+    """Estimates state and unknown inputs from measured positions and commanded torques.
+
+    Subclasses take their tuning as keyword arguments in ``__init__`` (validated
+    there) and set ``residual_names`` in :meth:`reset`.
+    """
+
+    #: Names of the residuals, e.g. ``("hgo.q1", ...)``; set by :meth:`reset`.
+    residual_names: tuple[str, ...] = ()
+    #: Fault signature table: ``signature[k, j]`` is True when a fault on joint j
+    #: (sensor or actuator, see :attr:`isolates`) fires residual k. Shape (r, n);
+    #: set by :meth:`reset`.
+    signature: np.ndarray
+    #: What a fired signature isolates: ``"sensor"`` or ``"actuator"``.
+    isolates: str = "sensor"
+
+    @abstractmethod
+    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> None:
+        """Prepare for a run: preallocate, set the initial estimate from ``y0`` (n,)."""
+
+    @abstractmethod
+    def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
+        """Advance one control period.
+
+        Args:
+            t: Time of the measurement [s].
+            y: (n,) measured positions at ``t`` [m or rad].
+            tau: (n,) torque commanded over the period ending at ``t`` [N or N·m].
+        """
+
+
+@dataclass
+class Decision:
+    """A detector's output after one update.
+
+    Attributes:
+        alarms: (r,) bool, residual k is above its threshold (after persistence).
+        isolated: ``(target, joint)``, e.g. ``("sensor", "q3")``, once the fired
+            residuals match a column of the signature table; else None.
+        magnitude: Estimated fault magnitude for the isolated joint, or None.
+    """
+
+    alarms: np.ndarray
+    isolated: tuple[str, str] | None = None
+    magnitude: float | None = None
+
+
+class Detector(ABC):
+    """Turns residuals into alarms and an isolation decision."""
+
+    #: (r,) thresholds in force, recorded as ``threshold.<residual>``.
+    thresholds: np.ndarray
+
+    @abstractmethod
+    def reset(self, nominal: NominalModel, observer: Observer) -> None:
+        """Prepare for a run, from the observer's residual names and signature."""
+
+    @abstractmethod
+    def update(self, t: float, output: ObserverOutput) -> Decision:
+        """Evaluate one tick's residuals."""
+
+
+@dataclass
+class ReferenceSample:
+    """The reference at one instant: (n,) position, velocity and acceleration."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+@dataclass
+class ControlInput:
+    """Everything a controller may use at one tick.
+
+    Attributes:
+        t: Time [s].
+        q: (n,) position feedback: the measurement, or, for a joint whose sensor the
+            supervisor has isolated as faulty, the observer's estimate.
+        qd: (n,) velocity estimate (the observer's x̂2, or a filtered difference of y).
+        fhat: (n,) actuator fault estimate the supervisor passes on (zeros when none
+            is to be accommodated).
+        reference: The reference sample at ``t``.
+        sensor_ok: (n,) bool, False where the supervisor reconfigured a sensor.
+    """
+
+    t: float
+    q: np.ndarray
+    qd: np.ndarray
+    fhat: np.ndarray
+    reference: ReferenceSample
+    sensor_ok: np.ndarray
+
+
+class Controller(ABC):
+    """Computes the commanded torque. Output is clipped to the torque limits by the
+    runner; a controller with integral action should apply its own anti-windup."""
+
+    @abstractmethod
+    def reset(self, nominal: NominalModel) -> None:
+        """Prepare for a run."""
+
+    @abstractmethod
+    def compute(self, u: ControlInput) -> np.ndarray:
+        """(n,) commanded torque [N or N·m]."""
+
+
+def check_params(owner: str, given: Mapping[str, Any], allowed: Sequence[str]) -> None:
+    """Reject unknown tuning keys with a message naming the stage and the key."""
+    unknown = sorted(set(given) - set(allowed))
+    if unknown:
+        from anat_mj.errors import ScenarioError
+
+        raise ScenarioError(f"{owner}: unknown parameter(s) {unknown}; expected {sorted(allowed)}")
