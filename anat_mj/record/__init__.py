@@ -1,0 +1,1 @@
+"""Recorders: finished run columns to timeseries.parquet, summary.json and run.rrd."""

@@ -1,0 +1,256 @@
+"""A finished run's columns as a rerun recording (``run.rrd``).
+
+Everything temporal is sent with ``rr.send_columns`` on the ``sim_time`` timeline
+(a duration, seconds of simulated time), one call per entity; nothing is logged per
+tick. Entity paths (see docs/rerun.md):
+
+- ``joints/<j>/position``: true, measured, reference, estimate [rad or m], one entity
+  with one series per signal, so one panel shows them together;
+- ``joints/<j>/torque``: commanded and applied [N·m or N];
+- ``joints/<j>/fault/estimate`` (f̂) and ``joints/<j>/fault/injected/<fault>`` (β·magnitude);
+- ``residuals/<r>/value`` and ``residuals/<r>/threshold``;
+- ``faults/<fault>``: profile β of faults attached to no joint;
+- ``events/{faults,alarms,decisions}``: TextLog;
+- ``scenario/yaml``, ``scenario/faults``, ``run/summary``: TextDocument (static);
+- ``world/...``: the arm, one entity per MJCF body (rerun_geometry);
+- recording properties ``run`` and ``metrics``.
+
+Piecewise-constant series (thresholds, abrupt fault profiles) are sent at their change
+rows only, drawn with step interpolation: the plot is the same, the file smaller.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from anat_mj.errors import AnatError
+from anat_mj.record import rerun_events as ev
+from anat_mj.record import rerun_geometry as geo
+from anat_mj.record.rerun_blueprint import default_blueprint
+
+APPLICATION_ID = "anat-mj"
+RRD_NAME = "run.rrd"
+TIMELINE = "sim_time"
+#: (column prefix, series name, colour) of each joint panel's signals.
+POSITION_SIGNALS = (
+    ("q", "true", (31, 119, 180)),
+    ("y", "measured", (150, 150, 150)),
+    ("qref", "reference", (44, 160, 44)),
+    ("qhat", "estimate", (214, 39, 40)),
+)
+TORQUE_SIGNALS = (("tau_cmd", "commanded", (31, 119, 180)), ("tau_act", "applied", (255, 127, 14)))
+#: A series with fewer change rows than this fraction of its rows is sent sparse.
+SPARSE_FRACTION = 0.5
+
+
+class RecordingError(AnatError, ValueError):
+    """Columns that cannot be recorded (missing ``t``, unequal lengths)."""
+
+
+def _joints(columns: Mapping[str, np.ndarray]) -> list[str]:
+    return [k[2:] for k in columns if k.startswith("q.")]
+
+
+def _residuals(columns: Mapping[str, np.ndarray]) -> list[str]:
+    return [k.removeprefix("residual.") for k in columns if k.startswith("residual.")]
+
+
+def _check(columns: Mapping[str, np.ndarray]) -> np.ndarray:
+    if "t" not in columns:
+        raise RecordingError(f"columns: expected a 't' column, got {sorted(columns)[:8]}")
+    t = np.asarray(columns["t"], dtype=float)
+    bad = {k: len(v) for k, v in columns.items() if len(v) != len(t)}
+    if bad:
+        raise RecordingError(f"columns: expected {len(t)} rows each, got {bad}")
+    if len(t) == 0:
+        raise RecordingError("columns: expected at least one row, got none")
+    return t
+
+
+def _series(rec, path: str, names, colours, step: bool = False) -> None:
+    """Static series styling: names, colours and interpolation of an entity's series."""
+    mode = "StepAfter" if step else "Linear"
+    style = rr.SeriesLines(names=list(names), colors=list(colours), interpolation_mode=mode)
+    rr.log(path, style, static=True, recording=rec)
+
+
+def _send_scalars(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
+    rr.send_columns(
+        path,
+        indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+        columns=rr.Scalars.columns(scalars=values),
+        recording=rec,
+    )
+
+
+def send_series(rec, path: str, t: np.ndarray, value: np.ndarray, name: str, colour) -> None:
+    """One scalar series, sent at its change rows only if it is piecewise constant."""
+    value = np.asarray(value, dtype=float)
+    rows = ev.change_rows(value)
+    sparse = len(rows) < SPARSE_FRACTION * len(value)
+    _series(rec, path, [name], [colour], step=sparse)
+    if sparse:
+        _send_scalars(rec, path, t[rows], value[rows])
+    else:
+        _send_scalars(rec, path, t, value)
+
+
+def _send_group(rec, path, t, columns, joint, signals) -> None:
+    present = [(p, n, c) for p, n, c in signals if f"{p}.{joint}" in columns]
+    if not present:
+        return
+    _series(rec, path, [n for _, n, _ in present], [c for _, _, c in present])
+    values = np.column_stack([np.asarray(columns[f"{p}.{joint}"], float) for p, _, _ in present])
+    _send_scalars(rec, path, t, values)
+
+
+def log_joint_signals(rec, t, columns, faults: Sequence[Mapping[str, Any]]) -> None:
+    """Per joint: positions and torques in one entity each; f̂ and the injected faults."""
+    for j in _joints(columns):
+        _send_group(rec, f"joints/{j}/position", t, columns, j, POSITION_SIGNALS)
+        _send_group(rec, f"joints/{j}/torque", t, columns, j, TORQUE_SIGNALS)
+        if f"fhat.{j}" in columns:
+            send_series(
+                rec, f"joints/{j}/fault/estimate", t, columns[f"fhat.{j}"], "f̂", (214, 39, 40)
+            )
+    for fault in faults:
+        beta = columns.get(f"fault.{fault['id']}")
+        if beta is None:
+            continue
+        fid = rr.escape_entity_path_part(str(fault["id"]))
+        joint = fault.get("joint")
+        if joint and f"q.{joint}" in columns:
+            injected = np.asarray(beta, float) * float(fault.get("magnitude") or 1.0)
+            path = f"joints/{joint}/fault/injected/{fid}"
+            send_series(rec, path, t, injected, f"injected {fault['id']}", (0, 0, 0))
+        else:
+            send_series(rec, f"faults/{fid}", t, beta, f"{fault['id']} profile β", (0, 0, 0))
+
+
+def log_residuals(rec, t, columns) -> list[str]:
+    """Every residual and its threshold; returns the escaped residual entity names."""
+    names = []
+    for r in _residuals(columns):
+        name = rr.escape_entity_path_part(r)
+        send_series(rec, f"residuals/{name}/value", t, columns[f"residual.{r}"], r, (31, 119, 180))
+        if f"threshold.{r}" in columns:
+            thr = columns[f"threshold.{r}"]
+            send_series(rec, f"residuals/{name}/threshold", t, thr, "threshold", (214, 39, 40))
+        names.append(name)
+    return names
+
+
+def _markdown_faults(faults: Sequence[Mapping[str, Any]]) -> str:
+    keys = ["id", "target", "joint", "type", "magnitude", "onset", "end", "profile"]
+    lines = ["| " + " | ".join(keys) + " |", "|" + " --- |" * len(keys)]
+    lines += ["| " + " | ".join(str(f.get(k, "")) for k in keys) + " |" for f in faults]
+    return "# Injected faults\n\n" + ("\n".join(lines) if faults else "No faults.")
+
+
+def log_documents(rec, summary: Mapping[str, Any], scenario_yaml: str) -> None:
+    """The scenario YAML, the fault list and the summary, as static documents."""
+    md = rr.MediaType.MARKDOWN
+    yaml_doc = f"```yaml\n{scenario_yaml}\n```"
+    rr.log("scenario/yaml", rr.TextDocument(yaml_doc, media_type=md), static=True, recording=rec)
+    faults = _markdown_faults(summary.get("faults") or [])
+    rr.log("scenario/faults", rr.TextDocument(faults, media_type=md), static=True, recording=rec)
+    body = json.dumps(summary, indent=2, default=str)
+    doc = rr.TextDocument(f"```json\n{body}\n```", media_type=md)
+    rr.log("run/summary", doc, static=True, recording=rec)
+
+
+def _scalar(v: Any) -> Any:
+    return v if isinstance(v, (bool, int, float, str)) else json.dumps(v, default=str)
+
+
+def log_properties(rec: rr.RecordingStream, summary: Mapping[str, Any], name: str) -> None:
+    """Recording name and the ``run`` / ``metrics`` recording properties."""
+    rec.send_recording_name(name)
+    keys = ("scenario", "seed", "status", "sim_time", "steps", "wall_time", "realtime_factor")
+    run = {k: _scalar(summary[k]) for k in keys if summary.get(k) is not None}
+    run["false_alarms"] = _scalar(summary.get("false_alarms", 0))
+    rec.send_property("run", rr.AnyValues(**run))
+    flat = {
+        f"{fid}.{k}": _scalar(v)
+        for fid, m in (summary.get("metrics") or {}).items()
+        for k, v in m.items()
+        if v is not None
+    }
+    if flat:
+        rec.send_property("metrics", rr.AnyValues(**flat))
+
+
+def _pose_rows(t: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Rows at ``rate_hz`` [Hz] of simulated time, always including the last row."""
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    stride = max(1, round(1.0 / (rate_hz * dt)))
+    return np.unique(np.concatenate([np.arange(0, len(t), stride), [len(t) - 1]]))
+
+
+def log_arm(rec, model: mujoco.MjModel, t, columns, summary, body_rate_hz: float) -> None:
+    """The arm: static geometry, body transforms at ``body_rate_hz``, module colours."""
+    geoms = geo.log_geometry(model, rec)
+    q = {j: np.asarray(columns[f"q.{j}"], float) for j in _joints(columns)}
+    q = {j: v for j, v in q.items() if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) >= 0}
+    geo.log_body_transforms(model, rec, t, q, _pose_rows(t, body_rate_hz))
+    faults, detections = summary.get("faults") or [], summary.get("detections") or []
+    states = ev.module_states(model, t, columns, faults, detections)
+    ev.log_module_colours(rec, t, geoms, states)
+
+
+def write_recording(
+    run_dir: Path,
+    model: mujoco.MjModel,
+    columns: Mapping[str, np.ndarray],
+    summary: Mapping[str, Any],
+    scenario_yaml: str,
+    *,
+    body_rate_hz: float = 50.0,
+    recording_name: str | None = None,
+) -> Path:
+    """Write ``run_dir/run.rrd`` from a finished run's columns.
+
+    Args:
+        run_dir: The run directory (created if missing).
+        model: The true model (geometry source).
+        columns: Contract column name → 1-D array, one row per control tick.
+        summary: The run's summary (DESIGN.md keys).
+        scenario_yaml: The scenario file's text.
+        body_rate_hz: Rate of the logged body transforms [Hz].
+        recording_name: Shown in the viewer; default ``"<scenario> seed <seed>"``.
+
+    Returns:
+        The path of the written ``.rrd``.
+
+    Raises:
+        RecordingError: ``t`` missing or columns of unequal length.
+    """
+    t = _check(columns)
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    path = run_dir / RRD_NAME
+    name = recording_name or f"{summary.get('scenario', 'run')} seed {summary.get('seed', '?')}"
+    faults = summary.get("faults") or []
+    rec = rr.RecordingStream(APPLICATION_ID, send_properties=True)
+    try:
+        escaped = [rr.escape_entity_path_part(r) for r in _residuals(columns)]
+        rec.save(path, default_blueprint=default_blueprint(_joints(columns), escaped))
+        log_properties(rec, summary, name)
+        log_documents(rec, summary, scenario_yaml)
+        log_joint_signals(rec, t, columns, faults)
+        log_residuals(rec, t, columns)
+        ev.log_fault_events(rec, t, columns, faults)
+        ev.log_alarm_events(rec, t, columns, _residuals(columns))
+        ev.log_decisions(rec, summary.get("detections") or [], summary.get("status", "?"), t[-1])
+        log_arm(rec, model, t, columns, summary, body_rate_hz)
+        rec.flush()
+    finally:
+        rec.disconnect()
+    return path

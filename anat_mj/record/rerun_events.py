@@ -1,0 +1,152 @@
+"""Discrete things in a run: fault activity, alarms, isolation decisions, module colours.
+
+Everything here is derived from the finished columns and the summary, and sent with
+``send_columns`` (one call per entity), on the ``sim_time`` timeline.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from anat_mj.record.rerun_geometry import GeomEntity
+
+#: Module colours [RGBA, 0-255]: fault active, fault isolated on this joint.
+ACTIVE_RGBA = np.array([255, 140, 0, 255], dtype=np.uint8)
+ISOLATED_RGBA = np.array([220, 20, 60, 255], dtype=np.uint8)
+
+
+def edges(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows where a boolean column rises and where it falls (row 0 counts as a rise)."""
+    f = np.asarray(flag).astype(bool)
+    prev = np.concatenate([[False], f[:-1]])
+    return np.flatnonzero(f & ~prev), np.flatnonzero(~f & prev)
+
+
+def change_rows(x: np.ndarray) -> np.ndarray:
+    """Rows where a column differs from the previous row, plus the first and last row."""
+    changed = np.flatnonzero(x[1:] != x[:-1]) + 1
+    return np.unique(np.concatenate([[0], changed, [len(x) - 1]]))
+
+
+def _send_log(rec: rr.RecordingStream, path: str, rows: Sequence[tuple[float, str, str]]) -> None:
+    if not rows:
+        return
+    order = sorted(range(len(rows)), key=lambda i: rows[i][0])
+    times = np.array([rows[i][0] for i in order])
+    rr.send_columns(
+        path,
+        indexes=[rr.TimeColumn("sim_time", duration=times)],
+        columns=rr.TextLog.columns(
+            text=[rows[i][1] for i in order], level=[rows[i][2] for i in order]
+        ),
+        recording=rec,
+    )
+
+
+def _describe_fault(fault: Mapping[str, Any]) -> str:
+    where = f" on {fault['joint']}" if fault.get("joint") else ""
+    return (
+        f"{fault.get('target', '?')} {fault.get('type', '?')}{where}, magnitude "
+        f"{fault.get('magnitude', '?')}, {fault.get('profile', '?')} profile"
+    )
+
+
+def log_fault_events(rec, t: np.ndarray, columns, faults: Sequence[Mapping[str, Any]]) -> None:
+    """``events/faults``: a line when each fault's profile becomes non-zero and zero again."""
+    rows = []
+    for fault in faults:
+        beta = columns.get(f"fault.{fault['id']}")
+        if beta is None:
+            continue
+        on, off = edges(np.asarray(beta) > 0)
+        rows += [
+            (t[i], f"fault {fault['id']} active: {_describe_fault(fault)}", "WARN") for i in on
+        ]
+        rows += [(t[i], f"fault {fault['id']} inactive", "INFO") for i in off]
+    _send_log(rec, "events/faults", rows)
+
+
+def log_alarm_events(rec, t: np.ndarray, columns, residuals: Sequence[str]) -> None:
+    """``events/alarms``: a line at every rising and falling edge of every alarm column."""
+    rows = []
+    for r in residuals:
+        alarm = columns.get(f"alarm.{r}")
+        if alarm is None:
+            continue
+        on, off = edges(alarm)
+        value, thr = columns[f"residual.{r}"], columns.get(f"threshold.{r}")
+        for i in on:
+            limit = "" if thr is None else f" > threshold {thr[i]:.4g}"
+            rows.append((t[i], f"alarm {r}: residual {value[i]:.4g}{limit}", "WARN"))
+        rows += [(t[i], f"alarm {r} cleared", "DEBUG") for i in off]
+    _send_log(rec, "events/alarms", rows)
+
+
+def log_decisions(rec, detections: Sequence[Mapping[str, Any]], status: str, end: float) -> None:
+    """``events/decisions``: every detection with its isolation, and how the run ended."""
+    rows = []
+    for d in detections:
+        iso = d.get("isolated")
+        what = "not isolated" if not iso else f"isolated as {iso['target']} fault on {iso['joint']}"
+        rows.append((float(d["time"]), f"detection by {d['residual']}: {what}", "ERROR"))
+    level = "INFO" if status == "ok" else "CRITICAL"
+    rows.append((end, f"run ended: status {status}", level))
+    _send_log(rec, "events/decisions", rows)
+
+
+def module_states(
+    model: mujoco.MjModel,
+    t: np.ndarray,
+    columns: Mapping[str, np.ndarray],
+    faults: Sequence[Mapping[str, Any]],
+    detections: Sequence[Mapping[str, Any]],
+) -> dict[int, np.ndarray]:
+    """Per body whose joint is faulty or isolated: 0 normal, 1 fault active, 2 isolated."""
+    states: dict[int, np.ndarray] = {}
+
+    def body_of(joint: str | None) -> int | None:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint) if joint else -1
+        return None if jid < 0 else int(model.jnt_bodyid[jid])
+
+    for fault in faults:
+        b, beta = body_of(fault.get("joint")), columns.get(f"fault.{fault['id']}")
+        if b is not None and beta is not None:
+            s = states.setdefault(b, np.zeros(len(t), dtype=np.int8))
+            s[np.asarray(beta) > 0] = 1
+    for d in detections:
+        iso = d.get("isolated") or {}
+        b = body_of(iso.get("joint"))
+        if b is not None:
+            s = states.setdefault(b, np.zeros(len(t), dtype=np.int8))
+            s[t >= float(d["time"])] = 2
+    return states
+
+
+def _colour_field(archetype: type) -> str:
+    return "albedo_factor" if archetype is rr.Mesh3D else "colors"
+
+
+def log_module_colours(
+    rec: rr.RecordingStream, t: np.ndarray, geoms: Sequence[GeomEntity], states
+) -> None:
+    """Geom colours as temporal columns: the model colour at the start, and the state
+    colour of a faulty module at every change of its state."""
+    for geom in geoms:
+        state = states.get(geom.body)
+        if state is None:
+            rows, palette_rows = np.array([0]), geom.rgba[None]
+        else:
+            rows = change_rows(state)
+            palette = np.stack([geom.rgba, ACTIVE_RGBA, ISOLATED_RGBA])
+            palette_rows = palette[state[rows]]
+        rr.send_columns(
+            geom.path,
+            indexes=[rr.TimeColumn("sim_time", duration=t[rows])],
+            columns=geom.archetype.columns(**{_colour_field(geom.archetype): palette_rows}),
+            recording=rec,
+        )
