@@ -39,13 +39,15 @@ APPLICATION_ID = "anat-mj"
 RRD_NAME = "run.rrd"
 TIMELINE = "sim_time"
 #: (column prefix, series name, colour) of each joint panel's signals.
-POSITION_SIGNALS = (
-    ("q", "true", (31, 119, 180)),
-    ("y", "measured", (150, 150, 150)),
-    ("qref", "reference", (44, 160, 44)),
-    ("qhat", "estimate", (214, 39, 40)),
+SIGNALS = (
+    ("q", "true", (31, 119, 180), "position"),
+    ("y", "measured", (150, 150, 150), "position"),
+    ("qref", "reference", (44, 160, 44), "position"),
+    ("qhat", "estimate", (214, 39, 40), "position"),
+    ("tau_cmd", "τ_cmd", (31, 119, 180), "torque"),
+    ("tau_act", "τ_act", (255, 127, 14), "torque"),
+    ("fhat", "f̂", (214, 39, 40), "fault"),
 )
-TORQUE_SIGNALS = (("tau_cmd", "commanded", (31, 119, 180)), ("tau_act", "applied", (255, 127, 14)))
 #: A series with fewer change rows than this fraction of its rows is sent sparse.
 SPARSE_FRACTION = 0.5
 
@@ -102,24 +104,20 @@ def send_series(rec, path: str, t: np.ndarray, value: np.ndarray, name: str, col
         _send_scalars(rec, path, t, value)
 
 
-def _send_group(rec, path, t, columns, joint, signals) -> None:
-    present = [(p, n, c) for p, n, c in signals if f"{p}.{joint}" in columns]
-    if not present:
-        return
-    _series(rec, path, [n for _, n, _ in present], [c for _, _, c in present])
-    values = np.column_stack([np.asarray(columns[f"{p}.{joint}"], float) for p, _, _ in present])
-    _send_scalars(rec, path, t, values)
+def joint_signals(columns: Mapping[str, np.ndarray], joint: str) -> list[tuple[str, ...]]:
+    """The (prefix, name, colour, panel) of each signal this joint has, in entity order."""
+    return [sig for sig in SIGNALS if f"{sig[0]}.{joint}" in columns]
 
 
 def log_joint_signals(rec, t, columns, faults: Sequence[Mapping[str, Any]]) -> None:
-    """Per joint: positions and torques in one entity each; f̂ and the injected faults."""
+    """Per joint one entity ``joints/<j>/signals`` with every dense signal as a series
+    (one time column for all of them); the injected faults at their change rows."""
     for j in _joints(columns):
-        _send_group(rec, f"joints/{j}/position", t, columns, j, POSITION_SIGNALS)
-        _send_group(rec, f"joints/{j}/torque", t, columns, j, TORQUE_SIGNALS)
-        if f"fhat.{j}" in columns:
-            send_series(
-                rec, f"joints/{j}/fault/estimate", t, columns[f"fhat.{j}"], "f̂", (214, 39, 40)
-            )
+        present = joint_signals(columns, j)
+        path = f"joints/{j}/signals"
+        _series(rec, path, [s[1] for s in present], [s[2] for s in present])
+        values = np.column_stack([np.asarray(columns[f"{s[0]}.{j}"], float) for s in present])
+        _send_scalars(rec, path, t, values)
     for fault in faults:
         beta = columns.get(f"fault.{fault['id']}")
         if beta is None:
@@ -128,23 +126,52 @@ def log_joint_signals(rec, t, columns, faults: Sequence[Mapping[str, Any]]) -> N
         joint = fault.get("joint")
         if joint and f"q.{joint}" in columns:
             injected = np.asarray(beta, float) * float(fault.get("magnitude") or 1.0)
-            path = f"joints/{joint}/fault/injected/{fid}"
+            path = f"joints/{joint}/injected/{fid}"
             send_series(rec, path, t, injected, f"injected {fault['id']}", (0, 0, 0))
         else:
             send_series(rec, f"faults/{fid}", t, beta, f"{fault['id']} profile β", (0, 0, 0))
 
 
-def log_residuals(rec, t, columns) -> list[str]:
-    """Every residual and its threshold; returns the escaped residual entity names."""
-    names = []
-    for r in _residuals(columns):
-        name = rr.escape_entity_path_part(r)
-        send_series(rec, f"residuals/{name}/value", t, columns[f"residual.{r}"], r, (31, 119, 180))
-        if f"threshold.{r}" in columns:
-            thr = columns[f"threshold.{r}"]
-            send_series(rec, f"residuals/{name}/threshold", t, thr, "threshold", (214, 39, 40))
-        names.append(name)
-    return names
+def _is_sparse(x: np.ndarray) -> bool:
+    return len(ev.change_rows(x)) < SPARSE_FRACTION * len(x)
+
+
+def log_residuals(rec, t, columns) -> dict[str, str]:
+    """All residuals in one entity ``residuals/values`` (one series each); each threshold
+    at ``residuals/<r>/threshold`` at its change rows, or, if it varies at most rows, in
+    ``residuals/thresholds`` with the others like it.
+
+    Returns:
+        Residual name → where its threshold is: ``"sparse"``, ``"dense"`` or ``"none"``.
+    """
+    names = _residuals(columns)
+    if not names:
+        return {}
+    _series(rec, "residuals/values", names, [(31, 119, 180)] * len(names))
+    values = np.column_stack([np.asarray(columns[f"residual.{r}"], float) for r in names])
+    _send_scalars(rec, "residuals/values", t, values)
+    where, dense = {}, []
+    for r in names:
+        thr = columns.get(f"threshold.{r}")
+        if thr is None:
+            where[r] = "none"
+        elif _is_sparse(thr):
+            path = f"residuals/{rr.escape_entity_path_part(r)}/threshold"
+            send_series(rec, path, t, thr, "threshold", (214, 39, 40))
+            where[r] = "sparse"
+        else:
+            dense.append(r)
+            where[r] = "dense"
+    if dense:
+        _series(
+            rec,
+            "residuals/thresholds",
+            [f"threshold {r}" for r in dense],
+            [(214, 39, 40)] * len(dense),
+        )
+        thr = np.column_stack([np.asarray(columns[f"threshold.{r}"], float) for r in dense])
+        _send_scalars(rec, "residuals/thresholds", t, thr)
+    return where
 
 
 def _markdown_faults(faults: Sequence[Mapping[str, Any]]) -> str:
@@ -240,12 +267,13 @@ def write_recording(
     faults = summary.get("faults") or []
     rec = rr.RecordingStream(APPLICATION_ID, send_properties=True)
     try:
-        escaped = [rr.escape_entity_path_part(r) for r in _residuals(columns)]
-        rec.save(path, default_blueprint=default_blueprint(_joints(columns), escaped))
+        rec.save(path)
         log_properties(rec, summary, name)
         log_documents(rec, summary, scenario_yaml)
         log_joint_signals(rec, t, columns, faults)
-        log_residuals(rec, t, columns)
+        thresholds = log_residuals(rec, t, columns)
+        layout = {j: [s[3] for s in joint_signals(columns, j)] for j in _joints(columns)}
+        rec.send_blueprint(default_blueprint(layout, thresholds), make_active=True)
         ev.log_fault_events(rec, t, columns, faults)
         ev.log_alarm_events(rec, t, columns, _residuals(columns))
         ev.log_decisions(rec, summary.get("detections") or [], summary.get("status", "?"), t[-1])

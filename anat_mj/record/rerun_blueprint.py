@@ -8,8 +8,9 @@ fault estimates (f̂ vs the injected fault) and the scenario/summary documents.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
+import rerun as rr
 import rerun.blueprint as rrb
 
 
@@ -17,18 +18,59 @@ def _grid(views: list[rrb.View], name: str) -> rrb.Grid:
     return rrb.Grid(*views, name=name, grid_columns=1 if len(views) <= 3 else 2)
 
 
-def default_blueprint(joints: Sequence[str], residuals: Sequence[str]) -> rrb.Blueprint:
-    """The layout for a run with these joints and (escaped) residual entity names."""
+def _only(path: str, visible: Sequence[bool]) -> dict[str, rr.SeriesLines]:
+    """A view override showing only some series of a multi-series entity."""
+    return {f"/{path}": rr.SeriesLines(visible_series=list(visible))}
+
+
+def joint_view(joint: str, panels: Sequence[str], panel: str, title: str) -> rrb.TimeSeriesView:
+    """A panel of one joint: the series of ``joints/<j>/signals`` tagged ``panel``
+    (plus the injected faults in the fault panel)."""
+    path = f"joints/{joint}/signals"
+    contents = [f"+ /{path}"]
+    if panel == "fault":
+        contents.append(f"+ /joints/{joint}/injected/**")
+    return rrb.TimeSeriesView(
+        name=title,
+        origin=f"joints/{joint}",
+        contents=contents,
+        overrides=_only(path, [p == panel for p in panels]),
+    )
+
+
+def residual_view(names: Sequence[str], r: str, where: Mapping[str, str]) -> rrb.TimeSeriesView:
+    """A panel of one residual: its series of ``residuals/values`` and its threshold."""
+    overrides = _only("residuals/values", [n == r for n in names])
+    contents = ["+ /residuals/values"]
+    if where[r] == "sparse":
+        contents.append(f"+ /residuals/{rr.escape_entity_path_part(r)}/threshold")
+    elif where[r] == "dense":
+        dense = [n for n in names if where[n] == "dense"]
+        contents.append("+ /residuals/thresholds")
+        overrides |= _only("residuals/thresholds", [n == r for n in dense])
+    return rrb.TimeSeriesView(name=r, origin="residuals", contents=contents, overrides=overrides)
+
+
+def default_blueprint(
+    joints: Mapping[str, Sequence[str]], thresholds: Mapping[str, str]
+) -> rrb.Blueprint:
+    """The layout for a run.
+
+    Args:
+        joints: Joint name → the panel (``position``, ``torque``, ``fault``) of each
+            series of its ``joints/<j>/signals`` entity, in order.
+        thresholds: Residual name → ``sparse``, ``dense`` or ``none`` (where its
+            threshold was logged), in the order of the ``residuals/values`` series.
+    """
     arm = rrb.Spatial3DView(
         name="arm", origin="world", contents=["+ $origin/**", "- $origin/**/collision/**"]
     )
     events = rrb.TextLogView(name="events", origin="events")
-    position = [
-        rrb.TimeSeriesView(name=f"{j} position", origin=f"joints/{j}/position") for j in joints
-    ]
-    torque = [rrb.TimeSeriesView(name=f"{j} torque", origin=f"joints/{j}/torque") for j in joints]
-    fault = [rrb.TimeSeriesView(name=f"{j} f̂ vs fault", origin=f"joints/{j}/fault") for j in joints]
-    resid = [rrb.TimeSeriesView(name=r, origin=f"residuals/{r}") for r in residuals]
+    position = [joint_view(j, p, "position", f"{j} position") for j, p in joints.items()]
+    torque = [joint_view(j, p, "torque", f"{j} τ_cmd vs τ_act") for j, p in joints.items()]
+    fault = [joint_view(j, p, "fault", f"{j} f̂ vs fault") for j, p in joints.items()]
+    names = list(thresholds)
+    resid = [residual_view(names, r, thresholds) for r in names]
     docs = rrb.Tabs(
         rrb.TextDocumentView(name="scenario", origin="scenario/yaml"),
         rrb.TextDocumentView(name="faults", origin="scenario/faults"),

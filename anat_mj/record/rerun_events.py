@@ -29,8 +29,11 @@ def edges(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def change_rows(x: np.ndarray) -> np.ndarray:
     """Rows where a column differs from the previous row, plus the first and last row."""
-    changed = np.flatnonzero(x[1:] != x[:-1]) + 1
-    return np.unique(np.concatenate([[0], changed, [len(x) - 1]]))
+    x = np.asarray(x)
+    rows = np.flatnonzero(x[1:] != x[:-1]) + 1
+    head = [0] if len(x) else []
+    tail = [len(x) - 1] if len(x) > 1 and (not len(rows) or rows[-1] != len(x) - 1) else []
+    return np.concatenate([head, rows, tail]).astype(np.int64)
 
 
 def _send_log(rec: rr.RecordingStream, path: str, rows: Sequence[tuple[float, str, str]]) -> None:
