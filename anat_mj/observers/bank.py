@@ -1,0 +1,236 @@
+"""The observer bank: schemes (DOS, GOS), model evaluation, residuals and fusion.
+
+Every observer of anat-mj is a bank of ``B`` copies of one per-joint observer,
+held as ``(B, n)`` state arrays and advanced in one vectorised update:
+
+- ``dos`` (dedicated observer scheme, thesis tables 3.1, 3.2): ``B = 1``; joint i's
+  output-injection channel is driven by sensor i only (the block-diagonal gain of
+  eq. 3.27), so "observer i" is the i-th channel. Signature: the identity.
+- ``gos`` (generalized observer scheme, table 4.1): ``B = n``; observer i is driven by
+  every sensor but i: its joint i gets no output injection and is propagated by the
+  nominal model alone. Signature: ``1 − I``.
+
+The output-injection mask ``inj[b, j]`` (1 where observer b reads sensor j) is the
+whole difference between the schemes. Subclasses implement the per-joint law in
+:meth:`BankObserver._integrate`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import ClassVar
+
+import numpy as np
+
+from anat_mj.errors import ScenarioError
+from anat_mj.nominal import NominalModel
+from anat_mj.stages import Observer, ObserverOutput
+
+SCHEMES = ("dos", "gos")
+#: Residual kinds: ``output`` = |y − q̂| (isolates sensors), ``fault`` = |Δτ̂| (actuators).
+RESIDUAL_KINDS = ("output", "fault")
+MODEL_EVALS = ("per_observer", "shared")
+
+
+def _choice(owner: str, key: str, value: object, allowed: Sequence[str]) -> str:
+    if value not in allowed:
+        raise ScenarioError(f"{owner}.{key}: expected one of {list(allowed)}, got {value!r}")
+    return str(value)
+
+
+def positive(owner: str, key: str, value: object, *, integer: bool = False) -> float:
+    """Validate a finite positive scalar (or a positive int) tuning parameter."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if ok and integer:
+        ok = float(value).is_integer()
+    if not ok or not np.isfinite(value) or value <= 0:
+        kind = "a positive integer" if integer else "a finite number > 0"
+        raise ScenarioError(f"{owner}.{key}: expected {kind}, got {value!r}")
+    return float(value)
+
+
+def per_joint(owner: str, key: str, value: object, n: int) -> np.ndarray:
+    """A scalar or an (n,) sequence of finite positive values, as an (n,) array."""
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float)) if value is not None else None
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.ndim != 1 or arr.size not in (1, n):
+        raise ScenarioError(f"{owner}.{key}: expected a number or {n} numbers, got {value!r}")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ScenarioError(f"{owner}.{key}: expected finite values > 0, got {value!r}")
+    return np.broadcast_to(arr, (n,)).copy()
+
+
+class BankObserver(Observer):
+    """Base of the vectorised observer banks.
+
+    Args:
+        scheme: ``"dos"`` or ``"gos"``; the class default when None.
+        residual: ``"output"`` or ``"fault"``; the class default when None.
+        substeps: Euler sub-steps per control period (the model term is held).
+        model_eval: ``"per_observer"`` evaluates M, C q̇ + G + D q̇ at every bank
+            member's own configuration (exact GOS); ``"shared"`` once per tick at the
+            fused estimate (cheaper, lets a faulty position enter the coupling terms).
+        qhat0: (n,) initial position estimate [m or rad]; y0 when None.
+        qdhat0: (n,) initial velocity estimate [m/s or rad/s]; zeros when None.
+    """
+
+    name: ClassVar[str] = "observer"
+    default_scheme: ClassVar[str] = "dos"
+    default_residual: ClassVar[str] = "output"
+    #: Whether the model term uses the measured positions (STW, eq. 3.54) or x̂1 (HGO).
+    model_at_measurement: ClassVar[bool] = False
+    #: Whether the observer reconstructs an unknown input (fhat ≠ 0).
+    reconstructs: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        *,
+        scheme: str | None = None,
+        residual: str | None = None,
+        substeps: int = 1,
+        model_eval: str = "per_observer",
+        qhat0: Sequence[float] | None = None,
+        qdhat0: Sequence[float] | None = None,
+    ) -> None:
+        owner = self.name
+        self.scheme = _choice(owner, "scheme", scheme or self.default_scheme, SCHEMES)
+        self.residual_kind = _choice(
+            owner, "residual", residual or self.default_residual, RESIDUAL_KINDS
+        )
+        if self.residual_kind == "fault" and not self.reconstructs:
+            raise ScenarioError(
+                f"{owner}.residual: 'fault' needs an unknown-input observer "
+                f"(stw_uio, stw_tosmo); expected 'output'"
+            )
+        self.substeps = int(positive(owner, "substeps", substeps, integer=True))
+        self.model_eval = _choice(owner, "model_eval", model_eval, MODEL_EVALS)
+        self._qhat0 = None if qhat0 is None else np.asarray(qhat0, dtype=float)
+        self._qdhat0 = None if qdhat0 is None else np.asarray(qdhat0, dtype=float)
+        self.isolates = "sensor" if self.residual_kind == "output" else "actuator"
+
+    # ----------------------------------------------------------------- reset
+    def _initial(self, key: str, value: np.ndarray | None, default: np.ndarray) -> np.ndarray:
+        if value is None:
+            return default
+        if value.shape != default.shape or not np.all(np.isfinite(value)):
+            raise ScenarioError(
+                f"{self.name}.{key}: expected {default.size} finite numbers, got {value.tolist()}"
+            )
+        return value
+
+    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> None:
+        n = nominal.n
+        self.nominal = nominal
+        self.n = n
+        self.dt = nominal.dt
+        self.h = nominal.dt / self.substeps
+        B = 1 if self.scheme == "dos" else n
+        self.B = B
+        self.inj = np.ones((1, n)) if B == 1 else 1.0 - np.eye(n)
+        self._n_readers = self.inj.sum(axis=0)  # how many bank members read sensor j
+        y0 = np.asarray(y0, dtype=float)
+        q0 = self._initial("qhat0", self._qhat0, y0.copy())
+        qd0 = self._initial("qdhat0", self._qdhat0, np.zeros(n))
+        self.x1 = np.tile(q0, (B, 1))
+        self.x2 = np.tile(qd0, (B, 1))
+        self.z = np.zeros((B, n))  # unknown-input estimate [accel units]; 0 if none
+        self.e = np.zeros((B, n))
+        self.acc = np.zeros((B, n))
+        self._cfg = np.zeros((B, n))
+        nb = 1 if self.model_eval == "shared" else B
+        self._M = np.zeros((nb, n, n))
+        self._rhs = np.zeros((nb, n))
+        self._My = np.zeros((n, n))
+        self._lo = nominal.q_range[:, 0].copy()
+        self._hi = nominal.q_range[:, 1].copy()
+        self._own = (np.arange(B), np.arange(B))  # GOS: member i's own (unread) joint i
+        self.qhat = q0.copy()
+        self.qdhat = qd0.copy()
+        self.fhat = np.zeros(n)
+        self.residuals = np.zeros(n)
+        self._reset_law(n)
+        self._set_names(nominal)
+
+    def _set_names(self, nominal: NominalModel) -> None:
+        tag = "q" if self.residual_kind == "output" else "tau"
+        joints = nominal.joint_names
+        # DOS names the joint its channel reads; GOS names the sensor observer i omits.
+        self.residual_names = tuple(
+            f"{self.name}.{self.scheme}.{tag}{j[1:] if j.startswith('q') else j}" for j in joints
+        )
+        gos_output = self.scheme == "gos" and self.residual_kind == "output"
+        self.signature = ~np.eye(self.n, dtype=bool) if gos_output else np.eye(self.n, dtype=bool)
+
+    def _reset_law(self, n: int) -> None:
+        """Per-law preallocation and gains (subclasses)."""
+
+    # ---------------------------------------------------------------- update
+    def _model(self, y: np.ndarray, tau: np.ndarray) -> None:
+        """acc[b] = M(q_b)⁻¹ (τ − C q̇ − G − D q̇) at each member's configuration."""
+        cfg = self._cfg
+        if self.model_at_measurement:
+            cfg[:] = y
+            if self.B > 1:  # the unread joint's position is the member's own estimate
+                cfg[self._own] = self.x1[self._own]
+        else:
+            cfg[:] = self.x1
+        np.clip(cfg, self._lo, self._hi, out=cfg)
+        if self.model_eval == "shared":
+            M, hb = self.nominal.dynamics(self.qhat_cfg(y), self.qdhat)
+            self._M[0] = M
+            np.subtract(tau, hb, out=self._rhs[0])
+        else:
+            for b in range(self.B):
+                M, hb = self.nominal.dynamics(cfg[b], self.x2[b])
+                self._M[b] = M
+                np.subtract(tau, hb, out=self._rhs[b])
+        self.acc[:] = np.linalg.solve(self._M, self._rhs[..., None])[..., 0]
+
+    def qhat_cfg(self, y: np.ndarray) -> np.ndarray:
+        """The configuration of a shared model evaluation."""
+        return y if self.model_at_measurement else self.qhat
+
+    def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
+        np.subtract(y, self.x1, out=self.e)
+        self.e *= self.inj
+        self._output_residuals()
+        self._model(y, tau)
+        for _ in range(self.substeps):
+            self._integrate(y)
+        self._fuse(y)
+        if self.residual_kind == "fault":
+            np.abs(self.fhat, out=self.residuals)
+        return ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
+
+    def _output_residuals(self) -> None:
+        # the a-priori innovation y(t) − x̂1(t⁻): DOS channel j, or GOS member i's worst
+        if self.B == 1:
+            np.abs(self.e[0], out=self.residuals)
+        else:
+            np.abs(self.e, out=self.e)
+            self.e.max(axis=1, out=self.residuals)
+
+    def _integrate(self, y: np.ndarray) -> None:
+        """One explicit-Euler sub-step of length ``self.h`` (subclasses)."""
+        raise NotImplementedError
+
+    def _fuse(self, y: np.ndarray) -> None:
+        """Bank → one estimate (see docs/observers.md, "Fusion")."""
+        if self.B == 1:
+            self.qhat[:] = self.x1[0]
+            self.qdhat[:] = self.x2[0]
+            zf = self.z[0]
+            My = self._M[0]
+        else:
+            # position: the member that does not read sensor j (what replaces it when
+            # sensor j is isolated); velocity and unknown input: mean of the readers of j.
+            self.qhat[:] = self.x1[self._own]
+            self.qdhat[:] = (self.inj * self.x2).sum(axis=0) / self._n_readers
+            zf = (self.inj * self.z).sum(axis=0) / self._n_readers
+            My = self._M[0] if self.model_eval == "shared" else None
+            if self.reconstructs and My is None:
+                My = self.nominal.mass_matrix(y)
+        if self.reconstructs:
+            np.dot(My, zf, out=self.fhat)
