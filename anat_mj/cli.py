@@ -7,7 +7,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from anat_mj.errors import AnatError
+from anat_mj.errors import AnatError, ScenarioError
 
 EXIT_OK = 0
 EXIT_INVALID = 2
@@ -29,6 +29,48 @@ def _cmd_model(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _progress_bar(total_label: str):
+    """A one-line progress bar on a terminal; nothing when stderr is not one."""
+    if not sys.stderr.isatty():
+        return None
+
+    def show(done: int, total: int) -> None:
+        width = 30
+        filled = int(width * done / max(total, 1))
+        sys.stderr.write(
+            f"\r{total_label} [{'#' * filled}{'.' * (width - filled)}] "
+            f"{100 * done / max(total, 1):3.0f}%"
+        )
+        sys.stderr.flush()
+
+    return show
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from anat_mj.report import print_run_table
+    from anat_mj.runner import run_to_directory
+    from anat_mj.scenario import load_scenario
+
+    path = Path(args.scenario)
+    scenario = load_scenario(path)
+    if args.seed is not None and args.seed < 0:
+        raise ScenarioError(f"--seed: expected an integer >= 0, got {args.seed}")
+    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    progress = _progress_bar(scenario.name)
+    result = run_to_directory(
+        scenario,
+        out,
+        seed=args.seed,
+        rerun=False if args.no_rerun else None,
+        scenario_yaml=path.read_text(),
+        progress=progress,
+    )
+    if progress is not None:
+        sys.stderr.write("\n")
+    print_run_table(result)
+    return EXIT_DIVERGED if result.status == "diverged" else EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="anat-mj",
@@ -42,6 +84,13 @@ def build_parser() -> argparse.ArgumentParser:
     model.add_argument("--no-wrist", action="store_true", help="no 3-DOF wrist")
     model.add_argument("-o", "--output", help="file to write (default: stdout)")
     model.set_defaults(func=_cmd_model)
+
+    run = sub.add_parser("run", help="run one scenario and write its run directory")
+    run.add_argument("scenario", help="scenario YAML file")
+    run.add_argument("--out", help="run directory (default: runs/<scenario name>)")
+    run.add_argument("--seed", type=int, help="override the scenario's seed")
+    run.add_argument("--no-rerun", action="store_true", help="do not write run.rrd")
+    run.set_defaults(func=_cmd_run)
     return parser
 
 

@@ -1,0 +1,66 @@
+"""PD control, eq. 3.36: τ = Kp·e + Kd·ė, with e = q_d − q."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from anat_mj.errors import ScenarioError
+from anat_mj.nominal import NominalModel
+from anat_mj.stages import ControlInput, Controller
+
+
+def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
+    """A per-joint gain from a scalar or a list of n values, all finite and >= 0."""
+    gains = (
+        np.broadcast_to(np.asarray(value, float), (n,)).copy()
+        if np.ndim(value) == 0
+        else np.asarray(value, float)
+    )
+    if gains.shape != (n,) or not np.isfinite(gains).all() or (gains < 0).any():
+        raise ScenarioError(f"{name}: expected a number >= 0 or a list of {n}, got {value!r}")
+    return gains
+
+
+class PDController(Controller):
+    """Joint PD (eq. 3.36), defaults Kp = 5.8, Kd = 4.2 (eqs. 3.37–3.38).
+
+    Args:
+        kp: Proportional gain [N·m/rad or N/m], scalar or one per joint.
+        kd: Derivative gain [N·m·s/rad or N·s/m].
+        gravity_compensation: Add the nominal model's G(q). Eq. 3.36 has no such
+            term; on the physics plant the lift q1 carries the whole arm (eq. 1.20),
+            which Kp = 5.8 N/m alone cannot hold (a static error of tens of meters),
+            so it is on by default. Set false for eq. 3.36 verbatim.
+    """
+
+    def __init__(
+        self,
+        kp: float | list[float] = 5.8,
+        kd: float | list[float] = 4.2,
+        gravity_compensation: bool = True,
+    ) -> None:
+        self._kp_given, self._kd_given = kp, kd
+        if not isinstance(gravity_compensation, bool):
+            raise ScenarioError(
+                f"gravity_compensation: expected true or false, got {gravity_compensation!r}"
+            )
+        self.gravity_compensation = gravity_compensation
+        for name, value in (("kp", kp), ("kd", kd)):
+            values = np.atleast_1d(np.asarray(value, dtype=float))
+            if not np.isfinite(values).all() or (values < 0).any():
+                raise ScenarioError(f"{name}: expected finite gains >= 0, got {value!r}")
+
+    def reset(self, nominal: NominalModel) -> None:
+        self.nominal = nominal
+        self.kp = gain_vector("kp", self._kp_given, nominal.n)
+        self.kd = gain_vector("kd", self._kd_given, nominal.n)
+        self._zero = np.zeros(nominal.n)
+        self._tau = np.zeros(nominal.n)
+
+    def compute(self, u: ControlInput) -> np.ndarray:
+        ref = u.reference
+        np.multiply(self.kp, ref.q - u.q, out=self._tau)
+        self._tau += self.kd * (ref.qd - u.qd)
+        if self.gravity_compensation:
+            self._tau += self.nominal.bias_forces(u.q, self._zero)
+        return self._tau

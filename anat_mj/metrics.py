@@ -1,0 +1,154 @@
+"""Run metrics from the recorded columns; each is defined in docs/metrics.md.
+
+Everything here reads the finished columns (ground truth included): metrics are
+the recorder's side of the information wall, never seen by a stage.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from anat_mj.faults import FaultSpec
+
+
+def _first_at_or_after(times: np.ndarray, mask: np.ndarray, t0: float) -> float | None:
+    hits = np.flatnonzero(mask & (times >= t0 - 1e-12))
+    return float(times[hits[0]]) if hits.size else None
+
+
+def any_alarm(columns: Mapping[str, np.ndarray]) -> np.ndarray:
+    """(T,) bool: some residual is in alarm at that tick."""
+    alarms = [np.asarray(v, bool) for k, v in columns.items() if k.startswith("alarm.")]
+    if not alarms:
+        return np.zeros(len(columns["t"]), bool)
+    return np.logical_or.reduce(alarms)
+
+
+def fault_activity(columns: Mapping[str, np.ndarray], fault_ids: Sequence[str]) -> np.ndarray:
+    """(T,) bool: some fault's profile is non-zero at that tick."""
+    active = np.zeros(len(columns["t"]), bool)
+    for fid in fault_ids:
+        active |= np.asarray(columns[f"fault.{fid}"]) > 0
+    return active
+
+
+def fault_metrics(
+    columns: Mapping[str, np.ndarray],
+    faults: Sequence[FaultSpec],
+    isolations: Sequence[Mapping[str, Any]],
+) -> dict[str, dict[str, Any]]:
+    """Per fault id: detected, detection_delay, isolated_as, isolation_correct,
+    isolation_delay. Delays in seconds from the fault's onset."""
+    t = np.asarray(columns["t"])
+    alarm = any_alarm(columns)
+    out: dict[str, dict[str, Any]] = {}
+    for fault in faults:
+        first = _first_at_or_after(t, alarm, fault.onset)
+        iso = next((e for e in isolations if e["time"] >= fault.onset - 1e-12), None)
+        isolated_as = None if iso is None else {"target": iso["target"], "joint": iso["joint"]}
+        correct = None
+        if iso is not None:
+            correct = iso["target"] == fault.target and iso["joint"] == fault.joint
+        out[str(fault.id)] = {
+            "detected": first is not None,
+            "detection_delay": None if first is None else first - fault.onset,
+            "isolated_as": isolated_as,
+            "isolation_correct": correct,
+            "isolation_delay": None if iso is None else iso["time"] - fault.onset,
+        }
+    return out
+
+
+def false_alarm_count(columns: Mapping[str, np.ndarray], fault_ids: Sequence[str]) -> int:
+    """Alarm onsets (rising edges of 'some residual in alarm') while no fault is active."""
+    alarm = any_alarm(columns)
+    rising = alarm & ~np.r_[False, alarm[:-1]]
+    return int(np.count_nonzero(rising & ~fault_activity(columns, fault_ids)))
+
+
+def sample_rates(
+    columns: Mapping[str, np.ndarray], fault_ids: Sequence[str]
+) -> dict[str, float | None]:
+    """DX-style sample-based rates: the share of faulty ticks in alarm (true
+    detection rate) and of fault-free ticks in alarm (false alarm rate)."""
+    alarm = any_alarm(columns)
+    active = fault_activity(columns, fault_ids)
+    tdr = float(alarm[active].mean()) if active.any() else None
+    far = float(alarm[~active].mean()) if (~active).any() else None
+    return {"true_detection_rate": tdr, "false_alarm_rate": far}
+
+
+def _per_joint(joints: Sequence[str], values: np.ndarray) -> dict[str, float]:
+    return {j: float(v) for j, v in zip(joints, values, strict=True)}
+
+
+def tracking_metrics(
+    columns: Mapping[str, np.ndarray],
+    joints: Sequence[str],
+    settling_time: float,
+    first_onset: float | None,
+) -> dict[str, dict[str, float] | None]:
+    """Tracking error e = q_ref − q (true q), per joint, after ``settling_time``:
+    RMSE and max |e| over the run, and RMSE before/after the first fault's onset."""
+    t = np.asarray(columns["t"])
+    err = np.stack([columns[f"qref.{j}"] - columns[f"q.{j}"] for j in joints], axis=1)
+    window = t >= settling_time
+    result: dict[str, dict[str, float] | None] = {
+        "tracking_rmse": None,
+        "tracking_max_error": None,
+        "tracking_rmse_pre_fault": None,
+        "tracking_rmse_post_fault": None,
+    }
+    if not window.any():
+        return result
+    e = err[window]
+    result["tracking_rmse"] = _per_joint(joints, np.sqrt((e**2).mean(axis=0)))
+    result["tracking_max_error"] = _per_joint(joints, np.abs(e).max(axis=0))
+    if first_onset is not None:
+        pre = window & (t < first_onset)
+        post = t >= first_onset
+        if pre.any():
+            result["tracking_rmse_pre_fault"] = _per_joint(
+                joints, np.sqrt((err[pre] ** 2).mean(axis=0))
+            )
+        if post.any():
+            result["tracking_rmse_post_fault"] = _per_joint(
+                joints, np.sqrt((err[post] ** 2).mean(axis=0))
+            )
+    return result
+
+
+def control_metrics(
+    columns: Mapping[str, np.ndarray], joints: Sequence[str], settling_time: float
+) -> dict[str, dict[str, float] | None]:
+    """Chattering index: mean |τ_cmd[k] − τ_cmd[k−1]| per tick [N·m or N], and the
+    control effort, RMS τ_cmd, per joint, after ``settling_time``."""
+    t = np.asarray(columns["t"])
+    window = t >= settling_time
+    if window.sum() < 2:
+        return {"chattering": None, "control_effort": None}
+    tau = np.stack([columns[f"tau_cmd.{j}"] for j in joints], axis=1)[window]
+    chatter = np.abs(np.diff(tau, axis=0)).mean(axis=0)
+    effort = np.sqrt((tau**2).mean(axis=0))
+    return {"chattering": _per_joint(joints, chatter), "control_effort": _per_joint(joints, effort)}
+
+
+def run_metrics(
+    columns: Mapping[str, np.ndarray],
+    joints: Sequence[str],
+    faults: Sequence[FaultSpec],
+    isolations: Sequence[Mapping[str, Any]],
+    settling_time: float,
+) -> dict[str, Any]:
+    """Every metric of a run, as written under summary.json's keys."""
+    ids = [str(f.id) for f in faults]
+    first_onset = min((f.onset for f in faults), default=None)
+    out: dict[str, Any] = {"metrics": fault_metrics(columns, faults, isolations)}
+    out["false_alarms"] = false_alarm_count(columns, ids)
+    out.update(sample_rates(columns, ids))
+    out.update(tracking_metrics(columns, joints, settling_time, first_onset))
+    out.update(control_metrics(columns, joints, settling_time))
+    return out

@@ -1,0 +1,102 @@
+"""Stage registry: scenario names → classes, and ``module:Class`` for user stages.
+
+Built-in names: controllers ``pd`` (more with the FTC work); observers ``hgo``,
+``hgo_exp``, ``stw_uio``, ``stw_tosmo``; detector ``threshold``. A user's class is
+named ``package.module:ClassName`` and must derive from the matching base in
+:mod:`anat_mj.stages` (docs/extending.md).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any
+
+from anat_mj.errors import AnatError, ScenarioError
+from anat_mj.nominal import NominalModel
+from anat_mj.stages import Controller, Detector, Observer
+
+
+def _builtin(kind: str) -> dict[str, type]:
+    if kind == "controller":
+        from anat_mj.control import CONTROLLERS
+
+        return dict(CONTROLLERS)
+    if kind == "observer":
+        from anat_mj.observers import OBSERVERS
+
+        return dict(OBSERVERS)
+    from anat_mj.fdi import DETECTORS
+
+    return dict(DETECTORS)
+
+
+_BASES: dict[str, type] = {"controller": Controller, "observer": Observer, "detector": Detector}
+
+
+def resolve(kind: str, name: str, key: str) -> type:
+    """The class for a stage name; ``key`` is the scenario key path for errors."""
+    base = _BASES[kind]
+    if ":" in name:
+        module_name, _, attr = name.partition(":")
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ScenarioError(f"{key}: cannot import module {module_name!r}: {exc}") from None
+        cls = getattr(module, attr, None)
+        if cls is None:
+            raise ScenarioError(f"{key}: module {module_name!r} has no attribute {attr!r}")
+    else:
+        known = _builtin(kind)
+        if name not in known:
+            raise ScenarioError(
+                f"{key}: unknown {kind} {name!r}; expected one of {sorted(known)} or 'module:Class'"
+            )
+        cls = known[name]
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        raise ScenarioError(f"{key}: {name!r} is not a subclass of anat_mj.stages.{base.__name__}")
+    return cls
+
+
+def _make(kind: str, name: str, params: dict[str, Any], key: str) -> Any:
+    cls = resolve(kind, name, f"{key}.type")
+    try:
+        return cls(**params)
+    except TypeError as exc:
+        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}") from None
+    except AnatError as exc:
+        raise ScenarioError(f"{key}: {exc}") from None
+
+
+@dataclass
+class Stages:
+    """The stage instances of one run."""
+
+    controller: Controller
+    observer: Observer | None
+    detector: Detector | None
+
+
+def instantiate_stages(scenario: Any, source: str, nominal: NominalModel) -> Stages:
+    """Build fresh stage instances for a run; raise ScenarioError naming the key."""
+    try:
+        controller = _make(
+            "controller", scenario.controller.type, scenario.controller.params(), "controller"
+        )
+        observer = detector = None
+        if scenario.fdi is not None:
+            observer = _make(
+                "observer",
+                scenario.fdi.observer.type,
+                scenario.fdi.observer.params(),
+                "fdi.observer",
+            )
+            detector = _make(
+                "detector",
+                scenario.fdi.detector.type,
+                scenario.fdi.detector.params(),
+                "fdi.detector",
+            )
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    return Stages(controller=controller, observer=observer, detector=detector)

@@ -1,0 +1,52 @@
+"""Compact human-readable tables of a run (the CLI's output)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def _fmt(value: Any, unit: str = "") -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}{unit}"
+    return f"{value}{unit}"
+
+
+def run_table(summary: dict[str, Any], run_dir: Any = None) -> str:
+    """Status, realtime factor, and each fault against its detection."""
+    lines = [
+        f"scenario   {summary['scenario']}  (seed {summary['seed']})",
+        f"status     {summary['status']}"
+        + (f" at t = {summary['diverged_at']:.4g} s" if summary.get("diverged_at") else ""),
+        f"sim time   {_fmt(summary['sim_time'], ' s')}   wall {_fmt(summary['wall_time'], ' s')}"
+        f"   realtime x{_fmt(summary['realtime_factor'])}",
+        f"alarms     {len(summary['detections'])} onsets, "
+        f"{summary['false_alarms']} while fault-free",
+    ]
+    if summary["faults"]:
+        lines.append("")
+        lines.append(f"{'fault':<34}{'onset':>8}{'detected':>10}{'delay':>10}  isolated as")
+        for fault in summary["faults"]:
+            m = summary["metrics"][fault["id"]]
+            iso = m["isolated_as"]
+            iso_text = (
+                "-"
+                if iso is None
+                else f"{iso['target']} {iso['joint']}"
+                + (" (correct)" if m["isolation_correct"] else " (wrong)")
+            )
+            lines.append(
+                f"{fault['id']:<34}{fault['onset']:>7.3g}s{_fmt(m['detected']):>10}"
+                f"{_fmt(m['detection_delay'], ' s'):>10}  {iso_text}"
+            )
+    if run_dir is not None:
+        lines.append("")
+        lines.append(f"wrote      {run_dir}")
+    return "\n".join(lines)
+
+
+def print_run_table(result: Any) -> None:
+    print(run_table(result.summary, result.run_dir))

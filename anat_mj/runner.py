@@ -1,0 +1,330 @@
+"""The closed loop: one scenario → one run.
+
+Order of a control tick (DESIGN.md): plant → observer → detector → supervisor →
+controller. The plant object stays in this module: stages receive only y, the
+commanded torque, the reference and the nominal model (anat_mj.stages).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from anat_mj.errors import SimulationDivergedError
+from anat_mj.metrics import run_metrics
+from anat_mj.model import build
+from anat_mj.model_error import apply_model_error
+from anat_mj.nominal import NominalModel
+from anat_mj.plant import EncoderConfig, Plant
+from anat_mj.record.columns import ColumnRecorder
+from anat_mj.record.files import write_run_directory
+from anat_mj.registry import Stages, instantiate_stages
+from anat_mj.scenario import (
+    Scenario,
+    initial_position,
+    initial_velocity,
+    resolved_faults,
+)
+from anat_mj.stages import ControlInput, Decision, ObserverOutput, ReferenceSample
+from anat_mj.supervisor import Supervisor
+
+#: Cut-off of the velocity filter used when no observer provides q̂̇ [Hz].
+VELOCITY_FILTER_HZ = 20.0
+
+
+@dataclass
+class RunResult:
+    """A finished (or diverged) run.
+
+    Attributes:
+        status: ``"ok"`` or ``"diverged"``.
+        columns: The timeseries columns (contract names), one row per tick.
+        summary: The summary.json mapping.
+        model: The plant's MjModel as built (geometry for the recorder).
+        run_dir: Where the files were written, if they were.
+    """
+
+    status: str
+    columns: dict[str, np.ndarray]
+    summary: dict[str, Any]
+    model: mujoco.MjModel
+    run_dir: Path | None = None
+    events: list[dict[str, Any]] = field(default_factory=list)
+
+
+class VelocityFilter:
+    """First-order filtered difference of y, for runs without an observer."""
+
+    def __init__(self, y0: np.ndarray, dt: float, cutoff_hz: float = VELOCITY_FILTER_HZ):
+        self.a = math.exp(-2 * math.pi * cutoff_hz * dt)
+        self.dt = dt
+        self.prev = y0.copy()
+        self.v = np.zeros_like(y0)
+
+    def update(self, y: np.ndarray) -> np.ndarray:
+        self.v *= self.a
+        self.v += (1 - self.a) / self.dt * (y - self.prev)
+        self.prev[:] = y
+        return self.v
+
+
+def _encoder_config(scenario: Scenario, joints: tuple[str, ...]) -> EncoderConfig:
+    def vector(value: Any) -> Any:
+        if not isinstance(value, dict):
+            return value
+        return np.array([value.get(j, np.nan) for j in joints])
+
+    s = scenario.sensors
+    noise, resolution = vector(s.noise_std), vector(s.resolution)
+    walk = vector(s.bias_walk_std)
+    return EncoderConfig(
+        noise_std=noise,
+        resolution=resolution,
+        bias_walk_std=np.nan_to_num(walk) if isinstance(walk, np.ndarray) else walk,
+    )
+
+
+def _nominal_model(scenario: Scenario, rng: np.random.Generator) -> mujoco.MjModel:
+    cfg = scenario.robot.configuration()
+    model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
+    e = scenario.model_error
+    return apply_model_error(
+        model,
+        mass=e.mass,
+        inertia=e.inertia,
+        damping=e.damping,
+        friction=e.friction,
+        random=e.random,
+        rng=rng,
+    )
+
+
+class _Loop:
+    """The per-tick state of one run (kept out of the stages' reach)."""
+
+    def __init__(self, scenario: Scenario, seed: int) -> None:
+        self.scenario = scenario
+        plant_seed, model_seed = np.random.SeedSequence(seed).spawn(2)
+        cfg = scenario.robot.configuration()
+        self.model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
+        period = scenario.timestep * scenario.substeps
+        self.nominal = NominalModel(
+            _nominal_model(scenario, np.random.default_rng(model_seed)), period
+        )
+        self.joints = self.nominal.joint_names
+        self.faults = resolved_faults(scenario)
+        self.stages: Stages = instantiate_stages(scenario, scenario.name, self.nominal)
+        self.plant = Plant(
+            self.model,
+            self.faults,
+            encoder=_encoder_config(scenario, self.joints),
+            rng=np.random.default_rng(plant_seed),
+            substeps=scenario.substeps,
+        )
+        self.supervisor = Supervisor(self.joints)
+        self.period = period
+        n = self.nominal.n
+        self.ref = ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n))
+        self.zeros = np.zeros(n)
+        self.tau = np.zeros(n)
+        self.q_feedback = np.zeros(n)
+        residuals = self.stages.observer.residual_names if self.stages.observer else ()
+        self.recorder = ColumnRecorder(
+            scenario.steps, self.joints, residuals, [str(f.id) for f in self.faults]
+        )
+        self.alarm_events: list[dict[str, Any]] = []
+        self._alarm_prev = np.zeros(len(residuals), bool)
+
+    def start(self) -> np.ndarray:
+        s = self.scenario
+        q0, qd0 = initial_position(s, self.model), initial_velocity(s, self.model)
+        y = self.plant.reset(q0, qd0).copy()
+        s.reference.bind(self.joints, q0)
+        self.stages.controller.reset(self.nominal)
+        if self.stages.observer is not None:
+            self.stages.observer.reset(self.nominal, y, self.zeros)
+            self.stages.detector.reset(self.nominal, self.stages.observer)
+        self.velocity = VelocityFilter(y, self.period)
+        return y
+
+    def observe(self, t: float, y: np.ndarray) -> tuple[ObserverOutput, Decision | None]:
+        observer = self.stages.observer
+        if observer is None:
+            qd = self.velocity.update(y)
+            return ObserverOutput(qhat=y, qdhat=qd, fhat=self.zeros, residuals=np.zeros(0)), None
+        out = observer.update(t, y, self.tau)
+        return out, self.stages.detector.update(t, out)
+
+    def tick(self, k: int, t: float, y: np.ndarray) -> None:
+        out, decision = self.observe(t, y)
+        self.supervisor.update(t, decision, out.fhat)
+        ok = self.supervisor.sensor_ok
+        np.copyto(self.q_feedback, out.qhat)
+        np.copyto(self.q_feedback, y, where=ok)
+        self.scenario.reference.sample(t, self.ref)
+        u = ControlInput(
+            t=t,
+            q=self.q_feedback,
+            qd=out.qdhat,
+            fhat=self.supervisor.fhat,
+            reference=self.ref,
+            sensor_ok=ok,
+        )
+        tau = self.stages.controller.compute(u)
+        np.clip(tau, -self.nominal.torque_limit, self.nominal.torque_limit, out=self.tau)
+        self._record(k, t, y, out, decision)
+
+    def _record(
+        self, k: int, t: float, y: np.ndarray, out: ObserverOutput, decision: Decision | None
+    ) -> None:
+        rec, truth = self.recorder, self.plant.truth
+        rec.t[k] = t
+        block = rec.joint
+        block["q"][k] = truth.q
+        block["qd"][k] = truth.qd
+        block["y"][k] = y
+        block["qref"][k] = self.ref.q
+        block["qhat"][k] = out.qhat
+        block["tau_cmd"][k] = self.tau
+        block["fhat"][k] = out.fhat
+        rec.fault[k] = truth.beta
+        if decision is not None:
+            rec.residual[k] = out.residuals
+            rec.threshold[k] = self.stages.detector.thresholds
+            rec.alarm[k] = decision.alarms
+            rising = decision.alarms & ~self._alarm_prev
+            if rising.any():
+                self._log_alarms(t, rising, decision)
+            self._alarm_prev[:] = decision.alarms
+        rec.rows = k + 1
+
+    def _log_alarms(self, t: float, rising: np.ndarray, decision: Decision) -> None:
+        names = self.stages.observer.residual_names
+        isolated = None
+        if decision.isolated is not None:
+            isolated = {"target": decision.isolated[0], "joint": decision.isolated[1]}
+        for i in np.flatnonzero(rising):
+            self.alarm_events.append({"time": t, "residual": names[i], "isolated": isolated})
+
+
+def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = None) -> RunResult:
+    """Run one scenario in memory (no files). See :func:`run_to_directory`.
+
+    Args:
+        scenario: A validated scenario.
+        seed: Overrides the scenario's seed.
+        progress: Optional callable ``progress(done_ticks, total_ticks)``.
+    """
+    seed = scenario.seed if seed is None else seed
+    loop = _Loop(scenario, seed)
+    status, diverged_at, message = "ok", None, None
+    steps = scenario.steps
+    wall0 = time.perf_counter()
+    with loop.plant:
+        y = loop.start()
+        for k in range(steps):
+            t = k * loop.period
+            loop.tick(k, t, y)
+            try:
+                y = loop.plant.step(loop.tau)
+            except SimulationDivergedError as exc:
+                status, message = "diverged", str(exc)
+                diverged_at = getattr(exc, "time", None) or loop.plant.time
+                loop.recorder.joint["tau_act"][k] = np.nan
+                break
+            loop.recorder.joint["tau_act"][k] = loop.plant.truth.tau_act
+            if progress is not None and k % 1000 == 0:
+                progress(k, steps)
+    wall = time.perf_counter() - wall0
+    columns = loop.recorder.columns()
+    summary = _summary(loop, seed, status, diverged_at, message, columns, wall)
+    return RunResult(
+        status=status,
+        columns=columns,
+        summary=summary,
+        model=loop.model,
+        events=loop.supervisor.events,
+    )
+
+
+def _summary(
+    loop: _Loop,
+    seed: int,
+    status: str,
+    diverged_at: float | None,
+    message: str | None,
+    columns: dict[str, np.ndarray],
+    wall: float,
+) -> dict[str, Any]:
+    s = loop.scenario
+    rows = loop.recorder.rows
+    sim_time = rows * loop.period
+    summary: dict[str, Any] = {
+        "scenario": s.name,
+        "seed": seed,
+        "status": status,
+        "diverged_at": diverged_at,
+        "error": message,
+        "sim_time": sim_time,
+        "steps": rows,
+        "wall_time": wall,
+        "realtime_factor": sim_time / wall if wall > 0 else None,
+        "robot": s.robot.configuration().name,
+        "joints": list(loop.joints),
+        "faults": [f.model_dump(mode="json") for f in loop.faults],
+        "detections": loop.alarm_events,
+        "isolations": loop.supervisor.events,
+    }
+    summary.update(
+        run_metrics(
+            columns, loop.joints, loop.faults, loop.supervisor.events, s.output.settling_time
+        )
+    )
+    return summary
+
+
+def run_to_directory(
+    scenario: Scenario,
+    out: Path,
+    *,
+    seed: int | None = None,
+    rerun: bool | None = None,
+    scenario_yaml: str = "",
+    progress: Any = None,
+) -> RunResult:
+    """Run a scenario and write its run directory (timeseries.parquet,
+    summary.json, and run.rrd unless recording is off).
+
+    Args:
+        scenario: A validated scenario.
+        out: The run directory to write (replaced if it holds an earlier run).
+        seed: Overrides the scenario's seed.
+        rerun: Record run.rrd; None takes the scenario's ``output.rerun``.
+        scenario_yaml: The scenario's text, stored in the recording.
+        progress: Optional callable ``progress(done_ticks, total_ticks)``.
+    """
+    result = run_scenario(scenario, seed=seed, progress=progress)
+    record = scenario.output.rerun if rerun is None else rerun
+
+    def write_rrd(directory: Path) -> None:
+        from anat_mj.record.rerun import write_recording
+
+        write_recording(
+            directory,
+            result.model,
+            result.columns,
+            result.summary,
+            scenario_yaml,
+            body_rate_hz=scenario.output.body_rate_hz,
+        )
+
+    result.run_dir = write_run_directory(
+        out, result.columns, result.summary, extra=write_rrd if record else None
+    )
+    return result

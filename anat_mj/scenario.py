@@ -1,0 +1,296 @@
+"""Scenario files: YAML → a validated, frozen :class:`Scenario`.
+
+YAML is read with ``yaml.safe_load`` only. Validation happens at this boundary, in
+two passes: the schema (types, ranges, unknown keys, via pydantic), then the checks
+that need the robot (joint names, joint limits, stage parameters). Any failure
+raises :class:`~anat_mj.errors.ScenarioError` whose message names the file, the key
+path (``faults[1].onset``), what was given and what was expected. Nothing is run or
+written before a scenario has passed both.
+
+Every key and its default: docs/scenarios.md.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from anat_mj.errors import FaultDefinitionError, ScenarioError
+from anat_mj.faults import FaultSpec
+from anat_mj.model import CHECKED_IN, Configuration
+from anat_mj.reference import Hold, Reference, check_limits
+
+_STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+ScalarOrJoints = float | dict[str, float] | None
+
+
+class RobotConfig(BaseModel):
+    """Which arm: a checked-in name, or a module configuration."""
+
+    model_config = _STRICT
+    model: Literal["anat7", "anat5", "anat3_planar"] | None = None
+    trunk: int | None = Field(None, ge=1, le=32)
+    prismatic: bool = True
+    wrist: bool = True
+
+    def configuration(self) -> Configuration:
+        if self.model is not None:
+            return CHECKED_IN[self.model]
+        return Configuration(trunk=self.trunk or 3, prismatic=self.prismatic, wrist=self.wrist)
+
+
+class InitialState(BaseModel):
+    """Initial joint positions [m or rad] and velocities; the ``home`` keyframe for
+    joints left out."""
+
+    model_config = _STRICT
+    q: dict[str, float] = Field(default_factory=dict)
+    qd: dict[str, float] = Field(default_factory=dict)
+
+
+class Sensors(BaseModel):
+    """Encoder model. None means the MJCF's documented default."""
+
+    model_config = _STRICT
+    noise_std: ScalarOrJoints = None
+    resolution: ScalarOrJoints = None
+    bias_walk_std: ScalarOrJoints = 0.0
+
+    @field_validator("noise_std", "resolution", "bias_walk_std")
+    @classmethod
+    def _non_negative(cls, value: ScalarOrJoints) -> ScalarOrJoints:
+        values = value.values() if isinstance(value, dict) else [value]
+        if any(v is not None and v < 0 for v in values):
+            raise ValueError(f"expected values >= 0, got {value!r}")
+        return value
+
+
+class ModelError(BaseModel):
+    """Relative mismatch of the nominal model against the plant (0.05 = 5 %).
+    With ``random``, each body's and joint's factor is drawn uniformly in
+    [1 − e, 1 + e] from the run's generator; otherwise every factor is 1 + e."""
+
+    model_config = _STRICT
+    mass: float = Field(0.05, ge=0, lt=1)
+    inertia: float = Field(0.05, ge=0, lt=1)
+    damping: float = Field(0.1, ge=0, lt=1)
+    friction: float = Field(0.1, ge=0, lt=1)
+    random: bool = True
+
+
+class StageConfig(BaseModel):
+    """A stage chosen by registry name or ``module:Class``, with its parameters."""
+
+    model_config = ConfigDict(frozen=True, extra="allow", allow_inf_nan=False)
+    type: str
+
+    def params(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
+class FdiConfig(BaseModel):
+    model_config = _STRICT
+    observer: StageConfig
+    detector: StageConfig = Field(default_factory=lambda: StageConfig(type="threshold"))
+
+
+class Output(BaseModel):
+    model_config = _STRICT
+    rerun: bool = True
+    body_rate_hz: float = Field(50.0, gt=0)
+    settling_time: float = Field(2.0, ge=0)
+
+
+class Scenario(BaseModel):
+    """A validated scenario. Times in seconds."""
+
+    model_config = _STRICT
+    name: str = Field(min_length=1)
+    description: str = ""
+    robot: RobotConfig = Field(default_factory=lambda: RobotConfig(model="anat5"))
+    duration: float = Field(gt=0)
+    timestep: float = Field(0.001, gt=0, le=0.01)
+    control_period: float | None = Field(None, gt=0)
+    seed: int = Field(0, ge=0)
+    initial: InitialState = Field(default_factory=InitialState)
+    reference: Reference = Field(default_factory=Hold)
+    sensors: Sensors = Field(default_factory=Sensors)
+    model_error: ModelError = Field(default_factory=ModelError)
+    faults: list[FaultSpec] = Field(default_factory=list)
+    fdi: FdiConfig | None = None
+    controller: StageConfig = Field(default_factory=lambda: StageConfig(type="pd"))
+    output: Output = Field(default_factory=Output)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        period = self.control_period or self.timestep
+        return round(period / self.timestep)
+
+    @property
+    def steps(self) -> int:
+        """Control ticks in the run."""
+        return round(self.duration / (self.timestep * self.substeps))
+
+    def resolved_fault_ids(self) -> list[str]:
+        ids = []
+        for i, fault in enumerate(self.faults):
+            ids.append(fault.id or f"f{i}_{fault.target}_{fault.type}_{fault.joint}")
+        return ids
+
+
+def _key_path(loc: tuple[int | str, ...]) -> str:
+    path = ""
+    for part in loc:
+        if isinstance(part, int):
+            path += f"[{part}]"
+        else:
+            path += f".{part}" if path else str(part)
+    return path or "(top level)"
+
+
+def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
+    lines = []
+    for e in err.errors(include_url=False):
+        # Discriminated unions add the tag to the path (reference.sine.amplitude):
+        # drop it so the path is the file's own key path.
+        loc = tuple(p for p in e["loc"] if p not in _UNION_TAGS)
+        given = e.get("input")
+        given_text = "" if e["type"] == "missing" else f" (got {given!r})"
+        lines.append(f"{source}: {_key_path(loc)}: {e['msg']}{given_text}")
+    return ScenarioError("\n".join(lines))
+
+
+_UNION_TAGS = {"hold", "step", "sine", "multisine", "quintic"}
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    """Read a scenario mapping from ``path`` with safe_load, or raise ScenarioError."""
+    source = str(path)
+    if not path.exists():
+        raise ScenarioError(f"{source}: no such file")
+    if path.is_dir():
+        raise ScenarioError(f"{source}: is a directory, expected a scenario YAML file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{source}: malformed YAML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{source}: not a text file") from None
+    if data is None:
+        raise ScenarioError(f"{source}: empty file, expected a scenario mapping")
+    if not isinstance(data, dict):
+        raise ScenarioError(
+            f"{source}: (top level): expected a mapping of scenario keys, got {type(data).__name__}"
+        )
+    return data
+
+
+def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+    """Validate a scenario mapping (both passes); raise ScenarioError."""
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as err:
+        raise _format_pydantic(source, err) from None
+    check_against_robot(scenario, source)
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    return parse_scenario(read_yaml(path), str(path))
+
+
+def _joint_error(source: str, key: str, names: set[str], joints: tuple[str, ...]) -> None:
+    unknown = sorted(names - set(joints))
+    if unknown:
+        raise ScenarioError(
+            f"{source}: {key}: unknown joint(s) {unknown}; the robot has {list(joints)}"
+        )
+
+
+def check_against_robot(scenario: Scenario, source: str) -> None:
+    """The checks that need the robot: joints, limits, timing, stages."""
+    from anat_mj.model import build
+    from anat_mj.nominal import NominalModel
+    from anat_mj.plant import Plant
+    from anat_mj.registry import instantiate_stages
+
+    cfg = scenario.robot.configuration()
+    model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
+    period = scenario.control_period or scenario.timestep
+    if not math.isclose(scenario.substeps * scenario.timestep, period, rel_tol=1e-9):
+        raise ScenarioError(
+            f"{source}: control_period: expected a whole multiple of timestep "
+            f"{scenario.timestep}, got {period}"
+        )
+    nominal = NominalModel(model, period)
+    joints = nominal.joint_names
+    _joint_error(source, "initial.q", set(scenario.initial.q), joints)
+    _joint_error(source, "initial.qd", set(scenario.initial.qd), joints)
+    for key in ("noise_std", "resolution", "bias_walk_std"):
+        value = getattr(scenario.sensors, key)
+        if isinstance(value, dict):
+            _joint_error(source, f"sensors.{key}", set(value), joints)
+    q0 = initial_position(scenario, model)
+    for i, name in enumerate(joints):
+        lo, hi = nominal.q_range[i]
+        if not lo - 1e-9 <= q0[i] <= hi + 1e-9:
+            raise ScenarioError(
+                f"{source}: initial.q.{name}: {q0[i]!r} is outside the joint limits [{lo}, {hi}]"
+            )
+    _joint_error(source, "reference", scenario.reference.joints(), joints)
+    scenario.reference.bind(joints, q0)
+    try:
+        check_limits(scenario.reference, nominal.q_range, joints)
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: reference: {exc}") from None
+    ids = scenario.resolved_fault_ids()
+    for i, fault in enumerate(scenario.faults):
+        if fault.onset >= scenario.duration:
+            raise ScenarioError(
+                f"{source}: faults[{i}].onset: {fault.onset} s is not before the duration "
+                f"{scenario.duration} s"
+            )
+    if len(set(ids)) != len(ids):
+        raise ScenarioError(f"{source}: faults: fault ids must be unique, got {ids}")
+    try:
+        Plant(model, _with_ids(scenario), rng=np.random.default_rng(0))
+    except FaultDefinitionError as exc:
+        index = ids.index(exc.fault_id) if getattr(exc, "fault_id", None) in ids else None
+        where = f"faults[{index}].{exc.field}" if index is not None else "faults"
+        raise ScenarioError(f"{source}: {where}: {exc}") from None
+    instantiate_stages(scenario, source, nominal)
+
+
+def _with_ids(scenario: Scenario) -> list[FaultSpec]:
+    return [
+        f.model_copy(update={"id": fid})
+        for f, fid in zip(scenario.faults, scenario.resolved_fault_ids(), strict=True)
+    ]
+
+
+def resolved_faults(scenario: Scenario) -> list[FaultSpec]:
+    """The scenario's faults with their ids filled in."""
+    return _with_ids(scenario)
+
+
+def initial_position(scenario: Scenario, model: Any) -> np.ndarray:
+    """q(0): the ``home`` keyframe, overridden per joint by ``initial.q``."""
+    q0 = model.key("home").qpos.copy()
+    for name, value in scenario.initial.q.items():
+        q0[model.joint(name).id] = value
+    return q0
+
+
+def initial_velocity(scenario: Scenario, model: Any) -> np.ndarray:
+    qd0 = np.zeros(model.nv)
+    for name, value in scenario.initial.qd.items():
+        qd0[model.joint(name).id] = value
+    return qd0
