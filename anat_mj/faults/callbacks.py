@@ -1,0 +1,101 @@
+"""The one owner of MuJoCo's process-global ``mjcb_sensor`` / ``mjcb_act_gain`` /
+``mjcb_act_bias`` hooks.
+
+Design (kept thin so an engine plugin can replace it):
+
+- One live owner per process. :func:`owned_callbacks` installs three dispatchers for
+  one model and refuses a second live plant with :class:`CallbackOwnershipError`;
+  plants used one after the other are fine.
+- Dispatch by model identity: MuJoCo passes the same Python ``MjModel`` object the
+  plant stepped, so a call for any other model (the controller's nominal model runs
+  ``mj_forward``, and it has the ``fault_hook`` user sensor too) is handed to whatever
+  callback was installed before, or ignored (sensor) / answered 0 (gain, bias).
+- The previous callbacks are restored on exit, also when the block raises.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import mujoco
+
+from anat_mj.errors import CallbackOwnershipError
+
+SensorHandler = Callable[[mujoco.MjData, int], None]
+ActHandler = Callable[[mujoco.MjData, int], float]
+
+_live: dict[str, Any] = {"owner": None}
+
+
+def live_owner() -> str | None:
+    """A description of the live owner, or None when the callbacks are free."""
+    return _live["owner"]
+
+
+def installed() -> dict[str, Any]:
+    """The three callbacks MuJoCo holds right now (None where unset)."""
+    return {
+        "sensor": mujoco.get_mjcb_sensor(),
+        "act_gain": mujoco.get_mjcb_act_gain(),
+        "act_bias": mujoco.get_mjcb_act_bias(),
+    }
+
+
+@contextmanager
+def owned_callbacks(
+    owner: str,
+    model: mujoco.MjModel,
+    sensor: SensorHandler,
+    act_gain: ActHandler,
+    act_bias: ActHandler,
+) -> Iterator[None]:
+    """Install the dispatchers for ``model`` while the block runs.
+
+    Args:
+        owner: Who owns them, for the refusal message (``Plant(anat_t4_nowrist)``).
+        model: The only model the handlers are called for.
+        sensor: ``sensor(d, stage)``, edits ``d.sensordata`` in place.
+        act_gain: ``act_gain(d, actuator_id)`` -> gain.
+        act_bias: ``act_bias(d, actuator_id)`` -> bias [N or N·m].
+
+    Raises:
+        CallbackOwnershipError: Another owner is live.
+    """
+    if _live["owner"] is not None:
+        raise CallbackOwnershipError(
+            f"{owner}: MuJoCo's callbacks are process-global and already owned by "
+            f"{_live['owner']}; leave that plant's with-block before entering another "
+            "(or run plants in separate processes)"
+        )
+    prev = installed()
+    prev_sensor, prev_gain, prev_bias = prev["sensor"], prev["act_gain"], prev["act_bias"]
+
+    def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
+        if m is model:
+            sensor(d, stage)
+        elif prev_sensor is not None:
+            prev_sensor(m, d, stage)
+
+    def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+        if m is model:
+            return act_gain(d, i)
+        return prev_gain(m, d, i) if prev_gain is not None else 0.0
+
+    def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+        if m is model:
+            return act_bias(d, i)
+        return prev_bias(m, d, i) if prev_bias is not None else 0.0
+
+    _live["owner"] = owner
+    try:
+        mujoco.set_mjcb_sensor(_sensor)
+        mujoco.set_mjcb_act_gain(_gain)
+        mujoco.set_mjcb_act_bias(_bias)
+        yield
+    finally:
+        mujoco.set_mjcb_sensor(prev_sensor)
+        mujoco.set_mjcb_act_gain(prev_gain)
+        mujoco.set_mjcb_act_bias(prev_bias)
+        _live["owner"] = None

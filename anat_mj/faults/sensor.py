@@ -1,0 +1,213 @@
+"""The encoder model and sensor faults, applied inside ``mjcb_sensor``.
+
+At MuJoCo's position stage the ``jointpos`` encoders already hold the true q. The
+callback turns them, in place, into the measured y:
+
+    y_h = quantize(q + noise + bias_walk)            the healthy encoder
+    y   = fault_N(... fault_1(y_h))                   sensor faults, in definition order
+
+Everything random is drawn once per physics step, keyed by the step index
+k = round(t / dt), so calling the callback again at the same time (``mj_forward``)
+gives the same y.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from anat_mj.faults.profiles import Profile
+from anat_mj.faults.spec import FaultSpec
+
+#: Rows of noise drawn at a time (one row per physics step).
+NOISE_BLOCK = 1024
+
+
+class Encoders:
+    """Gaussian noise, quantization and a random-walk bias for n encoders.
+
+    Args:
+        dt: Physics timestep [s].
+        noise_std: (n,) white-noise std [m or rad].
+        resolution: (n,) quantization step [m or rad]; 0 disables it per channel.
+        walk_std: (n,) bias random-walk intensity [unit/√s]: Var b(t) = walk_std²·t.
+        noise_rng: Stream for the white noise.
+        walk_rng: Stream for the bias walk.
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        noise_std: np.ndarray,
+        resolution: np.ndarray,
+        walk_std: np.ndarray,
+        noise_rng: np.random.Generator,
+        walk_rng: np.random.Generator,
+    ) -> None:
+        n = noise_std.shape[0]
+        self._std = noise_std.copy()
+        self._walk_scale = walk_std * np.sqrt(dt)
+        self._res = np.where(resolution > 0, resolution, 1.0)
+        self._quant_mask = resolution > 0
+        self._quant_all = bool(self._quant_mask.all())
+        self._quant_any = bool(self._quant_mask.any())
+        self._has_noise = bool((noise_std > 0).any())
+        self._has_walk = bool((walk_std > 0).any())
+        self._noise_rng, self._walk_rng = noise_rng, walk_rng
+        self._noise = np.zeros((NOISE_BLOCK, n))
+        self._steps = np.zeros((NOISE_BLOCK, n))
+        # Views made once: the per-step path only picks one.
+        self._noise_rows = list(self._noise)
+        self._step_rows = list(self._steps)
+        self.walk = np.zeros(n)
+        self._tmp = np.zeros(n)
+        self._row = NOISE_BLOCK
+        self._k = -1
+
+    def reset(self) -> None:
+        """Zero the bias walk; the random streams go on (a new plant replays)."""
+        self.walk[:] = 0.0
+        self._k = -1
+
+    def _advance(self, k: int) -> None:
+        if self._row == NOISE_BLOCK:
+            if self._has_noise:
+                self._noise_rng.standard_normal(out=self._noise)
+                self._noise *= self._std
+            if self._has_walk:
+                self._walk_rng.standard_normal(out=self._steps)
+                self._steps *= self._walk_scale
+            self._row = 0
+        if self._has_walk and k > 0:
+            self.walk += self._step_rows[self._row]
+        self._noise_row = self._noise_rows[self._row]
+        self._row += 1
+        self._k = k
+
+    def apply(self, k: int, y: np.ndarray) -> None:
+        """Turn the true positions in ``y`` into healthy readings, in place, at step k."""
+        if k != self._k:
+            self._advance(k)
+        if self._has_noise:
+            y += self._noise_row
+        if self._has_walk:
+            y += self.walk
+        if self._quant_any:
+            tmp = self._tmp
+            np.divide(y, self._res, out=tmp)
+            np.rint(tmp, out=tmp)
+            tmp *= self._res
+            if self._quant_all:
+                y[:] = tmp
+            else:
+                np.copyto(y, tmp, where=self._quant_mask)
+
+
+class SensorFault:
+    """One sensor fault on encoder ``index``; :meth:`apply` edits y[index] in place.
+
+    Args:
+        spec: The definition (type, magnitude, profile).
+        index: Channel (joint index).
+        dt: Physics timestep [s].
+        q_range: (lo, hi) joint range [m or rad], for ``garbage``.
+        rng: This fault's own stream (jitter, extra noise, garbage draws).
+    """
+
+    def __init__(
+        self,
+        spec: FaultSpec,
+        index: int,
+        dt: float,
+        q_range: tuple[float, float],
+        rng: np.random.Generator,
+    ) -> None:
+        self.kind = spec.type
+        self.index = index
+        self.m = spec.magnitude
+        self.profile = Profile(spec, rng)
+        self._rng = rng
+        self._lo, self._hi = q_range
+        self._dt = dt
+        self._apply = getattr(self, f"_{spec.type}")
+        # Delay: ring of past healthy readings, one slot per physics step.
+        self._ring = np.zeros(round(self.m / dt) + 2 if self.kind == "delay" else 1)
+        self.reset()
+
+    def reset(self) -> None:
+        self._hold: float | None = None
+        self._k = -1
+        self._k0: int | None = None
+        self._draw = 0.0
+
+    def apply(self, t: float, k: int, y: np.ndarray) -> float:
+        """Apply the fault at time t [s] (step k) to y; returns β(t)."""
+        beta = self.profile.beta(t)
+        self._apply(t, k, beta, y)
+        return beta
+
+    def _bias(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+        if beta:
+            y[self.index] += self.m * beta
+
+    def _scale(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+        if beta:
+            y[self.index] *= 1.0 + self.m * beta
+
+    def _blend(self, beta: float, y: np.ndarray, value: float) -> None:
+        if beta == 1.0:
+            y[self.index] = value
+        elif beta:
+            y[self.index] = (1.0 - beta) * y[self.index] + beta * value
+
+    def _stuck(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+        if self._hold is None and self.profile.started(t):
+            self._hold = float(y[self.index])  # the reading at the onset step
+        if self._hold is not None:
+            self._blend(beta, y, self._hold)
+
+    def _constant(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+        self._blend(beta, y, self.m)
+
+    def _fresh(self, k: int, draw: float) -> float:
+        # One draw per step: a repeated call at the same step reuses it.
+        if k != self._k:
+            self._k, self._draw = k, draw
+        return self._draw
+
+    def _noise(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+        if beta:
+            z = self._draw if k == self._k else self._fresh(k, self._rng.standard_normal())
+            y[self.index] += self.m * beta * z
+
+    def _garbage(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+        if beta:
+            u = (
+                self._draw
+                if k == self._k
+                else self._fresh(k, self._rng.uniform(self._lo, self._hi))
+            )
+            self._blend(beta, y, u)
+
+    def _delay(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+        ring = self._ring
+        size = ring.shape[0]
+        if self._k0 is None:
+            self._k0 = k
+        ring[k % size] = y[self.index]
+        if beta:
+            lag = round(self.m * beta / self._dt)
+            y[self.index] = ring[max(k - lag, self._k0) % size]
+
+
+def build_sensor_faults(
+    specs: Sequence[tuple[FaultSpec, int, np.random.Generator]],
+    dt: float,
+    q_range: np.ndarray,
+) -> list[SensorFault]:
+    """Sensor faults from (spec, joint index, stream) triples."""
+    return [
+        SensorFault(s, j, dt, (float(q_range[j, 0]), float(q_range[j, 1])), rng)
+        for s, j, rng in specs
+    ]

@@ -1,0 +1,337 @@
+"""The true system: a private MjModel/MjData stepped with commanded torques, returning
+encoder readings after noise and faults, and the ground truth for the recorder.
+
+One control step holds τ_cmd over ``substeps`` physics steps, each split as
+``mj_step2`` (actuation at time t: the actuator callbacks, then integration to t + dt)
+followed by ``mj_step1`` (positions and sensors at t + dt: the sensor callback). So
+the y a step returns is read at the state of the time it reports, with no one-step
+sensor lag. Only the recorder and the metrics may read :attr:`Plant.truth`,
+:attr:`Plant.model` and :attr:`Plant.data`; the FDI/FTC stack sees y alone.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from types import TracebackType
+
+import mujoco
+import numpy as np
+
+from anat_mj.errors import CallbackOwnershipError, ModelParameterError, SimulationDivergedError
+from anat_mj.faults.actuator import ActuatorChannel, ActuatorFault
+from anat_mj.faults.callbacks import owned_callbacks
+from anat_mj.faults.component import ComponentFault
+from anat_mj.faults.layout import ModelLayout, check_faults, encoder_arrays
+from anat_mj.faults.profiles import Profile
+from anat_mj.faults.sensor import Encoders, SensorFault
+from anat_mj.faults.spec import FaultSpec, fault_error, resolved_id
+
+_UNSTABLE = tuple(
+    int(w)
+    for w in (
+        mujoco.mjtWarning.mjWARN_BADQPOS,
+        mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQACC,
+        mujoco.mjtWarning.mjWARN_BADCTRL,
+    )
+)
+_POS = int(mujoco.mjtStage.mjSTAGE_POS)
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    """The encoder model.
+
+    Attributes:
+        noise_std: White-noise std [m or rad], (n,) or scalar; None: each encoder's MJCF
+            ``noise`` attribute.
+        resolution: Quantization step [m or rad], (n,) or scalar; None: the numerics
+            ``encoder_resolution_q<i>``; 0 disables quantization.
+        bias_walk_std: Random-walk bias intensity [unit/√s] (gz-sensors' dynamic
+            bias): Var b(t) = bias_walk_std²·t.
+    """
+
+    noise_std: np.ndarray | float | None = None
+    resolution: np.ndarray | float | None = None
+    bias_walk_std: np.ndarray | float = 0.0
+
+
+@dataclass
+class PlantTruth:
+    """Ground truth for the recorder and the metrics ONLY. The arrays are views,
+    updated in place every step (copy to keep).
+
+    Attributes:
+        t: Time [s] of the last step's end.
+        q: (n,) true positions [m or rad].
+        qd: (n,) true velocities [m/s or rad/s].
+        y: (n,) the encoder readings returned.
+        tau_cmd: (n,) commanded torque of the last step [N or N·m].
+        tau_act: (n,) joint force the actuators applied over the last physics step,
+            after faults and force limits (``qfrc_actuator``) [N or N·m].
+        beta: (n_faults,) each fault's profile β(t) ∈ [0, 1] at ``t``.
+    """
+
+    t: float
+    q: np.ndarray
+    qd: np.ndarray
+    y: np.ndarray
+    tau_cmd: np.ndarray
+    tau_act: np.ndarray
+    beta: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class Plant:
+    """The ANAT arm as the true, faulty system.
+
+    Args:
+        model: An assembled arm (joints ``q1..qn``, actuators and ``jointpos`` sensors
+            named like their joint, a ``user`` sensor of stage pos). The plant takes a
+            private copy; the caller's model is never changed.
+        faults: The faults to inject (several at once, any joints).
+        encoder: The encoder model.
+        rng: The run's generator; split with ``spawn`` into noise, bias walk and one
+            stream per fault. None: fresh OS entropy (not reproducible).
+        substeps: Physics steps per :meth:`step` (the control period is
+            ``substeps·timestep``).
+
+    Raises:
+        FaultDefinitionError: A fault that does not fit the model (message
+            ``fault '<id>' field '<field>': ...``, attributes ``fault_id``, ``field``).
+        ModelParameterError: A model without the contract names, bad encoder settings.
+
+    Use it as a context manager: ``with Plant(m, faults) as plant: y = plant.reset(q0)``.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        faults: Sequence[FaultSpec] = (),
+        encoder: EncoderConfig = EncoderConfig(),
+        rng: np.random.Generator | None = None,
+        substeps: int = 1,
+    ) -> None:
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ModelParameterError(f"Plant.substeps: expected an integer >= 1, got {substeps!r}")
+        self._m = m = copy.deepcopy(model)
+        self._d = d = mujoco.MjData(m)
+        self._layout = layout = ModelLayout.of(m)
+        self._dt = float(m.opt.timestep)
+        self._substeps = substeps
+        self._specs = tuple(faults)
+        self._ids = check_faults(self._specs, layout)
+        rng = rng if rng is not None else np.random.default_rng()
+        streams = rng.spawn(2 + len(self._specs))
+        noise, res, walk = encoder_arrays(encoder, m, layout)
+        self._enc = Encoders(self._dt, noise, res, walk, streams[0], streams[1])
+        self._build_faults(streams[2:])
+        n = layout.n
+        a0 = layout.sensor_adr0
+        self._y = d.sensordata[a0 : a0 + n]
+        self._ctrl = d.ctrl[layout.actuator_of_joint[0] : layout.actuator_of_joint[0] + n]
+        self._warn = d.warning.number
+        self._tau_cmd = np.zeros(n)
+        self.truth = PlantTruth(0.0, d.qpos, d.qvel, self._y, self._tau_cmd, d.qfrc_actuator)
+        self.truth.beta = np.zeros(len(self._specs))
+        self._stack: ExitStack | None = None
+        self._ready = False
+
+    def _build_faults(self, streams: Sequence[np.random.Generator]) -> None:
+        m, d, layout = self._m, self._d, self._layout
+        self._sensor_faults: list[SensorFault] = []
+        self._components: list[ComponentFault] = []
+        per_actuator: dict[int, list[ActuatorFault]] = {}
+        self._profiles: list[Profile] = []
+        for spec, rng in zip(self._specs, streams, strict=True):
+            j = layout.joint_index.get(spec.joint, -1) if spec.joint is not None else -1
+            if spec.target == "sensor":
+                lo, hi = layout.q_range[j]
+                f = SensorFault(spec, j, self._dt, (float(lo), float(hi)), rng)
+                self._sensor_faults.append(f)
+            elif spec.target == "actuator":
+                f = ActuatorFault(spec, rng)
+                per_actuator.setdefault(int(layout.actuator_of_joint[j]), []).append(f)
+            else:
+                f = ComponentFault(spec, m, d, j, rng)
+                self._components.append(f)
+            self._profiles.append(f.profile)
+        self._channels: dict[int, ActuatorChannel] = {}
+        for act, fs in per_actuator.items():
+            ch = ActuatorChannel(fs, float(m.actuator_gainprm[act, 0]), layout.force_limit[act])
+            for f in fs:
+                if f.kind == "saturation" and not f.m <= ch.limit:
+                    fid = self._ids[self._profiles.index(f.profile)]
+                    raise fault_error(
+                        fid, "magnitude", f"expected <= the actuator's limit {ch.limit}, got {f.m}"
+                    )
+            if ch.needs_gain:
+                m.actuator_gaintype[act] = mujoco.mjtGain.mjGAIN_USER
+            if ch.needs_bias:
+                m.actuator_biastype[act] = mujoco.mjtBias.mjBIAS_USER
+            self._channels[act] = ch
+
+    # -- callbacks ---------------------------------------------------------------------
+    def _on_sensor(self, d: mujoco.MjData, stage: int) -> None:
+        if stage != _POS:
+            return
+        t = d.time
+        k = round(t / self._dt)
+        y = self._y
+        self._enc.apply(k, y)
+        for f in self._sensor_faults:
+            f.apply(t, k, y)
+
+    def _on_gain(self, d: mujoco.MjData, i: int) -> float:
+        return self._channels[i].gain(d.time, float(d.ctrl[i]))
+
+    def _on_bias(self, d: mujoco.MjData, i: int) -> float:
+        return self._channels[i].bias(d.time, float(d.ctrl[i]))
+
+    # -- context -----------------------------------------------------------------------
+    def __enter__(self) -> Plant:
+        if self._stack is not None:
+            raise CallbackOwnershipError(f"{self._name()}: already entered")
+        stack = ExitStack()
+        stack.enter_context(
+            owned_callbacks(self._name(), self._m, self._on_sensor, self._on_gain, self._on_bias)
+        )
+        self._stack = stack
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        stack, self._stack, self._ready = self._stack, None, False
+        if stack is not None:
+            stack.close()
+
+    def _name(self) -> str:
+        return f"Plant({self._layout.name} @ {id(self):#x})"
+
+    # -- stepping ----------------------------------------------------------------------
+    def reset(self, q0: np.ndarray, qd0: np.ndarray | None = None) -> np.ndarray:
+        """Start a run at q0 [m or rad], qd0 [m/s or rad/s] (zero when None), t = 0.
+
+        Returns:
+            y(0): (n,) encoder readings at t = 0.
+        """
+        if self._stack is None:
+            raise CallbackOwnershipError(
+                f"{self._name()}: reset() outside the with-block; use `with Plant(...) as p:`"
+            )
+        m, d, n = self._m, self._d, self._layout.n
+        q0 = _state_vector("q0", q0, n)
+        qd0 = np.zeros(n) if qd0 is None else _state_vector("qd0", qd0, n)
+        for c in self._components:
+            c.restore()
+        mujoco.mj_resetData(m, d)  # also zeroes qacc_warmstart: runs replay bit for bit
+        d.qpos[:] = q0
+        d.qvel[:] = qd0
+        self._enc.reset()
+        for f in self._sensor_faults:
+            f.reset()
+        for ch in self._channels.values():
+            ch.reset()
+        self._tau_cmd[:] = 0.0
+        mujoco.mj_step1(m, d)
+        self._check()
+        self._ready = True
+        self._update_truth()
+        return self._y.copy()
+
+    def step(self, tau_cmd: np.ndarray) -> np.ndarray:
+        """Apply τ_cmd [N or N·m] for ``substeps`` physics steps.
+
+        Returns:
+            y: (n,) encoder readings at the new time (a copy).
+
+        Raises:
+            SimulationDivergedError: Non-finite state or a MuJoCo instability warning
+                (``.time`` is the time reached).
+        """
+        if not self._ready:
+            raise CallbackOwnershipError(
+                f"{self._name()}: step() needs the with-block and reset(q0) first"
+            )
+        m, d = self._m, self._d
+        self._tau_cmd[:] = tau_cmd
+        self._ctrl[:] = self._tau_cmd
+        for _ in range(self._substeps):
+            for c in self._components:
+                c.update(d.time)
+            mujoco.mj_step2(m, d)
+            mujoco.mj_step1(m, d)
+            self._check()
+        self._update_truth()
+        return self._y.copy()
+
+    def _check(self) -> None:
+        w = self._warn
+        if w[_UNSTABLE[0]] or w[_UNSTABLE[1]] or w[_UNSTABLE[2]] or w[_UNSTABLE[3]]:
+            self._ready = False
+            err = SimulationDivergedError(
+                f"{self._name()}: the simulation diverged at t = {self._d.time:.6f} s "
+                f"(MuJoCo warnings BADQPOS/BADQVEL/BADQACC/BADCTRL = "
+                f"{[int(w[i]) for i in _UNSTABLE]})"
+            )
+            err.time = float(self._d.time)  # type: ignore[attr-defined]
+            raise err
+
+    def _update_truth(self) -> None:
+        truth = self.truth
+        truth.t = t = self._d.time
+        beta = truth.beta
+        for i, p in enumerate(self._profiles):
+            beta[i] = p.beta(t)
+
+    # -- read-only facts ---------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self._d.time)
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self._layout.n
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """``("q1", ..., "qn")``."""
+        return self._layout.joint_names
+
+    @property
+    def fault_ids(self) -> tuple[str, ...]:
+        """The faults' resolved ids, in definition order (the order of ``truth.beta``)."""
+        return self._ids
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]: ``substeps`` physics timesteps."""
+        return self._dt * self._substeps
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The private, true (faulty) model. Truth side only."""
+        return self._m
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The true MjData. Truth side only."""
+        return self._d
+
+
+def _state_vector(name: str, value: np.ndarray, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,) or not np.isfinite(arr).all():
+        raise ModelParameterError(f"Plant.reset {name}: expected {n} finite values, got {value!r}")
+    return arr
+
+
+__all__ = ["EncoderConfig", "Plant", "PlantTruth", "resolved_id"]
