@@ -1,0 +1,110 @@
+"""Open recorded runs in the rerun viewer: ``anat-mj replay RUN_DIR_OR_RRD...``.
+
+Each run was written with its own recording id and a recording name
+(``"<scenario> seed <seed>"``), so several runs open as separate recordings in one
+viewer, listed side by side in its recordings panel, all under the ``anat-mj``
+application and its default blueprint.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from anat_mj.errors import AnatError
+
+RRD_NAME = "run.rrd"
+#: Ports of the web viewer (HTTP) and of its gRPC proxy when none is given.
+DEFAULT_WEB_PORT, DEFAULT_GRPC_PORT = 9090, 9876
+
+
+class ReplayError(AnatError, ValueError):
+    """A run directory without ``run.rrd``, a missing file, or no viewer to run."""
+
+
+def resolve(path: Path) -> Path:
+    """The ``.rrd`` of a run directory, or the ``.rrd`` file itself.
+
+    Raises:
+        ReplayError: Nothing there, or a directory without ``run.rrd``.
+    """
+    path = Path(path)
+    if path.is_dir():
+        rrd = path / RRD_NAME
+        if not rrd.is_file():
+            raise ReplayError(
+                f"{path}: expected a run directory with {RRD_NAME} (was the run made with "
+                "--no-rerun?), found none"
+            )
+        return rrd
+    if not path.is_file():
+        raise ReplayError(f"{path}: expected a run directory or a .rrd file, found nothing")
+    if path.suffix != ".rrd":
+        raise ReplayError(f"{path}: expected a .rrd file, got a {path.suffix or 'plain'} file")
+    return path
+
+
+def rerun_executable() -> str:
+    """The ``rerun`` CLI next to this interpreter, else the one on PATH."""
+    local = Path(sys.executable).with_name("rerun")
+    found = str(local) if local.is_file() else shutil.which("rerun")
+    if not found:
+        raise ReplayError("rerun: expected the rerun CLI (from rerun-sdk) on PATH, found none")
+    return found
+
+
+def viewer_command(rrds: Sequence[Path], web: bool = False, port: int | None = None) -> list[str]:
+    """The ``rerun`` command line that opens these recordings.
+
+    Args:
+        rrds: Resolved ``.rrd`` files.
+        web: Serve the web viewer on localhost instead of opening the native one.
+        port: Web viewer HTTP port (``--web``), or the native viewer's port.
+    """
+    cmd = [rerun_executable()]
+    if web:
+        http = DEFAULT_WEB_PORT if port is None else port
+        cmd += ["--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(http)]
+        cmd += ["--port", str(DEFAULT_GRPC_PORT if port is None else port + 1)]
+    elif port is not None:
+        cmd += ["--port", str(port)]
+    return cmd + [str(p) for p in rrds]
+
+
+def web_url(port: int | None = None) -> str:
+    """Where the served web viewer shows the recordings (``--web``)."""
+    http = DEFAULT_WEB_PORT if port is None else port
+    grpc = DEFAULT_GRPC_PORT if port is None else port + 1
+    return f"http://127.0.0.1:{http}?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}%2Fproxy"
+
+
+def replay(paths: Sequence[Path], web: bool = False, port: int | None = None) -> int:
+    """Open runs in the rerun viewer and wait for it to close.
+
+    Args:
+        paths: Run directories (their ``run.rrd``) or ``.rrd`` files.
+        web: Serve the web viewer on 127.0.0.1 (``port``, default 9090; gRPC on
+            ``port + 1``, default 9876) instead of the native viewer.
+        port: See ``web``.
+
+    Returns:
+        The viewer's exit status (0 after a normal close or Ctrl-C).
+
+    Raises:
+        ReplayError: A path without a recording, or no ``rerun`` CLI.
+    """
+    if not paths:
+        raise ReplayError("replay: expected at least one run directory or .rrd, got none")
+    rrds = [resolve(Path(p)) for p in paths]
+    cmd = viewer_command(rrds, web=web, port=port)
+    if web:
+        print(f"serving the web viewer at {web_url(port)} (Ctrl-C to stop)", file=sys.stderr)
+    env = {**os.environ}
+    try:
+        return subprocess.call(cmd, env=env)
+    except KeyboardInterrupt:
+        return 0

@@ -1,0 +1,64 @@
+"""anat_mj.replay: resolving run directories and the viewer command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from anat_mj.errors import AnatError
+from anat_mj.replay import ReplayError, replay, resolve, viewer_command, web_url
+
+
+def test_run_dir_resolves_to_its_rrd(tmp_path):
+    (tmp_path / "run.rrd").write_bytes(b"")
+    assert resolve(tmp_path) == tmp_path / "run.rrd"
+    assert resolve(tmp_path / "run.rrd") == tmp_path / "run.rrd"
+
+
+def test_missing_rrd_is_a_clear_error(tmp_path):
+    with pytest.raises(ReplayError, match=r"run\.rrd") as err:
+        resolve(tmp_path)
+    assert isinstance(err.value, AnatError)
+    with pytest.raises(ReplayError, match="found nothing"):
+        replay([tmp_path / "nope"])
+    (tmp_path / "x.txt").write_text("")
+    with pytest.raises(ReplayError, match="expected a .rrd"):
+        resolve(tmp_path / "x.txt")
+
+
+def test_several_runs_open_in_one_viewer(tmp_path):
+    rrds = [tmp_path / "a.rrd", tmp_path / "b.rrd"]
+    cmd = viewer_command(rrds)
+    assert Path(cmd[0]).name == "rerun" and cmd[-2:] == [str(p) for p in rrds]
+
+
+def test_web_serves_on_localhost():
+    cmd = viewer_command([Path("r.rrd")], web=True, port=9100)
+    assert (
+        cmd[1:9]
+        == [
+            "--serve-web",
+            "--bind",
+            "127.0.0.1",
+            "--web-viewer-port",
+            "9100",
+            "--port",
+            "9101",
+            "r.rrd",
+        ][:8]
+    )
+    assert "127.0.0.1:9100" in web_url(9100) and "9101" in web_url(9100)
+
+
+def test_replay_runs_the_viewer(tmp_path, monkeypatch):
+    (tmp_path / "run.rrd").write_bytes(b"")
+    seen = {}
+
+    def fake_call(cmd, env):
+        seen["cmd"], seen["env"] = cmd, env
+        return 0
+
+    monkeypatch.setattr("anat_mj.replay.subprocess.call", fake_call)
+    assert replay([tmp_path]) == 0
+    assert seen["cmd"][-1] == str(tmp_path / "run.rrd")
