@@ -163,7 +163,7 @@ class _Loop:
 
     def tick(self, k: int, t: float, y: np.ndarray) -> None:
         out, decision = self.observe(t, y)
-        self.supervisor.update(t, decision, out.fhat)
+        self.supervisor.update(t, decision)
         ok = self.supervisor.sensor_ok
         np.copyto(self.q_feedback, out.qhat)
         np.copyto(self.q_feedback, y, where=ok)
@@ -172,9 +172,10 @@ class _Loop:
             t=t,
             q=self.q_feedback,
             qd=out.qdhat,
-            fhat=self.supervisor.fhat,
+            fhat=out.fhat,
             reference=self.ref,
             sensor_ok=ok,
+            accommodate=self.supervisor.accommodate,
         )
         tau = self.stages.controller.compute(u)
         np.clip(tau, -self.nominal.torque_limit, self.nominal.torque_limit, out=self.tau)

@@ -126,10 +126,12 @@ class ControlInput:
         q: (n,) position feedback: the measurement, or, for a joint whose sensor the
             supervisor has isolated as faulty, the observer's estimate.
         qd: (n,) velocity estimate (the observer's x̂2, or a filtered difference of y).
-        fhat: (n,) actuator fault estimate the supervisor passes on (zeros when none
-            is to be accommodated).
+        fhat: (n,) the observer's estimate of the unknown input (faults and model
+            uncertainty) in joint-force units [N or N·m]; zeros without an observer.
         reference: The reference sample at ``t``.
         sensor_ok: (n,) bool, False where the supervisor reconfigured a sensor.
+        accommodate: (n,) bool, True where the supervisor isolated an actuator fault
+            that the controller should accommodate with ``fhat``.
     """
 
     t: float
@@ -138,6 +140,7 @@ class ControlInput:
     fhat: np.ndarray
     reference: ReferenceSample
     sensor_ok: np.ndarray
+    accommodate: np.ndarray
 
 
 class Controller(ABC):

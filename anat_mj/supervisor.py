@@ -3,8 +3,8 @@
 - An isolated **sensor** fault on joint j: from that tick on, the controller's
   position feedback for j is the observer's estimate instead of the encoder
   (the reconfiguration the thesis names as its contribution, §4.2).
-- An isolated **actuator** fault on joint j: the observer's fault estimate for j
-  is passed to the controller to be accommodated (§4.4).
+- An isolated **actuator** fault on joint j: the controller is told to accommodate
+  it with the observer's fault estimate (``ControlInput.accommodate``, §4.4).
 
 Both actions are returned as events with their times.
 """
@@ -34,18 +34,16 @@ class Supervisor:
         n = len(joint_names)
         self.sensor_ok = np.ones(n, bool)
         self.accommodate = np.zeros(n, bool)
-        self.fhat = np.zeros(n)
         self.events: list[dict[str, Any]] = []
         self._seen: set[tuple[str, str]] = set()
 
-    def update(self, t: float, decision: Decision | None, fhat: np.ndarray) -> None:
-        """Take one tick's decision; ``fhat`` (n,) is the observer's fault estimate."""
+    def update(self, t: float, decision: Decision | None) -> None:
+        """Take one tick's decision."""
         if decision is not None and decision.isolated is not None:
             key = decision.isolated
             if key not in self._seen:
                 self._seen.add(key)
                 self._act(t, key, decision.magnitude)
-        np.multiply(fhat, self.accommodate, out=self.fhat)
 
     def _act(self, t: float, key: tuple[str, str], magnitude: float | None) -> None:
         target, joint = key
