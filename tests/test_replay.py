@@ -23,7 +23,7 @@ def test_missing_rrd_is_a_clear_error(tmp_path):
     with pytest.raises(ReplayError, match="found nothing"):
         replay([tmp_path / "nope"])
     (tmp_path / "x.txt").write_text("")
-    with pytest.raises(ReplayError, match="expected a .rrd"):
+    with pytest.raises(ReplayError, match=r"expected a \.rrd"):
         resolve(tmp_path / "x.txt")
 
 

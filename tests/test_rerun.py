@@ -87,13 +87,13 @@ def test_joint_signals_match_the_parquet(chunks, rrd, run):
 def test_residuals_and_thresholds(chunks, run):
     names = [k.removeprefix("residual.") for k in run.columns if k.startswith("residual.")]
     assert len(names) == 10 and "stw_tosmo.gos.q3" in names
-    times, values = temporal(chunks, "/residuals/values")
+    _, values = temporal(chunks, "/residuals/values")
     values = np.array(values)
     assert values.shape == (len(run.columns["t"]), 10)
     for k, r in enumerate(names):
         np.testing.assert_array_equal(values[:, k], run.columns[f"residual.{r}"])
     # constant thresholds are stored at their first and last row only, drawn as steps
-    t_thr, thr = temporal(chunks, "/residuals/stw_tosmo.gos.q3/threshold")
+    _, thr = temporal(chunks, "/residuals/stw_tosmo.gos.q3/threshold")
     assert len(thr) == 2 and np.allclose(np.array(thr).ravel(), 0.02)
 
 

@@ -1,0 +1,67 @@
+"""Recording overhead of run.rrd on a 40 s anat5 run, as a ratio measured in one run.
+
+Baseline: simulate 40 s of the anat5 arm (build(trunk=4, wrist=False), 1 kHz, 40,000
+rows) in plain MuJoCo under a PD loop, filling the contract columns in preallocated
+arrays (5 joints, 10 residuals, 1 fault). Then the same plus ``write_recording``.
+Targets (issue 5): overhead ≤ 15 %, run.rrd ≤ 20 MB.
+
+    RERUN_ANALYTICS=off .venv/bin/python benchmarks/bench_rerun.py [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("RERUN_ANALYTICS", "off")
+
+from anat_mj.model import build
+from anat_mj.record.rerun import write_recording
+from anat_mj.record.rerun_synthetic import synthetic_run
+
+DURATION = 40.0
+OVERHEAD_TARGET, SIZE_TARGET_MB = 0.15, 20.0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3, help="best of N for each timing")
+    args = parser.parse_args()
+    model = build(trunk=4, wrist=False)
+    synthetic_run(model, 0.5)  # warm up MuJoCo and numpy
+    sim, rec = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        write_recording(Path(tmp) / "warm", model, *_warm(model))
+        for k in range(args.repeats):
+            t0 = time.perf_counter()
+            run = synthetic_run(model, DURATION)
+            t1 = time.perf_counter()
+            path = write_recording(
+                Path(tmp) / f"r{k}", model, run.columns, run.summary, run.scenario_yaml
+            )
+            t2 = time.perf_counter()
+            sim.append(t1 - t0)
+            rec.append(t2 - t1)
+        size_mb = path.stat().st_size / 1e6
+    rows, ncols = len(run.columns["t"]), len(run.columns)
+    base, extra = min(sim), min(rec)
+    ratio = extra / base
+    print(f"rows {rows}, columns {ncols}, model timestep {model.opt.timestep} s")
+    print(f"columns only          {base:8.3f} s  (best of {args.repeats})")
+    print(f"write_recording       {extra:8.3f} s  (best of {args.repeats})")
+    print(f"overhead ratio        {ratio:8.1%}   target <= {OVERHEAD_TARGET:.0%}")
+    print(f"run.rrd size          {size_mb:8.2f} MB  target <= {SIZE_TARGET_MB:.0f} MB")
+    ok = ratio <= OVERHEAD_TARGET and size_mb <= SIZE_TARGET_MB
+    print("targets met" if ok else "TARGETS MISSED")
+
+
+def _warm(model):
+    run = synthetic_run(model, 0.2)
+    return run.columns, run.summary, run.scenario_yaml
+
+
+if __name__ == "__main__":
+    main()
