@@ -21,7 +21,7 @@ LEVANT_COEFFICIENTS = (1.1, 1.5, 2.0)
 #: Thesis §4.3: α0 = 1.1 f⁺, α1 = 1.5 f⁺^½, α2 = 1.9 f⁺^⅓.
 THESIS_COEFFICIENTS = (1.1, 1.5, 1.9)
 #: Default f⁺ per joint kind [m/s² or rad/s², or their rate for stw_tosmo]: lift, rotary.
-_F_PLUS = {"stw_uio": (10.0, 200.0), "stw_tosmo": (20.0, 400.0)}
+_F_PLUS = {"stw_uio": (10.0, 100.0), "stw_tosmo": (20.0, 100.0)}
 
 
 def _default_f_plus(name: str, nominal_n: int, lift_first: bool) -> np.ndarray:
@@ -61,8 +61,8 @@ class SuperTwistingUIO(_SlidingBase):
     Args:
         f_plus: Bound f⁺ on the unknown acceleration |M⁻¹(Δτ − η)| [m/s² or rad/s²],
             scalar or per joint; gains α = 1.1 f⁺, λ = 1.5 f⁺^½ (Moreno–Levant).
-            Default 10 (lift), 200 (rotary).
-        filter_tau: The filter's time constant p [s]. Default 0.02.
+            Default 10 (lift), 100 (rotary).
+        filter_tau: The filter's time constant p [s]. Default 0.2.
         **common: Bank options; scheme defaults to ``"dos"``, residual to ``"fault"``.
     """
 
@@ -74,7 +74,7 @@ class SuperTwistingUIO(_SlidingBase):
         self,
         *,
         f_plus: float | Sequence[float] | None = None,
-        filter_tau: float = 0.02,
+        filter_tau: float = 0.2,
         scheme: str | None = None,
         residual: str | None = None,
         substeps: int = 1,
@@ -145,7 +145,7 @@ class SuperTwistingTOSMO(_SlidingBase):
     Args:
         f_plus: L, a bound on the *rate* |d/dt (Δ + φ)| [m/s³ or rad/s³] (Levant's
             condition; the thesis's eq. 4.20 bounds the magnitude), scalar or per
-            joint. Default 20 (lift), 400 (rotary).
+            joint. Default 20 (lift), 100 (rotary).
         coefficients: (λ0, λ1, λ2). Default Levant's (1.1, 1.5, 2.0); the thesis's
             §4.3 set is :data:`THESIS_COEFFICIENTS` (1.1, 1.5, 1.9).
         **common: Bank options; scheme defaults to ``"gos"``, residual to ``"output"``.

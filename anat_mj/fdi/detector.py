@@ -1,0 +1,140 @@
+"""The threshold detector: thresholds, persistence, signature isolation, identification.
+
+Per tick, for residual k with threshold c_k:
+
+- ``above_k = r_k > c_k``; a counter counts consecutive ticks above and resets on the
+  first tick below; ``alarm_k`` holds while the counter covers ``persistence`` seconds
+  (``ceil(persistence / dt)`` ticks; 0 s = no persistence).
+- Isolation: the residuals that alarmed since the alarm episode began are OR-ed into a
+  ``fired`` pattern; the first time it equals a column j of the observer's signature
+  exactly, ``(observer.isolates, joint_j)`` is latched for the rest of the run. An
+  episode ends (pattern cleared) when no alarm is active, unless isolation latched.
+- Identification: for an actuator, an exponential average (time constant
+  ``identification_tau``) of fhat_j since isolation; for a sensor, the peak of the
+  fired residuals since the episode began (a bias step b shows as |b| in the innovation).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from anat_mj.errors import ScenarioError
+from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
+from anat_mj.nominal import NominalModel
+from anat_mj.stages import Decision, Detector, Observer, ObserverOutput
+
+
+def _nonneg(key: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+        raise ScenarioError(f"fdi.{key}: expected a number >= 0 [s], got {value!r}")
+    if not math.isfinite(value):
+        raise ScenarioError(f"fdi.{key}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+class ThresholdDetector(Detector):
+    """Fixed or calibrated thresholds with persistence and signature-table isolation.
+
+    Args:
+        threshold: One number for every residual, one per residual, or a map
+            residual name → value (residual units). Exclusive with ``calibration``.
+        calibration: Path of a calibration file (see :mod:`anat_mj.fdi.thresholds`).
+        persistence: Time a residual must stay above its threshold before it alarms
+            [s]. Default 0.02.
+        startup: Residuals are ignored for ``t < startup`` [s] (observer convergence
+            from its initial estimate). Default 0.
+        identification_tau: Averaging time constant of the actuator magnitude [s].
+            Default 0.2.
+    """
+
+    def __init__(
+        self,
+        *,
+        threshold: float | Sequence[float] | Mapping[str, float] | None = None,
+        calibration: str | Path | None = None,
+        persistence: float = 0.02,
+        startup: float = 0.0,
+        identification_tau: float = 0.2,
+    ) -> None:
+        if (threshold is None) == (calibration is None):
+            raise ScenarioError(
+                "fdi: expected exactly one of 'threshold' or 'calibration', "
+                f"got threshold={threshold!r}, calibration={calibration!r}"
+            )
+        self._threshold = threshold
+        self._calibration = calibration
+        self.persistence = _nonneg("persistence", persistence)
+        self.startup = _nonneg("startup", startup)
+        self.identification_tau = _nonneg("identification_tau", identification_tau)
+
+    def reset(self, nominal: NominalModel, observer: Observer) -> None:
+        names = observer.residual_names
+        r = len(names)
+        sig = np.asarray(observer.signature, dtype=bool)
+        if sig.shape != (r, nominal.n):
+            raise ScenarioError(
+                f"fdi: observer signature has shape {sig.shape}; expected ({r}, {nominal.n})"
+            )
+        if self._calibration is not None:
+            self.thresholds = load_calibration(self._calibration, names)
+        else:
+            self.thresholds = resolve_thresholds(self._threshold, names)
+        self.signature = sig
+        self.target = observer.isolates
+        self.joint_names = nominal.joint_names
+        self.dt = nominal.dt
+        self._need = max(1, math.ceil(self.persistence / self.dt - 1e-9))
+        self._count = np.zeros(r, dtype=np.int64)
+        self._above = np.zeros(r, dtype=bool)
+        self.alarms = np.zeros(r, dtype=bool)
+        self.fired = np.zeros(r, dtype=bool)
+        self._peak = np.zeros(r)
+        self.isolated: tuple[str, str] | None = None
+        self.isolated_index: int | None = None
+        self.isolation_time: float | None = None
+        self.magnitude: float | None = None
+        self._ema_gain = 1.0 if self.identification_tau == 0 else self.dt / self.identification_tau
+
+    def update(self, t: float, output: ObserverOutput) -> Decision:
+        res = output.residuals
+        if t < self.startup:
+            return Decision(self.alarms, self.isolated, self.magnitude)
+        np.greater(res, self.thresholds, out=self._above)
+        self._count += 1
+        self._count *= self._above
+        np.greater_equal(self._count, self._need, out=self.alarms)
+        if self.isolated is None:
+            self._isolate(t, res)
+        self._identify(output)
+        return Decision(self.alarms, self.isolated, self.magnitude)
+
+    def _isolate(self, t: float, res: np.ndarray) -> None:
+        if not self.alarms.any():
+            self.fired[:] = False
+            self._peak[:] = 0.0
+            return
+        self.fired |= self.alarms
+        np.maximum(self._peak, res * self.fired, out=self._peak)
+        match = np.flatnonzero((self.signature == self.fired[:, None]).all(axis=0))
+        if match.size == 1:
+            j = int(match[0])
+            self.isolated = (self.target, self.joint_names[j])
+            self.isolated_index = j
+            self.isolation_time = t
+
+    def _identify(self, output: ObserverOutput) -> None:
+        j = self.isolated_index
+        if j is None:
+            return
+        if self.target == "actuator":
+            f = float(output.fhat[j])
+            m = self.magnitude
+            self.magnitude = f if m is None else m + self._ema_gain * (f - m)
+        else:
+            if self.alarms.any():  # keep the peak while the episode lasts
+                np.maximum(self._peak, output.residuals * self.fired, out=self._peak)
+            self.magnitude = float(self._peak[self.fired].max())
