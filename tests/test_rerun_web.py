@@ -1,0 +1,98 @@
+"""The web viewer, in headless Chromium, shows the recording's blueprint (slow).
+
+Recipe: ../shared/notes/rerun-web-viewer-check.md. Needs Debian's ``chromium``
+(``apt-get install -y chromium``) and the ``playwright`` Python package (``pip install
+playwright``; never ``playwright install``). Missing either is a failure, not a skip.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from anat_mj.model import build
+from anat_mj.record.rerun import write_recording
+from anat_mj.record.rerun_synthetic import synthetic_run
+from anat_mj.replay import viewer_command, web_url
+
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+]  # fmt: skip
+#: Seconds for the wasm viewer to compile and render with the software rasterizer.
+SETTLE_S = 20.0
+
+
+def _free_port_pair() -> int:
+    for _ in range(50):
+        with socket.socket() as a, socket.socket() as b:
+            try:
+                a.bind(("127.0.0.1", 0))
+                port = a.getsockname()[1]
+                b.bind(("127.0.0.1", port + 1))
+                return port
+            except OSError:
+                continue
+    raise RuntimeError("no two adjacent free ports")
+
+
+def _wait_port(port: int, timeout: float = 30.0) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.2)
+    raise TimeoutError(f"nothing listening on 127.0.0.1:{port} after {timeout} s")
+
+
+@pytest.mark.slow
+def test_web_viewer_shows_the_blueprint(tmp_path: Path) -> None:
+    chromium = shutil.which("chromium")
+    assert chromium, "chromium not found: run `apt-get install -y chromium`"
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        pytest.fail(f"playwright missing: run `{sys.executable} -m pip install playwright`")
+    model = build(trunk=4, wrist=False)
+    run = synthetic_run(model, duration=4.0)
+    rrd = write_recording(tmp_path, model, run.columns, run.summary, run.scenario_yaml)
+    port = _free_port_pair()
+    env = {**os.environ, "RERUN_ANALYTICS": "off"}
+    server = subprocess.Popen(viewer_command([rrd], web=True, port=port), env=env)
+    try:
+        _wait_port(port)
+        png = tmp_path / "web_viewer.png"
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={"width": 1600, "height": 1000})
+            page.goto(web_url(port))
+            page.wait_for_timeout(SETTLE_S * 1000)
+            page.screenshot(path=str(png))
+            browser.close()
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+    _assert_rendered(png)
+
+
+def _assert_rendered(png: Path) -> None:
+    """Not the loading screen: many distinct colours, spread over the page."""
+    from PIL import Image
+
+    img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    colours = len(np.unique(img.reshape(-1, 3).astype(np.uint8), axis=0))
+    assert img.std() > 10.0 and colours > 200, f"{png}: std {img.std():.1f}, {colours} colours"
+    # content in every quarter of the page (the blueprint fills it), not one centred logo
+    h, w = img.shape[0] // 2, img.shape[1] // 2
+    quarters = [img[:h, :w], img[:h, w:], img[h:, :w], img[h:, w:]]
+    assert all(q.std() > 5.0 for q in quarters), [round(q.std(), 1) for q in quarters]
