@@ -175,8 +175,8 @@ class Plant:
 
     # -- callbacks ---------------------------------------------------------------------
     def _on_sensor(self, d: mujoco.MjData, stage: int) -> None:
-        if stage != _POS:
-            return
+        if stage != _POS or d is not self._d:
+            return  # another MjData of this model (a scratch copy): no encoder model
         t = d.time
         k = round(t / self._dt)
         y = self._y
