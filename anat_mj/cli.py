@@ -71,6 +71,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_DIVERGED if result.status == "diverged" else EXIT_OK
 
 
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from anat_mj.replay import replay
+
+    return replay([Path(p) for p in args.paths], web=args.web, port=args.port)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="anat-mj",
@@ -91,6 +97,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="override the scenario's seed")
     run.add_argument("--no-rerun", action="store_true", help="do not write run.rrd")
     run.set_defaults(func=_cmd_run)
+
+    replay = sub.add_parser("replay", help="open run directories or .rrd files in rerun")
+    replay.add_argument("paths", nargs="+", metavar="RUN_DIR_OR_RRD")
+    replay.add_argument("--web", action="store_true", help="serve the web viewer on localhost")
+    replay.add_argument("--port", type=int, help="web viewer port (default 9090)")
+    replay.set_defaults(func=_cmd_replay)
     return parser
 
 
