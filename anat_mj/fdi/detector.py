@@ -11,7 +11,7 @@ Per tick, for residual k with threshold c_k:
   episode ends (pattern cleared) when no alarm is active, unless isolation latched.
 - Identification: for an actuator, an exponential average (time constant
   ``identification_tau``) of fhat_j since isolation; for a sensor, the peak of the
-  fired residuals since the episode began (a bias step b shows as |b| in the innovation).
+  fired residuals over their runs above threshold (a bias step b shows as |b| in the innovation).
 """
 
 from __future__ import annotations
@@ -93,6 +93,7 @@ class ThresholdDetector(Detector):
         self.alarms = np.zeros(r, dtype=bool)
         self.fired = np.zeros(r, dtype=bool)
         self._peak = np.zeros(r)
+        self._run_peak = np.zeros(r)
         self.isolated: tuple[str, str] | None = None
         self.isolated_index: int | None = None
         self.isolation_time: float | None = None
@@ -107,6 +108,9 @@ class ThresholdDetector(Detector):
         self._count += 1
         self._count *= self._above
         np.greater_equal(self._count, self._need, out=self.alarms)
+        # peak of each residual's current run above threshold (a bias step peaks at once)
+        np.multiply(self._run_peak, self._count > 1, out=self._run_peak)
+        np.maximum(self._run_peak, res * self._above, out=self._run_peak)
         if self.isolated is None:
             self._isolate(t, res)
         self._identify(output)
@@ -118,7 +122,7 @@ class ThresholdDetector(Detector):
             self._peak[:] = 0.0
             return
         self.fired |= self.alarms
-        np.maximum(self._peak, res * self.fired, out=self._peak)
+        np.maximum(self._peak, self._run_peak * self.fired, out=self._peak)
         match = np.flatnonzero((self.signature == self.fired[:, None]).all(axis=0))
         if match.size == 1:
             j = int(match[0])
@@ -136,5 +140,5 @@ class ThresholdDetector(Detector):
             self.magnitude = f if m is None else m + self._ema_gain * (f - m)
         else:
             if self.alarms.any():  # keep the peak while the episode lasts
-                np.maximum(self._peak, output.residuals * self.fired, out=self._peak)
+                np.maximum(self._peak, self._run_peak * self.fired, out=self._peak)
             self.magnitude = float(self._peak[self.fired].max())

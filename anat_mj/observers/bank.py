@@ -81,6 +81,8 @@ class BankObserver(Observer):
     default_residual: ClassVar[str] = "output"
     #: Whether the model term uses the measured positions (STW, eq. 3.54) or x̂1 (HGO).
     model_at_measurement: ClassVar[bool] = False
+    #: GOS velocity clamp [m/s or rad/s] of the open-loop (unread) joint.
+    VMAX: ClassVar[float] = 20.0
     #: Whether the observer reconstructs an unknown input (fhat ≠ 0).
     reconstructs: ClassVar[bool] = False
 
@@ -199,6 +201,11 @@ class BankObserver(Observer):
         self._model(y, tau)
         for _ in range(self.substeps):
             self._integrate(y)
+        if self.B > 1:
+            # the unread joint runs open loop: keep it in the joint range and at a
+            # physical speed so an unmatched fault cannot drive the model to overflow
+            np.clip(self.x1, self._lo, self._hi, out=self.x1)
+            np.clip(self.x2, -self.VMAX, self.VMAX, out=self.x2)
         self._fuse(y)
         if self.residual_kind == "fault":
             np.abs(self.fhat, out=self.residuals)
