@@ -134,12 +134,6 @@ class _Loop:
         self.zeros = np.zeros(n)
         self.tau = np.zeros(n)
         self.q_feedback = np.zeros(n)
-        residuals = self.stages.observer.residual_names if self.stages.observer else ()
-        self.recorder = ColumnRecorder(
-            scenario.steps, self.joints, residuals, [str(f.id) for f in self.faults]
-        )
-        self.alarm_events: list[dict[str, Any]] = []
-        self._alarm_prev = np.zeros(len(residuals), bool)
 
     def start(self) -> np.ndarray:
         s = self.scenario
@@ -151,6 +145,13 @@ class _Loop:
             self.stages.observer.reset(self.nominal, y, self.zeros)
             self.stages.detector.reset(self.nominal, self.stages.observer)
         self.velocity = VelocityFilter(y, self.period)
+        # Residual names are known once the observer has seen the model (reset).
+        residuals = self.stages.observer.residual_names if self.stages.observer else ()
+        self.recorder = ColumnRecorder(
+            s.steps, self.joints, residuals, [str(f.id) for f in self.faults]
+        )
+        self.alarm_events: list[dict[str, Any]] = []
+        self._alarm_prev = np.zeros(len(residuals), bool)
         return y
 
     def observe(self, t: float, y: np.ndarray) -> tuple[ObserverOutput, Decision | None]:
