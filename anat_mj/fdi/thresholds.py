@@ -142,7 +142,7 @@ def eq423_bound(
 ) -> np.ndarray:
     """Δ̄ of eq. 4.23 in torque units: a bound on |η_i| = |(n − n̂)_i| over the workspace.
 
-    ``|η_i| ≤ mass_error · Σ_j |M_ij(q)| q̈max_j + Δd_i q̇max_i + friction_i``, maximised
+    ``|η_i| ≤ mass_error · (Σ_j |M_ij(q)| q̈max_j + |G_i(q)|) + Δd_i q̇max_i + friction_i``, maximised
     over ``samples`` random configurations within the joint ranges (±π where
     unlimited). For the ``fault`` residual |Δτ̂| this is z_th of eq. 4.23.
 
@@ -162,7 +162,10 @@ def eq423_bound(
     qdd = np.broadcast_to(np.asarray(qdd_max, dtype=float), (n,))
     rng = np.random.default_rng(seed)
     worst = np.zeros(n)
+    zero = np.zeros(n)
     for q in rng.uniform(lo, hi, size=(samples, n)):
-        np.maximum(worst, np.abs(nominal.mass_matrix(q)) @ qdd, out=worst)
+        inertial = np.abs(nominal.mass_matrix(q)) @ qdd
+        inertial += np.abs(nominal.bias_forces(q, zero))  # gravity scales with the masses
+        np.maximum(worst, inertial, out=worst)
     qd = np.broadcast_to(np.asarray(qd_max, dtype=float), (n,))
     return mass_error * worst + np.asarray(damping_error) * qd + np.asarray(friction)
