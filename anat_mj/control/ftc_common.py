@@ -1,0 +1,146 @@
+"""Shared pieces of the model-based controllers (computed torque, SMC, STW-SOSM).
+
+Sign convention (docs/control.md): the thesis's chapter-4 error, e = q − q_d and
+ė = q̂̇ − q̇_d (eq. 4.27 has −λ(x̂2 − ẋ_d)), so the sliding surface s = ė + λe is
+driven to zero by a *negative* switching term. PD (eq. 3.36) keeps e = q_d − q.
+
+Per-joint gains are given as a scalar or one value per joint and validated in
+``__init__`` against ScenarioError (the key named), then broadcast in ``reset``
+once the number of joints is known.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from anat_mj.errors import ScenarioError
+from anat_mj.nominal import NominalModel
+from anat_mj.stages import ControlInput, Controller
+
+GainLike = float | Sequence[float]
+
+#: How the active controllers use the observer's estimate fhat (u_c of eq. 4.25).
+COMPENSATION_MODES = ("always", "isolated")
+
+
+def check_gain(owner: str, key: str, value: object, *, positive: bool = True) -> GainLike:
+    """Validate a scalar or per-joint gain: finite and > 0 (or >= 0).
+
+    Returns:
+        The value as given (broadcast later by :func:`broadcast_gain`).
+
+    Raises:
+        ScenarioError: Naming ``owner.key`` and what was received.
+    """
+    if isinstance(value, bool):
+        raise ScenarioError(f"{owner}.{key}: expected a number or a list of numbers, got {value!r}")
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.ndim != 1 or arr.size == 0:
+        raise ScenarioError(f"{owner}.{key}: expected a number or a list of numbers, got {value!r}")
+    bad = ~np.isfinite(arr) | ((arr <= 0) if positive else (arr < 0))
+    if bad.any():
+        bound = "> 0" if positive else ">= 0"
+        raise ScenarioError(f"{owner}.{key}: expected finite values {bound}, got {value!r}")
+    return value  # type: ignore[return-value]
+
+
+def broadcast_gain(owner: str, key: str, value: GainLike, n: int) -> np.ndarray:
+    """(n,) float array from a scalar or an n-list; ScenarioError on a wrong length."""
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.size not in (1, n):
+        raise ScenarioError(
+            f"{owner}.{key}: expected a number or {n} numbers (one per joint), got {value!r}"
+        )
+    return np.broadcast_to(arr, (n,)).copy()
+
+
+def check_choice(owner: str, key: str, value: object, allowed: Sequence[str]) -> str:
+    """Validate an enumerated option."""
+    if value not in allowed:
+        raise ScenarioError(f"{owner}.{key}: expected one of {list(allowed)}, got {value!r}")
+    return str(value)
+
+
+class SlidingSurfaceController(Controller):
+    """Base of the sliding-mode controllers: surface, u_eq and u_c.
+
+    Per tick, with M = M(q), h = C(q, q̂̇)q̂̇ + G(q) + D q̂̇ of the nominal model at the
+    position feedback q and the observer's velocity q̂̇ (no velocity measurement, §4.6):
+
+        e = q − q_d,  ė = q̂̇ − q̇_d,  s = ė + λ e
+        u_eq = M (q̈_d − λ ė) + h                       (eq. 4.27)
+        u_c  = −f̂ = −M(y) ẑ_eq   (active variants)        (eq. 4.25)
+
+    and τ = u_eq + u_c + u_s with u_s from the subclass (eq. 4.26 or 4.30).
+
+    Args:
+        lam: λ of the surface [1/s], scalar or per joint.
+        compensation: ``"always"``: u_c = −f̂ on every joint from t = 0 (eq. 4.25:
+            ẑ_eq reconstructs Δ + φ, uncertainty included); ``"isolated"``: only on
+            joints the supervisor marked for accommodation. Ignored when passive.
+    """
+
+    #: Passive variants (table 2.1) set this False: no FDI information used.
+    active: bool = True
+    name: str = "sliding"
+
+    def __init__(self, *, lam: GainLike = 5.0, compensation: str = "always") -> None:
+        self._lam = check_gain(self.name, "lam", lam)
+        self.compensation = check_choice(
+            self.name, "compensation", compensation, COMPENSATION_MODES
+        )
+
+    def reset(self, nominal: NominalModel) -> None:
+        n = nominal.n
+        self.nominal = nominal
+        self.n = n
+        self.dt = nominal.dt
+        self.limit = nominal.torque_limit.copy()
+        self.lam = broadcast_gain(self.name, "lam", self._lam, n)
+        self.e = np.zeros(n)
+        self.edot = np.zeros(n)
+        self.s = np.zeros(n)
+        self._acc = np.zeros(n)
+        self._us = np.zeros(n)  # u_s / (−M): the switching law in acceleration units
+        self.tau = np.zeros(n)
+        self.u_c = np.zeros(n)
+        self._reset_law(n)
+
+    def _reset_law(self, n: int) -> None:
+        """Per-law preallocation (subclasses)."""
+
+    def _surface(self, u: ControlInput) -> None:
+        ref = u.reference
+        np.subtract(u.q, ref.q, out=self.e)
+        np.subtract(u.qd, ref.qd, out=self.edot)
+        np.multiply(self.lam, self.e, out=self.s)
+        self.s += self.edot
+
+    def _switching(self, u: ControlInput) -> np.ndarray:
+        """v with u_s = −M v [rad/s² or m/s²] (subclasses)."""
+        raise NotImplementedError
+
+    def compute(self, u: ControlInput) -> np.ndarray:
+        self._surface(u)
+        M, h = self.nominal.dynamics(u.q, u.qd)
+        acc = self._acc
+        np.multiply(self.lam, self.edot, out=acc)
+        np.subtract(u.reference.qdd, acc, out=acc)  # q̈_d − λ ė
+        acc -= self._switching(u)  # + u_s / M
+        np.dot(M, acc, out=self.tau)
+        self.tau += h
+        if self.active:
+            np.negative(u.fhat, out=self.u_c)
+            if self.compensation == "isolated":
+                self.u_c *= u.accommodate
+            self.tau += self.u_c
+        self._after(u)
+        return self.tau
+
+    def _after(self, u: ControlInput) -> None:
+        """Hook after τ is formed (anti-windup of the STW integrator)."""

@@ -1,0 +1,61 @@
+"""Conventional sliding-mode control: active SMC-FTC (eqs. 4.24–4.27) and passive SMC.
+
+τ = u_eq + u_c + u_s with u_s = −M(q) ν sign(s) (eq. 4.26). The active variant
+compensates the STW-TOSM estimate, u_c = −M ẑ_eq (eq. 4.25), so ν only has to
+dominate the estimation error ε̄ (eq. 4.28); the passive one has u_c = 0 and ν must
+dominate the whole unknown input Δ + φ.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from anat_mj.control.ftc_common import (
+    GainLike,
+    SlidingSurfaceController,
+    broadcast_gain,
+    check_gain,
+)
+from anat_mj.stages import ControlInput
+
+
+class SMCFTC(SlidingSurfaceController):
+    """Active SMC-FTC, eqs. 4.24–4.27.
+
+    Args:
+        lam: λ of s = ė + λe [1/s]. Default 5.
+        nu: ν, the switching gain [rad/s² or m/s²], scalar or per joint. Default 2
+            (above the measured ε̄, docs/control.md).
+        compensation: ``"always"`` (eq. 4.25) or ``"isolated"``.
+    """
+
+    name = "smc_ftc"
+    active = True
+
+    def __init__(
+        self, *, lam: GainLike = 5.0, nu: GainLike = 2.0, compensation: str = "always"
+    ) -> None:
+        super().__init__(lam=lam, compensation=compensation)
+        self._nu = check_gain(self.name, "nu", nu)
+
+    def _reset_law(self, n: int) -> None:
+        self.nu = broadcast_gain(self.name, "nu", self._nu, n)
+        self._sign = np.zeros(n)
+
+    def _switching(self, u: ControlInput) -> np.ndarray:
+        np.sign(self.s, out=self._sign)
+        np.multiply(self.nu, self._sign, out=self._us)
+        return self._us
+
+
+class SMC(SMCFTC):
+    """Passive SMC: the same law with u_c = 0 (no FDI information, table 2.1).
+
+    ν must bound the whole unknown input; default 20.
+    """
+
+    name = "smc"
+    active = False
+
+    def __init__(self, *, lam: GainLike = 5.0, nu: GainLike = 20.0) -> None:
+        super().__init__(lam=lam, nu=nu)

@@ -1,0 +1,173 @@
+"""Super-twisting second-order sliding mode: active STW-SOSM-FTC (eqs. 4.29–4.31)
+and its passive variant.
+
+    u_s = −M(q) (k1 |s|^½ sign s − z2),   ż2 = −k2 sign s          (eq. 4.30)
+    ṡ  = −k1 |s|^½ sign s + z2 + ρ,       |ρ| ≤ ε̄                   (eq. 4.31)
+
+so z2 → −ρ when ρ is constant, and the discontinuity sits under the integral: the
+torque is continuous and chatters far less than eq. 4.26's ν sign(s).
+
+Gains satisfy eq. 4.32, k1 > 2ε̄ and k2 > k1 ε̄ (5k1 + 4ε̄)/(2k1 − 4ε̄), for ε̄ the
+measured bound of the STW-TOSM estimation error (docs/control.md, "Measuring ε̄").
+
+Anti-windup: the runner clips τ to the torque limits; z2 is frozen on a joint whose
+τ is at its limit while z2's next increment would push it further out
+(conditional integration), so z2 stays bounded during saturation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from anat_mj.control.ftc_common import (
+    GainLike,
+    SlidingSurfaceController,
+    broadcast_gain,
+    check_gain,
+)
+from anat_mj.errors import ScenarioError
+from anat_mj.stages import ControlInput
+
+#: ε̄ measured on the fault-free ch4 runs with stw_sosm_ftc [rad/s²] (docs/control.md):
+#: the 99.9 % quantile over joints q2–q5 and seeds of |(Δ + φ) − ẑ_eq|.
+EPSILON_BAR = 1.0
+#: Margin of the default gains over eq. 4.32's bounds.
+GAIN_MARGIN = 1.5
+
+
+def eq432_k2_bound(k1: np.ndarray, eps: np.ndarray) -> np.ndarray:
+    """The right-hand side of eq. 4.32's k2 condition (needs k1 > 2ε̄)."""
+    return k1 * eps * (5 * k1 + 4 * eps) / (2 * k1 - 4 * eps)
+
+
+def eq432_gains(eps_bar: float | np.ndarray, margin: float = GAIN_MARGIN) -> tuple:
+    """(k1, k2) satisfying eq. 4.32 with a margin: k1 = 2·margin·ε̄,
+    k2 = margin·k1 ε̄ (5k1 + 4ε̄)/(2k1 − 4ε̄).
+
+    Args:
+        eps_bar: ε̄ [rad/s²], scalar or per joint, > 0.
+        margin: > 1.
+    """
+    eps = np.asarray(eps_bar, dtype=float)
+    k1 = 2.0 * margin * eps
+    return k1, margin * eq432_k2_bound(k1, eps)
+
+
+def check_eq432(owner: str, k1: np.ndarray, k2: np.ndarray, eps: np.ndarray) -> None:
+    """Raise ScenarioError unless (k1, k2) satisfy eq. 4.32 for ε̄ on every joint."""
+    bad_k1 = ~(k1 > 2 * eps)
+    if bad_k1.any():
+        raise ScenarioError(
+            f"{owner}.k1: expected k1 > 2·epsilon_bar = {(2 * eps).tolist()} (eq. 4.32), "
+            f"got {k1.tolist()}"
+        )
+    bound = eq432_k2_bound(k1, eps)
+    if not (k2 > bound).all():
+        raise ScenarioError(
+            f"{owner}.k2: expected k2 > k1·ε̄(5k1 + 4ε̄)/(2k1 − 4ε̄) = {bound.tolist()} "
+            f"(eq. 4.32), got {k2.tolist()}"
+        )
+
+
+class STWSOSMFTC(SlidingSurfaceController):
+    """Active STW-SOSM-FTC, eqs. 4.29–4.31, with u_c = −M ẑ_eq (eq. 4.25).
+
+    Args:
+        lam: λ of s = ė + λe [1/s]. Default 5.
+        epsilon_bar: ε̄, the bound of ρ in eq. 4.31 [rad/s² or m/s²], scalar or per
+            joint. Default :data:`EPSILON_BAR` (measured, docs/control.md).
+        k1: [(rad/s)^½/s]; default from :func:`eq432_gains`.
+        k2: [rad/s³]; default from :func:`eq432_gains`. Given gains are checked
+            against eq. 4.32 for ``epsilon_bar``.
+        compensation: ``"always"`` (eq. 4.25) or ``"isolated"``.
+        anti_windup: Conditional integration of z2 at the torque limit. Default true.
+    """
+
+    name = "stw_sosm_ftc"
+    active = True
+
+    def __init__(
+        self,
+        *,
+        lam: GainLike = 5.0,
+        epsilon_bar: GainLike = EPSILON_BAR,
+        k1: GainLike | None = None,
+        k2: GainLike | None = None,
+        compensation: str = "always",
+        anti_windup: bool = True,
+    ) -> None:
+        super().__init__(lam=lam, compensation=compensation)
+        self._eps = check_gain(self.name, "epsilon_bar", epsilon_bar)
+        self._k1 = None if k1 is None else check_gain(self.name, "k1", k1)
+        self._k2 = None if k2 is None else check_gain(self.name, "k2", k2)
+        if not isinstance(anti_windup, bool):
+            raise ScenarioError(
+                f"{self.name}.anti_windup: expected true or false, got {anti_windup!r}"
+            )
+        self.anti_windup = anti_windup
+        if (k1 is None) != (k2 is None):
+            raise ScenarioError(
+                f"{self.name}: give both k1 and k2, or neither; got k1={k1!r}, k2={k2!r}"
+            )
+        if k1 is not None:  # scalar/len-matched check now; per-joint after reset
+            e, a, b = np.broadcast_arrays(
+                np.asarray(epsilon_bar, float), np.asarray(k1, float), np.asarray(k2, float)
+            )
+            check_eq432(self.name, np.atleast_1d(a), np.atleast_1d(b), np.atleast_1d(e))
+
+    def _reset_law(self, n: int) -> None:
+        eps = broadcast_gain(self.name, "epsilon_bar", self._eps, n)
+        if self._k1 is None:
+            self.k1, self.k2 = eq432_gains(eps)
+        else:
+            self.k1 = broadcast_gain(self.name, "k1", self._k1, n)
+            self.k2 = broadcast_gain(self.name, "k2", self._k2, n)
+        check_eq432(self.name, self.k1, self.k2, eps)
+        self.epsilon_bar = eps
+        self.z2 = np.zeros(n)
+        self._sign = np.zeros(n)
+        self._root = np.zeros(n)
+        self._dz = np.zeros(n)
+        self._push = np.zeros(n, bool)
+
+    def _switching(self, u: ControlInput) -> np.ndarray:
+        np.sign(self.s, out=self._sign)
+        np.abs(self.s, out=self._root)
+        np.sqrt(self._root, out=self._root)
+        np.multiply(self.k1, self._root, out=self._us)
+        self._us *= self._sign
+        self._us -= self.z2
+        return self._us
+
+    def _after(self, u: ControlInput) -> None:
+        # z2 enters τ as +M z2; its increment −k2 sign(s) dt pushes τ_j the same way
+        # (M has a positive diagonal). Freeze it where that direction is saturated.
+        dz = self._dz
+        np.multiply(self.k2, self._sign, out=dz)
+        dz *= -self.dt
+        if self.anti_windup:
+            np.greater_equal(np.abs(self.tau), self.limit, out=self._push)
+            self._push &= (dz * self.tau) > 0
+            dz[self._push] = 0.0
+        self.z2 += dz
+
+
+class STWSOSM(STWSOSMFTC):
+    """Passive STW-SOSM: eq. 4.30 with u_c = 0 (no FDI information, table 2.1).
+
+    ρ is then the whole unknown input Δ + φ, so ε̄ must bound it; default 10.
+    """
+
+    name = "stw_sosm"
+    active = False
+
+    def __init__(
+        self,
+        *,
+        lam: GainLike = 5.0,
+        epsilon_bar: GainLike = 10.0,
+        k1: GainLike | None = None,
+        k2: GainLike | None = None,
+        anti_windup: bool = True,
+    ) -> None:
+        super().__init__(lam=lam, epsilon_bar=epsilon_bar, k1=k1, k2=k2, anti_windup=anti_windup)
