@@ -20,7 +20,12 @@ from types import TracebackType
 import mujoco
 import numpy as np
 
-from anat_mj.errors import CallbackOwnershipError, ModelParameterError, SimulationDivergedError
+from anat_mj.errors import (
+    AnatError,
+    CallbackOwnershipError,
+    ModelParameterError,
+    SimulationDivergedError,
+)
 from anat_mj.faults.actuator import ActuatorChannel, ActuatorFault
 from anat_mj.faults.callbacks import owned_callbacks
 from anat_mj.faults.component import ComponentFault
@@ -39,6 +44,10 @@ _UNSTABLE = tuple(
     )
 )
 _POS = int(mujoco.mjtStage.mjSTAGE_POS)
+
+
+class PlantStateError(AnatError, RuntimeError):
+    """step() before reset(), or after a divergence without a new reset()."""
 
 
 @dataclass(frozen=True)
@@ -256,9 +265,7 @@ class Plant:
                 (``.time`` is the time reached).
         """
         if not self._ready:
-            raise CallbackOwnershipError(
-                f"{self._name()}: step() needs the with-block and reset(q0) first"
-            )
+            self._not_ready()
         m, d = self._m, self._d
         self._tau_cmd[:] = tau_cmd
         self._ctrl[:] = self._tau_cmd
@@ -270,6 +277,15 @@ class Plant:
             self._check()
         self._update_truth()
         return self._y.copy()
+
+    def _not_ready(self) -> None:
+        if self._stack is None:
+            raise CallbackOwnershipError(
+                f"{self._name()}: step() outside the with-block; use `with Plant(...) as p:`"
+            )
+        raise PlantStateError(
+            f"{self._name()}: call reset(q0) first (after construction or a divergence)"
+        )
 
     def _check(self) -> None:
         w = self._warn
@@ -334,4 +350,4 @@ def _state_vector(name: str, value: np.ndarray, n: int) -> np.ndarray:
     return arr
 
 
-__all__ = ["EncoderConfig", "Plant", "PlantTruth", "resolved_id"]
+__all__ = ["EncoderConfig", "Plant", "PlantStateError", "PlantTruth", "resolved_id"]
