@@ -77,6 +77,21 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return replay([Path(p) for p in args.paths], web=args.web, port=args.port)
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from anat_mj.calibrate import calibrate
+
+    out = calibrate(
+        args.scenario,
+        runs=args.runs,
+        seed0=args.seed0,
+        target_false_alarm_rate=args.rate,
+        margin=args.margin,
+        jobs=args.jobs,
+    )
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="anat-mj",
@@ -97,6 +112,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="override the scenario's seed")
     run.add_argument("--no-rerun", action="store_true", help="do not write run.rrd")
     run.set_defaults(func=_cmd_run)
+
+    cal = sub.add_parser("calibrate", help="calibrate detector thresholds on fault-free runs")
+    cal.add_argument("scenario", help="scenario YAML with an fdi section")
+    cal.add_argument("--runs", type=int, default=20, help="fault-free seeded runs (20)")
+    cal.add_argument("--seed0", type=int, default=1000, help="first seed (1000)")
+    cal.add_argument(
+        "--rate", type=float, default=1e-5, help="target per-sample false-alarm rate (1e-5)"
+    )
+    cal.add_argument("--margin", type=float, default=1.2, help="margin on the quantile (1.2)")
+    cal.add_argument("-j", "--jobs", type=int, help="worker processes (all cores)")
+    cal.set_defaults(func=_cmd_calibrate)
 
     replay = sub.add_parser("replay", help="open run directories or .rrd files in rerun")
     replay.add_argument("paths", nargs="+", metavar="RUN_DIR_OR_RRD")

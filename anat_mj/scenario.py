@@ -201,10 +201,22 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     return scenario
 
 
+def _resolve_relative_files(data: dict[str, Any], base: Path) -> None:
+    """Files a scenario names (a detector's calibration) are relative to the scenario."""
+    fdi = data.get("fdi")
+    detector = fdi.get("detector") if isinstance(fdi, dict) else None
+    if isinstance(detector, dict) and isinstance(detector.get("calibration"), str):
+        calibration = Path(detector["calibration"])
+        if not calibration.is_absolute():
+            detector["calibration"] = str(base / calibration)
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = Path(path)
-    return parse_scenario(read_yaml(path), str(path))
+    data = read_yaml(path)
+    _resolve_relative_files(data, path.parent)
+    return parse_scenario(data, str(path))
 
 
 def _joint_error(source: str, key: str, names: set[str], joints: tuple[str, ...]) -> None:

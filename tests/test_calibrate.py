@@ -1,0 +1,60 @@
+"""Threshold calibration from fault-free seeded runs, end to end on MuJoCo."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import yaml
+
+from anat_mj.calibrate import calibrate, fault_free_variant
+from anat_mj.runner import run_scenario
+from anat_mj.scenario import load_scenario, parse_scenario
+
+SCENARIO = {
+    "name": "cal",
+    "robot": {"model": "anat5"},
+    "duration": 1.5,
+    "reference": {"type": "sine", "amplitude": {"q2": 0.2, "q3": 0.2}, "frequency": 0.3},
+    "faults": [
+        {
+            "id": "b",
+            "target": "sensor",
+            "joint": "q3",
+            "type": "bias",
+            "magnitude": 0.05,
+            "onset": 1.0,
+        }
+    ],
+    "fdi": {
+        "observer": {"type": "stw_tosmo"},
+        "detector": {"type": "threshold", "calibration": "cal.calibration.json", "startup": 0.3},
+    },
+    "controller": {"type": "pd", "kp": [2000, 5.8, 5.8, 5.8, 5.8], "kd": [400, 4.2, 4.2, 4.2, 4.2]},
+}
+
+
+def test_calibrated_thresholds_are_the_fault_free_quantile(tmp_path):
+    path = tmp_path / "cal.yaml"
+    path.write_text(yaml.safe_dump(SCENARIO))
+    out = calibrate(path, runs=2, seed0=7, target_false_alarm_rate=1e-3, margin=1.0, jobs=1)
+    doc = json.loads(out.read_text())
+    assert out == tmp_path / "cal.calibration.json"
+    assert doc["provenance"]["seeds"] == [7, 8]
+    # Recompute the quantile from the same fault-free runs.
+    variant = parse_scenario(fault_free_variant(SCENARIO, "x"), "x")
+    pooled = []
+    for seed in (7, 8):
+        c = run_scenario(variant, seed=seed).columns
+        keep = c["t"] >= 0.3
+        pooled.append(
+            np.stack([c[f"residual.{n}"][keep] for n in sorted(doc["thresholds"])], axis=1)
+        )
+    expected = np.quantile(np.concatenate(pooled), 1 - 1e-3, axis=0, method="higher")
+    np.testing.assert_allclose(
+        [doc["thresholds"][n] for n in sorted(doc["thresholds"])], expected, rtol=0, atol=0
+    )
+    # The scenario now loads its calibration (relative to the file) and detects its fault.
+    result = run_scenario(load_scenario(path))
+    metrics = result.summary["metrics"]["b"]
+    assert metrics["detected"] and metrics["isolation_correct"], result.summary["metrics"]
