@@ -1,8 +1,9 @@
 """Joint-space reference trajectories.
 
 Each reference is a frozen pydantic model with a ``type`` tag (the scenario's
-``reference.type``), validated against the joint limits by :meth:`check_limits`
-once the robot is known, and evaluated with :meth:`sample` into a preallocated
+``reference.type``). Once the robot is known, ``bind`` turns it into a
+:class:`Trajectory` of plain arrays, checked against the joint limits by
+:func:`check_limits` and evaluated every tick with ``sample`` into a preallocated
 :class:`~anat_mj.stages.ReferenceSample`. Positions are in meters (q1 of the lift)
 or radians, times in seconds, frequencies in Hz.
 
@@ -13,7 +14,7 @@ initial position (offsets) or get zero (amplitudes).
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -21,6 +22,77 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from anat_mj.stages import ReferenceSample
 
 JointValues = dict[str, float]
+
+
+class Trajectory:
+    """A reference bound to a robot: plain arrays, evaluated every control tick.
+
+    Attributes:
+        low, high: (n,) the lowest and highest position each joint reaches.
+    """
+
+    low: np.ndarray
+    high: np.ndarray
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.low, self.high
+
+    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
+        """Write the reference at time ``t`` [s] into ``out`` and return it."""
+        raise NotImplementedError
+
+
+class _Constant(Trajectory):
+    def __init__(self, before: np.ndarray, after: np.ndarray, switch: float) -> None:
+        self.before, self.after, self.switch = before, after, switch
+        self.low, self.high = np.minimum(before, after), np.maximum(before, after)
+
+    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
+        out.q[:] = self.after if t >= self.switch else self.before
+        out.qd[:] = 0.0
+        out.qdd[:] = 0.0
+        return out
+
+
+class _Sines(Trajectory):
+    def __init__(
+        self, offset: np.ndarray, amp: np.ndarray, omega: np.ndarray, phase: np.ndarray
+    ) -> None:
+        self.offset, self.amp, self.omega, self.phase = offset, amp, omega, phase
+        self.amp_omega = amp * omega
+        self.amp_omega2 = -amp * omega**2
+        self.arg, self.s = np.empty_like(amp), np.empty_like(amp)
+        reach = np.abs(amp).sum(axis=0)
+        self.low, self.high = offset - reach, offset + reach
+
+    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
+        # In place: this runs every control tick.
+        arg, s = self.arg, self.s
+        np.multiply(self.omega, t, out=arg)
+        arg += self.phase
+        np.sin(arg, out=s)
+        np.cos(arg, out=arg)
+        out.q[:] = self.offset
+        for k in range(s.shape[0]):  # one pass per sine component (usually 1)
+            out.q += self.amp[k] * s[k]
+        out.qd[:] = (self.amp_omega * arg).sum(axis=0)
+        out.qdd[:] = (self.amp_omega2 * s).sum(axis=0)
+        return out
+
+
+class _Quintic(Trajectory):
+    def __init__(self, q0: np.ndarray, target: np.ndarray, start: float, duration: float):
+        self.q0, self.delta, self.start, self.T = q0, target - q0, start, duration
+        self.low, self.high = np.minimum(q0, target), np.maximum(q0, target)
+
+    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
+        T = self.T
+        s = min(max((t - self.start) / T, 0.0), 1.0)
+        np.multiply(self.delta, s**3 * (10 - 15 * s + 6 * s * s), out=out.q)
+        out.q += self.q0
+        np.multiply(self.delta, 30 * s * s * (1 - s) ** 2 / T, out=out.qd)
+        np.multiply(self.delta, 60 * s * (1 - s) * (1 - 2 * s) / (T * T), out=out.qdd)
+        return out
 
 
 class _Reference(BaseModel):
@@ -40,27 +112,20 @@ class _Reference(BaseModel):
                         }
         return names
 
-    def bind(self, joint_names: tuple[str, ...], q0: np.ndarray) -> None:
-        """Resolve joint names to arrays; ``q0`` (n,) is the initial position."""
-        self._index = {name: i for i, name in enumerate(joint_names)}
-        self._q0 = np.asarray(q0, float).copy()
-        self._prepare()
+    def bind(self, joint_names: tuple[str, ...], q0: np.ndarray) -> Trajectory:
+        """The trajectory for a robot with these joints, starting at ``q0`` (n,)."""
+        index = {name: i for i, name in enumerate(joint_names)}
+        q0 = np.asarray(q0, float).copy()
 
-    def _vector(self, values: JointValues, fill: np.ndarray | float) -> np.ndarray:
-        out = np.array(np.broadcast_to(fill, self._q0.shape), dtype=float)
-        for name, value in values.items():
-            out[self._index[name]] = value
-        return out
+        def vector(values: JointValues, fill: np.ndarray | float) -> np.ndarray:
+            out = np.array(np.broadcast_to(fill, q0.shape), dtype=float)
+            for name, value in values.items():
+                out[index[name]] = value
+            return out
 
-    def _prepare(self) -> None:
-        raise NotImplementedError
+        return self._trajectory(vector, q0)
 
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lowest and highest position each joint's reference reaches (n,), (n,)."""
-        raise NotImplementedError
-
-    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
-        """Write the reference at time ``t`` [s] into ``out`` and return it."""
+    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
         raise NotImplementedError
 
 
@@ -70,17 +135,9 @@ class Hold(_Reference):
     type: Literal["hold"] = "hold"
     q: JointValues = Field(default_factory=dict)
 
-    def _prepare(self) -> None:
-        self._target = self._vector(self.q, self._q0)
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return self._target, self._target
-
-    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
-        out.q[:] = self._target
-        out.qd[:] = 0.0
-        out.qdd[:] = 0.0
-        return out
+    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
+        target = vector(self.q, q0)
+        return _Constant(target, target, 0.0)
 
 
 class Step(_Reference):
@@ -90,17 +147,8 @@ class Step(_Reference):
     q: JointValues
     time: float = Field(1.0, ge=0)
 
-    def _prepare(self) -> None:
-        self._target = self._vector(self.q, self._q0)
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.minimum(self._q0, self._target), np.maximum(self._q0, self._target)
-
-    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
-        out.q[:] = self._target if t >= self.time else self._q0
-        out.qd[:] = 0.0
-        out.qdd[:] = 0.0
-        return out
+    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
+        return _Constant(q0, vector(self.q, q0), self.time)
 
 
 class SineComponent(BaseModel):
@@ -119,23 +167,11 @@ class MultiSine(_Reference):
     components: list[SineComponent] = Field(min_length=1)
     offset: JointValues = Field(default_factory=dict)
 
-    def _prepare(self) -> None:
-        self._offset = self._vector(self.offset, self._q0)
-        self._amp = np.stack([self._vector(c.amplitude, 0.0) for c in self.components])
-        self._phase = np.stack([self._vector(c.phase, 0.0) for c in self.components])
-        self._omega = np.array([2 * math.pi * c.frequency for c in self.components])[:, None]
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        reach = np.abs(self._amp).sum(axis=0)
-        return self._offset - reach, self._offset + reach
-
-    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
-        arg = self._omega * t + self._phase
-        s, c = np.sin(arg), np.cos(arg)
-        out.q[:] = self._offset + (self._amp * s).sum(axis=0)
-        out.qd[:] = (self._amp * self._omega * c).sum(axis=0)
-        out.qdd[:] = -(self._amp * self._omega**2 * s).sum(axis=0)
-        return out
+    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
+        amp = np.stack([vector(c.amplitude, 0.0) for c in self.components])
+        phase = np.stack([vector(c.phase, 0.0) for c in self.components])
+        omega = np.array([2 * math.pi * c.frequency for c in self.components])[:, None]
+        return _Sines(vector(self.offset, q0), amp, omega, phase)
 
 
 class Sine(MultiSine):
@@ -166,29 +202,14 @@ class Quintic(_Reference):
     start: float = Field(0.0, ge=0)
     duration: float = Field(2.0, gt=0)
 
-    def _prepare(self) -> None:
-        self._target = self._vector(self.q, self._q0)
-        self._delta = self._target - self._q0
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.minimum(self._q0, self._target), np.maximum(self._q0, self._target)
-
-    def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
-        T = self.duration
-        s = min(max((t - self.start) / T, 0.0), 1.0)
-        shape = s**3 * (10 - 15 * s + 6 * s * s)
-        dshape = 30 * s * s * (1 - s) ** 2 / T
-        ddshape = 60 * s * (1 - s) * (1 - 2 * s) / (T * T)
-        out.q[:] = self._q0 + self._delta * shape
-        out.qd[:] = self._delta * dshape
-        out.qdd[:] = self._delta * ddshape
-        return out
+    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
+        return _Quintic(q0, vector(self.q, q0), self.start, self.duration)
 
 
 Reference = Annotated[Hold | Step | Sine | MultiSine | Quintic, Field(discriminator="type")]
 
 
-def check_limits(ref: _Reference, q_range: np.ndarray, joint_names: tuple[str, ...]) -> None:
+def check_limits(ref: Trajectory, q_range: np.ndarray, joint_names: tuple[str, ...]) -> None:
     """Raise ValueError naming the joint if the reference leaves the joint limits."""
     low, high = ref.bounds()
     tol = 1e-9

@@ -139,7 +139,7 @@ class _Loop:
         s = self.scenario
         q0, qd0 = initial_position(s, self.model), initial_velocity(s, self.model)
         y = self.plant.reset(q0, qd0).copy()
-        s.reference.bind(self.joints, q0)
+        self.trajectory = s.reference.bind(self.joints, q0)
         self.stages.controller.reset(self.nominal)
         if self.stages.observer is not None:
             self.stages.observer.reset(self.nominal, y, self.zeros)
@@ -168,7 +168,7 @@ class _Loop:
         ok = self.supervisor.sensor_ok
         np.copyto(self.q_feedback, out.qhat)
         np.copyto(self.q_feedback, y, where=ok)
-        self.scenario.reference.sample(t, self.ref)
+        self.trajectory.sample(t, self.ref)
         u = ControlInput(
             t=t,
             q=self.q_feedback,

@@ -258,9 +258,9 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
                 f"{source}: initial.q.{name}: {q0[i]!r} is outside the joint limits [{lo}, {hi}]"
             )
     _joint_error(source, "reference", scenario.reference.joints(), joints)
-    scenario.reference.bind(joints, q0)
+    trajectory = scenario.reference.bind(joints, q0)
     try:
-        check_limits(scenario.reference, nominal.q_range, joints)
+        check_limits(trajectory, nominal.q_range, joints)
     except ValueError as exc:
         raise ScenarioError(f"{source}: reference: {exc}") from None
     ids = scenario.resolved_fault_ids()

@@ -16,8 +16,7 @@ RANGE = np.array([[0.57, 1.27], [-np.pi / 2, np.pi / 2], [-np.pi / 2, np.pi / 2]
 
 def make(spec: dict):
     ref = TypeAdapter(Reference).validate_python(spec)
-    ref.bind(JOINTS, Q0)
-    return ref
+    return ref.bind(JOINTS, Q0)
 
 
 def sample(ref, t):
