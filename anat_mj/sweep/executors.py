@@ -1,0 +1,202 @@
+"""Executors: where runs execute. One driver (anat_mj.sweep.driver) talks to both
+through the same three calls: ``submit(task)``, ``poll(timeout) -> [Outcome]`` and
+``close()``/``abort()``; ``capacity`` says how many runs to keep in flight.
+
+:class:`LocalPool` keeps ``-j`` worker processes of its own (spawned, never forked:
+MuJoCo and tqdm's thread do not survive a fork well). Each worker runs one task at a
+time, so a death is attributed to exactly the run it was running, and a run past its
+timeout is ended by killing its worker; a fresh worker replaces either.
+``concurrent.futures.ProcessPoolExecutor`` can do neither: a dead worker breaks the
+whole pool and fails every future in flight, and a running future cannot be stopped.
+
+:class:`DaskPool` submits the same task function to a distributed cluster.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import os
+import signal
+import time
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from typing import Any, Protocol
+
+from anat_mj.errors import AnatError
+from anat_mj.sweep.worker import RunTask, execute
+
+#: Extra seconds a worker may take to start before its first task's clock runs.
+START_GRACE = 60.0
+
+
+class ExecutorError(AnatError, RuntimeError):
+    """The executor could not be started (a bad --scheduler, no cluster there)."""
+
+
+@dataclass
+class Outcome:
+    """What became of a submitted task.
+
+    Attributes:
+        task: The task as submitted.
+        kind: ``done`` (``row`` holds the worker's result), ``crashed`` (the worker
+            died or was lost) or ``timeout``.
+        row: The worker's result for ``done``.
+        error: What happened, for ``crashed`` and ``timeout``.
+    """
+
+    task: RunTask
+    kind: str
+    row: dict[str, Any] | None = None
+    error: str | None = None
+
+
+class Executor(Protocol):
+    capacity: int
+
+    def submit(self, task: RunTask) -> None: ...
+    def poll(self, timeout: float) -> list[Outcome]: ...
+    def close(self) -> None: ...
+    def abort(self) -> None: ...
+
+
+def _worker_main(conn: Connection) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the driver owns Ctrl-C
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        conn.send(("start", task.run_id))
+        conn.send(("done", execute(task)))
+
+
+def _death(exitcode: int | None) -> str:
+    if exitcode is not None and exitcode < 0:
+        try:
+            return f"worker process killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"worker process killed by signal {-exitcode}"
+    return f"worker process died (exit code {exitcode})"
+
+
+@dataclass
+class _Worker:
+    process: Any
+    conn: Connection
+    task: RunTask | None = None
+    since: float = 0.0
+    started: float | None = None
+    served: int = 0
+    extra: list[Any] = field(default_factory=list)
+
+
+class LocalPool:
+    """``jobs`` spawned worker processes, one task each at a time.
+
+    Args:
+        jobs: Worker processes (and runs in flight).
+        timeout: Seconds a run may take once started; None for no limit.
+        tasks_per_worker: Replace a worker after this many runs (0: never); 1
+            gives every run a fresh process, at the cost of a start-up per run.
+    """
+
+    def __init__(self, jobs: int, timeout: float | None = None, tasks_per_worker: int = 0):
+        if jobs < 1:
+            raise ExecutorError(f"-j: expected at least 1 worker, got {jobs}")
+        self.capacity = jobs
+        self.timeout = timeout
+        self.tasks_per_worker = tasks_per_worker
+        self._ctx = mp.get_context("spawn")
+        self._workers: list[_Worker] = []
+
+    def _spawn(self) -> _Worker:
+        parent, child = self._ctx.Pipe()
+        process = self._ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        process.start()
+        child.close()
+        worker = _Worker(process, parent)
+        self._workers.append(worker)
+        return worker
+
+    def submit(self, task: RunTask) -> None:
+        idle = next((w for w in self._workers if w.task is None), None)
+        if idle is None:
+            if len(self._workers) >= self.capacity:
+                raise ExecutorError("submit with every worker busy")
+            idle = self._spawn()
+        idle.task, idle.since, idle.started = task, time.monotonic(), None
+        idle.conn.send(task)
+
+    def _retire(self, worker: _Worker, kill: bool = False) -> None:
+        self._workers.remove(worker)
+        if kill:
+            worker.process.kill()
+        else:
+            with contextlib.suppress(OSError):
+                worker.conn.send(None)
+        worker.process.join(5)
+        if worker.process.is_alive():
+            worker.process.kill()
+            worker.process.join()
+        worker.conn.close()
+
+    def _deadline(self, w: _Worker) -> float | None:
+        if self.timeout is None:
+            return None
+        return (w.started or w.since + START_GRACE) + self.timeout
+
+    def _receive(self, w: _Worker, out: list[Outcome]) -> None:
+        while w.task is not None and w.conn.poll():
+            try:
+                kind, payload = w.conn.recv()
+            except (EOFError, OSError):
+                break
+            if kind == "start":
+                w.started = time.monotonic()
+                continue
+            out.append(Outcome(w.task, "done", row=payload))
+            w.task, w.served = None, w.served + 1
+            if self.tasks_per_worker and w.served >= self.tasks_per_worker:
+                self._retire(w)
+
+    def poll(self, timeout: float) -> list[Outcome]:
+        busy = [w for w in self._workers if w.task is not None]
+        if not busy:
+            time.sleep(min(timeout, 0.05))
+            return []
+        now = time.monotonic()
+        deadlines = [d for w in busy if (d := self._deadline(w)) is not None]
+        wait_for = min([timeout, *(max(0.0, d - now) for d in deadlines)])
+        wait([x for w in busy for x in (w.conn, w.process.sentinel)], timeout=wait_for)
+        out: list[Outcome] = []
+        for w in busy:
+            self._receive(w, out)
+            if w.task is None:
+                continue
+            if not w.process.is_alive():
+                out.append(Outcome(w.task, "crashed", error=_death(w.process.exitcode)))
+                self._retire(w, kill=True)
+            elif (d := self._deadline(w)) is not None and time.monotonic() >= d:
+                out.append(Outcome(w.task, "timeout", error=f"timed out after {self.timeout} s"))
+                self._retire(w, kill=True)
+        return out
+
+    def close(self) -> None:
+        for w in list(self._workers):
+            self._retire(w, kill=w.task is not None)
+
+    def abort(self) -> None:
+        for w in list(self._workers):
+            self._retire(w, kill=True)
+
+
+def default_jobs() -> int:
+    """All cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1

@@ -1,0 +1,389 @@
+"""The sweep file and its expansion into concrete, identified runs.
+
+Shape (every key but ``base`` optional; docs/sweeps.md has the details)::
+
+    name: my_sweep                  # default: the file's stem
+    base: ../examples/sensor_bias.yaml   # a path relative to this file, a list of
+                                    # paths (an implicit axis ``base``), or a mapping
+    set: {duration: 1.0}            # constant overrides, applied before the axes
+    grid: {faults[0].joint: [q2, q3]}          # every combination
+    zip: {a: [1, 2], b: [3, 4]}                # equal-length lists, advanced together
+    random:                                    # ``count`` draws, crossed with the rest
+      count: 20
+      faults[0].magnitude: {uniform: [0.01, 0.1]}
+    seeds: 1                        # replicates per point: N (seeds s..s+N-1) or a list
+    seed: 0                         # seeds the generator of the random draws
+    group_by: [faults[0].joint]     # default grouping of the summary table
+
+Runs are ordered base × grid × zip × random × seeds. The random draws are made once
+and shared by every grid/zip point (common random numbers: comparisons across grid
+points are paired). A run's id is a hash of its resolved scenario mapping and seed.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from anat_mj.errors import ScenarioError
+from anat_mj.scenario import read_yaml
+from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
+
+_TOP_KEYS = {"name", "description", "base", "set", "grid", "zip", "random", "seeds", "seed"}
+_TOP_KEYS |= {"group_by"}
+DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
+
+
+class SweepError(ScenarioError):
+    """An invalid sweep file; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class RandomAxis:
+    """One randomly drawn axis: ``{uniform: [lo, hi]}`` and friends."""
+
+    key: str
+    dist: str
+    args: tuple[Any, ...]
+
+    def draw(self, rng: np.random.Generator) -> Any:
+        """One value, as a plain Python scalar."""
+        if self.dist == "uniform":
+            return float(rng.uniform(*self.args))
+        if self.dist == "loguniform":
+            lo, hi = np.log(self.args[0]), np.log(self.args[1])
+            return float(np.exp(rng.uniform(lo, hi)))
+        if self.dist == "normal":
+            return float(rng.normal(*self.args))
+        if self.dist == "integers":
+            return int(rng.integers(self.args[0], self.args[1], endpoint=True))
+        return copy.deepcopy(self.args[int(rng.integers(len(self.args)))])
+
+
+@dataclass(frozen=True)
+class RunPoint:
+    """One concrete run of a sweep.
+
+    Attributes:
+        run_id: 16 hex digits of SHA-256 over the canonical JSON of the resolved
+            scenario mapping and the seed.
+        index: Position in expansion order.
+        values: The swept values, by axis key path (``seed`` included).
+        scenario: The resolved scenario mapping (its ``seed`` key set).
+        seed: The run's seed.
+    """
+
+    run_id: str
+    index: int
+    values: dict[str, Any]
+    scenario: dict[str, Any]
+    seed: int
+
+    def label(self) -> str:
+        """``run <id> (key=value, ...)`` for messages."""
+        inner = ", ".join(f"{k}={v!r}" for k, v in self.values.items())
+        return f"run {self.run_id} ({inner})"
+
+
+@dataclass
+class Sweep:
+    """A parsed sweep file."""
+
+    source: str
+    name: str
+    bases: list[tuple[str | None, dict[str, Any]]]
+    overrides: dict[str, Any] = field(default_factory=dict)
+    grid: dict[str, list[Any]] = field(default_factory=dict)
+    zipped: dict[str, list[Any]] = field(default_factory=dict)
+    random: list[RandomAxis] = field(default_factory=list)
+    count: int = 0
+    seeds: list[int] | int = 1
+    seed: int = 0
+    group_by: list[str] | None = None
+    description: str = ""
+
+    @property
+    def axes(self) -> list[str]:
+        """Every swept key path, in column order (``seed`` last)."""
+        names = ["base"] if len(self.bases) > 1 else []
+        names += [*self.grid, *self.zipped, *(a.key for a in self.random)]
+        return [*names, "seed"] if "seed" not in names else names
+
+    @property
+    def default_group_by(self) -> list[str]:
+        """``group_by`` from the file, else the grid axes (and ``base``)."""
+        if self.group_by is not None:
+            return list(self.group_by)
+        names = ["base"] if len(self.bases) > 1 else []
+        return names + [k for k in self.grid if k != "seed"]
+
+
+def canonical_json(value: Any) -> str:
+    """Sorted-key, compact JSON: the text a run id hashes."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def run_id_of(scenario: dict[str, Any], seed: int) -> str:
+    """The stable id of a run: SHA-256 of ``{"scenario": ..., "seed": ...}``."""
+    text = canonical_json({"scenario": scenario, "seed": seed})
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _fail(source: str, key: str, message: str) -> SweepError:
+    return SweepError(f"{source}: {key}: {message}")
+
+
+def _check_path(source: str, section: str, key: Any) -> str:
+    if not isinstance(key, str):
+        raise _fail(source, section, f"axis keys must be key path strings, got {key!r}")
+    try:
+        parse_key_path(key)
+    except KeyPathError as exc:
+        raise _fail(source, f"{section}.{key}", str(exc)) from None
+    return key
+
+
+def _value_lists(source: str, section: str, data: Any) -> dict[str, list[Any]]:
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise _fail(source, section, f"expected a mapping of key path → list, got {data!r}")
+    out: dict[str, list[Any]] = {}
+    for key, values in data.items():
+        _check_path(source, section, key)
+        if not isinstance(values, list) or not values:
+            raise _fail(source, f"{section}.{key}", f"expected a non-empty list, got {values!r}")
+        out[key] = values
+    return out
+
+
+def _parse_bases(source: str, data: Any, here: Path) -> list[tuple[str | None, dict[str, Any]]]:
+    if isinstance(data, dict):
+        return [(None, data)]
+    items = data if isinstance(data, list) else [data]
+    if not items or not all(isinstance(p, str) for p in items):
+        raise _fail(
+            source, "base", f"expected a scenario path, a list of paths or a mapping, got {data!r}"
+        )
+    bases = []
+    for rel in items:
+        try:
+            bases.append((rel, read_yaml(here / rel)))
+        except ScenarioError as exc:
+            raise _fail(source, "base", str(exc)) from None
+    return bases
+
+
+def _parse_zip(source: str, data: Any) -> dict[str, list[Any]]:
+    zipped = _value_lists(source, "zip", data)
+    lengths = {k: len(v) for k, v in zipped.items()}
+    if len(set(lengths.values())) > 1:
+        raise _fail(source, "zip", f"lists must have equal lengths, got {lengths}")
+    return zipped
+
+
+def _parse_distribution(source: str, key: str, spec: Any) -> RandomAxis:
+    where = f"random.{key}"
+    if not isinstance(spec, dict) or len(spec) != 1:
+        raise _fail(
+            source, where, f"expected one of {{{'|'.join(DISTRIBUTIONS)}: [...]}}, got {spec!r}"
+        )
+    ((dist, args),) = spec.items()
+    if dist not in DISTRIBUTIONS:
+        raise _fail(
+            source, where, f"unknown distribution {dist!r}; expected one of {list(DISTRIBUTIONS)}"
+        )
+    if not isinstance(args, list) or not args:
+        raise _fail(source, f"{where}.{dist}", f"expected a list, got {args!r}")
+    if dist == "choice":
+        return RandomAxis(key, dist, tuple(args))
+    numeric = all(isinstance(a, int | float) and not isinstance(a, bool) for a in args)
+    if len(args) != 2 or not numeric:
+        raise _fail(source, f"{where}.{dist}", f"expected two numbers, got {args!r}")
+    a, b = args
+    if dist == "normal" and b < 0:
+        raise _fail(source, f"{where}.{dist}", f"standard deviation must be >= 0, got {b}")
+    if dist in ("uniform", "loguniform", "integers") and not a <= b:
+        raise _fail(source, f"{where}.{dist}", f"expected lo <= hi, got {args!r}")
+    if dist == "loguniform" and a <= 0:
+        raise _fail(source, f"{where}.{dist}", f"expected 0 < lo, got {args!r}")
+    if dist == "integers" and not all(isinstance(x, int) for x in args):
+        raise _fail(source, f"{where}.{dist}", f"expected two integers, got {args!r}")
+    return RandomAxis(key, dist, (a, b))
+
+
+def _parse_random(source: str, data: Any) -> tuple[list[RandomAxis], int]:
+    if not data:
+        return [], 0
+    if not isinstance(data, dict):
+        raise _fail(source, "random", f"expected a mapping with count and axes, got {data!r}")
+    data = dict(data)
+    count = data.pop("count", None)
+    if not isinstance(count, int) or isinstance(count, bool) or count < 1:
+        raise _fail(source, "random.count", f"expected an integer >= 1, got {count!r}")
+    if not data:
+        raise _fail(source, "random", "expected at least one axis besides count")
+    axes = [
+        _parse_distribution(source, _check_path(source, "random", k), v) for k, v in data.items()
+    ]
+    return axes, count
+
+
+def _parse_seeds(source: str, data: Any) -> list[int] | int:
+    def ok(x: Any) -> bool:
+        return isinstance(x, int) and not isinstance(x, bool) and x >= 0
+
+    if ok(data) and data >= 1:
+        return data
+    if isinstance(data, list) and data and all(ok(x) for x in data):
+        return list(data)
+    raise _fail(source, "seeds", f"expected an integer >= 1 or a list of seeds >= 0, got {data!r}")
+
+
+def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
+    """Check a sweep mapping's shape; ``here`` resolves relative base paths.
+
+    Raises:
+        SweepError: Naming ``source`` and the offending key.
+    """
+    unknown = sorted(set(data) - _TOP_KEYS)
+    if unknown:
+        raise _fail(source, unknown[0], f"unknown sweep key; expected some of {sorted(_TOP_KEYS)}")
+    if "base" not in data:
+        raise _fail(source, "base", "missing: a base scenario (path or mapping) is required")
+    overrides = data.get("set") or {}
+    if not isinstance(overrides, dict):
+        raise _fail(source, "set", f"expected a mapping of key path → value, got {overrides!r}")
+    for key in overrides:
+        _check_path(source, "set", key)
+    grid = _value_lists(source, "grid", data.get("grid"))
+    zipped = _parse_zip(source, data.get("zip"))
+    random, count = _parse_random(source, data.get("random"))
+    names = [*grid, *zipped, *(a.key for a in random)]
+    dupes = sorted({k for k in names if names.count(k) > 1})
+    if dupes:
+        raise _fail(source, dupes[0], "the same key is swept in more than one section")
+    seeds = _parse_seeds(source, data.get("seeds", 1))
+    if "seed" in names and seeds != 1:
+        raise _fail(source, "seeds", "seed is itself an axis: leave seeds out (or 1)")
+    seed = data.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise _fail(source, "seed", f"expected an integer >= 0 (the sweep's seed), got {seed!r}")
+    group_by = data.get("group_by")
+    if group_by is not None and not (
+        isinstance(group_by, list) and all(isinstance(g, str) for g in group_by)
+    ):
+        raise _fail(source, "group_by", f"expected a list of key paths, got {group_by!r}")
+    return Sweep(
+        source=source,
+        name=str(data.get("name") or Path(source).stem),
+        description=str(data.get("description") or ""),
+        bases=_parse_bases(source, data["base"], here),
+        overrides=overrides,
+        grid=grid,
+        zipped=zipped,
+        random=random,
+        count=count,
+        seeds=seeds,
+        seed=seed,
+        group_by=group_by,
+    )
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and check a sweep file (not yet expanded or validated)."""
+    path = Path(path)
+    try:
+        data = read_yaml(path)
+    except ScenarioError as exc:
+        raise SweepError(str(exc)) from None
+    return parse_sweep(data, str(path), path.parent)
+
+
+def _draws(sweep: Sweep) -> list[dict[str, Any]]:
+    rng = np.random.default_rng(sweep.seed)
+    return [{a.key: a.draw(rng) for a in sweep.random} for _ in range(sweep.count)] or [{}]
+
+
+def _combinations(sweep: Sweep) -> list[tuple[int, dict[str, Any]]]:
+    """(base index, axis values) for every point, in expansion order."""
+    draws = _draws(sweep)
+    columns = zip(*sweep.zipped.values(), strict=True)
+    zip_rows = [dict(zip(sweep.zipped, row, strict=True)) for row in columns]
+    grid_rows = [
+        dict(zip(sweep.grid, row, strict=True)) for row in itertools.product(*sweep.grid.values())
+    ]
+    out = []
+    for b, (rel, _) in enumerate(sweep.bases):
+        head = {"base": rel} if len(sweep.bases) > 1 else {}
+        for g, z, d in itertools.product(grid_rows, zip_rows or [{}], draws):
+            out.append((b, {**head, **g, **z, **d}))
+    return out
+
+
+def _section_of(sweep: Sweep, key: str) -> str:
+    if key in sweep.grid:
+        return "grid"
+    if key in sweep.zipped:
+        return "zip"
+    return "random" if any(a.key == key for a in sweep.random) else "set"
+
+
+def _resolve(sweep: Sweep, base_index: int, values: dict[str, Any]) -> dict[str, Any]:
+    rel, base = sweep.bases[base_index]
+    mapping = copy.deepcopy(base)
+    items = [*sweep.overrides.items(), *((k, v) for k, v in values.items() if k != "base")]
+    for key, value in items:
+        try:
+            set_path(mapping, key, copy.deepcopy(value))
+        except KeyPathError as exc:
+            section = "set" if key in sweep.overrides and key not in values else None
+            where = f"{section or _section_of(sweep, key)}.{key}"
+            on = f" (base {rel})" if rel and len(sweep.bases) > 1 else ""
+            raise _fail(sweep.source, where, f"{exc}{on}") from None
+    return mapping
+
+
+def _replicate_seeds(sweep: Sweep, mapping: dict[str, Any]) -> list[Any]:
+    if isinstance(sweep.seeds, list):
+        return list(sweep.seeds)
+    first = mapping.get("seed", 0)
+    if not isinstance(first, int) or isinstance(first, bool):
+        return [first]  # let validation name it
+    return [first + i for i in range(sweep.seeds)]
+
+
+def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
+    """Every concrete run, in order; duplicates (same scenario and seed) dropped.
+
+    Returns:
+        The run points, and how many duplicates were dropped.
+
+    Raises:
+        SweepError: An axis key path that does not fit the base.
+    """
+    points: list[RunPoint] = []
+    seen: set[str] = set()
+    dropped = 0
+    for b, values in _combinations(sweep):
+        mapping = _resolve(sweep, b, values)
+        for seed in _replicate_seeds(sweep, mapping):
+            scenario = {**mapping, "seed": seed}
+            try:
+                rid = run_id_of(scenario, seed)
+            except (TypeError, ValueError) as exc:
+                raise _fail(sweep.source, "(values)", f"not representable as JSON: {exc}") from None
+            if rid in seen:
+                dropped += 1
+                continue
+            seen.add(rid)
+            point_values = {**values, "seed": seed}
+            points.append(RunPoint(rid, len(points), point_values, scenario, seed))
+    return points, dropped
