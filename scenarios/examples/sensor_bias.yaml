@@ -1,11 +1,17 @@
 # An abrupt additive bias of 0.05 rad on the q3 encoder at t = 5 s.
 # Look at: y.q3 jumping away from the true q.q3 at 5 s while q3 itself moves the
-# other way: the PD tracks the corrupted reading, so the true joint drifts by the bias.
+# other way (the PD tracks the corrupted reading until the supervisor switches q3's
+# feedback to the observer's estimate); the GOS residuals of every observer that reads
+# sensor q3 crossing their calibrated thresholds (table 4.1's signature), the
+# isolation "sensor q3", and the reconfiguration event.
 name: sensor_bias
 robot: {model: anat5}
 duration: 10.0
 seed: 2
-reference: {type: hold}
+reference:
+  type: sine
+  amplitude: {q2: 0.3, q3: 0.2, q4: 0.2, q5: 0.2}
+  frequency: 0.2
 faults:
   - id: bias_q3
     target: sensor
@@ -13,6 +19,10 @@ faults:
     type: bias
     magnitude: 0.05
     onset: 5.0
+fdi:
+  observer: {type: stw_tosmo, scheme: gos}
+  # Thresholds from 20 fault-free seeded runs: anat-mj calibrate scenarios/examples/sensor_bias.yaml
+  detector: {type: threshold, calibration: sensor_bias.calibration.json, startup: 1.0}
 controller:
   type: pd
   kp: [2000.0, 5.8, 5.8, 5.8, 5.8]   # q1 carries the arm's weight: see docs/scenarios.md
