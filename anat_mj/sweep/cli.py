@@ -1,0 +1,173 @@
+"""``anat-mj sweep`` and ``anat-mj report``: wired into anat_mj.cli by
+:func:`add_parsers`. Also runnable alone: ``python -m anat_mj.sweep.cli sweep ...``.
+
+Exit codes: 0 done (whatever the runs' statuses), 2 invalid input (nothing ran),
+130 interrupted by Ctrl-C (finished rows kept; ``--resume`` continues).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from anat_mj.errors import AnatError
+from anat_mj.sweep.spec import SweepError
+
+EXIT_INTERRUPTED = 130
+_LEVELS = ("none", "failed", "all")
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return value
+
+
+def _group_by(text: str | None) -> list[str] | None:
+    return None if text is None else [k.strip() for k in text.split(",") if k.strip()]
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Expand, validate every run, execute, and print the summary."""
+    from anat_mj.sweep.driver import SweepOptions, run_sweep
+    from anat_mj.sweep.results import read_results
+    from anat_mj.sweep.spec import expand, load_sweep
+    from anat_mj.sweep.summary import check_group_by
+    from anat_mj.sweep.validate import validate_points
+
+    sweep = load_sweep(args.sweep)
+    points, dropped = expand(sweep)
+    stats = validate_points(points, sweep.source)
+    print(
+        f"{sweep.source}: {len(points)} runs ({stats.distinct} distinct scenarios) "
+        f"validated in {stats.seconds:.2f} s"
+        + (f"; {dropped} duplicate run(s) dropped" if dropped else ""),
+        file=sys.stderr,
+    )
+    if args.dry_run:
+        return 0
+    keep = _LEVELS[max(_LEVELS.index(args.keep_runs), _LEVELS.index(args.rerun))]
+    out = Path(args.out) if args.out else Path("sweeps") / sweep.name
+    options = SweepOptions(
+        out=out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
+        retry_failed=args.retry_failed, timeout=args.timeout, keep_runs=keep,
+        rerun=args.rerun, progress=False if args.no_progress else None,
+    )  # fmt: skip
+    report = run_sweep(sweep, points, options)
+    rows = read_results(out)
+    by = _group_by(args.group_by) or sweep.default_group_by
+    check_group_by(rows, by)
+    _print_summary(rows, by)
+    print(
+        f"{out}: {report.ok} ok, {report.failed} failed, {report.skipped} skipped (resumed), "
+        f"{report.retried} retried after a crash, in {report.wall_time:.1f} s",
+        file=sys.stderr,
+    )
+    if report.interrupted:
+        print(f"interrupted: finished rows are in {out}; --resume continues", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 0
+
+
+def _print_summary(rows: list[dict], by: list[str]) -> None:
+    from anat_mj.sweep.summary import format_confusion, format_table, group_table
+
+    print(format_table(group_table(rows, by)))
+    print()
+    print("isolation (true fault down, isolated as across):")
+    print(format_confusion(rows))
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Markdown tables and PNG plots of a sweep directory."""
+    from anat_mj.sweep.report import write_report
+
+    path = write_report(
+        Path(args.sweep_dir),
+        out=Path(args.out) if args.out else None,
+        group_by=_group_by(args.group_by),
+    )
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    """Add ``sweep`` and ``report`` to anat-mj's subcommands."""
+    sweep = sub.add_parser("sweep", help="run a batch of scenarios from a sweep file")
+    sweep.add_argument("sweep", help="sweep YAML file (docs/sweeps.md)")
+    sweep.add_argument("--out", help="sweep directory (default: sweeps/<sweep name>)")
+    sweep.add_argument(
+        "-j", "--jobs", type=_positive_int, help="local worker processes (default: every core)"
+    )
+    sweep.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on Dask: a scheduler address, or local:N for a LocalCluster",
+    )
+    sweep.add_argument("--resume", action="store_true", help="skip runs already finished")
+    sweep.add_argument(
+        "--retry-failed", action="store_true", help="with --resume, run failed runs again too"
+    )
+    sweep.add_argument(
+        "--timeout",
+        type=_positive_float,
+        default=3600.0,
+        metavar="S",
+        help="seconds per run before it is stopped (default 3600)",
+    )
+    sweep.add_argument(
+        "--keep-runs",
+        choices=_LEVELS,
+        default="none",
+        help="write per-run directories under OUT/runs (default none)",
+    )
+    sweep.add_argument(
+        "--rerun",
+        choices=_LEVELS,
+        default="none",
+        help="record run.rrd for these runs (implies keeping them)",
+    )
+    sweep.add_argument(
+        "--group-by", metavar="KEY,...", help="summary grouping columns (default: the grid axes)"
+    )
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.add_argument(
+        "--dry-run", action="store_true", help="expand and validate only; run nothing"
+    )
+    sweep.set_defaults(func=cmd_sweep)
+
+    report = sub.add_parser("report", help="markdown tables and PNG plots of a sweep")
+    report.add_argument("sweep_dir", help="a sweep directory (holding results.parquet)")
+    report.add_argument("--out", help="report directory (default: SWEEP_DIR/report)")
+    report.add_argument(
+        "--group-by", metavar="KEY,...", help="summary grouping columns (default: the sweep's)"
+    )
+    report.set_defaults(func=cmd_report)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Stand-alone entry point with anat-mj's error handling (exit 2 on AnatError)."""
+    parser = argparse.ArgumentParser(prog="anat-mj")
+    add_parsers(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except AnatError as exc:
+        print(f"anat-mj: error: {exc}", file=sys.stderr)
+        return 2
+
+
+__all__ = ["SweepError", "add_parsers", "cmd_report", "cmd_sweep", "main"]
+
+if __name__ == "__main__":
+    raise SystemExit(main())
