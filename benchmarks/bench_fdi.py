@@ -1,0 +1,169 @@
+"""Per-tick cost of the ch4 FDI stack (GOS bank of 5 STW-TOSM observers + threshold
+detector) and of the whole ch4 closed loop (``run_scenario``) against raw ``mj_step``
+on anat5, in one run, with a breakdown by layer. Target: closed loop / raw <= 10.
+
+    python benchmarks/bench_fdi.py [--scenario FILE] [--duration S] [--repeats R] [--profile]
+
+The stages are timed alone on the y and τ_cmd columns of one closed-loop run of the
+scenario (so they see realistic inputs); "runner" is the closed loop minus the sum of
+the layers (reference, supervisor, clipping, recording, metrics and set-up).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from anat_mj.nominal import NominalModel  # noqa: E402
+from anat_mj.plant import Plant  # noqa: E402
+from anat_mj.registry import instantiate_stages  # noqa: E402
+from anat_mj.runner import _encoder_config, _Loop, run_scenario  # noqa: E402
+from anat_mj.scenario import parse_scenario, read_yaml, resolved_faults  # noqa: E402
+from anat_mj.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
+
+SCENARIO = ROOT / "scenarios" / "thesis" / "ch4_gos_sensor_q3.yaml"
+
+
+def _us(fn, steps: int) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def raw(model: mujoco.MjModel, tau: np.ndarray) -> float:
+    """µs per ``ctrl = τ_k; mj_step`` on the unmodified plant model."""
+    d = mujoco.MjData(model)
+    d.qpos[:] = model.key("home").qpos
+
+    def go() -> None:
+        for row in tau:
+            d.ctrl[:] = row
+            mujoco.mj_step(model, d)
+
+    return _us(go, len(tau))
+
+
+def plant(scenario, loop: _Loop, tau: np.ndarray) -> float:
+    """µs per ``Plant.step``: default encoder noise and the scenario's fault."""
+    enc = _encoder_config(scenario, loop.joints)
+    with Plant(loop.model, resolved_faults(scenario), enc, rng=np.random.default_rng(0)) as p:
+        p.reset(loop.model.key("home").qpos.copy())
+
+        def go() -> None:
+            for row in tau:
+                p.step(row)
+
+        return _us(go, len(tau))
+
+
+def stages(scenario, loop: _Loop, cols: dict) -> dict[str, float]:
+    """µs per observer.update, detector.update and controller.compute, alone."""
+    joints = loop.joints
+    y = np.stack([cols[f"y.{j}"] for j in joints], axis=1)
+    tau = np.stack([cols[f"tau_cmd.{j}"] for j in joints], axis=1)
+    t = cols["t"]
+    nominal = NominalModel(loop.nominal.model, loop.period)
+    st = instantiate_stages(scenario, scenario.name, nominal)
+    obs, det, ctl = st.observer, st.detector, st.controller
+    obs.reset(nominal, y[0], tau[0])
+    det.reset(nominal, obs)
+    ctl.reset(nominal)
+    outs: list[ObserverOutput] = []
+
+    def run_obs() -> None:
+        for k in range(len(t)):
+            o = obs.update(t[k], y[k], tau[k])
+            outs.append(ObserverOutput(o.qhat.copy(), o.qdhat.copy(), o.fhat, o.residuals.copy()))
+
+    out = {"observer": _us(run_obs, len(t))}
+
+    def run_det() -> None:
+        for k in range(len(t)):
+            det.update(t[k], outs[k])
+
+    out["detector"] = _us(run_det, len(t))
+    ref = ReferenceSample(np.zeros(len(joints)), np.zeros(len(joints)), np.zeros(len(joints)))
+    traj = scenario.reference.bind(joints, y[0])
+    ok = np.ones(len(joints), dtype=bool)
+
+    def run_ctl() -> None:
+        for k in range(len(t)):
+            traj.sample(t[k], ref)
+            u = ControlInput(t[k], y[k], outs[k].qdhat, outs[k].fhat, ref, ok, ~ok)
+            ctl.compute(u)
+
+    out["controller+reference"] = _us(run_ctl, len(t))
+    return out
+
+
+def _shortened(path: Path, duration: float):
+    """The scenario cut to ``duration`` s, its faults at half of it; a fixed threshold
+    stands in when the calibration file is not there yet (the cost is the same)."""
+    data = read_yaml(path)
+    data["duration"] = duration
+    for f in data.get("faults", []):
+        f["onset"] = min(duration / 2, f["onset"])
+    det = data["fdi"]["detector"]
+    if "calibration" in det and not (path.parent / det["calibration"]).exists():
+        del det["calibration"]
+        det["threshold"] = 2e-3
+    return parse_scenario(data, str(path))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", type=Path, default=SCENARIO)
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per run")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--profile", action="store_true", help="cProfile one closed loop")
+    args = parser.parse_args()
+    scenario = _shortened(args.scenario, args.duration)
+    loop = _Loop(scenario, seed=0)
+    steps = scenario.steps
+    best: dict[str, float] = {}
+
+    def keep(name: str, value: float) -> None:
+        best[name] = min(best.get(name, np.inf), value)
+
+    for _ in range(args.repeats):  # interleaved, best of: robust to a noisy machine
+        t0 = time.perf_counter()
+        res = run_scenario(scenario, seed=0)
+        keep("closed loop (run_scenario)", (time.perf_counter() - t0) / steps * 1e6)
+        tau = np.stack([res.columns[f"tau_cmd.{j}"] for j in loop.joints], axis=1)
+        keep("raw mj_step", raw(loop.model, tau))
+        keep("plant (noise + fault)", plant(scenario, loop, tau))
+        for k, v in stages(scenario, loop, res.columns).items():
+            keep(k, v)
+    r = best["raw mj_step"]
+    layers = ("plant (noise + fault)", "observer", "detector", "controller+reference")
+    best["runner + recording (rest)"] = best["closed loop (run_scenario)"] - sum(
+        best[k] for k in layers
+    )
+    obs = instantiate_stages(scenario, scenario.name, loop.nominal).observer
+    print(f"{args.scenario.name}: {args.duration:g} s = {steps} ticks, best of {args.repeats}")
+    print(f"observer: {obs.name} {obs.scheme} model_eval={obs.model_eval}")
+    print(f"mujoco {mujoco.__version__}, numpy {np.__version__}")
+    for k in ("raw mj_step", *layers, "runner + recording (rest)", "closed loop (run_scenario)"):
+        print(f"{k:28s} {best[k]:8.2f} us/tick  {best[k] / r:6.2f}x raw")
+    stack = best["observer"] + best["detector"]
+    print(f"{'ch4 stack (bank+detector)':28s} {stack:8.2f} us/tick  {stack / r:6.2f}x raw")
+    ratio = best["closed loop (run_scenario)"] / r
+    print(f"closed loop / raw mj_step = {ratio:.2f}x (target <= 10x)")
+    if args.profile:
+        prof = cProfile.Profile()
+        prof.runcall(run_scenario, scenario, 0)
+        pstats.Stats(prof).sort_stats("tottime").print_stats(25)
+
+
+if __name__ == "__main__":
+    main()
