@@ -1,0 +1,183 @@
+"""Sweep files: key paths, expansion, run ids, validation and bad inputs (no runs)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from anat_mj.sweep.cli import main
+from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
+from anat_mj.sweep.spec import SweepError, expand, load_sweep, parse_sweep, run_id_of
+from anat_mj.sweep.validate import memoized_build, validate_points
+from anat_mj.sweep.worker import flatten
+
+REPO = Path(__file__).resolve().parent.parent
+EXAMPLES = REPO / "scenarios" / "examples"
+SHORT = {"duration": 1.0, "faults[0].onset": 0.5, "output.settling_time": 0.2}
+
+
+def sweep_of(**data) -> object:
+    data.setdefault("base", str(EXAMPLES / "sensor_bias.yaml"))
+    data.setdefault("set", dict(SHORT))
+    return parse_sweep(data, "test.yaml", REPO)
+
+
+def test_key_paths():
+    assert parse_key_path("faults[0].joint") == ("faults", 0, "joint")
+    assert parse_key_path("controller.kp[1]") == ("controller", "kp", 1)
+    for bad in ("", "a..b", "[0].a", "a.", "a[x]", "a b"):
+        with pytest.raises(KeyPathError):
+            parse_key_path(bad)
+    data = {"faults": [{"joint": "q1"}], "duration": 1.0}
+    set_path(data, "faults[0].joint", "q2")
+    set_path(data, "fdi.observer.type", "hgo")  # missing mappings are created
+    assert data["faults"][0]["joint"] == "q2"
+    assert data["fdi"] == {"observer": {"type": "hgo"}}
+    with pytest.raises(KeyPathError, match="out of range"):
+        set_path(data, "faults[1].joint", "q2")
+    with pytest.raises(KeyPathError, match="not a mapping"):
+        set_path(data, "duration.x", 1)
+
+
+def test_grid_zip_random_seeds_expand_in_order():
+    sweep = sweep_of(
+        grid={"faults[0].joint": ["q2", "q3"], "faults[0].magnitude": [0.01, 0.02, 0.05]},
+        zip={"sensors.noise_std": [0.0, 1e-4], "fdi.detector.startup": [0.1, 0.2]},
+        random={"count": 2, "faults[0].onset": {"uniform": [0.3, 0.6]}},
+        seeds=2,
+    )
+    points, dropped = expand(sweep)
+    assert dropped == 0 and len(points) == 2 * 3 * 2 * 2 * 2
+    first = points[0]
+    assert first.values["faults[0].joint"] == "q2" and first.values["seed"] == 2
+    assert points[1].values["seed"] == 3  # seeds are the innermost loop
+    assert first.scenario["faults"][0]["onset"] == first.values["faults[0].onset"]
+    assert first.scenario["sensors"]["noise_std"] == 0.0
+    assert len({p.run_id for p in points}) == len(points)
+    assert sweep.axes[-1] == "seed" and sweep.default_group_by == list(sweep.grid)
+    # Deterministic: the same file expands to the same ids; another sweep seed does not.
+    again, _ = expand(sweep_of(**{k: v for k, v in _raw(sweep).items()}))
+    assert [p.run_id for p in again] == [p.run_id for p in points]
+    other, _ = expand(sweep_of(**{**_raw(sweep), "seed": 1}))
+    assert [p.run_id for p in other] != [p.run_id for p in points]
+
+
+def _raw(sweep) -> dict:
+    return {
+        "grid": sweep.grid,
+        "zip": sweep.zipped,
+        "random": {"count": sweep.count, **{a.key: {a.dist: list(a.args)} for a in sweep.random}},
+        "seeds": sweep.seeds,
+    }
+
+
+def test_random_distributions_and_common_draws():
+    sweep = sweep_of(
+        grid={"faults[0].joint": ["q2", "q3"]},
+        random={
+            "count": 50,
+            "faults[0].magnitude": {"loguniform": [0.001, 0.1]},
+            "sensors.noise_std": {"normal": [1e-4, 1e-5]},
+            "fdi.detector.startup": {"choice": [0.1, 0.2]},
+            "seed": {"integers": [0, 3]},
+        },
+    )
+    points, dropped = expand(sweep)
+    mags = [p.values["faults[0].magnitude"] for p in points]
+    assert all(0.001 <= m <= 0.1 for m in mags)
+    assert {p.values["fdi.detector.startup"] for p in points} == {0.1, 0.2}
+    assert all(0 <= p.seed <= 3 and p.scenario["seed"] == p.seed for p in points)
+    # Common random numbers: both joints see the same draws.
+    q2 = [p.values["faults[0].magnitude"] for p in points if p.values["faults[0].joint"] == "q2"]
+    q3 = [p.values["faults[0].magnitude"] for p in points if p.values["faults[0].joint"] == "q3"]
+    assert q2 == q3 and len(points) + dropped == 100
+
+
+def test_run_id_is_a_hash_of_scenario_and_seed():
+    a = {"name": "x", "duration": 1.0, "seed": 0}
+    assert run_id_of(a, 0) == run_id_of(dict(reversed(list(a.items()))), 0)
+    assert run_id_of(a, 0) != run_id_of(a, 1)
+    assert run_id_of(a, 0) != run_id_of({**a, "duration": 2.0}, 0)
+    sweep = sweep_of(grid={"seed": [1, 1, 2]})
+    points, dropped = expand(sweep)
+    assert [p.seed for p in points] == [1, 2] and dropped == 1
+
+
+def test_validation_once_per_distinct_scenario():
+    sweep = sweep_of(grid={"faults[0].joint": ["q2", "q3"]}, seeds=5)
+    points, _ = expand(sweep)
+    stats = validate_points(points, sweep.source)
+    assert stats.runs == 10 and stats.distinct == 2
+
+
+def test_memoized_build_gives_independent_equal_models():
+    import anat_mj.model as model_pkg
+
+    fresh = model_pkg.build(4, True, False)
+    with memoized_build():
+        a, b = model_pkg.build(4, True, False), model_pkg.build(4, True, False)
+    assert a is not b and a.nbody == b.nbody == fresh.nbody
+    a.body_mass[1] += 1.0
+    assert b.body_mass[1] == fresh.body_mass[1]
+    assert model_pkg.build.__name__ == "build" and model_pkg.build is not None
+
+
+def test_flatten():
+    flat = flatten({"metrics": {"f": {"detected": True, "isolated_as": None}},
+                    "tracking_rmse": None, "x": float("nan"), "l": [1, 2]})  # fmt: skip
+    assert flat == {"metrics.f.detected": True, "x": None, "l": [1, 2]}
+
+
+def _write(tmp_path: Path, data: dict) -> Path:
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+BASE = str(EXAMPLES / "sensor_bias.yaml")
+BAD = [
+    ({"grid": {"sensors.noize_std": [0.1]}}, "sensors.noize_std"),
+    ({"grid": {"faults[2].joint": ["q2"]}}, "grid.faults[2].joint"),
+    ({"zip": {"faults[0].joint": ["q2", "q3"], "faults[0].magnitude": [0.1]}}, "zip"),
+    ({"random": {"count": 3, "faults[0].magnitude": {"gamma": [1, 2]}}}, "random.faults"),
+    ({"random": {"count": 3, "faults[0].magnitude": {"uniform": [2, 1]}}}, "uniform"),
+    ({"random": {"faults[0].magnitude": {"uniform": [1, 2]}}}, "random.count"),
+    ({"grid": {"faults[0].joint": ["q2", "q9"]}}, "faults[0].joint"),
+    ({"grid": {"faults[0].onset": [0.5, 5.0]}}, "faults[0].onset"),
+    ({"grid": {"seed": [0, -1]}}, "seed"),
+    ({"gird": {}}, "gird"),
+    ({"seeds": 0}, "seeds"),
+]
+
+
+@pytest.mark.parametrize(("extra", "key"), BAD)
+def test_bad_sweeps_exit_2_naming_file_and_key(tmp_path, capsys, extra, key):
+    path = _write(tmp_path, {"base": BASE, "set": SHORT, **extra})
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and key in err, err
+    assert not (tmp_path / "out").exists()  # nothing ran, nothing written
+
+
+def test_bad_combination_names_the_run(tmp_path, capsys):
+    path = _write(tmp_path, {"base": BASE, "set": SHORT, "grid": {"faults[0].joint": ["q2", "q9"]}})
+    assert main(["sweep", str(path), "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert "faults[0].joint='q9'" in err and "run " in err
+
+
+def test_shipped_sweeps_validate():
+    for path in sorted((REPO / "scenarios" / "sweeps").glob("*.yaml")):
+        sweep = load_sweep(path)
+        points, _ = expand(sweep)
+        validate_points(points, sweep.source)
+
+
+def test_base_path_missing(tmp_path, capsys):
+    path = _write(tmp_path, {"base": "nope.yaml"})
+    assert main(["sweep", str(path)]) == 2
+    assert "base" in capsys.readouterr().err
+    with pytest.raises(SweepError):
+        load_sweep(path)
