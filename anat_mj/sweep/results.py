@@ -55,6 +55,12 @@ def read_journal(path: Path) -> dict[str, dict[str, Any]]:
     return rows
 
 
+def _ends_with_newline(path: Path) -> bool:
+    with path.open("rb") as handle:
+        handle.seek(-1, os.SEEK_END)
+        return handle.read(1) == b"\n"
+
+
 def _column(values: list[Any]) -> pa.Array:
     if any(isinstance(v, list | dict) for v in values):
         values = [None if v is None else json.dumps(v, sort_keys=True) for v in values]
@@ -106,6 +112,8 @@ class ResultsStore:
         self.flush_every = flush_every
         self.rows = read_journal(out / JOURNAL)
         self._handle = (out / JOURNAL).open("a", encoding="utf-8")
+        if self._handle.tell() and not _ends_with_newline(out / JOURNAL):
+            self._handle.write("\n")  # end a torn last line, or the next row joins it
         self._last_flush = time.monotonic()
 
     def finished_ids(self, retry_failed: bool = False) -> set[str]:

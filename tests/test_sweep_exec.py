@@ -1,0 +1,168 @@
+"""Executing sweeps: determinism across executors, crash retry, timeout, Ctrl-C and
+--resume, results.parquet, the CLI and the report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from anat_mj.sweep.cli import main
+from anat_mj.sweep.driver import SweepOptions, run_sweep
+from anat_mj.sweep.executors import LocalPool
+from anat_mj.sweep.results import read_journal
+from anat_mj.sweep.spec import expand, parse_sweep
+from anat_mj.sweep.validate import validate_points
+
+REPO = Path(__file__).resolve().parent.parent
+EXAMPLES = REPO / "scenarios" / "examples"
+SHORT = {
+    "duration": 0.5,
+    "faults[0].onset": 0.25,
+    "fdi.detector.startup": 0.1,
+    "output.settling_time": 0.1,
+}
+NOT_METRICS = {"wall_time"}
+
+
+def small_sweep(**data):
+    data.setdefault("base", str(EXAMPLES / "sensor_bias.yaml"))
+    data["set"] = {**SHORT, **data.get("set", {})}
+    data.setdefault("grid", {"faults[0].joint": ["q2", "q3"], "faults[0].magnitude": [0.02, 0.1]})
+    sweep = parse_sweep(data, "small.yaml", REPO)
+    points, _ = expand(sweep)
+    validate_points(points, sweep.source)
+    return sweep, points
+
+
+def table(out: Path) -> list[dict]:
+    return pq.read_table(out / "results.parquet").to_pylist()
+
+
+def comparable(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in NOT_METRICS} for r in rows]
+
+
+def options(out: Path, **kw) -> SweepOptions:
+    return SweepOptions(out=out, progress=False, **kw)
+
+
+def test_identical_metrics_for_j1_j2(tmp_path):
+    sweep, points = small_sweep()
+    run_sweep(sweep, points, options(tmp_path / "j1", jobs=1))
+    run_sweep(sweep, points, options(tmp_path / "j2", jobs=2))
+    a, b = table(tmp_path / "j1"), table(tmp_path / "j2")
+    assert [r["run_id"] for r in a] == [p.run_id for p in points]
+    assert all(r["status"] == "ok" for r in a)
+    assert {"metrics.bias_q3.detection_delay", "false_alarms", "tracking_rmse.q2"} <= set(a[0])
+    assert comparable(a) == comparable(b)
+
+
+@pytest.mark.slow
+def test_identical_metrics_on_dask_local_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    sweep, points = small_sweep()
+    run_sweep(sweep, points, options(tmp_path / "j1", jobs=1))
+    run_sweep(sweep, points, options(tmp_path / "dask", scheduler="local:2"))
+    assert comparable(table(tmp_path / "j1")) == comparable(table(tmp_path / "dask"))
+
+
+def crash_sweep():
+    helper = "test_sweep_helpers:CrashController"
+    return small_sweep(
+        set={"controller.type": helper},
+        grid={},
+        zip={
+            "faults[0].joint": ["q2", "q3", "q4", "q5"],
+            "controller.crash_tag": [None, "once", None, "always"],
+            "controller.crash_always": [False, False, False, True],
+        },
+    )
+
+
+def test_killed_worker_is_retried_once_no_row_lost_or_duplicated(tmp_path, monkeypatch):
+    monkeypatch.setenv("ANAT_SWEEP_CRASH_DIR", str(tmp_path))
+    sweep, points = crash_sweep()
+    report = run_sweep(sweep, points, options(tmp_path / "out", jobs=2))
+    rows = table(tmp_path / "out")
+    assert [r["run_id"] for r in rows] == [p.run_id for p in points]
+    status = {r["controller.crash_tag"]: (r["status"], r["attempts"]) for r in rows}
+    assert status["once"] == ("ok", 2)  # killed on its first attempt, fine on the retry
+    assert status["always"] == ("crashed", 2)
+    assert "SIGKILL" in next(r["error"] for r in rows if r["status"] == "crashed")
+    assert [r["status"] for r in rows if r["controller.crash_tag"] is None] == ["ok", "ok"]
+    journal = (tmp_path / "out" / "results.jsonl").read_text().splitlines()
+    assert len(journal) == 4 and report.retried == 2 and report.failed == 1
+
+
+def test_timeout_records_the_run_and_goes_on(tmp_path):
+    sweep, points = small_sweep(
+        set={"controller.type": "test_sweep_helpers:SleepyController"},
+        grid={"controller.sleep": [0.0, 30.0]},
+    )
+    run_sweep(sweep, points, options(tmp_path / "out", jobs=2, timeout=1.5))
+    rows = table(tmp_path / "out")
+    assert [r["status"] for r in rows] == ["ok", "timeout"]
+    assert "timed out" in rows[1]["error"]
+
+
+class InterruptAfter(LocalPool):
+    """A local pool whose poll raises KeyboardInterrupt once ``n`` runs finished."""
+
+    def __init__(self, n: int, jobs: int):
+        super().__init__(jobs)
+        self.n = n
+
+    def poll(self, timeout):
+        if self.n <= 0:
+            raise KeyboardInterrupt
+        out = super().poll(timeout)
+        self.n -= len(out)
+        return out
+
+
+def test_ctrl_c_keeps_finished_rows_and_resume_runs_only_missing(tmp_path):
+    sweep, points = small_sweep()
+    out = tmp_path / "out"
+    report = run_sweep(sweep, points, options(out), executor=InterruptAfter(2, jobs=1))
+    assert report.interrupted
+    first = table(out)  # a complete, readable table of the finished rows
+    assert 2 <= len(first) < len(points) and all(r["status"] == "ok" for r in first)
+    with (out / "results.jsonl").open("a") as f:
+        f.write('{"run_id": "torn')  # a crash mid-write: the torn line is ignored
+    with pytest.raises(Exception, match="--resume"):
+        run_sweep(sweep, points, options(out))
+    report = run_sweep(sweep, points, options(out, resume=True, jobs=2))
+    assert report.skipped == len(first) and report.ok == len(points) - len(first)
+    rows = table(out)
+    assert [r["run_id"] for r in rows] == [p.run_id for p in points]
+    before = {r["run_id"]: r["wall_time"] for r in first}
+    assert all(r["wall_time"] == before[r["run_id"]] for r in rows if r["run_id"] in before)
+    assert len(read_journal(out / "results.jsonl")) == len(points)
+
+
+def test_cli_sweep_keep_runs_and_report(tmp_path, capsys):
+    sweep_file = tmp_path / "s.yaml"
+    sweep_file.write_text(
+        json.dumps({
+            "base": str(EXAMPLES / "sensor_bias.yaml"),
+            "set": {**SHORT, "fdi.detector.calibration": None, "fdi.detector.threshold": 0.01},
+            "grid": {"faults[0].joint": ["q2", "q3"], "fdi.detector.threshold": [0.005, 0.05]},
+        })  # fmt: skip
+    )
+    out = tmp_path / "out"
+    args = ["sweep", str(sweep_file), "--out", str(out), "-j", "2", "--keep-runs", "all"]
+    assert main([*args, "--no-progress"]) == 0
+    captured = capsys.readouterr()
+    assert "detection_rate" in captured.out and "isolated as" in captured.out
+    assert len(list((out / "runs").iterdir())) == 4
+    assert (next((out / "runs").iterdir()) / "summary.json").exists()
+    assert main(["report", str(out)]) == 0
+    report = out / "report"
+    assert {"report.md", "confusion.png", "detection_vs_magnitude.png", "roc.png"} <= {
+        p.name for p in report.iterdir()
+    }
+    assert "Isolation confusion matrix" in (report / "report.md").read_text()
+    assert main(["sweep", str(sweep_file), "--out", str(out), "--group-by", "nope"]) == 2
