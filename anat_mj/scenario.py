@@ -12,6 +12,7 @@ Every key and its default: docs/scenarios.md.
 
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 from typing import Any, Literal
@@ -191,8 +192,20 @@ def read_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
-def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
-    """Validate a scenario mapping (both passes); raise ScenarioError."""
+def parse_scenario(
+    data: dict[str, Any], source: str = "<scenario>", base_dir: Path | None = None
+) -> Scenario:
+    """Validate a scenario mapping (both passes); raise ScenarioError.
+
+    Args:
+        data: The scenario mapping (not modified).
+        source: Named in error messages (the file, or a sweep run).
+        base_dir: Directory that relative file names in the scenario (a detector's
+            calibration) are relative to; None leaves them as given.
+    """
+    if base_dir is not None:
+        data = copy.deepcopy(data)
+        _resolve_relative_files(data, Path(base_dir))
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as err:
@@ -214,9 +227,7 @@ def _resolve_relative_files(data: dict[str, Any], base: Path) -> None:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = Path(path)
-    data = read_yaml(path)
-    _resolve_relative_files(data, path.parent)
-    return parse_scenario(data, str(path))
+    return parse_scenario(read_yaml(path), str(path), base_dir=path.parent)
 
 
 def _joint_error(source: str, key: str, names: set[str], joints: tuple[str, ...]) -> None:

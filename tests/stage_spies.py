@@ -9,6 +9,7 @@ import types
 import numpy as np
 
 from anat_mj.control.pd import PDController
+from anat_mj.observers import OBSERVERS
 from anat_mj.stages import ControlInput
 
 SEEN: list[int] = []
@@ -39,6 +40,15 @@ class SpyController(PDController):
         if len(SEEN) < 3:  # a few ticks are enough; the walk is slow
             SEEN.append(reachable_ids([self, u]))
         return super().compute(u)
+
+
+class SpyObserver(OBSERVERS["stw_tosmo"]):
+    """The STW-TOSM GOS bank, recording what is reachable from its inputs."""
+
+    def update(self, t, y, tau):  # type: ignore[override]
+        if len(SEEN) < 6:
+            SEEN.append(reachable_ids([self, y, tau]))
+        return super().update(t, y, tau)
 
 
 class NanController(PDController):

@@ -19,6 +19,8 @@ from anat_mj.runner import run_scenario, run_to_directory
 from anat_mj.scenario import load_scenario, parse_scenario
 
 EXAMPLES = sorted((REPO / "scenarios" / "examples").glob("*.yaml"))
+FAULT_FREE = REPO / "scenarios" / "examples" / "fault_free.yaml"
+SENSOR_BIAS = REPO / "scenarios" / "examples" / "sensor_bias.yaml"
 SUMMARY_KEYS = {
     "scenario",
     "seed",
@@ -35,6 +37,11 @@ SUMMARY_KEYS = {
     "chattering",
 }
 WALL_FIELDS = {"wall_time", "realtime_factor"}
+
+
+def parse_scenario_here(data: dict, source: str):
+    """Parse an example's mapping with its relative files resolved as load_scenario does."""
+    return parse_scenario(data, source, base_dir=REPO / "scenarios" / "examples")
 
 
 def short(path: Path, duration: float = 1.0, **extra) -> dict:
@@ -75,7 +82,7 @@ def test_examples_write_the_contract_files(tmp_path, example):
 
 
 def test_same_seed_same_bytes(tmp_path):
-    scenario = parse_scenario(short(EXAMPLES[0], 0.5), "s.yaml")
+    scenario = parse_scenario_here(short(SENSOR_BIAS, 0.5), "s.yaml")  # with FDI
     a = run_to_directory(scenario, tmp_path / "a", rerun=False)
     b = run_to_directory(scenario, tmp_path / "b", rerun=False)
     assert (tmp_path / "a/timeseries.parquet").read_bytes() == (
@@ -89,7 +96,7 @@ def test_same_seed_same_bytes(tmp_path):
 
 def test_loss_of_effectiveness_halves_the_applied_torque():
     data = short(REPO / "scenarios/examples/actuator_loss.yaml", 1.0)
-    result = run_scenario(parse_scenario(data, "s.yaml"))
+    result = run_scenario(parse_scenario_here(data, "s.yaml"))
     t, cmd, act = (result.columns[k] for k in ("t", "tau_cmd.q2", "tau_act.q2"))
     onset = result.summary["faults"][0]["onset"]
     after, before = t >= onset, t < onset
@@ -103,7 +110,7 @@ def test_sensor_bias_shifts_the_reading_not_the_joint():
         1.0,
         sensors={"noise_std": 0.0, "resolution": 0.0},
     )
-    result = run_scenario(parse_scenario(data, "s.yaml"))
+    result = run_scenario(parse_scenario_here(data, "s.yaml"))
     c = result.columns
     after = c["t"] >= result.summary["faults"][0]["onset"]
     np.testing.assert_allclose((c["y.q3"] - c["q.q3"])[after], 0.05, atol=1e-12)
@@ -113,7 +120,7 @@ def test_sensor_bias_shifts_the_reading_not_the_joint():
 def test_divergence_gives_status_exit_3_and_partial_files(tmp_path):
     import yaml
 
-    data = short(EXAMPLES[0], 1.0, controller={"type": "stage_spies:NanController"})
+    data = short(FAULT_FREE, 1.0, controller={"type": "stage_spies:NanController"})
     path = tmp_path / "unstable.yaml"
     path.write_text(yaml.safe_dump(data))
     out = tmp_path / "run"
@@ -138,13 +145,21 @@ def test_stages_cannot_reach_the_plant(monkeypatch):
 
     monkeypatch.setattr(plant_module.Plant, "__init__", spy_init)
     stage_spies.SEEN.clear()
-    data = short(EXAMPLES[0], 0.05, controller={"type": "stage_spies:SpyController"})
-    run_scenario(parse_scenario(data, "s.yaml"))
+    data = short(
+        SENSOR_BIAS,
+        0.05,
+        controller={"type": "stage_spies:SpyController"},
+        fdi={
+            "observer": {"type": "stage_spies:SpyObserver"},
+            "detector": {"type": "threshold", "threshold": 0.01},
+        },
+    )
+    run_scenario(parse_scenario_here(data, "s.yaml"))
     plant = plants[-1]
     owned = [o for o in _walk(plant) if type(o).__name__ in ("MjData", "MjModel")]
     assert owned, "the plant owns an MjModel and an MjData"
     plant_objects = {id(o) for o in owned} | {id(plant)}
-    assert stage_spies.SEEN
+    assert len(stage_spies.SEEN) >= 4  # the observer and the controller both looked
     for seen in stage_spies.SEEN:
         assert not (seen & plant_objects), "a stage can reach the plant's model or data"
 
@@ -167,7 +182,7 @@ def _walk(root: object) -> list[object]:
 def test_nominal_model_is_mismatched_and_separate():
     from anat_mj.runner import _Loop
 
-    scenario = parse_scenario(short(EXAMPLES[0], 0.1), "s.yaml")
+    scenario = parse_scenario_here(short(FAULT_FREE, 0.1), "s.yaml")
     loop = _Loop(scenario, seed=5)
     truth = build(4, True, False)
     assert loop.nominal.model is not loop.model
