@@ -129,6 +129,10 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--web", action="store_true", help="serve the web viewer on localhost")
     replay.add_argument("--port", type=int, help="web viewer port (default 9090)")
     replay.set_defaults(func=_cmd_replay)
+
+    from anat_mj.sweep.cli import add_parsers as add_sweep_parsers
+
+    add_sweep_parsers(sub)
     return parser
 
 
