@@ -24,6 +24,7 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.nominal import NominalModel
+from anat_mj.observers.dynamics import ModelEvaluator
 from anat_mj.stages import Observer, ObserverOutput
 
 SCHEMES = ("dos", "gos")
@@ -139,15 +140,21 @@ class BankObserver(Observer):
         self.x2 = np.tile(qd0, (B, 1))
         self.z = np.zeros((B, n))  # unknown-input estimate [accel units]; 0 if none
         self.e = np.zeros((B, n))
-        self.acc = np.zeros((B, n))
-        self._cfg = np.zeros((B, n))
-        nb = 1 if self.model_eval == "shared" else B
-        self._M = np.zeros((nb, n, n))
-        self._rhs = np.zeros((nb, n))
-        self._My = np.zeros((n, n))
+        # one model evaluation per tick (DOS, or GOS "shared"): MuJoCo's own factorised
+        # solve, acc (1, n) broadcast over the bank; else one per member, numpy-batched
+        self._single = B == 1 or self.model_eval == "shared"
+        self._eval = ModelEvaluator(nominal) if self._single else None
+        self.acc = np.zeros((1 if self._single else B, n))
+        self._cfg = np.zeros((1 if self._single else B, n))
+        self._M = np.zeros((B, n, n))
+        self._rhs = np.zeros((B, n))
         self._lo = nominal.q_range[:, 0].copy()
         self._hi = nominal.q_range[:, 1].copy()
         self._own = (np.arange(B), np.arange(B))  # GOS: member i's own (unread) joint i
+        self._w = self.inj / self.inj.sum(axis=0)  # fusion weights: mean over readers of j
+        self._wtmp = np.zeros((B, n))
+        self._vmin = np.full(n, -self.VMAX)
+        self._vmax = np.full(n, self.VMAX)
         self.qhat = q0.copy()
         self.qdhat = qd0.copy()
         self.fhat = np.zeros(n)
@@ -169,25 +176,28 @@ class BankObserver(Observer):
         """Per-law preallocation and gains (subclasses)."""
 
     # ---------------------------------------------------------------- update
+    def _clip_into(self, out: np.ndarray, x: np.ndarray) -> None:
+        np.maximum(x, self._lo, out=out)
+        np.minimum(out, self._hi, out=out)
+
     def _model(self, y: np.ndarray, tau: np.ndarray) -> None:
-        """acc[b] = M(q_b)⁻¹ (τ − C q̇ − G − D q̇) at each member's configuration."""
+        """acc = M(q_b)⁻¹ (τ − C q̇ − G − D q̇): once (DOS, shared) or per member."""
         cfg = self._cfg
+        if self._single:
+            # STW: at the measurement y; HGO: at the (fused) estimate; velocity: fused
+            self._clip_into(cfg[0], y if self.model_at_measurement else self.qhat)
+            self._eval.acceleration(cfg[0], self.qdhat, tau, self.acc)
+            return
         if self.model_at_measurement:
             cfg[:] = y
-            if self.B > 1:  # the unread joint's position is the member's own estimate
-                cfg[self._own] = self.x1[self._own]
+            cfg[self._own] = self.x1[self._own]  # the unread joint: the member's own estimate
         else:
             cfg[:] = self.x1
-        np.clip(cfg, self._lo, self._hi, out=cfg)
-        if self.model_eval == "shared":
-            M, hb = self.nominal.dynamics(self.qhat_cfg(y), self.qdhat)
-            self._M[0] = M
-            np.subtract(tau, hb, out=self._rhs[0])
-        else:
-            for b in range(self.B):
-                M, hb = self.nominal.dynamics(cfg[b], self.x2[b])
-                self._M[b] = M
-                np.subtract(tau, hb, out=self._rhs[b])
+        self._clip_into(cfg, cfg)
+        for b in range(self.B):
+            M, hb = self.nominal.dynamics(cfg[b], self.x2[b])
+            self._M[b] = M
+            np.subtract(tau, hb, out=self._rhs[b])
         self.acc[:] = np.linalg.solve(self._M, self._rhs[..., None])[..., 0]
 
     def qhat_cfg(self, y: np.ndarray) -> np.ndarray:
@@ -204,8 +214,9 @@ class BankObserver(Observer):
         if self.B > 1:
             # the unread joint runs open loop: keep it in the joint range and at a
             # physical speed so an unmatched fault cannot drive the model to overflow
-            np.clip(self.x1, self._lo, self._hi, out=self.x1)
-            np.clip(self.x2, -self.VMAX, self.VMAX, out=self.x2)
+            self._clip_into(self.x1, self.x1)
+            np.maximum(self.x2, self._vmin, out=self.x2)
+            np.minimum(self.x2, self._vmax, out=self.x2)
         self._fuse(y)
         if self.residual_kind == "fault":
             np.abs(self.fhat, out=self.residuals)
@@ -229,15 +240,20 @@ class BankObserver(Observer):
             self.qhat[:] = self.x1[0]
             self.qdhat[:] = self.x2[0]
             zf = self.z[0]
-            My = self._M[0]
         else:
             # position: the member that does not read sensor j (what replaces it when
             # sensor j is isolated); velocity and unknown input: mean of the readers of j.
+            w = self._wtmp
             self.qhat[:] = self.x1[self._own]
-            self.qdhat[:] = (self.inj * self.x2).sum(axis=0) / self._n_readers
-            zf = (self.inj * self.z).sum(axis=0) / self._n_readers
-            My = self._M[0] if self.model_eval == "shared" else None
-            if self.reconstructs and My is None:
-                My = self.nominal.mass_matrix(y)
-        if self.reconstructs:
-            np.dot(My, zf, out=self.fhat)
+            np.multiply(self._w, self.x2, out=w)
+            w.sum(axis=0, out=self.qdhat)
+            if not self.reconstructs:
+                return
+            np.multiply(self._w, self.z, out=w)
+            zf = w.sum(axis=0)
+        if not self.reconstructs:
+            return
+        if self._single:  # M at this tick's configuration (y for the STW observers)
+            self._eval.mul_m(zf, self.fhat)
+        else:
+            np.dot(self.nominal.mass_matrix(y), zf, out=self.fhat)
