@@ -146,11 +146,13 @@ def test_ctrl_c_keeps_finished_rows_and_resume_runs_only_missing(tmp_path):
 def test_cli_sweep_keep_runs_and_report(tmp_path, capsys):
     sweep_file = tmp_path / "s.yaml"
     sweep_file.write_text(
-        json.dumps({
-            "base": str(EXAMPLES / "sensor_bias.yaml"),
-            "set": {**SHORT, "fdi.detector.calibration": None, "fdi.detector.threshold": 0.01},
-            "grid": {"faults[0].joint": ["q2", "q3"], "fdi.detector.threshold": [0.005, 0.05]},
-        })  # fmt: skip
+        json.dumps(
+            {
+                "base": str(EXAMPLES / "sensor_bias.yaml"),
+                "set": {**SHORT, "fdi.detector.calibration": None, "fdi.detector.threshold": 0.01},
+                "grid": {"faults[0].joint": ["q2", "q3"], "fdi.detector.threshold": [0.005, 0.05]},
+            }
+        )
     )
     out = tmp_path / "out"
     args = ["sweep", str(sweep_file), "--out", str(out), "-j", "2", "--keep-runs", "all"]
