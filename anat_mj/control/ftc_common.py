@@ -21,6 +21,13 @@ from anat_mj.stages import ControlInput, Controller
 
 GainLike = float | Sequence[float]
 
+#: ε̄, the bound of the STW-TOSM estimation error |(Δ + φ) − ẑ_eq| [rad/s² or m/s²],
+#: measured on ch4_ftc_stw_sosm_ftc_free.yaml, seeds 7–9 (docs/control.md): the max over
+#: joints and ticks after 2 s was 1.32 rad/s² (q5); rounded up.
+EPSILON_BAR = 1.4
+#: Margin of the default gains over their bounds (eq. 4.28's ν > ε̄, eq. 4.32).
+GAIN_MARGIN = 1.5
+
 #: How the active controllers use the observer's estimate fhat (u_c of eq. 4.25).
 COMPENSATION_MODES = ("always", "isolated")
 
@@ -128,6 +135,7 @@ class SlidingSurfaceController(Controller):
     def compute(self, u: ControlInput) -> np.ndarray:
         self._surface(u)
         M, h = self.nominal.dynamics(u.q, u.qd)
+        self._M = M  # the nominal model's buffer, valid until its next call
         acc = self._acc
         np.multiply(self.lam, self.edot, out=acc)
         np.subtract(u.reference.qdd, acc, out=acc)  # q̈_d − λ ė

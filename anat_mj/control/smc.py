@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from anat_mj.control.ftc_common import (
+    EPSILON_BAR,
+    GAIN_MARGIN,
     GainLike,
     SlidingSurfaceController,
     broadcast_gain,
@@ -24,8 +26,8 @@ class SMCFTC(SlidingSurfaceController):
 
     Args:
         lam: λ of s = ė + λe [1/s]. Default 5.
-        nu: ν, the switching gain [rad/s² or m/s²], scalar or per joint. Default 2
-            (above the measured ε̄, docs/control.md).
+        nu: ν, the switching gain [rad/s² or m/s²], scalar or per joint. Default
+            1.5 ε̄ = 2.1 (eq. 4.28 needs ν > ε̄; ε̄ measured, docs/control.md).
         compensation: ``"always"`` (eq. 4.25) or ``"isolated"``.
     """
 
@@ -33,7 +35,11 @@ class SMCFTC(SlidingSurfaceController):
     active = True
 
     def __init__(
-        self, *, lam: GainLike = 5.0, nu: GainLike = 2.0, compensation: str = "always"
+        self,
+        *,
+        lam: GainLike = 5.0,
+        nu: GainLike = GAIN_MARGIN * EPSILON_BAR,
+        compensation: str = "always",
     ) -> None:
         super().__init__(lam=lam, compensation=compensation)
         self._nu = check_gain(self.name, "nu", nu)

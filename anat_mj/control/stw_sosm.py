@@ -10,9 +10,9 @@ torque is continuous and chatters far less than eq. 4.26's ν sign(s).
 Gains satisfy eq. 4.32, k1 > 2ε̄ and k2 > k1 ε̄ (5k1 + 4ε̄)/(2k1 − 4ε̄), for ε̄ the
 measured bound of the STW-TOSM estimation error (docs/control.md, "Measuring ε̄").
 
-Anti-windup: the runner clips τ to the torque limits; z2 is frozen on a joint whose
-τ is at its limit while z2's next increment would push it further out
-(conditional integration), so z2 stays bounded during saturation.
+Anti-windup: the runner clips τ to the torque limits; z2 is held while its next
+increment would push a saturated actuator further out (conditional integration), so
+z2 stays bounded during saturation.
 """
 
 from __future__ import annotations
@@ -20,6 +20,8 @@ from __future__ import annotations
 import numpy as np
 
 from anat_mj.control.ftc_common import (
+    EPSILON_BAR,
+    GAIN_MARGIN,
     GainLike,
     SlidingSurfaceController,
     broadcast_gain,
@@ -27,12 +29,6 @@ from anat_mj.control.ftc_common import (
 )
 from anat_mj.errors import ScenarioError
 from anat_mj.stages import ControlInput
-
-#: ε̄ measured on the fault-free ch4 runs with stw_sosm_ftc [rad/s²] (docs/control.md):
-#: the 99.9 % quantile over joints q2–q5 and seeds of |(Δ + φ) − ẑ_eq|.
-EPSILON_BAR = 1.0
-#: Margin of the default gains over eq. 4.32's bounds.
-GAIN_MARGIN = 1.5
 
 
 def eq432_k2_bound(k1: np.ndarray, eps: np.ndarray) -> np.ndarray:
@@ -129,6 +125,7 @@ class STWSOSMFTC(SlidingSurfaceController):
         self._root = np.zeros(n)
         self._dz = np.zeros(n)
         self._push = np.zeros(n, bool)
+        self._dtau = np.zeros(n)
 
     def _switching(self, u: ControlInput) -> np.ndarray:
         np.sign(self.s, out=self._sign)
@@ -140,15 +137,20 @@ class STWSOSMFTC(SlidingSurfaceController):
         return self._us
 
     def _after(self, u: ControlInput) -> None:
-        # z2 enters τ as +M z2; its increment −k2 sign(s) dt pushes τ_j the same way
-        # (M has a positive diagonal). Freeze it where that direction is saturated.
+        # z2 enters τ as +M z2, so its increment dz = −k2 sign(s) dt moves τ by M dz.
+        # Conditional integration, MIMO: if that move pushes any saturated actuator
+        # further out, hold the whole z2 this tick. Per-joint freezing is not enough:
+        # through M's coupling the free joints' z2 would wind up against the frozen one.
         dz = self._dz
         np.multiply(self.k2, self._sign, out=dz)
         dz *= -self.dt
         if self.anti_windup:
             np.greater_equal(np.abs(self.tau), self.limit, out=self._push)
-            self._push &= (dz * self.tau) > 0
-            dz[self._push] = 0.0
+            if self._push.any():
+                np.dot(self._M, dz, out=self._dtau)
+                self._dtau *= self.tau
+                if (self._dtau[self._push] > 0).any():
+                    return
         self.z2 += dz
 
 

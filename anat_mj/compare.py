@@ -1,0 +1,227 @@
+"""The chapter-4 FTC comparison: run scenarios, tabulate, check the issue's claims.
+
+``anat-mj compare scenarios/thesis/ch4_ftc_*.yaml -o docs/results/ch4-ftc.md`` runs
+every scenario (in parallel), groups the runs by controller and by the joint of their
+actuator fault (``free`` when they have none), and writes per joint and controller:
+tracking RMSE before and after the fault, max error, chattering index and control
+effort, all of the faulty joint; then the three claims of issue 7 per joint:
+
+- (a) STW-SOSM-FTC's chattering ≤ 0.2 × SMC-FTC's;
+- (b) STW-SOSM-FTC's post-fault RMSE ≤ 2 × its own fault-free RMSE;
+- (c) PD's post-fault RMSE ≥ 5 × its own fault-free RMSE.
+
+"Fault-free RMSE" is the fault-free run's RMSE over the same window (t ≥ onset), so
+both sides of (b) and (c) cover the same stretch of the reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: Claims of issue 7: (a) chattering ratio, (b) and (c) RMSE ratios.
+CHATTER_MAX, STW_DEGRADE_MAX, PD_DEGRADE_MIN = 0.2, 2.0, 5.0
+
+
+@dataclass
+class RunFigures:
+    """One run's figures, for every joint.
+
+    Attributes:
+        path: The scenario file.
+        controller: Its controller type.
+        case: The joint of its first fault, or ``"free"``.
+        onset: The first fault's onset [s], or None.
+        status: ``ok`` | ``diverged``.
+        t, err, tau: Time [s], tracking error q_ref − q (T, n), commanded torque (T, n).
+        joints: The joint names.
+        settle: Start of the metric window [s].
+    """
+
+    path: str
+    controller: str
+    case: str
+    onset: float | None
+    status: str
+    t: np.ndarray
+    err: np.ndarray
+    tau: np.ndarray
+    joints: tuple[str, ...]
+    settle: float
+
+    def rmse(self, t0: float, t1: float = np.inf) -> np.ndarray:
+        w = (self.t >= t0) & (self.t < t1)
+        return np.sqrt((self.err[w] ** 2).mean(axis=0))
+
+    def max_error(self) -> np.ndarray:
+        return np.abs(self.err[self.t >= self.settle]).max(axis=0)
+
+    def chattering(self) -> np.ndarray:
+        return np.abs(np.diff(self.tau[self.t >= self.settle], axis=0)).mean(axis=0)
+
+    def effort(self) -> np.ndarray:
+        return np.sqrt((self.tau[self.t >= self.settle] ** 2).mean(axis=0))
+
+
+def run_one(path: str) -> RunFigures:
+    """Run one scenario file and keep its error and torque columns."""
+    from anat_mj.runner import run_scenario
+    from anat_mj.scenario import load_scenario
+
+    sc = load_scenario(path)
+    res = run_scenario(sc)
+    joints = tuple(res.summary["joints"])
+    c = res.columns
+    err = np.stack([c[f"qref.{j}"] - c[f"q.{j}"] for j in joints], axis=1)
+    tau = np.stack([c[f"tau_cmd.{j}"] for j in joints], axis=1)
+    faults = [f for f in sc.faults if f.target == "actuator"] or list(sc.faults)
+    return RunFigures(
+        path=str(path),
+        controller=sc.controller.type,
+        case=str(faults[0].joint) if faults else "free",
+        onset=float(faults[0].onset) if faults else None,
+        status=res.summary["status"],
+        t=np.asarray(c["t"]),
+        err=err,
+        tau=tau,
+        joints=joints,
+        settle=sc.output.settling_time,
+    )
+
+
+def run_all(paths: Sequence[str], jobs: int) -> list[RunFigures]:
+    """Run every scenario, ``jobs`` at a time (1: in this process)."""
+    if jobs <= 1:
+        return [run_one(p) for p in paths]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(run_one, paths))
+
+
+def _fmt(x: float | None) -> str:
+    return "—" if x is None or not np.isfinite(x) else f"{x:.3g}"
+
+
+def _verdict(ok: bool | None) -> str:
+    return "—" if ok is None else ("holds" if ok else "**fails**")
+
+
+def tabulate(runs: Sequence[RunFigures]) -> str:
+    """The markdown report: per-run figures and the claims per joint."""
+    by = {(r.controller, r.case): r for r in runs}
+    onsets = [r.onset for r in runs if r.onset is not None]
+    onset = float(np.median(onsets)) if onsets else None
+    controllers = sorted({r.controller for r in runs})
+    cases = sorted({r.case for r in runs if r.case != "free"})
+    lines = [
+        "| controller | fault on | status | RMSE pre [rad·m] | RMSE post | max error "
+        "| chattering [N·m·N /tick] | effort [N·m·N] | RMSE post, fault-free run |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for ctrl in controllers:
+        free = by.get((ctrl, "free"))
+        for case in cases:
+            r = by.get((ctrl, case))
+            if r is None:
+                continue
+            j = r.joints.index(case)
+            pre = r.rmse(r.settle, r.onset)[j]
+            post = r.rmse(r.onset)[j]
+            ref = free.rmse(r.onset)[j] if free is not None else None
+            lines.append(
+                f"| {ctrl} | {case} | {r.status} | {_fmt(pre)} | {_fmt(post)} | "
+                f"{_fmt(r.max_error()[j])} | {_fmt(r.chattering()[j])} | "
+                f"{_fmt(r.effort()[j])} | {_fmt(ref)} |"
+            )
+    lines += ["", *claims_table(by, cases, onset)]
+    return "\n".join(lines)
+
+
+def claims_table(by: dict, cases: Sequence[str], onset: float | None) -> list[str]:
+    """Rows (a), (b), (c) per joint, with the measured ratios."""
+    out = [
+        f"| fault on | (a) chattering STW / SMC (≤ {CHATTER_MAX}) | "
+        f"(b) STW post / fault-free (≤ {STW_DEGRADE_MAX}) | "
+        f"(c) PD post / fault-free (≥ {PD_DEGRADE_MIN}) |",
+        "| --- | --- | --- | --- |",
+    ]
+    for case in cases:
+        cells = []
+        stw, smc = by.get(("stw_sosm_ftc", case)), by.get(("smc_ftc", case))
+        if stw is not None and smc is not None:
+            j = stw.joints.index(case)
+            ratio = stw.chattering()[j] / smc.chattering()[j]
+            cells.append(f"{ratio:.3f} {_verdict(ratio <= CHATTER_MAX)}")
+        else:
+            cells.append("—")
+        for ctrl, bound, low in (
+            ("stw_sosm_ftc", STW_DEGRADE_MAX, False),
+            ("pd", PD_DEGRADE_MIN, True),
+        ):
+            r, free = by.get((ctrl, case)), by.get((ctrl, "free"))
+            if r is None or free is None:
+                cells.append("—")
+                continue
+            j = r.joints.index(case)
+            ratio = r.rmse(r.onset)[j] / free.rmse(r.onset)[j]
+            ok = ratio >= bound if low else ratio <= bound
+            cells.append(f"{ratio:.2f} {_verdict(ok)}")
+        out.append(f"| {case} | " + " | ".join(cells) + " |")
+    return out
+
+
+def write_report(runs: Sequence[RunFigures], out: Path, command: str) -> str:
+    """Write the markdown report to ``out`` and return it."""
+    body = tabulate(runs)
+    text = (
+        "# Chapter 4 FTC: SMC-FTC, STW-SOSM-FTC and PD on the physics plant\n\n"
+        "Generated by `anat_mj/compare.py`; reproduce with\n\n"
+        f"    {command}\n\n"
+        "Every figure is of the faulty joint, from the true joint positions (ground "
+        "truth), with encoder noise and model mismatch on (scenario defaults). RMSE pre: "
+        "settling time to onset; post: onset to the end; chattering: mean |Δτ_cmd| per "
+        "tick; effort: RMS τ_cmd; units rad and N·m (q1: m and N). The method, ε̄ and the "
+        "gains, and why a claim fails where it does: docs/control.md.\n\n"
+        f"{body}\n"
+    )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    return text
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    """Add the ``compare`` subcommand to the CLI's subparsers."""
+    p = sub.add_parser("compare", help="run the chapter-4 FTC comparison and write a report")
+    p.add_argument("scenarios", nargs="+", help="scenario files (ch4_ftc_*.yaml)")
+    p.add_argument("-o", "--out", default="docs/results/ch4-ftc.md", help="report file")
+    p.add_argument("-j", "--jobs", type=int, default=2, help="parallel runs (default 2)")
+    p.set_defaults(func=run_compare)
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    """The ``compare`` command: 0 when every run finished (claims may fail), 3 if one
+    diverged."""
+    runs = run_all(sorted(args.scenarios), args.jobs)
+    command = "anat-mj compare " + " ".join(sorted(args.scenarios)) + f" -o {args.out}"
+    if len(args.scenarios) > 4 and all("ch4_ftc_" in s for s in args.scenarios):
+        command = f"anat-mj compare scenarios/thesis/ch4_ftc_*.yaml -o {args.out}"
+    text = write_report(runs, Path(args.out), command)
+    print(text)
+    return 3 if any(r.status != "ok" for r in runs) else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m anat_mj.compare``, before the CLI wiring."""
+    parser = argparse.ArgumentParser(prog="anat-mj")
+    add_parsers(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
