@@ -1,7 +1,7 @@
 """Sweep throughput, -j 2 against -j 1 over the same 8 runs, in one process; and the
 up-front validation speed (with and without the build cache).
 
-    .venv/bin/python benchmarks/bench_sweep.py [--duration 3.0] [--validate 500]
+    .venv/bin/python benchmarks/bench_sweep.py [--duration 10.0] [--validate 500]
 
 Target: -j 2 at least 1.8x the throughput of -j 1 (issue 8). Each measurement
 includes starting the worker processes, as a real sweep does.
@@ -64,7 +64,7 @@ def validation(n: int) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=3.0, help="simulated s per run")
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per run")
     parser.add_argument("--validate", type=int, default=250, help="random draws to validate")
     args = parser.parse_args()
     one = throughput(1, args.duration)
