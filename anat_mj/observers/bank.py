@@ -70,9 +70,12 @@ class BankObserver(Observer):
         scheme: ``"dos"`` or ``"gos"``; the class default when None.
         residual: ``"output"`` or ``"fault"``; the class default when None.
         substeps: Euler sub-steps per control period (the model term is held).
-        model_eval: ``"per_observer"`` evaluates M, C q̇ + G + D q̇ at every bank
-            member's own configuration (exact GOS); ``"shared"`` once per tick at the
-            fused estimate (cheaper, lets a faulty position enter the coupling terms).
+        model_eval: ``"shared"`` (default of the STW observers) evaluates M, C q̇ + G + D q̇ once per tick,
+            at y (STW) or the readers' mean of x̂1 (HGO), with the fused velocity: one model
+            evaluation instead of B, a faulty position enters the coupling terms (the
+            STW injection absorbs it; tables 3.1–4.1 hold, docs/results/fdi.md);
+            ``"per_observer"`` (default of the HGOs) at every member's own configuration.
+            Identical for DOS (B = 1).
         qhat0: (n,) initial position estimate [m or rad]; y0 when None.
         qdhat0: (n,) initial velocity estimate [m/s or rad/s]; zeros when None.
     """
@@ -93,7 +96,7 @@ class BankObserver(Observer):
         scheme: str | None = None,
         residual: str | None = None,
         substeps: int = 1,
-        model_eval: str = "per_observer",
+        model_eval: str = "shared",
         qhat0: Sequence[float] | None = None,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
@@ -185,7 +188,12 @@ class BankObserver(Observer):
         cfg = self._cfg
         if self._single:
             # STW: at the measurement y; HGO: at the (fused) estimate; velocity: fused
-            self._clip_into(cfg[0], y if self.model_at_measurement else self.qhat)
+            if self.model_at_measurement:
+                self._clip_into(cfg[0], y)
+            else:  # HGO: the mean over the readers of each joint (the fused qhat of a
+                np.multiply(self._w, self.x1, out=self._wtmp)  # GOS is open loop)
+                self._wtmp.sum(axis=0, out=cfg[0])
+                self._clip_into(cfg[0], cfg[0])
             self._eval.acceleration(cfg[0], self.qdhat, tau, self.acc)
             return
         if self.model_at_measurement:

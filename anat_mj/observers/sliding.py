@@ -78,7 +78,7 @@ class SuperTwistingUIO(_SlidingBase):
         scheme: str | None = None,
         residual: str | None = None,
         substeps: int = 1,
-        model_eval: str = "per_observer",
+        model_eval: str = "shared",
         qhat0: Sequence[float] | None = None,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
@@ -163,7 +163,7 @@ class SuperTwistingTOSMO(_SlidingBase):
         scheme: str | None = None,
         residual: str | None = None,
         substeps: int = 1,
-        model_eval: str = "per_observer",
+        model_eval: str = "shared",
         qhat0: Sequence[float] | None = None,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
