@@ -70,7 +70,7 @@ class BankObserver(Observer):
         scheme: ``"dos"`` or ``"gos"``; the class default when None.
         residual: ``"output"`` or ``"fault"``; the class default when None.
         substeps: Euler sub-steps per control period (the model term is held).
-        model_eval: ``"shared"`` (default of the STW observers) evaluates M, C q̇ + G + D q̇ once per tick,
+        model_eval: ``"shared"`` (STW default) evaluates M, C q̇ + G + D q̇ once per tick,
             at y (STW) or the readers' mean of x̂1 (HGO), with the fused velocity: one model
             evaluation instead of B, a faulty position enters the coupling terms (the
             STW injection absorbs it; tables 3.1–4.1 hold, docs/results/fdi.md);
