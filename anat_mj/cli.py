@@ -133,6 +133,10 @@ def build_parser() -> argparse.ArgumentParser:
     from anat_mj.sweep.cli import add_parsers as add_sweep_parsers
 
     add_sweep_parsers(sub)
+
+    from anat_mj.compare import add_parsers as add_compare_parsers
+
+    add_compare_parsers(sub)
     return parser
 
 

@@ -1,6 +1,7 @@
 """Stage registry: scenario names → classes, and ``module:Class`` for user stages.
 
-Built-in names: controllers ``pd`` (more with the FTC work); observers ``hgo``,
+Built-in names: controllers ``pd``, ``computed_torque``, ``smc_ftc``,
+``stw_sosm_ftc`` and the passive ``smc`` and ``stw_sosm``; observers ``hgo``,
 ``hgo_exp``, ``stw_uio``, ``stw_tosmo``; detector ``threshold``. A user's class is
 named ``package.module:ClassName`` and must derive from the matching base in
 :mod:`anat_mj.stages` (docs/extending.md).

@@ -205,7 +205,7 @@ def parse_scenario(
     """
     if base_dir is not None:
         data = copy.deepcopy(data)
-        _resolve_relative_files(data, Path(base_dir))
+        resolve_relative_files(data, Path(base_dir))
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as err:
@@ -214,7 +214,7 @@ def parse_scenario(
     return scenario
 
 
-def _resolve_relative_files(data: dict[str, Any], base: Path) -> None:
+def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
     """Files a scenario names (a detector's calibration) are relative to the scenario."""
     fdi = data.get("fdi")
     detector = fdi.get("detector") if isinstance(fdi, dict) else None

@@ -284,3 +284,12 @@ def test_cli_model_writes_the_same_file(tmp_path):
     )
     assert bad.returncode == 2
     assert "trunk" in bad.stderr
+
+
+def test_build_hands_out_independent_copies():
+    """build() compiles once per configuration; callers must still own their model."""
+    a, b = build(4, True, False), build(4, True, False)
+    assert a is not b
+    a.body_mass[2] += 1.0
+    assert b.body_mass[2] == P.module_mass
+    assert build(4, True, False).body_mass[2] == P.module_mass

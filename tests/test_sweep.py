@@ -10,7 +10,7 @@ import yaml
 from anat_mj.sweep.cli import main
 from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
 from anat_mj.sweep.spec import SweepError, expand, load_sweep, parse_sweep, run_id_of
-from anat_mj.sweep.validate import memoized_build, validate_points
+from anat_mj.sweep.validate import validate_points
 from anat_mj.sweep.worker import flatten
 
 REPO = Path(__file__).resolve().parent.parent
@@ -110,18 +110,6 @@ def test_validation_once_per_distinct_scenario():
     points, _ = expand(sweep)
     stats = validate_points(points, sweep.source)
     assert stats.runs == 10 and stats.distinct == 2
-
-
-def test_memoized_build_gives_independent_equal_models():
-    import anat_mj.model as model_pkg
-
-    fresh = model_pkg.build(4, True, False)
-    with memoized_build():
-        a, b = model_pkg.build(4, True, False), model_pkg.build(4, True, False)
-    assert a is not b and a.nbody == b.nbody == fresh.nbody
-    a.body_mass[1] += 1.0
-    assert b.body_mass[1] == fresh.body_mass[1]
-    assert model_pkg.build.__name__ == "build" and model_pkg.build is not None
 
 
 def test_flatten():

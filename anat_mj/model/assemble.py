@@ -10,6 +10,8 @@ site. Names that are part of the contract are set afterwards: joint ``q<i>``
 
 from __future__ import annotations
 
+import copy
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -295,6 +297,13 @@ def _add_home_key(spec: mujoco.MjSpec, cfg: Configuration) -> None:
     spec.add_key(name="home", qpos=qpos.tolist(), ctrl=np.zeros(cfg.njoints).tolist())
 
 
+@functools.lru_cache(maxsize=64)
+def _compiled(
+    trunk: int, prismatic: bool, wrist: bool, params: ModelParameters | None
+) -> mujoco.MjModel:
+    return build_spec(trunk, prismatic, wrist, params).compile()
+
+
 def build(
     trunk: int = 3,
     prismatic: bool = True,
@@ -310,9 +319,12 @@ def build(
         params: Physical parameters; the documented defaults when None.
 
     Returns:
-        The compiled model. Joints are ``q1..qn`` from the base.
+        A compiled model of its own (callers may modify it). Joints are ``q1..qn``
+        from the base. Compiling takes tens of ms; each configuration is compiled
+        once per process and copied (about 1 ms).
     """
-    return build_spec(trunk, prismatic, wrist, params).compile()
+    Configuration(trunk=trunk, prismatic=prismatic, wrist=wrist)  # validate before hashing
+    return copy.deepcopy(_compiled(trunk, prismatic, wrist, params))
 
 
 def to_xml(

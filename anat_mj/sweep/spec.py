@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from anat_mj.errors import ScenarioError
-from anat_mj.scenario import _resolve_relative_files, read_yaml
+from anat_mj.scenario import read_yaml, resolve_relative_files
 from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
 
 _TOP_KEYS = {"name", "description", "base", "set", "grid", "zip", "random", "seeds", "seed"}
@@ -179,7 +179,7 @@ def _parse_bases(source: str, data: Any, here: Path) -> list[tuple[str | None, d
         except ScenarioError as exc:
             raise _fail(source, "base", str(exc)) from None
         # As anat-mj run does: files the scenario names are relative to it.
-        _resolve_relative_files(data, (here / rel).parent)
+        resolve_relative_files(data, (here / rel).parent)
         bases.append((rel, data))
     return bases
 
