@@ -313,6 +313,29 @@ def run_to_directory(
     """
     result = run_scenario(scenario, seed=seed, progress=progress)
     record = scenario.output.rerun if rerun is None else rerun
+    write_result(
+        result,
+        out,
+        record=record,
+        scenario_yaml=scenario_yaml,
+        body_rate_hz=scenario.output.body_rate_hz,
+    )
+    return result
+
+
+def write_result(
+    result: RunResult,
+    out: Path,
+    *,
+    record: bool,
+    scenario_yaml: str = "",
+    body_rate_hz: float = 50.0,
+) -> Path:
+    """Write a finished run's directory (atomically), with run.rrd if ``record``.
+
+    Returns:
+        The run directory, also set as ``result.run_dir``.
+    """
 
     def write_rrd(directory: Path) -> None:
         from anat_mj.record.rerun import write_recording
@@ -323,10 +346,10 @@ def run_to_directory(
             result.columns,
             result.summary,
             scenario_yaml,
-            body_rate_hz=scenario.output.body_rate_hz,
+            body_rate_hz=body_rate_hz,
         )
 
     result.run_dir = write_run_directory(
         out, result.columns, result.summary, extra=write_rrd if record else None
     )
-    return result
+    return result.run_dir

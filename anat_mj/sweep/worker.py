@@ -112,23 +112,14 @@ def _write_run(task: RunTask, scenario: Any, result: Any, tb: str | None) -> Non
     out = Path(task.runs_dir) / task.run_id
     failed = result is None or result.status != "ok"
     if result is not None:
-        from anat_mj.record.files import write_run_directory
+        from anat_mj.runner import write_result
 
-        def write_rrd(directory: Path) -> None:
-            from anat_mj.record.rerun import write_recording
-
-            write_recording(
-                directory,
-                result.model,
-                result.columns,
-                result.summary,
-                yaml.safe_dump(task.scenario, sort_keys=False),
-                body_rate_hz=scenario.output.body_rate_hz,
-            )
-
-        record = _wanted(task.rerun, failed)
-        write_run_directory(
-            out, result.columns, result.summary, extra=write_rrd if record else None
+        write_result(
+            result,
+            out,
+            record=_wanted(task.rerun, failed),
+            scenario_yaml=yaml.safe_dump(task.scenario, sort_keys=False),
+            body_rate_hz=scenario.output.body_rate_hz,
         )
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.yaml").write_text(yaml.safe_dump(task.scenario, sort_keys=False))
