@@ -94,6 +94,8 @@ class ThresholdDetector(Detector):
         self.fired = np.zeros(r, dtype=bool)
         self._peak = np.zeros(r)
         self._run_peak = np.zeros(r)
+        self._running = np.zeros(r, dtype=bool)  # scratch: no per-tick allocation
+        self._tmp = np.zeros(r)
         self.isolated: tuple[str, str] | None = None
         self.isolated_index: int | None = None
         self.isolation_time: float | None = None
@@ -109,8 +111,10 @@ class ThresholdDetector(Detector):
         self._count *= self._above
         np.greater_equal(self._count, self._need, out=self.alarms)
         # peak of each residual's current run above threshold (a bias step peaks at once)
-        np.multiply(self._run_peak, self._count > 1, out=self._run_peak)
-        np.maximum(self._run_peak, res * self._above, out=self._run_peak)
+        np.greater(self._count, 1, out=self._running)
+        self._run_peak *= self._running
+        np.multiply(res, self._above, out=self._tmp)
+        np.maximum(self._run_peak, self._tmp, out=self._run_peak)
         if self.isolated is None:
             self._isolate(t, res)
         self._identify(output)
