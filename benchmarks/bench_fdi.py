@@ -114,7 +114,9 @@ def _shortened(path: Path, duration: float):
     for f in data.get("faults", []):
         f["onset"] = min(duration / 2, f["onset"])
     det = data["fdi"]["detector"]
-    if "calibration" in det and not (path.parent / det["calibration"]).exists():
+    if "calibration" in det:
+        det["calibration"] = str(path.parent / det["calibration"])
+    if "calibration" in det and not Path(det["calibration"]).exists():
         del det["calibration"]
         det["threshold"] = 2e-3
     return parse_scenario(data, str(path))
