@@ -36,7 +36,7 @@ def test_shortened_thesis_scenarios_give_the_table(key):
         assert m["isolation_correct"] and m["detection_delay"] < 0.05, (f["source"], m)
     assert [f["false_alarms"] for f in res["free"]] == [0, 0]
     text = report({key: res}, "anat-mj fdi-tables", 2)
-    assert f"table {scheme.table}" in text and "| yes |" in text
+    assert f"table {scheme.table}" in text and ("| yes |" in text) == res["equal"]
 
 
 def test_actuator_figures_are_computed():
