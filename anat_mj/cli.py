@@ -137,6 +137,10 @@ def build_parser() -> argparse.ArgumentParser:
     from anat_mj.compare import add_parsers as add_compare_parsers
 
     add_compare_parsers(sub)
+
+    from anat_mj.thesis_fdi import add_parsers as add_fdi_table_parsers
+
+    add_fdi_table_parsers(sub)
     return parser
 
 

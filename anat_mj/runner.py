@@ -127,7 +127,7 @@ class _Loop:
             rng=np.random.default_rng(plant_seed),
             substeps=scenario.substeps,
         )
-        self.supervisor = Supervisor(self.joints)
+        self.supervisor = Supervisor(self.joints, reconfigure=scenario.supervisor.reconfigure)
         self.period = period
         n = self.nominal.n
         self.ref = ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n))

@@ -100,6 +100,13 @@ class FdiConfig(BaseModel):
     detector: StageConfig = Field(default_factory=lambda: StageConfig(type="threshold"))
 
 
+class SupervisorConfig(BaseModel):
+    """What the supervisor does with isolation decisions (anat_mj/supervisor.py)."""
+
+    model_config = _STRICT
+    reconfigure: bool = True
+
+
 class Output(BaseModel):
     model_config = _STRICT
     rerun: bool = True
@@ -125,6 +132,7 @@ class Scenario(BaseModel):
     faults: list[FaultSpec] = Field(default_factory=list)
     fdi: FdiConfig | None = None
     controller: StageConfig = Field(default_factory=lambda: StageConfig(type="pd"))
+    supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
     output: Output = Field(default_factory=Output)
 
     @property

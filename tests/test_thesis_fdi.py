@@ -23,13 +23,7 @@ def test_shortened_thesis_scenarios_give_the_table(key):
     scheme = BY_KEY[key]
     res = measure((scheme,), runs=2, jobs=2, duration=SHORT, onset=ONSET)[key]
     m, expected = np.array(res["matrix"]), np.array(scheme.expected)
-    if key == "ch4_gos":
-        # the isolation (exact match with a column of table 4.1) is right for every
-        # fault; later the reconfigured joint's open-loop estimate drives q4/q5 onto
-        # their limits and r_j fires too (docs/thesis-notes.md): only 1-entries pinned
-        assert np.all(m[expected == 1] == 1), m
-    else:
-        assert np.array_equal(m, expected), m
+    assert np.array_equal(m, expected), m
     for f in res["faults"]:
         m = f["metrics"]
         assert not f["alarm_before_onset"], f["source"]
@@ -53,7 +47,7 @@ def test_every_thesis_scenario_loads_with_noise_and_mismatch():
             assert "sensors" not in data and "model_error" not in data, path  # defaults on
             sc = parse_scenario(data, str(path))
             assert sc.model_error.mass > 0 and sc.robot.model == "anat5"
-            assert (THESIS_DIR / f"{s.key}_fault_free.calibration.json").exists()
+            assert s.fault_free().with_suffix(".calibration.json").exists()
 
 
 @pytest.mark.parametrize("name", ["hgo", "hgo_exp", "stw_uio", "stw_tosmo"])

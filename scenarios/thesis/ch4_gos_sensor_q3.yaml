@@ -16,4 +16,8 @@ fdi:
   observer: {type: stw_tosmo, scheme: gos, residual: output}
   detector: {type: threshold, calibration: ch4_gos_fault_free.calibration.json, persistence: 0.005, startup: 1.0}
 controller: {type: pd, kp: [2000.0, 5.8, 5.8, 5.8, 5.8], kd: [400.0, 4.2, 4.2, 4.2, 4.2]}
+# Detection and isolation only, as in §4.2: with reconfiguration the q_j feedback comes
+# from GOS observer j, which reads every sensor but j and so runs open loop on joint j
+# (docs/thesis-notes.md); `anat-mj fdi-tables` measures that variant too.
+supervisor: {reconfigure: false}
 output: {rerun: false}
