@@ -145,6 +145,15 @@ class _Loop:
             self.stages.observer.reset(self.nominal, y, self.zeros)
             self.stages.detector.reset(self.nominal, self.stages.observer)
         self.velocity = VelocityFilter(y, self.period)
+        self.control_input = ControlInput(
+            t=0.0,
+            q=self.q_feedback,
+            qd=self.zeros,
+            fhat=self.zeros,
+            reference=self.ref,
+            sensor_ok=self.supervisor.sensor_ok,
+            accommodate=self.supervisor.accommodate,
+        )
         # Residual names are known once the observer has seen the model (reset).
         residuals = self.stages.observer.residual_names if self.stages.observer else ()
         self.recorder = ColumnRecorder(
@@ -169,17 +178,12 @@ class _Loop:
         np.copyto(self.q_feedback, out.qhat)
         np.copyto(self.q_feedback, y, where=ok)
         self.trajectory.sample(t, self.ref)
-        u = ControlInput(
-            t=t,
-            q=self.q_feedback,
-            qd=out.qdhat,
-            fhat=out.fhat,
-            reference=self.ref,
-            sensor_ok=ok,
-            accommodate=self.supervisor.accommodate,
-        )
+        u = self.control_input  # one object for the run: the per-tick path allocates nothing
+        u.t, u.qd, u.fhat = t, out.qdhat, out.fhat
         tau = self.stages.controller.compute(u)
-        np.clip(tau, -self.nominal.torque_limit, self.nominal.torque_limit, out=self.tau)
+        limit = self.nominal.torque_limit
+        np.minimum(tau, limit, out=self.tau)
+        np.maximum(self.tau, -limit, out=self.tau)
         self._record(k, t, y, out, decision)
 
     def _record(
