@@ -41,11 +41,18 @@ def fault_metrics(
     isolations: Sequence[Mapping[str, Any]],
 ) -> dict[str, dict[str, Any]]:
     """Per fault id: detected, detection_delay, isolated_as, isolation_correct,
-    isolation_delay. Delays in seconds from the fault's onset."""
+    isolation_delay, and residuals_fired (the residuals in alarm at some tick while
+    the fault is on: the fault's row of the measured signature table). Delays in
+    seconds from the fault's onset."""
     t = np.asarray(columns["t"])
     alarm = any_alarm(columns)
+    residuals = [k.removeprefix("alarm.") for k in columns if k.startswith("alarm.")]
     out: dict[str, dict[str, Any]] = {}
     for fault in faults:
+        window = t >= fault.onset - 1e-12
+        if fault.end is not None:
+            window &= t < fault.end
+        fired = [r for r in residuals if np.asarray(columns[f"alarm.{r}"], bool)[window].any()]
         first = _first_at_or_after(t, alarm, fault.onset)
         iso = next((e for e in isolations if e["time"] >= fault.onset - 1e-12), None)
         isolated_as = None if iso is None else {"target": iso["target"], "joint": iso["joint"]}
@@ -58,6 +65,7 @@ def fault_metrics(
             "isolated_as": isolated_as,
             "isolation_correct": correct,
             "isolation_delay": None if iso is None else iso["time"] - fault.onset,
+            "residuals_fired": fired,
         }
     return out
 

@@ -284,6 +284,7 @@ def _summary(
         "robot": s.robot.configuration().name,
         "joints": list(loop.joints),
         "faults": [f.model_dump(mode="json") for f in loop.faults],
+        "residuals": list(loop.recorder.residuals),
         "detections": loop.alarm_events,
         "isolations": loop.supervisor.events,
     }

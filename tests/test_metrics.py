@@ -31,6 +31,7 @@ def test_detection_isolation_false_alarms_and_rates():
     assert f["isolated_as"] == {"target": "sensor", "joint": "q1"}
     assert f["isolation_correct"] is True
     assert f["isolation_delay"] == pytest.approx(0.5)
+    assert f["residuals_fired"] == ["r1"]
     assert m["false_alarms"] == 1
     assert m["true_detection_rate"] == pytest.approx(175 / 200)
     assert m["false_alarm_rate"] == pytest.approx(10 / 200)
@@ -49,4 +50,5 @@ def test_wrong_isolation_and_missed_detection():
     assert m["metrics"]["f"]["detected"] is False
     assert m["metrics"]["f"]["detection_delay"] is None
     assert m["metrics"]["f"]["isolation_correct"] is False
+    assert m["metrics"]["f"]["residuals_fired"] == []
     assert m["true_detection_rate"] == 0.0

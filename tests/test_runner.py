@@ -77,6 +77,7 @@ def test_examples_write_the_contract_files(tmp_path, example):
             "isolated_as",
             "isolation_correct",
             "isolation_delay",
+            "residuals_fired",
         }
     assert set(summary["tracking_rmse"]) == set(joints)
 

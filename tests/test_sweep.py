@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -169,3 +170,23 @@ def test_base_path_missing(tmp_path, capsys):
     assert "base" in capsys.readouterr().err
     with pytest.raises(SweepError):
         load_sweep(path)
+
+
+def test_signature_tables_from_result_rows():
+    """The measured signature table: rows are true faults, entries the share of runs in
+    which each residual fired; list columns may come back as JSON text."""
+    from anat_mj.sweep.summary import signature_tables
+
+    names = ["obs.gos.q1", "obs.gos.q2"]
+
+    def row(joint: str, fired: list[str]) -> dict:
+        return {"status": "ok", "residuals": json.dumps(names),
+                "metrics.f.detected": True, "metrics.f.residuals_fired": fired,
+                "faults.f.target": "sensor", "faults.f.joint": joint}  # fmt: skip
+
+    rows = [row("q1", ["obs.gos.q2"]), row("q2", ["obs.gos.q1"]), row("q2", [])]
+    table = signature_tables(rows)["obs.gos"]
+    assert table == [
+        {"fault \\ residual": "sensor/q1", "q1": 0.0, "q2": 1.0},
+        {"fault \\ residual": "sensor/q2", "q1": 0.5, "q2": 0.0},
+    ]

@@ -26,6 +26,7 @@ from anat_mj.sweep.summary import (
     format_confusion,
     format_table,
     group_table,
+    signature_tables,
 )
 
 
@@ -169,6 +170,13 @@ def write_report(
     md += ["## Isolation confusion matrix", "", format_confusion(rows, markdown=True), ""]
     if _plot_confusion(rows, out / "confusion.png"):
         md += ["![confusion matrix](confusion.png)", ""]
+    tables = signature_tables(rows)
+    if tables:
+        md += ["## Measured fault signature tables", "",
+               "Share of runs in which each residual fired while the fault was on "
+               "(one run per fault: the signature matrix).", ""]  # fmt: skip
+        for family, table in tables.items():
+            md += [f"### {family}", "", format_table(table, markdown=True), ""]
     if _plot_roc(rows, manifest.get("axes", []), out / "roc.png"):
         md += ["## Thresholds and false alarms (ROC)", "", "![ROC](roc.png)", ""]
     failed = [r for r in rows if r.get("status") != "ok"]

@@ -162,3 +162,51 @@ def format_confusion(rows: Sequence[dict[str, Any]], markdown: bool = False) -> 
         for i, t in enumerate(true)
     ]
     return format_table(records, markdown)
+
+
+def _family(residual: str) -> str:
+    """``stw_tosmo.gos.q3`` → ``stw_tosmo.gos``: the observer bank a residual belongs to."""
+    return residual.rsplit(".", 1)[0]
+
+
+def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    """Measured fault signature tables, one per residual family (observer and scheme).
+
+    Each table has a row per true fault ``target/joint`` and a column per residual of
+    the family: the share of (ok) runs with that fault in which the residual fired
+    while the fault was on (``metrics.<id>.residuals_fired``). With one run per fault
+    the entries are 0 or 1 and the table is the thesis's signature matrix.
+    """
+    fired_by: dict[tuple[str, str], dict[str, list[int]]] = {}
+    for x in fault_records(rows):
+        names = _as_list(x["row"].get("residuals"))
+        fired = set(_as_list(x["row"].get(f"metrics.{x['fault']}.residuals_fired")))
+        for fam in {_family(r) for r in names}:
+            cell = fired_by.setdefault((fam, x["true"]), {})
+            for r in (r for r in names if _family(r) == fam):
+                cell.setdefault(r, []).append(int(r in fired))
+    out: dict[str, list[dict[str, Any]]] = {}
+    for (fam, true), cell in sorted(
+        fired_by.items(), key=lambda kv: (kv[0][0], _natural(kv[0][1]))
+    ):
+        row = {"fault \\ residual": true}
+        row.update(
+            {
+                r.rsplit(".", 1)[1]: float(np.mean(v))
+                for r, v in sorted(cell.items(), key=lambda kv: _natural(kv[0]))
+            }
+        )
+        out.setdefault(fam, []).append(row)
+    return out
+
+
+def _as_list(value: Any) -> list[Any]:
+    """A list column as stored: a list, or its JSON text (results.parquet)."""
+    if value is None:
+        return []
+    return json.loads(value) if isinstance(value, str) else list(value)
+
+
+def _natural(name: str) -> tuple[str, int]:
+    digits = "".join(c for c in name.rsplit(".", 1)[-1] if c.isdigit())
+    return (name.rstrip("0123456789"), int(digits) if digits else -1)
