@@ -69,12 +69,21 @@ class RunFigures:
         return np.sqrt((self.tau[self.t >= self.settle] ** 2).mean(axis=0))
 
 
-def run_one(path: str) -> RunFigures:
-    """Run one scenario file and keep its error and torque columns."""
-    from anat_mj.runner import run_scenario
-    from anat_mj.scenario import load_scenario
+#: The passive variant of each active FTC law: the same law without FDI (table 2.1).
+PASSIVE = {"smc_ftc": "smc", "stw_sosm_ftc": "stw_sosm"}
 
-    sc = load_scenario(path)
+
+def run_one(task: str | tuple[str, str | None]) -> RunFigures:
+    """Run one scenario file, optionally under another controller type (same
+    parameters), and keep its error and torque columns."""
+    from anat_mj.runner import run_scenario
+    from anat_mj.scenario import parse_scenario, read_yaml
+
+    path, controller = (task, None) if isinstance(task, str) else task
+    data = read_yaml(Path(path))
+    if controller is not None:
+        data["controller"] = {**data["controller"], "type": controller}
+    sc = parse_scenario(data, str(path), base_dir=Path(path).parent)
     res = run_scenario(sc)
     joints = tuple(res.summary["joints"])
     c = res.columns
@@ -95,12 +104,21 @@ def run_one(path: str) -> RunFigures:
     )
 
 
-def run_all(paths: Sequence[str], jobs: int) -> list[RunFigures]:
-    """Run every scenario, ``jobs`` at a time (1: in this process)."""
+def run_all(paths: Sequence[str], jobs: int, passive: bool = False) -> list[RunFigures]:
+    """Run every scenario, ``jobs`` at a time (1: in this process); with ``passive``,
+    each active FTC scenario runs a second time under its passive variant."""
+    import yaml
+
+    tasks: list[tuple[str, str | None]] = [(p, None) for p in paths]
+    if passive:
+        for p in paths:
+            kind = (yaml.safe_load(Path(p).read_text()).get("controller") or {}).get("type")
+            if kind in PASSIVE:
+                tasks.append((p, PASSIVE[kind]))
     if jobs <= 1:
-        return [run_one(p) for p in paths]
+        return [run_one(t) for t in tasks]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(run_one, paths))
+        return list(pool.map(run_one, tasks))
 
 
 def _fmt(x: float | None) -> str:
@@ -139,7 +157,31 @@ def tabulate(runs: Sequence[RunFigures]) -> str:
                 f"{_fmt(r.effort()[j])} | {_fmt(ref)} |"
             )
     lines += ["", *claims_table(by, cases, onset)]
+    if any(c in controllers for c in PASSIVE.values()):
+        lines += ["", *active_passive_table(by, cases)]
     return "\n".join(lines)
+
+
+def active_passive_table(by: dict, cases: Sequence[str]) -> list[str]:
+    """Table 2.1's comparison: each active law's post-fault RMSE over its passive
+    variant's (below 1: the FDI information helps)."""
+    out = [
+        "| fault on | "
+        + " | ".join(f"{a} / {p} post-fault RMSE" for a, p in PASSIVE.items())
+        + " |",
+        "| --- |" + " --- |" * len(PASSIVE),
+    ]
+    for case in cases:
+        cells = []
+        for active, passive in PASSIVE.items():
+            a, p = by.get((active, case)), by.get((passive, case))
+            if a is None or p is None:
+                cells.append("—")
+                continue
+            j = a.joints.index(case)
+            cells.append(f"{a.rmse(a.onset)[j] / p.rmse(p.onset)[j]:.3g}")
+        out.append(f"| {case} | " + " | ".join(cells) + " |")
+    return out
 
 
 def claims_table(by: dict, cases: Sequence[str], onset: float | None) -> list[str]:
@@ -200,16 +242,22 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenarios", nargs="+", help="scenario files (ch4_ftc_*.yaml)")
     p.add_argument("-o", "--out", default="docs/results/ch4-ftc.md", help="report file")
     p.add_argument("-j", "--jobs", type=int, default=2, help="parallel runs (default 2)")
+    p.add_argument(
+        "--passive",
+        action="store_true",
+        help="also run each active FTC scenario under its passive variant (smc, stw_sosm)",
+    )
     p.set_defaults(func=run_compare)
 
 
 def run_compare(args: argparse.Namespace) -> int:
     """The ``compare`` command: 0 when every run finished (claims may fail), 3 if one
     diverged."""
-    runs = run_all(sorted(args.scenarios), args.jobs)
-    command = "anat-mj compare " + " ".join(sorted(args.scenarios)) + f" -o {args.out}"
+    runs = run_all(sorted(args.scenarios), args.jobs, passive=args.passive)
+    flags = f" -o {args.out}" + (" --passive" if args.passive else "")
+    command = "anat-mj compare " + " ".join(sorted(args.scenarios)) + flags
     if len(args.scenarios) > 4 and all("ch4_ftc_" in s for s in args.scenarios):
-        command = f"anat-mj compare scenarios/thesis/ch4_ftc_*.yaml -o {args.out}"
+        command = "anat-mj compare scenarios/thesis/ch4_ftc_*.yaml" + flags
     text = write_report(runs, Path(args.out), command)
     print(text)
     return 3 if any(r.status != "ok" for r in runs) else 0
