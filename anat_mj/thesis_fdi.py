@@ -224,7 +224,7 @@ def report(results: dict[str, dict[str, Any]], command: str, runs: int) -> str:
         )
     for key, r in results.items():
         s = by[key]
-        lines += ["", f"## {s.title}: `{key}_{s.kind}_q*.yaml` vs table {s.table}", ""]
+        lines += ["", f"## {s.title}: `{s.files or key}_{s.kind}_q*.yaml` vs table {s.table}", ""]
         lines += _mat(r["matrix"], s.expected)
         lines += [
             "",
