@@ -80,12 +80,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _print_summary(rows: list[dict], by: list[str]) -> None:
-    from anat_mj.sweep.summary import format_confusion, format_table, group_table
+    from anat_mj.sweep.summary import (
+        format_confusion,
+        format_table,
+        group_table,
+        signature_tables,
+    )
 
     print(format_table(group_table(rows, by)))
     print()
     print("isolation (true fault down, isolated as across):")
     print(format_confusion(rows))
+    for family, table in signature_tables(rows).items():
+        print()
+        print(f"measured signature table, {family} (share of runs each residual fired):")
+        print(format_table(table))
 
 
 def cmd_report(args: argparse.Namespace) -> int:

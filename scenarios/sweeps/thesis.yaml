@@ -1,6 +1,7 @@
 # Every thesis reproduction (scenarios/thesis/) in one sweep: one run each, at its own
 # seed. The base list is an implicit axis 'base'; group the summary by it.
-#   anat-mj sweep scenarios/sweeps/thesis.yaml && anat-mj report sweeps/thesis
+#   anat-mj sweep scenarios/sweeps/thesis.yaml   (prints the measured signature tables;
+#   anat-mj report sweeps/thesis writes them, with the plots, to report/report.md)
 name: thesis
 base:
   - ../thesis/ch3_hgo_fault_free.yaml
