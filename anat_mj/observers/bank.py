@@ -27,6 +27,11 @@ from anat_mj.nominal import NominalModel
 from anat_mj.observers.dynamics import ModelEvaluator
 from anat_mj.stages import Observer, ObserverOutput
 
+try:  # the clip ufunc itself: one call, without np.clip's Python-level dispatch
+    from numpy._core.umath import clip as clip_ufunc  # numpy >= 2
+except ImportError:  # pragma: no cover - numpy 1.26
+    from numpy.core.umath import clip as clip_ufunc
+
 SCHEMES = ("dos", "gos")
 #: Residual kinds: ``output`` = |y − q̂| (isolates sensors), ``fault`` = |Δτ̂| (actuators).
 RESIDUAL_KINDS = ("output", "fault")
@@ -139,10 +144,18 @@ class BankObserver(Observer):
         y0 = np.asarray(y0, dtype=float)
         q0 = self._initial("qhat0", self._qhat0, y0.copy())
         qd0 = self._initial("qdhat0", self._qdhat0, np.zeros(n))
-        self.x1 = np.tile(q0, (B, 1))
-        self.x2 = np.tile(qd0, (B, 1))
-        self.z = np.zeros((B, n))  # unknown-input estimate [accel units]; 0 if none
+        # x̂1, x̂2 and the unknown input z [accel units; 0 if none] are views of one
+        # (3, B, n) state so that a law's Euler step is one multiply and one add on the
+        # stacked increments self._D (per-call overhead dominates at these sizes)
+        self._X = np.zeros((3, B, n))
+        self._X[0] = q0
+        self._X[1] = qd0
+        self.x1, self.x2, self.z = self._X[0], self._X[1], self._X[2]
+        self._X12 = self._X[:2]
+        self._X23 = self._X[1:]
+        self._D = np.zeros((3, B, n))
         self.e = np.zeros((B, n))
+        self._abs_e = np.zeros((B, n))
         # one model evaluation per tick (DOS, or GOS "shared"): MuJoCo's own factorised
         # solve, acc (1, n) broadcast over the bank; else one per member, numpy-batched
         self._single = B == 1 or self.model_eval == "shared"
@@ -156,14 +169,32 @@ class BankObserver(Observer):
         self._own = (np.arange(B), np.arange(B))  # GOS: member i's own (unread) joint i
         self._w = self.inj / self.inj.sum(axis=0)  # fusion weights: mean over readers of j
         self._wtmp = np.zeros((B, n))
+        self._wtmp2 = np.zeros((2, B, n))
         self._vmin = np.full(n, -self.VMAX)
         self._vmax = np.full(n, self.VMAX)
+        # the GOS clamps of x̂1 (joint range) and x̂2 (±VMAX) as one stacked pair, at
+        # full shape: a broadcast operand costs about as much as a second call
+        self._clip_lo = self.full(np.stack([self._lo, self._vmin])[:, None, :], 2)
+        self._clip_hi = self.full(np.stack([self._hi, self._vmax])[:, None, :], 2)
+        self._w2 = self.full(self._w, 2)  # the fusion weights for (x̂2, z) at once
+        # GOS: x̂1_j^(j), the diagonal of x̂1, as a strided view (no fancy indexing)
+        self._x1_own = self.x1.reshape(-1)[:: n + 1] if B > 1 else self.x1[0]
         self.qhat = q0.copy()
-        self.qdhat = qd0.copy()
+        # fused (q̂̇, ẑ) as one (2, n) block: one weighted sum per tick for both
+        self._fused = np.zeros((2, n))
+        self._fused[0] = qd0
+        self.qdhat = self._fused[0]
         self.fhat = np.zeros(n)
         self.residuals = np.zeros(n)
+        # one output object for the run: its arrays are updated in place every tick
+        self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
         self._reset_law(n)
         self._set_names(nominal)
+
+    def full(self, a: np.ndarray, lead: int | None = None) -> np.ndarray:
+        """``a`` broadcast to a contiguous (B, n) or (lead, B, n) array."""
+        shape = (self.B, self.n) if lead is None else (lead, self.B, self.n)
+        return np.ascontiguousarray(np.broadcast_to(a, shape))
 
     def _set_names(self, nominal: NominalModel) -> None:
         tag = "q" if self.residual_kind == "output" else "tau"
@@ -180,21 +211,22 @@ class BankObserver(Observer):
 
     # ---------------------------------------------------------------- update
     def _clip_into(self, out: np.ndarray, x: np.ndarray) -> None:
-        np.maximum(x, self._lo, out=out)
-        np.minimum(out, self._hi, out=out)
+        clip_ufunc(x, self._lo, self._hi, out=out)
 
     def _model(self, y: np.ndarray, tau: np.ndarray) -> None:
         """acc = M(q_b)⁻¹ (τ − C q̇ − G − D q̇): once (DOS, shared) or per member."""
         cfg = self._cfg
         if self._single:
-            # STW: at the measurement y; HGO: at the (fused) estimate; velocity: fused
+            # STW: at the measurement y; HGO: at the (fused) estimate; velocity: fused.
+            # The clipped configuration goes straight into the evaluator's qpos.
+            q = self._eval.qpos
             if self.model_at_measurement:
-                self._clip_into(cfg[0], y)
+                self._clip_into(q, y)
             else:  # HGO: the mean over the readers of each joint (the fused qhat of a
                 np.multiply(self._w, self.x1, out=self._wtmp)  # GOS is open loop)
-                self._wtmp.sum(axis=0, out=cfg[0])
-                self._clip_into(cfg[0], cfg[0])
-            self._eval.acceleration(cfg[0], self.qdhat, tau, self.acc)
+                self._wtmp.sum(axis=0, out=q)
+                self._clip_into(q, q)
+            self._eval.acceleration_at_qpos(self.qdhat, tau, self.acc)
             return
         if self.model_at_measurement:
             cfg[:] = y
@@ -212,53 +244,55 @@ class BankObserver(Observer):
         """The configuration of a shared model evaluation."""
         return y if self.model_at_measurement else self.qhat
 
-    def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
+    def _innovation(self, y: np.ndarray) -> None:
+        """e = inj ⊙ (y − x̂1) and |e|, which the laws' sub-steps read."""
         np.subtract(y, self.x1, out=self.e)
         self.e *= self.inj
+        np.abs(self.e, out=self._abs_e)
+
+    def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
+        self._innovation(y)
         self._output_residuals()
         self._model(y, tau)
-        for _ in range(self.substeps):
+        for i in range(self.substeps):
+            if i:  # the first sub-step uses the innovation of the residuals
+                self._innovation(y)
             self._integrate(y)
         if self.B > 1:
             # the unread joint runs open loop: keep it in the joint range and at a
             # physical speed so an unmatched fault cannot drive the model to overflow
-            self._clip_into(self.x1, self.x1)
-            np.maximum(self.x2, self._vmin, out=self.x2)
-            np.minimum(self.x2, self._vmax, out=self.x2)
+            clip_ufunc(self._X12, self._clip_lo, self._clip_hi, out=self._X12)
         self._fuse(y)
         if self.residual_kind == "fault":
             np.abs(self.fhat, out=self.residuals)
-        return ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
+        return self._output
 
     def _output_residuals(self) -> None:
         # the a-priori innovation y(t) − x̂1(t⁻): DOS channel j, or GOS member i's worst
         if self.B == 1:
-            np.abs(self.e[0], out=self.residuals)
+            np.copyto(self.residuals, self._abs_e[0])
         else:
-            np.abs(self.e, out=self.e)
-            self.e.max(axis=1, out=self.residuals)
+            np.maximum.reduce(self._abs_e, axis=1, out=self.residuals)
 
     def _integrate(self, y: np.ndarray) -> None:
-        """One explicit-Euler sub-step of length ``self.h`` (subclasses)."""
+        """One explicit-Euler sub-step of length ``self.h`` (subclasses), from the
+        innovation ``self.e`` and ``self._abs_e`` of :meth:`_innovation`."""
         raise NotImplementedError
 
     def _fuse(self, y: np.ndarray) -> None:
         """Bank → one estimate (see docs/observers.md, "Fusion")."""
         if self.B == 1:
-            self.qhat[:] = self.x1[0]
-            self.qdhat[:] = self.x2[0]
+            np.copyto(self.qhat, self.x1[0])
+            np.copyto(self.qdhat, self.x2[0])
             zf = self.z[0]
         else:
             # position: the member that does not read sensor j (what replaces it when
-            # sensor j is isolated); velocity and unknown input: mean of the readers of j.
-            w = self._wtmp
-            self.qhat[:] = self.x1[self._own]
-            np.multiply(self._w, self.x2, out=w)
-            w.sum(axis=0, out=self.qdhat)
-            if not self.reconstructs:
-                return
-            np.multiply(self._w, self.z, out=w)
-            zf = w.sum(axis=0)
+            # sensor j is isolated); velocity and unknown input: mean of the readers of j
+            # (both in one weighted sum over the bank; z stays 0 without an input)
+            np.copyto(self.qhat, self._x1_own)
+            np.multiply(self._X23, self._w2, out=self._wtmp2)
+            np.add.reduce(self._wtmp2, axis=1, out=self._fused)
+            zf = self._fused[1]
         if not self.reconstructs:
             return
         if self._single:  # M at this tick's configuration (y for the STW observers)

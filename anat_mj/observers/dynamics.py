@@ -28,6 +28,12 @@ class ModelEvaluator:
         n = nominal.n
         self._h = np.zeros(n)
         self._rhs = np.zeros(n)
+        self._rhs2 = self._rhs.reshape(1, -1)
+        # MjData's array attributes build a new view on every access: keep them
+        #: (n,) the configuration of the next :meth:`acceleration_at_qpos` (writable).
+        self.qpos = self.d.qpos
+        self._qvel = self.d.qvel
+        self._passive = self.d.qfrc_passive
 
     def acceleration(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, out: np.ndarray) -> None:
         """out ← M(q)⁻¹ (τ − C(q, q̇)q̇ − G(q) − D q̇) [m/s² or rad/s²]; M(q) stays
@@ -39,9 +45,14 @@ class ModelEvaluator:
             tau: (n,) commanded torque [N or N·m].
             out: (n,) or (1, n) destination.
         """
+        np.copyto(self.qpos, q)
+        self.acceleration_at_qpos(qd, tau, out)
+
+    def acceleration_at_qpos(self, qd: np.ndarray, tau: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`acceleration` at the configuration already written into :attr:`qpos`
+        (saves a copy per tick)."""
         m, d = self.m, self.d
-        d.qpos[:] = q
-        d.qvel[:] = qd
+        np.copyto(self._qvel, qd)
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_crb(m, d)
@@ -50,8 +61,8 @@ class ModelEvaluator:
         mujoco.mj_rne(m, d, 0, self._h)
         mujoco.mj_passive(m, d)
         np.subtract(tau, self._h, out=self._rhs)
-        self._rhs += d.qfrc_passive  # − (C q̇ + G + D q̇): qfrc_passive = −D q̇ (+ springs)
-        mujoco.mj_solveM(m, d, out.reshape(1, -1), self._rhs.reshape(1, -1))
+        self._rhs += self._passive  # − (C q̇ + G + D q̇): qfrc_passive = −D q̇ (+ springs)
+        mujoco.mj_solveM(m, d, out if out.ndim == 2 else out.reshape(1, -1), self._rhs2)
 
     def mul_m(self, z: np.ndarray, out: np.ndarray) -> None:
         """out ← M(q) z at the configuration of the last :meth:`acceleration`."""

@@ -79,20 +79,17 @@ class HighGainObserver(BankObserver):
     def _reset_law(self, n: int) -> None:
         _check_euler(self.name, self.gains, self.h)
         self._k1, self._k2 = float(self.gains[0]), float(self.gains[1])
-        self._tmp = np.zeros_like(self.x1)
+        self._tmp, self._de = self._D[0], self._D[1]  # increments of (x̂1, x̂2): views
+        self._D01 = self._D[:2]
 
     def _integrate(self, y: np.ndarray) -> None:
-        e, tmp, h = self.e, self._tmp, self.h
-        np.subtract(y, self.x1, out=e)
-        e *= self.inj
+        e, tmp, de = self.e, self._tmp, self._de
         np.multiply(e, self._k1, out=tmp)
         tmp += self.x2
-        np.multiply(e, self._k2, out=e)
-        e += self.acc
-        tmp *= h
-        e *= h
-        self.x1 += tmp
-        self.x2 += e
+        np.multiply(e, self._k2, out=de)
+        de += self.acc
+        self._D01 *= self.h
+        self._X12 += self._D01
 
 
 class ExponentialHighGainObserver(HighGainObserver):

@@ -105,28 +105,24 @@ class SuperTwistingUIO(_SlidingBase):
         self.alpha = 1.1 * f
         self.lam = 1.5 * np.sqrt(f)
         self._s = np.zeros_like(self.x1)
-        self._tmp = np.zeros_like(self.x1)
-        self._v = np.zeros_like(self.x1)
+        # increments of (x̂1, x̂2, z̄) stacked in self._D, scaled by (h, h, h/p) at once
+        h = np.full(n, self.h)
+        self._H = self.full(np.stack([h, h, np.full(n, self.h / self.filter_tau)])[:, None], 3)
+        self._lam, self._alpha = self.full(self.lam), self.full(self.alpha)  # no broadcast
+        self._tmp, self._acc_v, self._v = self._D  # views, made once
 
     def _integrate(self, y: np.ndarray) -> None:
-        e, s, tmp, v, h = self.e, self._s, self._tmp, self._v, self.h
-        np.subtract(y, self.x1, out=e)
-        e *= self.inj
-        np.sign(e, out=s)
-        np.abs(e, out=tmp)
-        np.sqrt(tmp, out=tmp)
+        s, D, tmp, v = self._s, self._D, self._tmp, self._v
+        np.sign(self.e, out=s)
+        np.sqrt(self._abs_e, out=tmp)
         tmp *= s
-        tmp *= self.lam
-        tmp += self.x2
-        np.multiply(s, self.alpha, out=v)  # the switching term z2
-        tmp *= h
-        self.x1 += tmp
-        np.add(self.acc, v, out=tmp)
-        tmp *= h
-        self.x2 += tmp
-        v -= self.z
-        v *= h / self.filter_tau
-        self.z += v
+        tmp *= self._lam
+        tmp += self.x2  # x̂2 + λ|e|^½ sign e
+        np.multiply(s, self._alpha, out=v)  # the switching term z2
+        np.add(self.acc, v, out=self._acc_v)  # a + α sign e
+        v -= self.z  # α sign e − z̄
+        D *= self._H
+        self._X += D
 
 
 class SuperTwistingTOSMO(_SlidingBase):
@@ -186,28 +182,23 @@ class SuperTwistingTOSMO(_SlidingBase):
         self.alpha0 = c0 * L
         self.alpha1 = c1 * np.sqrt(L)
         self.alpha2 = c2 * np.cbrt(L)
-        self._s = np.zeros_like(self.x1)
-        self._sig = np.zeros_like(self.x1)
-        self._tmp = np.zeros_like(self.x1)
+        # increments of (x̂1, x̂2, ẑ) stacked in self._D, scaled by (h, h, λ0 L h) at once
+        h = np.full(n, self.h)
+        self._H = self.full(np.stack([h, h, self.alpha0 * self.h])[:, None], 3)
+        self._alpha1, self._alpha2 = self.full(self.alpha1), self.full(self.alpha2)
+        self._sig, self._tmp, self._s = self._D  # views, made once
+        self._D01 = self._D[:2]
 
     def _integrate(self, y: np.ndarray) -> None:
-        e, s, sig, tmp, h = self.e, self._s, self._sig, self._tmp, self.h
-        np.subtract(y, self.x1, out=e)
-        e *= self.inj
-        np.sign(e, out=s)
-        np.abs(e, out=sig)
-        np.power(sig, 2.0 / 3.0, out=sig)
-        sig *= self.alpha2  # |σ|
+        D, sig, tmp, s = self._D, self._sig, self._tmp, self._s
+        np.sign(self.e, out=s)
+        np.power(self._abs_e, 2.0 / 3.0, out=sig)
+        sig *= self._alpha2  # |σ|
         np.sqrt(sig, out=tmp)
-        tmp *= self.alpha1
-        tmp *= s
+        tmp *= self._alpha1
+        self._D01 *= s  # σ, and λ1 L^½ |σ|^½ sign e
         tmp += self.acc
         tmp += self.z
-        sig *= s  # σ
         sig += self.x2
-        sig *= h
-        self.x1 += sig
-        tmp *= h
-        self.x2 += tmp
-        np.multiply(s, self.alpha0 * h, out=tmp)
-        self.z += tmp
+        D *= self._H  # (h (x̂2 + σ), h (a + ẑ + ...), h λ0 L sign e)
+        self._X += D
