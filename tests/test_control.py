@@ -221,3 +221,24 @@ def test_eq432_default_gains_satisfy_the_condition():
     eps = np.array([0.5, 1.4, 3.0])
     assert np.all(k1 > 2 * eps)
     assert np.all(k2 > eq432_k2_bound(k1, eps))
+
+
+def test_exact_fault_estimate_with_true_velocity_leaves_tracking_unchanged():
+    # The separation behind docs/control.md "Why claim (b) fails": given the true q̇ and
+    # f̂ equal to the actuator bias (2 N·m on q3, the ch4 fault: 103 rad/s² on q3), the
+    # active law cancels it exactly; the ch4 transient is the observer's, not u_c's sign.
+    d_force = np.array([0.0, 0.0, 2.0, 0.0, 0.0])
+    errs = []
+    for force in (None, d_force):
+        ctrl = CONTROLLERS["stw_sosm_ftc"]()
+        if force is not None:
+            compute = ctrl.compute
+
+            def with_fhat(u, compute=compute):
+                u.fhat[:] = d_force
+                return compute(u)
+
+            ctrl.compute = with_fhat
+        _, err, _ = simulate(ctrl, HOME + 0.2 * OFFSET, 1.0, force)
+        errs.append(err)
+    assert np.abs(errs[1] - errs[0]).max() < 1e-6

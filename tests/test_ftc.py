@@ -117,3 +117,44 @@ def test_isolated_sensor_fault_takes_the_sensor_out_of_the_control_law():
     assert np.all(np.abs(fb3[after] - y3[k]) > 0.03)  # the 0.05 bias is not in it
     # ... and that is what the control law's error is made of
     assert np.allclose(e3[after], fb3[after] - qref3[k])
+
+
+def test_actuator_bias_is_accommodated_once_the_observer_has_converged():
+    # The ch4 fault (2 N·m on q3, abrupt) under stw_sosm_ftc with noise and mismatch:
+    # f̂ converges to +Δτ in joint-torque units, and 5 s after the onset the tracking
+    # error is back at its pre-fault level (the onset transient is docs/control.md's
+    # "Why claim (b) fails"; it is not asserted here).
+    onset, mag = 3.0, 2.0
+    doc = {
+        "name": "accommodate_q3",
+        "duration": 10.0,
+        "seed": 7,
+        "reference": {
+            "type": "sine",
+            "amplitude": {"q1": 0.05, "q2": 0.3, "q3": 0.2, "q4": 0.2, "q5": 0.2},
+            "frequency": 0.1,
+        },
+        "faults": [
+            {
+                "id": "act_q3",
+                "target": "actuator",
+                "joint": "q3",
+                "type": "bias",
+                "magnitude": mag,
+                "onset": onset,
+            }
+        ],
+        "fdi": FDI_ACT,
+        "controller": {"type": "stw_sosm_ftc"},
+        "output": {"rerun": False},
+    }
+    res = run_scenario(parse_scenario(doc))
+    assert res.status == "ok", res.summary.get("error")
+    c = res.columns
+    t = np.asarray(c["t"])
+    fhat3 = np.asarray(c["fhat.q3"])
+    assert abs(fhat3[t >= onset + 5.0].mean() - mag) < 0.1 * mag
+    e3 = np.asarray(c["qref.q3"]) - np.asarray(c["q.q3"])
+    pre = np.sqrt(np.mean(e3[(t >= 1.5) & (t < onset)] ** 2))
+    late = np.sqrt(np.mean(e3[t >= onset + 5.0] ** 2))
+    assert late <= 2.0 * pre, (late, pre)
