@@ -64,8 +64,32 @@ class _Sines(Trajectory):
         self.arg, self.s = np.empty_like(amp), np.empty_like(amp)
         reach = np.abs(amp).sum(axis=0)
         self.low, self.high = offset - reach, offset + reach
+        # One component (sine, the usual case): per joint in Python floats, the same
+        # IEEE operations as the array path in the same order (~10 small numpy calls
+        # cost more than a handful of joints); math.sin/cos give np.sin/cos's floats
+        # (numpy's float64 sin/cos are libm's). A joint with zero amplitude is its offset
+        # with zero velocity and acceleration: offset + 0·sin = offset exactly unless
+        # the offset is −0.0, which stays on the general path.
+        self._single = amp.shape[0] == 1
+        if self._single:
+            flat = (amp[0] == 0) & ~((offset == 0) & np.signbit(offset))
+            self._const = [(j, float(offset[j])) for j in np.flatnonzero(flat)]
+            self._joints = [
+                (
+                    int(j),
+                    float(offset[j]),
+                    float(phase[0, j]),
+                    float(amp[0, j]),
+                    float(self.amp_omega[0, j]),
+                    float(self.amp_omega2[0, j]),
+                )
+                for j in np.flatnonzero(~flat)
+            ]
+            self._omega0 = float(omega[0, 0])
 
     def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
+        if self._single:
+            return self._sample_one(t, out)
         # In place: this runs every control tick.
         arg, s = self.arg, self.s
         np.multiply(self.omega, t, out=arg)
@@ -73,10 +97,26 @@ class _Sines(Trajectory):
         np.sin(arg, out=s)
         np.cos(arg, out=arg)
         out.q[:] = self.offset
-        for k in range(s.shape[0]):  # one pass per sine component (usually 1)
+        for k in range(s.shape[0]):  # one pass per sine component
             out.q += self.amp[k] * s[k]
         out.qd[:] = (self.amp_omega * arg).sum(axis=0)
         out.qdd[:] = (self.amp_omega2 * s).sum(axis=0)
+        return out
+
+    def _sample_one(self, t: float, out: ReferenceSample) -> ReferenceSample:
+        q, qd, qdd = out.q, out.qd, out.qdd
+        for j, off in self._const:
+            q[j] = off
+            qd[j] = 0.0
+            qdd[j] = 0.0
+        wt = self._omega0 * t
+        for j, off, ph, a, ao, ao2 in self._joints:
+            x = wt + ph
+            s = math.sin(x)
+            q[j] = off + a * s
+            # 0.0 + ...: a sum over the components starts from 0 (so −0.0 → 0.0)
+            qd[j] = 0.0 + ao * math.cos(x)
+            qdd[j] = 0.0 + ao2 * s
         return out
 
 

@@ -95,17 +95,41 @@ class ThresholdDetector(Detector):
         self._peak = np.zeros(r)
         self._run_peak = np.zeros(r)
         self._running = np.zeros(r, dtype=bool)  # scratch: no per-tick allocation
+        self._below = np.zeros(r, dtype=bool)
         self._tmp = np.zeros(r)
+        # True while every counter, alarm, run peak, fired flag and peak is zero: a tick
+        # with every residual at or below its threshold then changes nothing
+        self._quiet = True
+        self._fired_idx: np.ndarray | None = None
         self.isolated: tuple[str, str] | None = None
         self.isolated_index: int | None = None
         self.isolation_time: float | None = None
         self.magnitude: float | None = None
         self._ema_gain = 1.0 if self.identification_tau == 0 else self.dt / self.identification_tau
+        # the decision of a tick that changes nothing, handed out again (no allocation)
+        self._idle = Decision(self.alarms, None, None)
 
     def update(self, t: float, output: ObserverOutput) -> Decision:
         res = output.residuals
         if t < self.startup:
-            return Decision(self.alarms, self.isolated, self.magnitude)
+            return self._decision()
+        # fast path: all residuals at or below threshold (NaN is neither, so it takes
+        # the general path). Residuals are >= 0, so the general path would write zeros
+        # into every counter, alarm and run peak, and _isolate would clear fired/peak.
+        np.less_equal(res, self.thresholds, out=self._below)
+        if self._below.all():
+            if not self._quiet:
+                self._count.fill(0)
+                self.alarms.fill(False)
+                self._run_peak.fill(0.0)
+                if self.isolated is None:
+                    self.fired.fill(False)
+                    self._peak.fill(0.0)
+                    self._quiet = True
+            if self.isolated is not None:
+                self._identify(output)
+            return self._decision()
+        self._quiet = False
         np.greater(res, self.thresholds, out=self._above)
         self._count += 1
         self._count *= self._above
@@ -118,6 +142,11 @@ class ThresholdDetector(Detector):
         if self.isolated is None:
             self._isolate(t, res)
         self._identify(output)
+        return self._decision()
+
+    def _decision(self) -> Decision:
+        if self.isolated is None and self.magnitude is None:
+            return self._idle
         return Decision(self.alarms, self.isolated, self.magnitude)
 
     def _isolate(self, t: float, res: np.ndarray) -> None:
@@ -126,13 +155,15 @@ class ThresholdDetector(Detector):
             self._peak[:] = 0.0
             return
         self.fired |= self.alarms
-        np.maximum(self._peak, self._run_peak * self.fired, out=self._peak)
+        np.multiply(self._run_peak, self.fired, out=self._tmp)
+        np.maximum(self._peak, self._tmp, out=self._peak)
         match = np.flatnonzero((self.signature == self.fired[:, None]).all(axis=0))
         if match.size == 1:
             j = int(match[0])
             self.isolated = (self.target, self.joint_names[j])
             self.isolated_index = j
             self.isolation_time = t
+            self._fired_idx = np.flatnonzero(self.fired)  # fired is latched from here on
 
     def _identify(self, output: ObserverOutput) -> None:
         j = self.isolated_index
@@ -144,5 +175,6 @@ class ThresholdDetector(Detector):
             self.magnitude = f if m is None else m + self._ema_gain * (f - m)
         else:
             if self.alarms.any():  # keep the peak while the episode lasts
-                np.maximum(self._peak, self._run_peak * self.fired, out=self._peak)
-            self.magnitude = float(self._peak[self.fired].max())
+                np.multiply(self._run_peak, self.fired, out=self._tmp)
+                np.maximum(self._peak, self._tmp, out=self._peak)
+            self.magnitude = float(self._peak.take(self._fired_idx).max())
