@@ -1,10 +1,17 @@
 """Sweep throughput, -j 2 against -j 1 over the same 8 runs, in one process; and the
 up-front validation speed (with and without the build cache).
 
-    .venv/bin/python benchmarks/bench_sweep.py [--duration 10.0] [--validate 500]
+    .venv/bin/python benchmarks/bench_sweep.py [--duration 40.0] [--validate 250]
 
 Target: -j 2 at least 1.8x the throughput of -j 1 (issue 8). Each measurement
-includes starting the worker processes, as a real sweep does.
+includes starting the worker processes, as a real sweep does. The default run length
+is the thesis scenarios' 40 s.
+
+The same run also measures the machine's own ceiling: one run of the same scenario in
+one process, then in two independent processes at once (no sweep code, no I/O). Two
+vCPUs that share a physical core, or a host that throttles them, cap any -j 2 speed-up
+below 2x; the sweep's ratio is only meaningful against that ceiling, so both are
+printed.
 """
 
 from __future__ import annotations
@@ -43,40 +50,79 @@ def throughput(jobs: int, duration: float) -> float:
     return len(points) / wall
 
 
-def validation(n: int) -> tuple[float, float]:
-    """ms per distinct scenario: with the build cache, and plain parse_scenario."""
+def _solo(scenario: dict) -> float:
+    """Seconds for one run_scenario of ``scenario`` in this process (no sweep code)."""
+    from anat_mj.runner import run_scenario
     from anat_mj.scenario import parse_scenario
+
+    parsed = parse_scenario(scenario, "bench")
+    t0 = time.perf_counter()
+    run_scenario(parsed)
+    return time.perf_counter() - t0
+
+
+def machine_ceiling(duration: float) -> float:
+    """Throughput of the same run in two independent processes at once over one.
+
+    No sweep code, no I/O: only the machine's ability to run two CPU-bound runs side by
+    side, best of 2. Each process runs once first, so imports and model compilation are
+    excluded.
+    """
+    import multiprocessing as mp
+
+    _, points = _sweep(duration, 4)
+    task = points[0].scenario
+    with mp.get_context("spawn").Pool(2) as pool:
+        pool.map(_solo, [task, task], chunksize=1)  # warm both processes
+        best = 0.0
+        for _ in range(2):  # best of 2: the ceiling, not a typical pair
+            one = pool.apply(_solo, (task,))
+            t0 = time.perf_counter()
+            pool.map(_solo, [task, task], chunksize=1)
+            best = max(best, 2 * one / (time.perf_counter() - t0))
+    return best
+
+
+def validation(n: int) -> tuple[float, float]:
+    """ms per distinct scenario: as the sweep validates (model build cache warm), and
+    with the cache cleared before every parse (a compile per scenario)."""
+    from anat_mj.model.assemble import _compiled
+    from anat_mj.scenario import parse_scenario
+    from anat_mj.sweep.spec import RandomAxis, expand
     from anat_mj.sweep.validate import validate_points
 
     sweep, _ = _sweep(1.0, 4)
-    sweep.random = []
-    from anat_mj.sweep.spec import RandomAxis, expand
-
     sweep.random, sweep.count = [RandomAxis("faults[0].magnitude", "uniform", (0.01, 0.1))], n
     points, _ = expand(sweep)
     stats = validate_points(points, "bench.yaml")
     t0 = time.perf_counter()
     for p in points[:100]:
+        _compiled.cache_clear()
         parse_scenario(p.scenario, "bench")
-    plain = (time.perf_counter() - t0) / 100
-    return 1e3 * stats.seconds / stats.distinct, 1e3 * plain
+    uncached = (time.perf_counter() - t0) / 100
+    return 1e3 * stats.seconds / stats.distinct, 1e3 * uncached
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per run")
+    parser.add_argument("--duration", type=float, default=40.0, help="simulated s per run")
     parser.add_argument("--validate", type=int, default=250, help="random draws to validate")
     args = parser.parse_args()
     one = throughput(1, args.duration)
     two = throughput(2, args.duration)
+    ceiling = machine_ceiling(args.duration)
     print(
         f"8 runs of {args.duration} s: -j 1 {one:.2f} runs/s, -j 2 {two:.2f} runs/s, "
         f"ratio {two / one:.2f}x (target >= 1.8x)"
     )
+    print(
+        f"machine ceiling (the same run in 2 independent processes / 1): {ceiling:.2f}x; "
+        f"the sweep reaches {two / one / ceiling:.0%} of it"
+    )
     cached, plain = validation(args.validate)
     print(
         f"validation: {cached:.2f} ms per distinct scenario with the build cache, "
-        f"{plain:.2f} ms with plain parse_scenario ({plain / cached:.1f}x)"
+        f"{plain:.2f} ms compiling the model each time ({plain / cached:.1f}x)"
     )
 
 

@@ -103,6 +103,27 @@ def _reconstruction(name: str, **kw) -> np.ndarray:
     return np.array(out)
 
 
+def test_stw_uio_reconstruction_noise_falls_as_one_over_filter_tau():
+    """The fault-free floor of Δτ̂ = M z̄ scales as 1/p, not 1/√p.
+
+    The switching term α sign e is encoder noise differentiated (its spectrum rises with
+    frequency), so a first-order filter of time constant p passes a share ∝ 1/p of it;
+    white chattering would give α√(h/2p). Measured (docs/thesis-notes.md): p·floor on
+    q2 is 0.60–0.62 N·m·s for p = 0.05…0.8 s, so lowering the floor by k lengthens the
+    step's lag e^(−t/p) by k: no p puts the rotary reconstruction within 10 %.
+    """
+    run = simulate(3.0)
+    sl = run.t >= 0.5
+    taus = (0.1, 0.2, 0.4)
+    floors = []
+    for p in taus:
+        rec = run_observer(OBSERVERS["stw_uio"](filter_tau=p), run)
+        floors.append(np.abs(rec["fhat"][sl, 1:]).max(axis=0))  # rotary joints
+    product = np.asarray(taus)[:, None] * np.asarray(floors)
+    # 1/p within ±15 % on every rotary joint; 1/√p would be off by √2 per doubling
+    assert np.all(np.abs(product / product.mean(axis=0) - 1) < 0.15), product
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "name,kw,measured",
