@@ -41,6 +41,15 @@ def _pyplot() -> Any:
     return plt
 
 
+def _save(plt: Any, fig: Any, path: Path, grid: Sequence[Any] = ()) -> None:
+    """Light grid on ``grid``'s axes, tight layout, PNG at 120 dpi; the figure is closed."""
+    for ax in grid:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def magnitude_table(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Detection rate and delay per (observer, fault type, magnitude)."""
     cells: dict[tuple[Any, ...], list[dict[str, Any]]] = defaultdict(list)
@@ -76,11 +85,7 @@ def _plot_magnitude(table: list[dict[str, Any]], path: Path) -> bool:
     ax_rate.set(xlabel="fault magnitude", ylabel="detection rate", ylim=(-0.05, 1.05))
     ax_delay.set(xlabel="fault magnitude", ylabel="mean detection delay [s]")
     ax_rate.legend(fontsize="small")
-    for ax in (ax_rate, ax_delay):
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path, grid=(ax_rate, ax_delay))
     return True
 
 
@@ -103,9 +108,7 @@ def _plot_confusion(rows: Sequence[dict[str, Any]], path: Path) -> bool:
             va="center",
             color="white" if n > counts.max() / 2 else "black",
         )
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)
     return True
 
 
@@ -131,11 +134,7 @@ def _plot_roc(rows: Sequence[dict[str, Any]], axes: Sequence[str], path: Path) -
     ax_thr.set(xlabel=key, ylabel="false alarm rate")
     ax_roc.set(xlabel="false alarm rate", ylabel="detection rate", ylim=(-0.05, 1.05))
     ax_thr.legend(fontsize="small")
-    for ax in (ax_thr, ax_roc):
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path, grid=(ax_thr, ax_roc))
     return True
 
 
