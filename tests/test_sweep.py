@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -190,3 +191,24 @@ def test_signature_tables_from_result_rows():
         {"fault \\ residual": "sensor/q1", "q1": 0.0, "q2": 1.0},
         {"fault \\ residual": "sensor/q2", "q1": 0.5, "q2": 0.0},
     ]
+
+
+def test_run_ids_survive_moving_the_checkout_and_follow_the_calibration(tmp_path):
+    """A base's calibration resolves to an absolute path; the id must not hold it."""
+    thesis = REPO / "scenarios" / "thesis"
+    names = ("ch3_stw_uio_fault_free.yaml", "ch3_stw_uio_fault_free.calibration.json")
+
+    def ids_in(folder: Path) -> list[str]:
+        (folder / "scenarios").mkdir(parents=True)
+        for name in names:
+            shutil.copy(thesis / name, folder / "scenarios" / name)
+        sweep = folder / "s.yaml"
+        sweep.write_text(f"base: scenarios/{names[0]}\nseeds: 2\n")
+        return [p.run_id for p in expand(load_sweep(sweep))[0]]
+
+    first, moved = ids_in(tmp_path / "a"), ids_in(tmp_path / "b")
+    assert first == moved and len(set(first)) == 2
+    calibration = tmp_path / "b" / "scenarios" / names[1]
+    calibration.write_text(calibration.read_text().replace("}", ', "note": "recalibrated"}', 1))
+    sweep = load_sweep(tmp_path / "b" / "s.yaml")
+    assert not set(first) & {p.run_id for p in expand(sweep)[0]}

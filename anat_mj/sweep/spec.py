@@ -26,6 +26,7 @@ import copy
 import hashlib
 import itertools
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -108,6 +109,8 @@ class Sweep:
     seed: int = 0
     group_by: list[str] | None = None
     description: str = ""
+    #: The sweep file's folder: run ids name calibration files relative to it.
+    root: Path | None = None
 
     @property
     def axes(self) -> list[str]:
@@ -134,6 +137,25 @@ def run_id_of(scenario: dict[str, Any], seed: int) -> str:
     """The stable id of a run: SHA-256 of ``{"scenario": ..., "seed": ...}``."""
     text = canonical_json({"scenario": scenario, "seed": seed})
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _identity(scenario: dict[str, Any], root: Path | None, digests: dict[str, str]) -> dict:
+    """What a run id hashes: ``scenario`` with its calibration file (an absolute path once
+    resolved against its base) named by its path relative to the sweep file and the
+    SHA-256 of its bytes. Ids then survive moving the checkout, and change when the file
+    is recalibrated."""
+    fdi = scenario.get("fdi")
+    detector = fdi.get("detector") if isinstance(fdi, dict) else None
+    path = detector.get("calibration") if isinstance(detector, dict) else None
+    if not isinstance(path, str) or root is None or not os.path.isabs(path):
+        return scenario
+    if path not in digests:
+        try:
+            digests[path] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        except OSError:
+            digests[path] = "missing"  # validation names the file
+    named = {"path": os.path.relpath(path, root), "sha256": digests[path]}
+    return {**scenario, "fdi": {**fdi, "detector": {**detector, "calibration": named}}}
 
 
 def _fail(source: str, key: str, message: str) -> SweepError:
@@ -297,6 +319,7 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
         seeds=seeds,
         seed=seed,
         group_by=group_by,
+        root=here,
     )
 
 
@@ -374,13 +397,14 @@ def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
     """
     points: list[RunPoint] = []
     seen: set[str] = set()
+    digests: dict[str, str] = {}
     dropped = 0
     for b, values in _combinations(sweep):
         mapping = _resolve(sweep, b, values)
         for seed in _replicate_seeds(sweep, mapping):
             scenario = {**mapping, "seed": seed}
             try:
-                rid = run_id_of(scenario, seed)
+                rid = run_id_of(_identity(scenario, sweep.root, digests), seed)
             except (TypeError, ValueError) as exc:
                 raise _fail(sweep.source, "(values)", f"not representable as JSON: {exc}") from None
             if rid in seen:
