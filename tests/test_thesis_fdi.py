@@ -18,7 +18,7 @@ SHORT, ONSET = 6.0, 3.0  # [s]: the 40 s / 15 s thesis runs scaled down (startup
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("key", ["ch4_gos", "ch3_hgo"])
+@pytest.mark.parametrize("key", ["ch4_gos", "ch3_hgo", "ch3_hgo_exp"])
 def test_shortened_thesis_scenarios_give_the_table(key):
     scheme = BY_KEY[key]
     res = measure((scheme,), runs=2, jobs=2, duration=SHORT, onset=ONSET)[key]

@@ -4,6 +4,12 @@
 #   anat-mj report sweeps/thesis writes them, with the plots, to report/report.md)
 name: thesis
 base:
+  - ../thesis/ch3_hgo_exp_fault_free.yaml
+  - ../thesis/ch3_hgo_exp_sensor_q1.yaml
+  - ../thesis/ch3_hgo_exp_sensor_q2.yaml
+  - ../thesis/ch3_hgo_exp_sensor_q3.yaml
+  - ../thesis/ch3_hgo_exp_sensor_q4.yaml
+  - ../thesis/ch3_hgo_exp_sensor_q5.yaml
   - ../thesis/ch3_hgo_fault_free.yaml
   - ../thesis/ch3_hgo_pd_fault_free.yaml
   - ../thesis/ch3_hgo_pd_sensor_q1.yaml
