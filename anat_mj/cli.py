@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from anat_mj.errors import AnatError, ScenarioError
+from anat_mj.errors import AnatError, ScenarioError, UsageError
 
 EXIT_OK = 0
 EXIT_INVALID = 2
@@ -22,9 +23,17 @@ def _cmd_model(args: argparse.Namespace) -> int:
         sys.stdout.write(xml)
         return EXIT_OK
     out = Path(args.output)
+    if out.is_dir():
+        raise UsageError(f"-o {out}: is a directory, expected a file name")
+    if not out.parent.is_dir():
+        raise UsageError(f"-o {out}: no such directory {str(out.parent)!r}")
     tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(xml)
-    tmp.replace(out)  # never leave a half-written model behind
+    try:
+        tmp.write_text(xml)
+        tmp.replace(out)  # never leave a half-written model behind
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise UsageError(f"-o {out}: cannot write: {exc.strerror or exc}") from None
     print(f"wrote {out}", file=sys.stderr)
     return EXIT_OK
 
@@ -46,6 +55,21 @@ def _progress_bar(total_label: str):
     return show
 
 
+def default_out(root: str, name: str, source: str) -> Path:
+    """``<root>/<name>``, the default output folder, for a name that is one plain folder
+    name (not ``../x`` or ``a/b``, which would write outside ``root``).
+
+    Raises:
+        UsageError: Naming ``source`` and its ``name`` key.
+    """
+    if Path(name).name != name or name in (".", "..") or "\\" in name:
+        raise UsageError(
+            f"{source}: name: expected a plain folder name for the default output "
+            f"{root}/<name>, got {name!r}; rename it or pass --out"
+        )
+    return Path(root) / name
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from anat_mj.report import print_run_table
     from anat_mj.runner import run_to_directory
@@ -55,7 +79,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = load_scenario(path)
     if args.seed is not None and args.seed < 0:
         raise ScenarioError(f"--seed: expected an integer >= 0, got {args.seed}")
-    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    out = Path(args.out) if args.out else default_out("runs", scenario.name, str(path))
     progress = _progress_bar(scenario.name)
     result = run_to_directory(
         scenario,
@@ -80,6 +104,17 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from anat_mj.calibrate import calibrate
 
+    # Checked before any run starts (calibrate_thresholds checks them again at the end).
+    if args.runs < 1:
+        raise UsageError(f"--runs: expected an integer >= 1, got {args.runs}")
+    if args.seed0 < 0:
+        raise UsageError(f"--seed0: expected an integer >= 0, got {args.seed0}")
+    if not 0 < args.rate < 1:
+        raise UsageError(f"--rate: expected a number in (0, 1), got {args.rate}")
+    if not (math.isfinite(args.margin) and args.margin >= 1):
+        raise UsageError(f"--margin: expected a finite number >= 1, got {args.margin}")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"-j/--jobs: expected an integer >= 1, got {args.jobs}")
     out = calibrate(
         args.scenario,
         runs=args.runs,
@@ -150,8 +185,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except AnatError as exc:
-        print(f"anat-mj: error: {exc}", file=sys.stderr)
+        print_error(exc)
         return EXIT_INVALID
+
+
+def print_error(exc: AnatError) -> None:
+    """``anat-mj: error: <file>: <key>: ...`` on stderr, one such line per problem."""
+    for line in str(exc).splitlines() or [""]:
+        print(f"anat-mj: error: {line}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -24,5 +24,9 @@ class ScenarioError(AnatError, ValueError):
     """An invalid scenario file; the message names the file and the key path."""
 
 
+class UsageError(AnatError, ValueError):
+    """A command-line option out of range, or an output path that cannot be written."""
+
+
 class SimulationDivergedError(AnatError, RuntimeError):
     """The physics went non-finite or MuJoCo raised an instability warning."""

@@ -95,10 +95,14 @@ def replay(paths: Sequence[Path], web: bool = False, port: int | None = None) ->
         The viewer's exit status (0 after a normal close or Ctrl-C).
 
     Raises:
-        ReplayError: A path without a recording, or no ``rerun`` CLI.
+        ReplayError: A path without a recording, a port out of range, or no ``rerun``
+            CLI.
     """
     if not paths:
         raise ReplayError("replay: expected at least one run directory or .rrd, got none")
+    highest = 65534 if web else 65535  # the web viewer's gRPC proxy takes port + 1
+    if port is not None and not 1 <= port <= highest:
+        raise ReplayError(f"--port: expected a port in 1..{highest}, got {port}")
     rrds = [resolve(Path(p)) for p in paths]
     cmd = viewer_command(rrds, web=web, port=port)
     if web:

@@ -1,8 +1,9 @@
 """Scenario files: YAML → a validated, frozen :class:`Scenario`.
 
-YAML is read with ``yaml.safe_load`` only. Validation happens at this boundary, in
-two passes: the schema (types, ranges, unknown keys, via pydantic), then the checks
-that need the robot (joint names, joint limits, stage parameters). Any failure
+YAML is read with ``yaml.safe_load``'s loader only (which also refuses a key given
+twice). Validation happens at this boundary, in two passes: the schema (types,
+ranges, unknown keys, via pydantic), then the checks that need the robot (joint
+names, joint limits, stage parameters, each stage built and reset once). Any failure
 raises :class:`~anat_mj.errors.ScenarioError` whose message names the file, the key
 path (``faults[1].onset``), what was given and what was expected. Nothing is run or
 written before a scenario has passed both.
@@ -19,9 +20,16 @@ from typing import Any, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
-from anat_mj.errors import FaultDefinitionError, ScenarioError
+from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError
 from anat_mj.faults import FaultSpec
 from anat_mj.model import CHECKED_IN, Configuration
 from anat_mj.reference import Hold, Reference, check_limits
@@ -38,6 +46,23 @@ class RobotConfig(BaseModel):
     trunk: int | None = Field(None, ge=1, le=32)
     prismatic: bool = True
     wrist: bool = True
+
+    @model_validator(mode="after")
+    def _one_description(self) -> RobotConfig:
+        """A checked-in ``model`` fixes the modules: a differing trunk, prismatic or
+        wrist next to it would be ignored, so it is an error."""
+        if self.model is None:
+            return self
+        cfg = CHECKED_IN[self.model]
+        given = {k: getattr(self, k) for k in ("trunk", "prismatic", "wrist")}
+        clash = {k: v for k, v in given.items() if k in self.model_fields_set}
+        clash = {k: v for k, v in clash.items() if v is not None and v != getattr(cfg, k)}
+        if clash:
+            raise ValueError(
+                f"expected either model or trunk/prismatic/wrist: model {self.model!r} has "
+                f"trunk={cfg.trunk}, prismatic={cfg.prismatic}, wrist={cfg.wrist}"
+            )
+        return self
 
     def configuration(self) -> Configuration:
         if self.model is not None:
@@ -67,7 +92,7 @@ class Sensors(BaseModel):
     def _non_negative(cls, value: ScalarOrJoints) -> ScalarOrJoints:
         values = value.values() if isinstance(value, dict) else [value]
         if any(v is not None and v < 0 for v in values):
-            raise ValueError(f"expected values >= 0, got {value!r}")
+            raise ValueError("expected values >= 0")
         return value
 
 
@@ -171,31 +196,90 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
         loc = tuple(p for p in e["loc"] if p not in _UNION_TAGS)
         given = e.get("input")
         given_text = "" if e["type"] == "missing" else f" (got {given!r})"
-        lines.append(f"{source}: {_key_path(loc)}: {e['msg']}{given_text}")
+        message = e["msg"].removeprefix("Value error, ")
+        lines.append(f"{source}: {_key_path(loc)}: {message}{given_text}")
     return ScenarioError("\n".join(lines))
 
 
 _UNION_TAGS = {"hold", "step", "sine", "multisine", "quintic"}
 
 
-def read_yaml(path: Path) -> dict[str, Any]:
-    """Read a scenario mapping from ``path`` with safe_load, or raise ScenarioError."""
+def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:
+    """Refuse a boolean where a number goes: lax validation reads ``true`` as 1 (and
+    YAML reads yes/no/on/off as booleans). A strict pass finds them, and only them:
+    it would also refuse numbers written as strings (``1e-3`` is one in YAML)."""
+    try:
+        Scenario.model_validate(data, strict=True)
+    except ValidationError as err:
+        lines = []
+        for e in err.errors(include_url=False):
+            if e["type"] not in ("float_type", "int_type") or not isinstance(e["input"], bool):
+                continue
+            # Drop tags of unions (``reference.sine``, ``sensors.noise_std.float``).
+            loc = tuple(p for p in e["loc"] if p not in _UNION_TAGS | {"float", "int"})
+            lines.append(f"{source}: {_key_path(loc)}: expected a number, got {e['input']!r}")
+        if lines:
+            raise ScenarioError("\n".join(dict.fromkeys(lines))) from None
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.safe_load``, but a key given twice in one mapping is an error (plain YAML
+    loading keeps the last value and loses the others silently)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+                seen.add(key)
+            except TypeError:
+                continue  # an unhashable key: the SafeLoader names it
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+        return super().construct_mapping(node, deep=deep)
+
+
+def _yaml_message(exc: yaml.YAMLError) -> str:
+    """One line: where in the file, and what the parser expected."""
+    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
+        mark = exc.problem_mark
+        context = f" ({exc.context})" if exc.context else ""
+        return f"line {mark.line + 1}, column {mark.column + 1}: {exc.problem}{context}"
+    if isinstance(exc, yaml.reader.ReaderError):
+        return f"character {exc.position}: {exc.reason}"
+    return " ".join(str(exc).split())
+
+
+def read_yaml(path: Path, what: str = "scenario") -> dict[str, Any]:
+    """Read a mapping from ``path`` with a safe loader, or raise ScenarioError.
+
+    Args:
+        path: The YAML file.
+        what: What the file holds, for messages (``scenario``, ``sweep``).
+    """
     source = str(path)
     if not path.exists():
         raise ScenarioError(f"{source}: no such file")
     if path.is_dir():
-        raise ScenarioError(f"{source}: is a directory, expected a scenario YAML file")
+        raise ScenarioError(f"{source}: is a directory, expected a {what} YAML file")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)  # a SafeLoader
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{source}: malformed YAML: {exc}") from None
+        raise ScenarioError(f"{source}: malformed YAML at {_yaml_message(exc)}") from None
     except UnicodeDecodeError:
         raise ScenarioError(f"{source}: not a text file") from None
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot read: {exc.strerror or exc}") from None
     if data is None:
-        raise ScenarioError(f"{source}: empty file, expected a scenario mapping")
+        raise ScenarioError(f"{source}: empty file, expected a {what} mapping")
     if not isinstance(data, dict):
         raise ScenarioError(
-            f"{source}: (top level): expected a mapping of scenario keys, got {type(data).__name__}"
+            f"{source}: (top level): expected a mapping of {what} keys, got {type(data).__name__}"
         )
     return data
 
@@ -218,6 +302,7 @@ def parse_scenario(
         scenario = Scenario.model_validate(data)
     except ValidationError as err:
         raise _format_pydantic(source, err) from None
+    _bools_for_numbers(source, data)
     check_against_robot(scenario, source)
     return scenario
 
@@ -251,7 +336,6 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
     from anat_mj.model import build
     from anat_mj.nominal import NominalModel
     from anat_mj.plant import Plant
-    from anat_mj.registry import instantiate_stages
 
     cfg = scenario.robot.configuration()
     model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
@@ -274,7 +358,8 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
         lo, hi = nominal.q_range[i]
         if not lo - 1e-9 <= q0[i] <= hi + 1e-9:
             raise ScenarioError(
-                f"{source}: initial.q.{name}: {q0[i]!r} is outside the joint limits [{lo}, {hi}]"
+                f"{source}: initial.q.{name}: {float(q0[i])!r} is outside the joint limits "
+                f"[{lo}, {hi}]"
             )
     _joint_error(source, "reference", scenario.reference.joints(), joints)
     trajectory = scenario.reference.bind(joints, q0)
@@ -297,7 +382,51 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
         index = ids.index(exc.fault_id) if getattr(exc, "fault_id", None) in ids else None
         where = f"faults[{index}].{exc.field}" if index is not None else "faults"
         raise ScenarioError(f"{source}: {where}: {exc}") from None
-    instantiate_stages(scenario, source, nominal)
+    check_stages(scenario, source, nominal, q0)
+
+
+def check_stages(scenario: Scenario, source: str, nominal: Any, q0: np.ndarray) -> None:
+    """Build each stage, and reset each built-in one once, as a run starts it: the
+    checks a stage can only make against the robot (a gain per joint) or a file (the
+    detector's calibration against the observer's residual names) then fail here,
+    before anything runs or is written. A user's ``module:Class`` stage is built but
+    not reset: its reset may do anything, and is its run's business.
+
+    Raises:
+        ScenarioError: Naming ``source`` and the stage's key (``fdi.observer``).
+    """
+    from anat_mj.registry import resolve
+
+    configs = {"controller": ("controller", scenario.controller)}
+    if scenario.fdi is not None:
+        configs["observer"] = ("fdi.observer", scenario.fdi.observer)
+        configs["detector"] = ("fdi.detector", scenario.fdi.detector)
+    zeros = np.zeros(nominal.n)
+    built: dict[str, Any] = {}
+    for kind, (key, config) in configs.items():
+        try:
+            cls = resolve(kind, config.type, f"{key}.type")
+        except ScenarioError as exc:
+            raise ScenarioError(f"{source}: {exc}") from None
+        try:
+            stage = built[kind] = cls(**config.params())
+            if kind == "controller" and _builtin(config):
+                stage.reset(nominal)
+            elif kind == "observer" and _builtin(config):
+                stage.reset(nominal, q0.copy(), zeros)
+            elif kind == "detector" and _builtin(config, configs["observer"][1]):
+                stage.reset(nominal, built["observer"])  # names from the observer's reset
+        except AnatError as exc:
+            raise ScenarioError(f"{source}: {key}: {exc}") from None
+        except (TypeError, ValueError) as exc:
+            raise ScenarioError(
+                f"{source}: {key}: bad parameters for {config.type!r}: {exc}"
+            ) from None
+
+
+def _builtin(*configs: StageConfig) -> bool:
+    """Whether every one of these stages is a registry name (not ``module:Class``)."""
+    return not any(":" in c.type for c in configs)
 
 
 def _with_ids(scenario: Scenario) -> list[FaultSpec]:

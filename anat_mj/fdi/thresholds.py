@@ -7,6 +7,8 @@ maps residual names to thresholds, with its provenance (seeds, duration, target 
 from __future__ import annotations
 
 import json
+import math
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -89,22 +91,56 @@ def save_calibration(
         },
     }
     p = Path(path)
-    p.write_text(json.dumps(doc, indent=2) + "\n")
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=2) + "\n")
+    tmp.replace(p)  # never leave a half-written calibration behind
     return p
 
 
+def _as_float(value: Any) -> float | None:
+    """``value`` as a float, or None for a boolean or what ``float`` refuses."""
+    if isinstance(value, bool):
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return None
+
+
 def load_calibration(path: str | Path, names: Sequence[str]) -> np.ndarray:
-    """(r,) thresholds for ``names`` from a calibration file; every name must be there."""
+    """(r,) thresholds for ``names`` from a calibration file; every name must be there.
+
+    Raises:
+        ScenarioError: Naming the file and its key (``thresholds.<name>``).
+    """
+    if not isinstance(path, str | os.PathLike):
+        raise ScenarioError(f"calibration: expected a file name, got {path!r}")
     p = Path(path)
+    if not p.is_file():
+        found = "a directory" if p.is_dir() else "no such file"
+        raise ScenarioError(f"{p}: expected a calibration file (anat-mj calibrate), got {found}")
     try:
         doc = json.loads(p.read_text())
-        table = doc["thresholds"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ScenarioError(f"{p}: expected a calibration file with 'thresholds' ({exc})") from exc
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f"{p}: expected a calibration file in JSON ({exc})") from None
+    table = doc.get("thresholds") if isinstance(doc, dict) else None
+    if not isinstance(doc, dict) or "thresholds" not in doc:
+        raise ScenarioError(f"{p}: thresholds: missing; expected a JSON object with 'thresholds'")
+    if not isinstance(table, dict):
+        raise ScenarioError(
+            f"{p}: thresholds: expected a mapping of residual name → threshold, got {table!r}"
+        )
     missing = [n for n in names if n not in table]
     if missing:
-        raise ScenarioError(f"{p}: thresholds: missing residual(s) {missing}")
-    return np.array([float(table[n]) for n in names])
+        raise ScenarioError(
+            f"{p}: thresholds: missing residual(s) {missing}; the file has {sorted(table)}"
+        )
+    values = [_as_float(table[n]) for n in names]
+    for n, v in zip(names, values, strict=True):
+        # >= 0: calibrate writes 0 for a residual that never left zero
+        if v is None or not math.isfinite(v) or v < 0:
+            raise ScenarioError(f"{p}: thresholds.{n}: expected a number >= 0, got {table[n]!r}")
+    return np.array(values, dtype=float)
 
 
 def resolve_thresholds(
@@ -116,8 +152,15 @@ def resolve_thresholds(
         missing = [n for n in names if n not in value]
         if missing:
             raise ScenarioError(f"fdi.threshold: missing residual(s) {missing}")
-        arr = np.array([value[n] for n in names], dtype=float)
+        bad = {n: value[n] for n in names if _as_float(value[n]) is None}
+        if bad:
+            raise ScenarioError(f"fdi.threshold: expected a number per residual, got {bad}")
+        arr = np.array([_as_float(value[n]) for n in names], dtype=float)
     else:
+        if isinstance(value, bool) or (
+            isinstance(value, Sequence) and any(isinstance(v, bool) for v in value)
+        ):
+            raise ScenarioError(f"fdi.threshold: expected numbers, got {value!r}")
         try:
             arr = np.broadcast_to(np.asarray(value, dtype=float), (r,)).copy()
         except (TypeError, ValueError) as exc:

@@ -8,6 +8,7 @@ Exit codes: 0 done (whatever the runs' statuses), 2 invalid input (nothing ran),
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -37,8 +38,39 @@ def _group_by(text: str | None) -> list[str] | None:
     return None if text is None else [k.strip() for k in text.split(",") if k.strip()]
 
 
+def check_out(out: Path, name: str, resume: bool) -> None:
+    """Refuse an ``--out`` whose files are not this sweep's to add to or replace.
+
+    A sweep directory of another sweep (its ``sweep.json`` names another sweep) is
+    refused with ``--resume``, which would mix its rows in and replace its manifest;
+    an existing, non-empty folder that is no sweep directory is always refused.
+
+    Raises:
+        SweepError: Naming ``--out`` and what it holds.
+    """
+    from anat_mj.sweep.results import JOURNAL, MANIFEST
+
+    if not out.is_dir():
+        return  # missing: created; a file: refused by the driver
+    if (out / MANIFEST).is_file():
+        try:
+            other = json.loads((out / MANIFEST).read_text()).get("name")
+        except (OSError, ValueError, AttributeError):
+            other = None
+        if resume and other != name:
+            raise SweepError(
+                f"--out {out}: holds sweep {other!r}, not {name!r}; --resume continues "
+                "only the same sweep: choose another --out"
+            )
+    elif not (out / JOURNAL).exists() and any(out.iterdir()):
+        raise SweepError(
+            f"--out {out}: exists and is not a sweep directory; refusing to write into it"
+        )
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Expand, validate every run, execute, and print the summary."""
+    from anat_mj.cli import default_out
     from anat_mj.sweep.driver import SweepOptions, run_sweep
     from anat_mj.sweep.results import read_results
     from anat_mj.sweep.spec import expand, load_sweep
@@ -46,6 +78,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from anat_mj.sweep.validate import validate_points
 
     sweep = load_sweep(args.sweep)
+    out = Path(args.out) if args.out else default_out("sweeps", sweep.name, sweep.source)
+    if not args.dry_run:
+        check_out(out, sweep.name, args.resume)
     points, dropped = expand(sweep)
     stats = validate_points(points, sweep.source)
     print(
@@ -57,7 +92,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.dry_run:
         return 0
     keep = _LEVELS[max(_LEVELS.index(args.keep_runs), _LEVELS.index(args.rerun))]
-    out = Path(args.out) if args.out else Path("sweeps") / sweep.name
     options = SweepOptions(
         out=out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
         retry_failed=args.retry_failed, timeout=args.timeout, keep_runs=keep,
@@ -101,13 +135,33 @@ def cmd_report(args: argparse.Namespace) -> int:
     """Markdown tables and PNG plots of a sweep directory."""
     from anat_mj.sweep.report import write_report
 
-    path = write_report(
-        Path(args.sweep_dir),
-        out=Path(args.out) if args.out else None,
-        group_by=_group_by(args.group_by),
-    )
+    sweep_dir = Path(args.sweep_dir)
+    out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out}: exists and is not a directory")
+    if sweep_dir.is_dir():
+        _check_sweep_files(sweep_dir)
+    path = write_report(sweep_dir, out=out, group_by=_group_by(args.group_by))
     print(f"wrote {path}", file=sys.stderr)
     return 0
+
+
+def _check_sweep_files(sweep_dir: Path) -> None:
+    """The results table and manifest of a sweep directory are readable, or SweepError."""
+    from anat_mj.sweep.results import MANIFEST, TABLE, read_manifest, read_results
+
+    try:
+        read_results(sweep_dir)
+    except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
+        raise SweepError(
+            f"{sweep_dir / TABLE}: expected a results table written by anat-mj sweep ({exc})"
+        ) from None
+    try:
+        manifest = read_manifest(sweep_dir)
+    except (OSError, ValueError) as exc:
+        raise SweepError(f"{sweep_dir / MANIFEST}: expected a JSON object ({exc})") from None
+    if not isinstance(manifest, dict):
+        raise SweepError(f"{sweep_dir / MANIFEST}: expected a JSON object, got {manifest!r}")
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
@@ -172,7 +226,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except AnatError as exc:
-        print(f"anat-mj: error: {exc}", file=sys.stderr)
+        from anat_mj.cli import print_error
+
+        print_error(exc)
         return 2
 
 

@@ -26,6 +26,7 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -172,6 +173,16 @@ def _check_path(source: str, section: str, key: Any) -> str:
     return key
 
 
+def _check_json(source: str, where: str, value: Any) -> None:
+    """A swept or set value goes into a run id's JSON: no NaN, no infinity, no dates."""
+    try:
+        canonical_json(value)
+    except (TypeError, ValueError) as exc:
+        raise _fail(
+            source, where, f"expected finite numbers, strings, lists or mappings: {exc}"
+        ) from None
+
+
 def _value_lists(source: str, section: str, data: Any) -> dict[str, list[Any]]:
     if data is None:
         return {}
@@ -182,6 +193,7 @@ def _value_lists(source: str, section: str, data: Any) -> dict[str, list[Any]]:
         _check_path(source, section, key)
         if not isinstance(values, list) or not values:
             raise _fail(source, f"{section}.{key}", f"expected a non-empty list, got {values!r}")
+        _check_json(source, f"{section}.{key}", values)
         out[key] = values
     return out
 
@@ -228,10 +240,11 @@ def _parse_distribution(source: str, key: str, spec: Any) -> RandomAxis:
     if not isinstance(args, list) or not args:
         raise _fail(source, f"{where}.{dist}", f"expected a list, got {args!r}")
     if dist == "choice":
+        _check_json(source, f"{where}.{dist}", args)
         return RandomAxis(key, dist, tuple(args))
     numeric = all(isinstance(a, int | float) and not isinstance(a, bool) for a in args)
-    if len(args) != 2 or not numeric:
-        raise _fail(source, f"{where}.{dist}", f"expected two numbers, got {args!r}")
+    if len(args) != 2 or not numeric or not all(math.isfinite(a) for a in args):
+        raise _fail(source, f"{where}.{dist}", f"expected two finite numbers, got {args!r}")
     a, b = args
     if dist == "normal" and b < 0:
         raise _fail(source, f"{where}.{dist}", f"standard deviation must be >= 0, got {b}")
@@ -286,8 +299,9 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
     overrides = data.get("set") or {}
     if not isinstance(overrides, dict):
         raise _fail(source, "set", f"expected a mapping of key path → value, got {overrides!r}")
-    for key in overrides:
+    for key, value in overrides.items():
         _check_path(source, "set", key)
+        _check_json(source, f"set.{key}", value)
     grid = _value_lists(source, "grid", data.get("grid"))
     zipped = _parse_zip(source, data.get("zip"))
     random, count = _parse_random(source, data.get("random"))
@@ -301,6 +315,9 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
     seed = data.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise _fail(source, "seed", f"expected an integer >= 0 (the sweep's seed), got {seed!r}")
+    for key in ("name", "description"):
+        if data.get(key) is not None and not isinstance(data[key], str):
+            raise _fail(source, key, f"expected a string, got {data[key]!r}")
     group_by = data.get("group_by")
     if group_by is not None and not (
         isinstance(group_by, list) and all(isinstance(g, str) for g in group_by)
@@ -327,7 +344,7 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file (not yet expanded or validated)."""
     path = Path(path)
     try:
-        data = read_yaml(path)
+        data = read_yaml(path, what="sweep")
     except ScenarioError as exc:
         raise SweepError(str(exc)) from None
     return parse_sweep(data, str(path), path.parent)
