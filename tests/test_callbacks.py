@@ -43,9 +43,10 @@ def test_previous_callbacks_restored_after_an_exception() -> None:
     def mine(m, d, stage):
         calls.append(stage)
 
+    model = anat5()  # compiled first: compiling runs the sensor callback MuJoCo holds
     mujoco.set_mjcb_sensor(mine)
     try:
-        with pytest.raises(RuntimeError, match="boom"), Plant(anat5(), [BIAS], CLEAN) as p:
+        with pytest.raises(RuntimeError, match="boom"), Plant(model, [BIAS], CLEAN) as p:
             p.reset(Q0)
             raise RuntimeError("boom")
         assert mujoco.get_mjcb_sensor() is mine
@@ -58,11 +59,12 @@ def test_other_models_are_passed_to_the_previous_callback() -> None:
     other = build(trunk=2, wrist=False)  # has a fault_hook user sensor too
     d = mujoco.MjData(other)
     d.qpos[:] = [0.8, 0.2, -0.1]
+    model = anat5()  # compiled first: compiling runs the sensor callback MuJoCo holds
     seen: list[object] = []
     mujoco.set_mjcb_sensor(lambda m, dd, s: seen.append(m))
     try:
         noisy = EncoderConfig(noise_std=0.1)
-        with Plant(anat5(), [BIAS], noisy, rng=np.random.default_rng(0)) as plant:
+        with Plant(model, [BIAS], noisy, rng=np.random.default_rng(0)) as plant:
             plant.reset(Q0)
             y = plant.step(np.zeros(5))
             mujoco.mj_forward(other, d)  # e.g. the controller's nominal model
