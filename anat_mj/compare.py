@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from anat_mj.errors import UsageError
+
 #: Claims of issue 7: (a) chattering ratio, (b) and (c) RMSE ratios.
 CHATTER_MAX, STW_DEGRADE_MAX, PD_DEGRADE_MIN = 0.2, 2.0, 5.0
 
@@ -253,6 +255,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 def run_compare(args: argparse.Namespace) -> int:
     """The ``compare`` command: 0 when every run finished (claims may fail), 3 if one
     diverged."""
+    if args.jobs < 1:
+        raise UsageError(f"-j/--jobs: expected an integer >= 1, got {args.jobs}")
     runs = run_all(sorted(args.scenarios), args.jobs, passive=args.passive)
     flags = f" -o {args.out}" + (" --passive" if args.passive else "")
     command = "anat-mj compare " + " ".join(sorted(args.scenarios)) + flags

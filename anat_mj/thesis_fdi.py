@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from anat_mj.errors import UsageError
 from anat_mj.scenario import parse_scenario, read_yaml
 
 #: The thesis scenarios in a source checkout.
@@ -259,6 +260,10 @@ def report(results: dict[str, dict[str, Any]], command: str, runs: int) -> str:
 
 
 def _cmd(args: argparse.Namespace) -> int:
+    if args.runs < 1:
+        raise UsageError(f"--runs: expected an integer >= 1, got {args.runs}")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"-j/--jobs: expected an integer >= 1, got {args.jobs}")
     schemes = tuple(s for s in SCHEMES if not args.scheme or s.key in args.scheme)
     results = measure(schemes, runs=args.runs, jobs=args.jobs)
     command = f"anat-mj fdi-tables --runs {args.runs} -j {args.jobs or os.cpu_count()}"

@@ -247,3 +247,17 @@ def test_still_valid_inputs_load(tmp_path):
     )
     scenario = load_scenario(path)
     assert (scenario.timestep, scenario.seed, scenario.initial.qd) == (0.001, 2, {"q2": 0.0})
+
+
+@pytest.mark.parametrize(
+    "argv,expected",
+    [
+        (["compare", str(EXAMPLE), "-j", "0"], "-j/--jobs: expected an integer >= 1, got 0"),
+        (["fdi-tables", "--runs", "0"], "--runs: expected an integer >= 1, got 0"),
+        (["fdi-tables", "-j", "-2"], "-j/--jobs: expected an integer >= 1, got -2"),
+    ],
+)
+def test_compare_and_fdi_tables_options_checked_before_any_run(tmp_path, capsys, argv, expected):
+    out = tmp_path / "report.md"
+    _invalid([*argv, "-o", str(out)], capsys, expected)
+    assert not out.exists()
