@@ -30,7 +30,7 @@ from pydantic import (
 )
 
 from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError
-from anat_mj.faults import FaultSpec
+from anat_mj.faults import FaultSpec, resolved_id
 from anat_mj.model import CHECKED_IN, Configuration
 from anat_mj.reference import Hold, Reference, check_limits
 
@@ -172,10 +172,9 @@ class Scenario(BaseModel):
         return round(self.duration / (self.timestep * self.substeps))
 
     def resolved_fault_ids(self) -> list[str]:
-        ids = []
-        for i, fault in enumerate(self.faults):
-            ids.append(fault.id or f"f{i}_{fault.target}_{fault.type}_{fault.joint}")
-        return ids
+        """Each fault's id: its own, or ``f<i>_`` + :func:`anat_mj.faults.resolved_id`
+        (``f0_sensor_bias_q3``; ``tool`` for a payload, which has no joint)."""
+        return [f.id or f"f{i}_{resolved_id(f)}" for i, f in enumerate(self.faults)]
 
 
 def _key_path(loc: tuple[int | str, ...]) -> str:

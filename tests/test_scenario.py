@@ -113,6 +113,15 @@ def test_valid_base_parses():
     assert scenario.faults[0].joint == "q3"
 
 
+def test_default_fault_ids_name_the_joint_or_the_tool():
+    faults = [
+        {"target": "sensor", "joint": "q3", "type": "bias", "magnitude": 0.01, "onset": 0.5},
+        {"target": "component", "type": "payload", "magnitude": 1.0, "onset": 0.5},
+    ]
+    scenario = parse_scenario({**BASE, "faults": faults}, "s.yaml")
+    assert scenario.resolved_fault_ids() == ["f0_sensor_bias_q3", "f1_component_payload_tool"]
+
+
 @pytest.mark.parametrize(
     "content, expected",
     [
