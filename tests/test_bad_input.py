@@ -78,6 +78,17 @@ def test_yaml_errors_are_one_line(tmp_path, capsys, text, expected):
         ("controller.kp", "high", "controller: bad parameters for 'pd'"),
         ("controller.kp", [1.0, 2.0], "controller: kp: expected a number >= 0 or a list of 5"),
         ("fdi.observer", {"type": "stw_uio", "f_plus": [1, 2]}, "fdi.observer: stw_uio.f_plus"),
+        ("controller.kp", [True, 5.8, 5.8, 5.8, 5.8], "kp: expected numbers, not booleans"),
+        (
+            "fdi.observer",
+            {"type": "stw_uio", "f_plus": [10, True, 100, 100, 100]},
+            "stw_uio.f_plus: expected numbers, not booleans",
+        ),
+        (
+            "controller",
+            {"type": "smc_ftc", "nu": [True, 2.1, 2.1, 2.1, 2.1]},
+            "expected numbers, not booleans",
+        ),
         ("fdi.detector.calibration", 3, "fdi.detector: calibration: expected a file name"),
         ("fdi.detector.calibration", "nope.json", "nope.json: expected a calibration file"),
     ],

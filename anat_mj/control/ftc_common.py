@@ -17,6 +17,7 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.nominal import NominalModel
+from anat_mj.params import refuse_booleans
 from anat_mj.stages import ControlInput, Controller
 
 GainLike = float | Sequence[float]
@@ -43,6 +44,7 @@ def check_gain(owner: str, key: str, value: object, *, positive: bool = True) ->
     """
     if isinstance(value, bool):
         raise ScenarioError(f"{owner}.{key}: expected a number or a list of numbers, got {value!r}")
+    refuse_booleans(f"{owner}.{key}", value)
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))
     except (TypeError, ValueError):

@@ -6,11 +6,13 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.nominal import NominalModel
+from anat_mj.params import refuse_booleans
 from anat_mj.stages import ControlInput, Controller
 
 
 def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
     """A per-joint gain from a scalar or a list of n values, all finite and >= 0."""
+    refuse_booleans(name, value)
     gains = (
         np.broadcast_to(np.asarray(value, float), (n,)).copy()
         if np.ndim(value) == 0

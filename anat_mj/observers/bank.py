@@ -25,6 +25,7 @@ import numpy as np
 from anat_mj.errors import ScenarioError
 from anat_mj.nominal import NominalModel
 from anat_mj.observers.dynamics import ModelEvaluator
+from anat_mj.params import refuse_booleans
 from anat_mj.stages import Observer, ObserverOutput
 
 try:  # the clip ufunc itself: one call, without np.clip's Python-level dispatch
@@ -57,6 +58,7 @@ def positive(owner: str, key: str, value: object, *, integer: bool = False) -> f
 
 def per_joint(owner: str, key: str, value: object, n: int) -> np.ndarray:
     """A scalar or an (n,) sequence of finite positive values, as an (n,) array."""
+    refuse_booleans(f"{owner}.{key}", value)
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float)) if value is not None else None
     except (TypeError, ValueError):
