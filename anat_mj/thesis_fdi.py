@@ -1,14 +1,14 @@
 """Reproduction of the thesis's FDI signature tables on the MuJoCo plant
 (``anat-mj fdi-tables``).
 
-For each scheme (ch3 HGO, ch3 HGO + PD, ch3 exponential HGO, ch3 STW-UIO, ch4 GOS
-STW-TOSMO) it runs the five fault scenarios of ``scenarios/thesis/`` and measures the
-5×5 matrix S[i, j] = "residual j alarmed at some tick t ≥ onset" for the fault on joint
-i; it compares S with thesis
-table 3.1, 3.2 or 4.1, counts the false alarms of 20 seeded fault-free 40 s runs (seeds
-0–19, apart from the calibration seeds 1000–1019) with the committed calibration, and
-writes the detection/isolation delays and, for actuator faults, the reconstruction
-RMSE of Δτ̂ − Δτ (Δτ = τ_act − τ_cmd) from 0.5 s after onset, over |Δτ|.
+For each scheme (ch3 HGO, ch3 HGO + PD, ch3 exponential HGO, ch3 STW-UIO at two filter
+constants, ch4 GOS STW-TOSMO) it runs the five fault scenarios of ``scenarios/thesis/``
+and measures the 5×5 matrix S[i, j] = "residual j alarmed at some tick t ≥ onset" for
+the fault on joint i. It compares S with thesis table 3.1, 3.2 or 4.1, counts the false
+alarms of 20 seeded fault-free 40 s runs (seeds 0–19, apart from the calibration seeds
+1000–1019) with the committed calibration, and writes the detection/isolation delays
+and, for actuator faults, the reconstruction RMSE of Δτ̂ − Δτ (Δτ = τ_act − τ_cmd) from
+0.5 s after onset, over |Δτ|.
 """
 
 from __future__ import annotations
@@ -61,6 +61,13 @@ SCHEMES = (
     Scheme("ch3_hgo_pd", "HGO + PD, §3.1.4.1 initial conditions", "sensor", "3.1", _EYE),
     Scheme("ch3_hgo_exp", "Exponential HGO (S_θ, eqs. 3.32–3.35), DOS", "sensor", "3.1", _EYE),
     Scheme("ch3_stw_uio", "STW-UIO, DOS, actuator faults (§3.3)", "actuator", "3.2", _EYE),
+    Scheme(
+        "ch3_stw_uio_p05",
+        "STW-UIO, DOS, actuator faults, filter p = 0.5 s (eq. 3.61)",
+        "actuator",
+        "3.2",
+        _EYE,
+    ),
     Scheme("ch4_gos", "STW-TOSMO, GOS, sensor faults (§4.5)", "sensor", "4.1", _GOS),
     Scheme(
         "ch4_gos_reconfigured",

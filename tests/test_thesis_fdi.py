@@ -33,6 +33,19 @@ def test_shortened_thesis_scenarios_give_the_table(key):
     assert f"table {scheme.table}" in text and ("| yes |" in text) == res["equal"]
 
 
+@pytest.mark.slow
+def test_stw_uio_with_the_slower_filter_gives_table_3_2():
+    """At p = 0.5 s the 2 N·m faults clear the calibrated thresholds (the floor falls as
+    1/p): table 3.2 exactly, each fault isolated; at 0.2 s d2 and d3 are missed
+    (docs/results/fdi.md)."""
+    scheme = BY_KEY["ch3_stw_uio_p05"]
+    res = measure((scheme,), runs=2, jobs=2, duration=10.0, onset=3.0)[scheme.key]
+    assert np.array_equal(np.array(res["matrix"]), np.eye(5, dtype=int)), res["matrix"]
+    for f in res["faults"]:
+        assert not f["alarm_before_onset"] and f["metrics"]["isolation_correct"], f["source"]
+    assert [f["false_alarms"] for f in res["free"]] == [0, 0]
+
+
 def test_actuator_figures_are_computed():
     path = THESIS_DIR / "ch3_stw_uio_actuator_q1.yaml"
     out = run_one((str(path), scaled(path, 1.5, 0.5), None))

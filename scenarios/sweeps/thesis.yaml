@@ -28,6 +28,12 @@ base:
   - ../thesis/ch3_stw_uio_actuator_q4.yaml
   - ../thesis/ch3_stw_uio_actuator_q5.yaml
   - ../thesis/ch3_stw_uio_fault_free.yaml
+  - ../thesis/ch3_stw_uio_p05_actuator_q1.yaml
+  - ../thesis/ch3_stw_uio_p05_actuator_q2.yaml
+  - ../thesis/ch3_stw_uio_p05_actuator_q3.yaml
+  - ../thesis/ch3_stw_uio_p05_actuator_q4.yaml
+  - ../thesis/ch3_stw_uio_p05_actuator_q5.yaml
+  - ../thesis/ch3_stw_uio_p05_fault_free.yaml
   - ../thesis/ch4_ftc_pd_free.yaml
   - ../thesis/ch4_ftc_pd_q1.yaml
   - ../thesis/ch4_ftc_pd_q2.yaml
