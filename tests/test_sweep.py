@@ -193,6 +193,29 @@ def test_signature_tables_from_result_rows():
     ]
 
 
+def test_differently_tuned_observers_get_their_own_signature_table():
+    from anat_mj.sweep.driver import observer_label
+    from anat_mj.sweep.summary import signature_tables
+
+    def scenario(**observer) -> dict:
+        return {"fdi": {"observer": {"type": "stw_uio", "scheme": "dos", **observer}}}
+
+    assert observer_label(scenario()) == "stw_uio"
+    assert observer_label(scenario(filter_tau=0.5)) == "stw_uio(filter_tau=0.5)"
+    assert observer_label({"name": "no fdi"}) is None
+    names = ["stw_uio.dos.tau1", "stw_uio.dos.tau2"]
+
+    def row(observer: str, fired: list[str]) -> dict:
+        return {"status": "ok", "residuals": names, "observer": observer,
+                "metrics.f.detected": True, "metrics.f.residuals_fired": fired,
+                "faults.f.target": "actuator", "faults.f.joint": "q2"}  # fmt: skip
+
+    tables = signature_tables([row("stw_uio", []), row("stw_uio(filter_tau=0.5)", names[1:])])
+    assert sorted(tables) == ["stw_uio.dos", "stw_uio.dos (filter_tau=0.5)"]
+    assert tables["stw_uio.dos"][0]["tau2"] == 0.0
+    assert tables["stw_uio.dos (filter_tau=0.5)"][0]["tau2"] == 1.0
+
+
 def test_run_ids_survive_moving_the_checkout_and_follow_the_calibration(tmp_path):
     """A base's calibration resolves to an absolute path; the id must not hold it."""
     thesis = REPO / "scenarios" / "thesis"

@@ -77,10 +77,27 @@ def make_executor(options: SweepOptions) -> Executor:
     return LocalPool(jobs, timeout=options.timeout, tasks_per_worker=options.tasks_per_worker)
 
 
+#: Observer keys already named by its residuals (``stw_uio.dos.tau2``) or not tuning.
+_UNLABELLED = {"type", "scheme", "residual", "qhat0", "qdhat0"}
+
+
+def observer_label(scenario: dict[str, Any]) -> str | None:
+    """``fdi.observer.type``, with its tuning parameters when any is set:
+    ``stw_uio`` or ``stw_uio(filter_tau=0.5)``; None without an observer. Summaries
+    and signature tables then keep differently tuned observers apart."""
+    fdi = scenario.get("fdi")
+    config = fdi.get("observer") if isinstance(fdi, dict) else None
+    if not isinstance(config, dict) or "type" not in config:
+        return None
+    tuning = {k: v for k, v in sorted(config.items()) if k not in _UNLABELLED}
+    if not tuning:
+        return str(config["type"])
+    return f"{config['type']}({', '.join(f'{k}={v}' for k, v in tuning.items())})"
+
+
 def base_row(point: RunPoint) -> dict[str, Any]:
     """The columns every row has, whatever became of the run."""
-    fdi = point.scenario.get("fdi")
-    observer = fdi.get("observer", {}).get("type") if isinstance(fdi, dict) else None
+    observer = observer_label(point.scenario)
     return {
         "run_id": point.run_id,
         **point.values,

@@ -164,13 +164,21 @@ def format_confusion(rows: Sequence[dict[str, Any]], markdown: bool = False) -> 
     return format_table(records, markdown)
 
 
+def _tuning(observer: Any) -> str:
+    """`` (filter_tau=0.5)`` from the row's observer label ``stw_uio(filter_tau=0.5)``."""
+    if isinstance(observer, str) and observer.endswith(")") and "(" in observer:
+        return " (" + observer.split("(", 1)[1]
+    return ""
+
+
 def _family(residual: str) -> str:
     """``stw_tosmo.gos.q3`` → ``stw_tosmo.gos``: the observer bank a residual belongs to."""
     return residual.rsplit(".", 1)[0]
 
 
 def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
-    """Measured fault signature tables, one per residual family (observer and scheme).
+    """Measured fault signature tables, one per residual family (observer and scheme)
+    and observer tuning (``stw_uio.dos (filter_tau=0.5)``).
 
     Each table has a row per true fault ``target/joint`` and a column per residual of
     the family: the share of (ok) runs with that fault in which the residual fired
@@ -181,9 +189,10 @@ def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str,
     for x in fault_records(rows):
         names = _as_list(x["row"].get("residuals"))
         fired = set(_as_list(x["row"].get(f"metrics.{x['fault']}.residuals_fired")))
-        for fam in {_family(r) for r in names}:
+        tuning = _tuning(x["row"].get("observer"))
+        for fam in {_family(r) + tuning for r in names}:
             cell = fired_by.setdefault((fam, x["true"]), {})
-            for r in (r for r in names if _family(r) == fam):
+            for r in (r for r in names if _family(r) + tuning == fam):
                 cell.setdefault(r, []).append(int(r in fired))
     out: dict[str, list[dict[str, Any]]] = {}
     for (fam, true), cell in sorted(
