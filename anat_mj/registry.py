@@ -63,10 +63,10 @@ def _make(kind: str, name: str, params: dict[str, Any], key: str) -> Any:
     cls = resolve(kind, name, f"{key}.type")
     try:
         return cls(**params)
-    except TypeError as exc:
-        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}") from None
-    except AnatError as exc:
+    except AnatError as exc:  # before ValueError: domain errors keep their message
         raise ScenarioError(f"{key}: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}") from None
 
 
 @dataclass

@@ -54,10 +54,8 @@ class RobotConfig(BaseModel):
         if self.model is None:
             return self
         cfg = CHECKED_IN[self.model]
-        given = {k: getattr(self, k) for k in ("trunk", "prismatic", "wrist")}
-        clash = {k: v for k, v in given.items() if k in self.model_fields_set}
-        clash = {k: v for k, v in clash.items() if v is not None and v != getattr(cfg, k)}
-        if clash:
+        set_here = self.model_fields_set & {"trunk", "prismatic", "wrist"}
+        if any(getattr(self, k) not in (None, getattr(cfg, k)) for k in set_here):
             raise ValueError(
                 f"expected either model or trunk/prismatic/wrist: model {self.model!r} has "
                 f"trunk={cfg.trunk}, prismatic={cfg.prismatic}, wrist={cfg.wrist}"
@@ -323,42 +321,33 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
 
 
 def check_stages(scenario: Scenario, source: str, nominal: Any, q0: np.ndarray) -> None:
-    """Build each stage, and reset each built-in one once, as a run starts it: the
-    checks a stage can only make against the robot (a gain per joint) or a file (the
-    detector's calibration against the observer's residual names) then fail here,
-    before anything runs or is written. A user's ``module:Class`` stage is built but
-    not reset: its reset may do anything, and is its run's business.
+    """Build the stages as a run does, and reset each built-in one once: the checks a
+    stage can only make against the robot (a gain per joint) or a file (the detector's
+    calibration against the observer's residual names) then fail here, before anything
+    runs or is written. A user's ``module:Class`` stage is built but not reset: its
+    reset may do anything, and is its run's business.
 
     Raises:
         ScenarioError: Naming ``source`` and the stage's key (``fdi.observer``).
     """
-    from anat_mj.registry import resolve
+    from anat_mj.registry import instantiate_stages
 
-    configs = {"controller": ("controller", scenario.controller)}
-    if scenario.fdi is not None:
-        configs["observer"] = ("fdi.observer", scenario.fdi.observer)
-        configs["detector"] = ("fdi.detector", scenario.fdi.detector)
-    zeros = np.zeros(nominal.n)
-    built: dict[str, Any] = {}
-    for kind, (key, config) in configs.items():
-        try:
-            cls = resolve(kind, config.type, f"{key}.type")
-        except ScenarioError as exc:
-            raise ScenarioError(f"{source}: {exc}") from None
-        try:
-            stage = built[kind] = cls(**config.params())
-            if kind == "controller" and _builtin(config):
-                stage.reset(nominal)
-            elif kind == "observer" and _builtin(config):
-                stage.reset(nominal, q0.copy(), zeros)
-            elif kind == "detector" and _builtin(config, configs["observer"][1]):
-                stage.reset(nominal, built["observer"])  # names from the observer's reset
-        except AnatError as exc:
-            raise ScenarioError(f"{source}: {key}: {exc}") from None
-        except (TypeError, ValueError) as exc:
-            raise ScenarioError(
-                f"{source}: {key}: bad parameters for {config.type!r}: {exc}"
-            ) from None
+    stages = instantiate_stages(scenario, source, nominal)
+    key, config = "controller", scenario.controller
+    try:
+        if _builtin(config):
+            stages.controller.reset(nominal)
+        fdi = scenario.fdi
+        if fdi is not None and _builtin(fdi.observer):
+            key, config = "fdi.observer", fdi.observer
+            stages.observer.reset(nominal, q0.copy(), np.zeros(nominal.n))
+            if _builtin(fdi.detector):
+                key, config = "fdi.detector", fdi.detector
+                stages.detector.reset(nominal, stages.observer)  # names from the observer
+    except AnatError as exc:
+        raise ScenarioError(f"{source}: {key}: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{source}: {key}: bad parameters for {config.type!r}: {exc}") from None
 
 
 def _builtin(*configs: StageConfig) -> bool:

@@ -17,6 +17,7 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.nominal import NominalModel
+from anat_mj.params import refuse_booleans
 
 CALIBRATION_VERSION = 1
 
@@ -157,10 +158,7 @@ def resolve_thresholds(
             raise ScenarioError(f"fdi.threshold: expected a number per residual, got {bad}")
         arr = np.array([_as_float(value[n]) for n in names], dtype=float)
     else:
-        if isinstance(value, bool) or (
-            isinstance(value, Sequence) and any(isinstance(v, bool) for v in value)
-        ):
-            raise ScenarioError(f"fdi.threshold: expected numbers, got {value!r}")
+        refuse_booleans("fdi.threshold", value)
         try:
             arr = np.broadcast_to(np.asarray(value, dtype=float), (r,)).copy()
         except (TypeError, ValueError) as exc:
