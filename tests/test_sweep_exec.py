@@ -168,3 +168,24 @@ def test_cli_sweep_keep_runs_and_report(tmp_path, capsys):
     }
     assert "Isolation confusion matrix" in (report / "report.md").read_text()
     assert main(["sweep", str(sweep_file), "--out", str(out), "--group-by", "nope"]) == 2
+    assert len(read_journal(out / "results.jsonl")) == 4  # refused before any run
+
+
+def test_workers_start_with_one_thread_numeric_pools_user_values_kept(tmp_path, monkeypatch):
+    """-j N workers must not each start an N-thread BLAS pool (N² threads on N
+    cores); a value the user set wins, and the driver's own environment is unchanged."""
+    import multiprocessing as mp
+    import os
+
+    from anat_mj.sweep.executors import _single_threaded_numerics
+
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    seen = tmp_path / "env.txt"
+    command = f'echo "$OPENBLAS_NUM_THREADS $OMP_NUM_THREADS" > {seen}'
+    child = mp.get_context("spawn").Process(target=os.system, args=(command,))
+    with _single_threaded_numerics():
+        child.start()
+    child.join(60)
+    assert seen.read_text().split() == ["1", "3"]
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"

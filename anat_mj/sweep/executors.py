@@ -116,7 +116,8 @@ class LocalPool:
     def _spawn(self) -> _Worker:
         parent, child = self._ctx.Pipe()
         process = self._ctx.Process(target=_worker_main, args=(child,), daemon=True)
-        process.start()
+        with _single_threaded_numerics():
+            process.start()
         child.close()
         worker = _Worker(process, parent)
         self._workers.append(worker)
@@ -192,6 +193,26 @@ class LocalPool:
     def abort(self) -> None:
         for w in list(self._workers):
             self._retire(w, kill=True)
+
+
+#: Thread-pool sizes of the numeric libraries a worker loads. A run is one thread of
+#: small matrices, so -j N workers each starting an N-thread BLAS pool would only
+#: oversubscribe the cores; Dask's nanny sets the same variables for its workers.
+_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def _single_threaded_numerics():
+    """Start a spawned worker with one-thread BLAS/OpenMP pools, unless the user set
+    them: a spawned child reads them when it imports numpy, so they are set only
+    around ``Process.start`` and the driver's own environment is left as it was."""
+    added = [k for k in _THREAD_VARIABLES if k not in os.environ]
+    os.environ.update(dict.fromkeys(added, "1"))
+    try:
+        yield
+    finally:
+        for key in added:
+            os.environ.pop(key, None)
 
 
 def default_jobs() -> int:
