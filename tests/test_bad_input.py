@@ -183,6 +183,10 @@ def _sweep(tmp_path: Path, text: str) -> Path:
             "base: base.yaml\n" + SWEEP_SET + "  fdi.detector.calibration: nope.json\n",
             "fdi.detector: nope.json: expected a calibration file",
         ),
+        (
+            "base: base.yaml\ngrid:\n  seed: [1, 2]\ngroup_by: [seed, metrics.x]\n",
+            "group_by[1]: cannot group by 'metrics.x'; expected some of",
+        ),
     ],
 )
 def test_bad_sweep_files(tmp_path, capsys, monkeypatch, text, expected):
@@ -202,6 +206,14 @@ def test_resume_refuses_another_sweeps_directory(tmp_path, capsys):
     argv = ["sweep", str(path), "--out", str(out), "--resume", "--no-progress"]
     _invalid(argv, capsys, f"--out {out}: holds sweep 'theirs', not 'mine'")
     assert {p.name: p.read_text() for p in out.iterdir()} == files
+
+
+def test_unknown_group_by_refused_before_any_run(tmp_path, capsys):
+    path = _sweep(tmp_path, "base: base.yaml\n" + SWEEP_SET)
+    out = tmp_path / "out"
+    argv = ["sweep", str(path), "--out", str(out), "--group-by", "seed,nope"]
+    _invalid(argv, capsys, "--group-by: cannot group by 'nope'; expected some of")
+    assert not out.exists()
 
 
 def test_sweep_refuses_a_folder_that_is_not_a_sweep(tmp_path, capsys):

@@ -74,10 +74,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from anat_mj.sweep.driver import SweepOptions, run_sweep
     from anat_mj.sweep.results import read_results
     from anat_mj.sweep.spec import expand, load_sweep
-    from anat_mj.sweep.summary import check_group_by
     from anat_mj.sweep.validate import validate_points
 
     sweep = load_sweep(args.sweep)
+    by = _group_by(args.group_by) or sweep.default_group_by
+    sweep.check_group_by(by, "--group-by")
     out = Path(args.out) if args.out else default_out("sweeps", sweep.name, sweep.source)
     if not args.dry_run:
         check_out(out, sweep.name, args.resume)
@@ -99,8 +100,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     )  # fmt: skip
     report = run_sweep(sweep, points, options)
     rows = read_results(out)
-    by = _group_by(args.group_by) or sweep.default_group_by
-    check_group_by(rows, by)
     _print_summary(rows, by)
     print(
         f"{out}: {report.ok} ok, {report.failed} failed, {report.skipped} skipped (resumed), "

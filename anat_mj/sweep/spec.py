@@ -121,6 +121,28 @@ class Sweep:
         return [*names, "seed"] if "seed" not in names else names
 
     @property
+    def groupable(self) -> list[str]:
+        """The columns every row has before any run ends, so a summary may group by
+        them: the swept axes, the run id, the scenario and observer names, the status
+        and the attempts. Metrics are not: a group per metric value is no summary."""
+        return ["run_id", *self.axes, "scenario", "observer", "status", "attempts"]
+
+    def check_group_by(self, by: list[str], where: str) -> None:
+        """Raise SweepError for a column outside :attr:`groupable`.
+
+        Args:
+            by: The grouping columns.
+            where: Where they came from, for the message: ``--group-by``, or
+                ``FILE: group_by`` (then the entry's index is named too).
+        """
+        for i, key in enumerate(by):
+            if key not in self.groupable:
+                at = where if where.startswith("--") else f"{where}[{i}]"
+                raise SweepError(
+                    f"{at}: cannot group by {key!r}; expected some of {self.groupable}"
+                )
+
+    @property
     def default_group_by(self) -> list[str]:
         """``group_by`` from the file, else the grid axes (and ``base``)."""
         if self.group_by is not None:
@@ -323,7 +345,7 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
         isinstance(group_by, list) and all(isinstance(g, str) for g in group_by)
     ):
         raise _fail(source, "group_by", f"expected a list of key paths, got {group_by!r}")
-    return Sweep(
+    sweep = Sweep(
         source=source,
         name=str(data.get("name") or Path(source).stem),
         description=str(data.get("description") or ""),
@@ -338,6 +360,9 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
         group_by=group_by,
         root=here,
     )
+    if group_by is not None:
+        sweep.check_group_by(group_by, f"{source}: group_by")
+    return sweep
 
 
 def load_sweep(path: str | Path) -> Sweep:
