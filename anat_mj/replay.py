@@ -8,6 +8,7 @@ application and its default blueprint.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -49,7 +50,20 @@ def resolve(path: Path) -> Path:
 
 
 def rerun_executable() -> str:
-    """The ``rerun`` CLI next to this interpreter, else the one on PATH."""
+    """The native ``rerun`` binary that rerun-sdk ships, else a ``rerun`` CLI next to
+    this interpreter or on PATH.
+
+    The ``rerun`` script that pip puts in ``bin/`` is a Python wrapper that starts the
+    binary as its own child: ending the wrapper (``terminate()``, a SIGTERM) leaves the
+    viewer running, serving and using CPU. Starting the binary itself means that
+    ending the process ends the viewer.
+    """
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is not None and spec.origin:
+        suffix = ".exe" if sys.platform.startswith("win") else ""
+        native = Path(spec.origin).with_name("rerun" + suffix)
+        if native.is_file() and os.access(native, os.X_OK):
+            return str(native)
     local = Path(sys.executable).with_name("rerun")
     found = str(local) if local.is_file() else shutil.which("rerun")
     if not found:

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import time
 from pathlib import Path
 
 import pytest
+from ports import free_port_pair, listening, wait_port
 
 from anat_mj.errors import AnatError
 from anat_mj.replay import ReplayError, replay, resolve, viewer_command, web_url
@@ -62,3 +66,22 @@ def test_replay_runs_the_viewer(tmp_path, monkeypatch):
     monkeypatch.setattr("anat_mj.replay.subprocess.call", fake_call)
     assert replay([tmp_path]) == 0
     assert seen["cmd"][-1] == str(tmp_path / "run.rrd")
+
+
+def test_ending_the_web_viewer_ends_the_server():
+    """Terminating the viewer process stops the server: nothing is left listening
+    (pip's ``bin/rerun`` wrapper, terminated, leaves its native child serving and
+    spinning a core, which slowed every later test and benchmark)."""
+    port = free_port_pair()
+    env = {**os.environ, "RERUN_ANALYTICS": "off"}
+    cmd = viewer_command([], web=True, port=port)
+    server = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_port(port)
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+    end = time.monotonic() + 5.0
+    while listening(port) and time.monotonic() < end:
+        time.sleep(0.1)
+    assert not listening(port) and not listening(port + 1), f"{cmd[0]} left a server"

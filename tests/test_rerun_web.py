@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from ports import free_port_pair, wait_port
 
 from anat_mj.model import build
 from anat_mj.record.rerun import write_recording
@@ -32,29 +31,6 @@ CHROMIUM_ARGS = [
 SETTLE_S = 20.0
 
 
-def _free_port_pair() -> int:
-    for _ in range(50):
-        with socket.socket() as a, socket.socket() as b:
-            try:
-                a.bind(("127.0.0.1", 0))
-                port = a.getsockname()[1]
-                b.bind(("127.0.0.1", port + 1))
-                return port
-            except OSError:
-                continue
-    raise RuntimeError("no two adjacent free ports")
-
-
-def _wait_port(port: int, timeout: float = 30.0) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", port)) == 0:
-                return
-        time.sleep(0.2)
-    raise TimeoutError(f"nothing listening on 127.0.0.1:{port} after {timeout} s")
-
-
 @pytest.mark.slow
 def test_web_viewer_shows_the_blueprint(tmp_path: Path) -> None:
     chromium = shutil.which("chromium")
@@ -66,11 +42,11 @@ def test_web_viewer_shows_the_blueprint(tmp_path: Path) -> None:
     model = build(trunk=4, wrist=False)
     run = synthetic_run(model, duration=4.0)
     rrd = write_recording(tmp_path, model, run.columns, run.summary, run.scenario_yaml)
-    port = _free_port_pair()
+    port = free_port_pair()
     env = {**os.environ, "RERUN_ANALYTICS": "off"}
     server = subprocess.Popen(viewer_command([rrd], web=True, port=port), env=env)
     try:
-        _wait_port(port)
+        wait_port(port)
         png = tmp_path / "web_viewer.png"
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
