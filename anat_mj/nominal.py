@@ -52,11 +52,14 @@ class NominalModel:
         self.q_range = q_range
         self._M = np.zeros((self.n, self.n))
         self._h = np.zeros(self.n)
+        # MjData's array attributes build a new view on every access: keep them
+        self._qpos, self._qvel = self._data.qpos, self._data.qvel
+        self._passive = self._data.qfrc_passive
 
     def _set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
         d = self._data
-        d.qpos[:] = q
-        d.qvel[:] = qd
+        np.copyto(self._qpos, q)
+        np.copyto(self._qvel, qd)
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_comPos(self.model, d)
 
@@ -75,7 +78,7 @@ class NominalModel:
         mujoco.mj_comVel(self.model, self._data)
         mujoco.mj_rne(self.model, self._data, 0, self._h)
         mujoco.mj_passive(self.model, self._data)
-        self._h -= self._data.qfrc_passive
+        self._h -= self._passive
         return self._h
 
     def dynamics(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

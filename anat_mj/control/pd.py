@@ -58,11 +58,15 @@ class PDController(Controller):
         self.kd = gain_vector("kd", self._kd_given, nominal.n)
         self._zero = np.zeros(nominal.n)
         self._tau = np.zeros(nominal.n)
+        self._error = np.zeros(nominal.n)
 
     def compute(self, u: ControlInput) -> np.ndarray:
-        ref = u.reference
-        np.multiply(self.kp, ref.q - u.q, out=self._tau)
-        self._tau += self.kd * (ref.qd - u.qd)
+        ref, tau, e = u.reference, self._tau, self._error  # in place: runs every tick
+        np.subtract(ref.q, u.q, out=e)
+        np.multiply(self.kp, e, out=tau)
+        np.subtract(ref.qd, u.qd, out=e)
+        e *= self.kd
+        tau += e
         if self.gravity_compensation:
-            self._tau += self.nominal.bias_forces(u.q, self._zero)
-        return self._tau
+            tau += self.nominal.bias_forces(u.q, self._zero)
+        return tau
