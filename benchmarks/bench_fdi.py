@@ -125,7 +125,9 @@ def _shortened(path: Path, duration: float):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, default=SCENARIO)
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per run")
+    parser.add_argument(
+        "--duration", type=float, default=40.0, help="simulated s per run (the ch4 scenario: 40)"
+    )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--profile", action="store_true", help="cProfile one closed loop")
     args = parser.parse_args()
