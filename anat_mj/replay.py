@@ -11,8 +11,10 @@ from __future__ import annotations
 import importlib.util
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -121,8 +123,26 @@ def replay(paths: Sequence[Path], web: bool = False, port: int | None = None) ->
     cmd = viewer_command(rrds, web=web, port=port)
     if web:
         print(f"serving the web viewer at {web_url(port)} (Ctrl-C to stop)", file=sys.stderr)
-    env = {**os.environ}
+    return _run_viewer(cmd)
+
+
+def _run_viewer(cmd: list[str]) -> int:
+    """Run the viewer until it exits; 0 after Ctrl-C. A SIGTERM to this process is
+    passed on to the viewer (else the viewer would outlive it, still serving)."""
+    viewer = subprocess.Popen(cmd, env={**os.environ})
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, lambda *_: viewer.terminate()) if main else None
+    interrupted = False
     try:
-        return subprocess.call(cmd, env=env)
-    except KeyboardInterrupt:
-        return 0
+        while True:
+            try:
+                code = viewer.wait()
+                return 0 if interrupted else code
+            except KeyboardInterrupt:  # the viewer got the same SIGINT: let it close
+                interrupted = True
+    finally:
+        if main:
+            signal.signal(signal.SIGTERM, previous)
+        if viewer.poll() is None:
+            viewer.kill()
+            viewer.wait()

@@ -59,11 +59,11 @@ def test_replay_runs_the_viewer(tmp_path, monkeypatch):
     (tmp_path / "run.rrd").write_bytes(b"")
     seen = {}
 
-    def fake_call(cmd, env):
-        seen["cmd"], seen["env"] = cmd, env
+    def fake_run_viewer(cmd):
+        seen["cmd"] = cmd
         return 0
 
-    monkeypatch.setattr("anat_mj.replay.subprocess.call", fake_call)
+    monkeypatch.setattr("anat_mj.replay._run_viewer", fake_run_viewer)
     assert replay([tmp_path]) == 0
     assert seen["cmd"][-1] == str(tmp_path / "run.rrd")
 
@@ -85,3 +85,33 @@ def test_ending_the_web_viewer_ends_the_server():
     while listening(port) and time.monotonic() < end:
         time.sleep(0.1)
     assert not listening(port) and not listening(port + 1), f"{cmd[0]} left a server"
+
+
+def test_sigterm_to_replay_ends_the_viewer(tmp_path):
+    """``anat-mj replay --web`` ended by SIGTERM (a job scheduler, ``kill``) passes it
+    on: the viewer does not outlive it."""
+    import signal
+    import sys
+
+    from anat_mj.model import build
+    from anat_mj.record.rerun import write_recording
+    from anat_mj.record.rerun_synthetic import synthetic_run
+
+    model = build(trunk=4, wrist=False)
+    run = synthetic_run(model, duration=0.2)
+    rrd = write_recording(tmp_path, model, run.columns, run.summary, run.scenario_yaml)
+    port = free_port_pair()
+    env = {**os.environ, "RERUN_ANALYTICS": "off"}
+    argv = [sys.executable, "-m", "anat_mj.cli", "replay", str(rrd), "--web", "--port", str(port)]
+    replay = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_port(port)
+        replay.send_signal(signal.SIGTERM)
+        replay.wait(timeout=10)
+    finally:
+        if replay.poll() is None:
+            replay.kill()
+    end = time.monotonic() + 5.0
+    while listening(port) and time.monotonic() < end:
+        time.sleep(0.1)
+    assert not listening(port), "the viewer outlived anat-mj replay"
