@@ -132,6 +132,9 @@ def _plot_roc(rows: Sequence[dict[str, Any]], axes: Sequence[str], path: Path) -
         tdr = [np.nan if r["detection_rate"] is None else r["detection_rate"] for r in rs]
         ax_roc.plot(far, tdr, "o-", label=str(observer))
     ax_thr.set(xlabel=key, ylabel="false alarm rate")
+    values = [r[key] for rs in by_obs.values() for r in rs]
+    if min(values) > 0 and max(values) >= 10 * min(values):
+        ax_thr.set_xscale("log")  # thresholds swept over decades
     ax_roc.set(xlabel="false alarm rate", ylabel="detection rate", ylim=(-0.05, 1.05))
     ax_thr.legend(fontsize="small")
     _save(plt, fig, path, grid=(ax_thr, ax_roc))

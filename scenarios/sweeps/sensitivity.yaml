@@ -2,7 +2,7 @@
 # A sensor bias on q3 (sensor_bias example, shortened to 4 s, fault at 2 s) seen by
 # each registered observer (GOS bank), with one fixed threshold on every residual so
 # the observers are compared on equal terms (the example's calibrated thresholds are
-# for STW-TOSM's residuals only). 4 observers x 4 magnitudes x 3 noise levels x 3
+# for STW-TOSM's residuals only; roc.yaml sweeps the threshold). 4 observers x 4 magnitudes x 3 noise levels x 3
 # seeds = 144 runs.
 #   anat-mj sweep scenarios/sweeps/sensitivity.yaml && anat-mj report sweeps/sensitivity
 name: sensitivity
