@@ -117,10 +117,22 @@ class StageConfig(BaseModel):
         return dict(self.model_extra or {})
 
 
+class DetectorConfig(StageConfig):
+    """``fdi.detector``: ``type`` defaults to the threshold detector."""
+
+    type: str = "threshold"
+
+
+class ControllerConfig(StageConfig):
+    """``controller``: ``type`` defaults to PD."""
+
+    type: str = "pd"
+
+
 class FdiConfig(BaseModel):
     model_config = _STRICT
     observer: StageConfig
-    detector: StageConfig = Field(default_factory=lambda: StageConfig(type="threshold"))
+    detector: DetectorConfig = Field(default_factory=DetectorConfig)
 
 
 class SupervisorConfig(BaseModel):
@@ -154,7 +166,7 @@ class Scenario(BaseModel):
     model_error: ModelError = Field(default_factory=ModelError)
     faults: list[FaultSpec] = Field(default_factory=list)
     fdi: FdiConfig | None = None
-    controller: StageConfig = Field(default_factory=lambda: StageConfig(type="pd"))
+    controller: ControllerConfig = Field(default_factory=ControllerConfig)
     supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
     output: Output = Field(default_factory=Output)
 

@@ -113,6 +113,20 @@ def test_valid_base_parses():
     assert scenario.faults[0].joint == "q3"
 
 
+def test_stage_types_default_as_documented_when_a_mapping_gives_parameters_only():
+    """docs/scenarios.md: ``fdi.detector.type`` defaults to threshold, ``controller.type``
+    to pd, also when the mapping is given with parameters only."""
+    data = _with("controller", {"kp": 8.0})
+    data["fdi"] = {"observer": {"type": "stw_tosmo"}, "detector": {"threshold": 0.01}}
+    scenario = parse_scenario(data, "s.yaml")
+    assert scenario.controller.type == "pd" and scenario.controller.params() == {"kp": 8.0}
+    assert scenario.fdi.detector.type == "threshold"
+    assert scenario.fdi.detector.params() == {"threshold": 0.01}
+    no_detector = _with("fdi", {"observer": {"type": "stw_tosmo"}})
+    with pytest.raises(ScenarioError, match=r"fdi\.detector.*'threshold' or 'calibration'"):
+        parse_scenario(no_detector, "s.yaml")
+
+
 def test_default_fault_ids_name_the_joint_or_the_tool():
     faults = [
         {"target": "sensor", "joint": "q3", "type": "bias", "magnitude": 0.01, "onset": 0.5},
