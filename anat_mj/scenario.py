@@ -18,6 +18,7 @@ import math
 from pathlib import Path
 from typing import Any, Literal
 
+import mujoco
 import numpy as np
 from pydantic import (
     BaseModel,
@@ -300,6 +301,13 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
         value = getattr(scenario.sensors, key)
         if isinstance(value, dict):
             _joint_error(source, f"sensors.{key}", set(value), joints)
+    for key, values in (("q", scenario.initial.q), ("qd", scenario.initial.qd)):
+        for name, value in values.items():
+            if not abs(value) < mujoco.mjMAXVAL:  # MuJoCo's own divergence bound
+                raise ScenarioError(
+                    f"{source}: initial.{key}.{name}: expected |value| < {mujoco.mjMAXVAL:g} "
+                    f"(MuJoCo treats larger states as diverged), got {value!r}"
+                )
     q0 = initial_position(scenario, model)
     for i, name in enumerate(joints):
         lo, hi = nominal.q_range[i]

@@ -89,6 +89,11 @@ BAD = {
     "bad controller param": (_with("controller", {"type": "pd", "kq": 3}), "controller"),
     "negative gain": (_with("controller", {"type": "pd", "kp": -1}), "controller"),
     "initial outside limits": (_with("initial", {"q": {"q1": 0.1}}), "initial.q.q1"),
+    # MuJoCo would flag it diverged at t = 0 (exit 3 with no rows): refused up front
+    "initial velocity past MuJoCo's bound": (
+        _with("initial", {"qd": {"q2": 1.0e11}}),
+        "initial.qd.q2: expected |value| < 1e+10",
+    ),
     "unknown robot": (_with("robot", {"model": "anat99"}), "robot.model"),
     "missing duration": ({k: v for k, v in BASE.items() if k != "duration"}, "duration"),
     "control period not a multiple": (_with("control_period", 0.0015), "control_period"),
