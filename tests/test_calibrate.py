@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import json
+import shutil
+from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 from anat_mj.calibrate import calibrate, fault_free_variant
+from anat_mj.cli import main
 from anat_mj.runner import run_scenario
 from anat_mj.scenario import load_scenario, parse_scenario
 
@@ -58,3 +62,22 @@ def test_calibrated_thresholds_are_the_fault_free_quantile(tmp_path):
     result = run_scenario(load_scenario(path))
     metrics = result.summary["metrics"]["b"]
     assert metrics["detected"] and metrics["isolation_correct"], result.summary["metrics"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["sensor_bias", "actuator_loss"])
+def test_checked_in_example_calibrations_equal_their_recipe(tmp_path, name):
+    """The examples' committed thresholds are what `anat-mj calibrate` (the command in
+    the scenario's comment) gives with today's code: a change of the loop that moves the
+    fault-free residuals must come with regenerated files, as the models do. (The
+    thesis files take 20 runs of 40 s each: `anat-mj calibrate` them after such a change.)"""
+    examples = Path(__file__).resolve().parent.parent / "scenarios" / "examples"
+    shutil.copy(examples / f"{name}.yaml", tmp_path)
+    assert main(["calibrate", str(tmp_path / f"{name}.yaml"), "-j", "2"]) == 0
+    made = json.loads((tmp_path / f"{name}.calibration.json").read_text())
+    committed = json.loads((examples / f"{name}.calibration.json").read_text())
+    assert made["thresholds"].keys() == committed["thresholds"].keys()
+    # 1e-9: another CPU's SIMD paths may move the last bits; a stale file moves %
+    for key, value in committed["thresholds"].items():
+        assert made["thresholds"][key] == pytest.approx(value, rel=1e-9), key
+    assert made["provenance"]["seeds"] == committed["provenance"]["seeds"]
