@@ -1,6 +1,7 @@
 """The web viewer, in headless Chromium, shows the recording's blueprint (slow).
 
-Recipe: ../shared/notes/rerun-web-viewer-check.md. Needs Debian's ``chromium``
+Chromium runs with the flags of ``CHROMIUM_ARGS`` (no sandbox, no GPU, no background
+networking: the machine has no network). Needs Debian's ``chromium``
 (``apt-get install -y chromium``) and the ``playwright`` Python package (``pip install
 playwright``; never ``playwright install``). Missing either is a failure, not a skip.
 """
