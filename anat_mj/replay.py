@@ -127,13 +127,14 @@ def replay(paths: Sequence[Path], web: bool = False, port: int | None = None) ->
 
 
 def _run_viewer(cmd: list[str]) -> int:
-    """Run the viewer until it exits; 0 after Ctrl-C. A SIGTERM to this process is
-    passed on to the viewer (else the viewer would outlive it, still serving)."""
-    viewer = subprocess.Popen(cmd, env={**os.environ})
+    """Run the viewer until it exits; 0 after Ctrl-C. A SIGTERM to this process ends
+    the viewer too (else it would outlive us, still serving) and exits with 143."""
     main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, lambda *_: viewer.terminate()) if main else None
+    previous = signal.signal(signal.SIGTERM, _exit_on_sigterm) if main else None
+    viewer = None
     interrupted = False
     try:
+        viewer = subprocess.Popen(cmd, env={**os.environ})
         while True:
             try:
                 code = viewer.wait()
@@ -143,6 +144,14 @@ def _run_viewer(cmd: list[str]) -> int:
     finally:
         if main:
             signal.signal(signal.SIGTERM, previous)
-        if viewer.poll() is None:
-            viewer.kill()
-            viewer.wait()
+        if viewer is not None and viewer.poll() is None:
+            viewer.terminate()
+            try:
+                viewer.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                viewer.kill()
+                viewer.wait()
+
+
+def _exit_on_sigterm(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)

@@ -107,7 +107,7 @@ def test_sigterm_to_replay_ends_the_viewer(tmp_path):
     try:
         wait_port(port)
         replay.send_signal(signal.SIGTERM)
-        replay.wait(timeout=10)
+        assert replay.wait(timeout=10) == 128 + signal.SIGTERM
     finally:
         if replay.poll() is None:
             replay.kill()
