@@ -77,7 +77,9 @@ def test_checked_in_example_calibrations_equal_their_recipe(tmp_path, name):
     made = json.loads((tmp_path / f"{name}.calibration.json").read_text())
     committed = json.loads((examples / f"{name}.calibration.json").read_text())
     assert made["thresholds"].keys() == committed["thresholds"].keys()
-    # 1e-9: another CPU's SIMD paths may move the last bits; a stale file moves %
+    # Bit-equal on this machine; 1e-3 leaves room for another CPU's math paths moving
+    # last bits that a 10 s sliding-mode loop can amplify, and still catches a stale
+    # file (the sensor_bias one had drifted by 7%).
     for key, value in committed["thresholds"].items():
-        assert made["thresholds"][key] == pytest.approx(value, rel=1e-9), key
+        assert made["thresholds"][key] == pytest.approx(value, rel=1e-3), key
     assert made["provenance"]["seeds"] == committed["provenance"]["seeds"]
