@@ -42,8 +42,6 @@ def check_gain(owner: str, key: str, value: object, *, positive: bool = True) ->
     Raises:
         ScenarioError: Naming ``owner.key`` and what was received.
     """
-    if isinstance(value, bool):
-        raise ScenarioError(f"{owner}.{key}: expected a number or a list of numbers, got {value!r}")
     refuse_booleans(f"{owner}.{key}", value)
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))

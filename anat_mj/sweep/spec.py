@@ -135,12 +135,11 @@ class Sweep:
             where: Where they came from, for the message: ``--group-by``, or
                 ``FILE: group_by`` (then the entry's index is named too).
         """
+        groupable = self.groupable
         for i, key in enumerate(by):
-            if key not in self.groupable:
+            if key not in groupable:
                 at = where if where.startswith("--") else f"{where}[{i}]"
-                raise SweepError(
-                    f"{at}: cannot group by {key!r}; expected some of {self.groupable}"
-                )
+                raise SweepError(f"{at}: cannot group by {key!r}; expected some of {groupable}")
 
     @property
     def default_group_by(self) -> list[str]:
