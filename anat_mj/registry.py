@@ -10,7 +10,7 @@ named ``package.module:ClassName`` and must derive from the matching base in
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from anat_mj.errors import AnatError, ScenarioError
@@ -70,12 +70,29 @@ def _make(kind: str, name: str, params: dict[str, Any], key: str) -> Any:
 
 
 @dataclass
+class Bank:
+    """One FDI bank of a run: an observer and the detector of its residuals."""
+
+    observer: Observer
+    detector: Detector
+
+
+@dataclass
 class Stages:
     """The stage instances of one run."""
 
     controller: Controller
-    observer: Observer | None
-    detector: Detector | None
+    banks: list[Bank] = field(default_factory=list)
+
+    @property
+    def observer(self) -> Observer | None:
+        """The first bank's observer (the one whose estimates the controller uses)."""
+        return self.banks[0].observer if self.banks else None
+
+    @property
+    def detector(self) -> Detector | None:
+        """The first bank's detector."""
+        return self.banks[0].detector if self.banks else None
 
 
 def instantiate_stages(scenario: Any, source: str, nominal: NominalModel) -> Stages:
@@ -84,20 +101,11 @@ def instantiate_stages(scenario: Any, source: str, nominal: NominalModel) -> Sta
         controller = _make(
             "controller", scenario.controller.type, scenario.controller.params(), "controller"
         )
-        observer = detector = None
-        if scenario.fdi is not None:
-            observer = _make(
-                "observer",
-                scenario.fdi.observer.type,
-                scenario.fdi.observer.params(),
-                "fdi.observer",
-            )
-            detector = _make(
-                "detector",
-                scenario.fdi.detector.type,
-                scenario.fdi.detector.params(),
-                "fdi.detector",
-            )
+        banks = []
+        for cfg in scenario.fdi.banks() if scenario.fdi is not None else []:
+            observer = _make("observer", cfg.observer.type, cfg.observer.params(), cfg.observer_key)
+            detector = _make("detector", cfg.detector.type, cfg.detector.params(), cfg.detector_key)
+            banks.append(Bank(observer, detector))
     except ScenarioError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
-    return Stages(controller=controller, observer=observer, detector=detector)
+    return Stages(controller=controller, banks=banks)

@@ -17,6 +17,8 @@ import mujoco
 import numpy as np
 
 from anat_mj.errors import SimulationDivergedError
+from anat_mj.faults.layout import ModelLayout, encoder_arrays
+from anat_mj.fdi.supervisor import BankInfo, Supervisor
 from anat_mj.metrics import run_metrics
 from anat_mj.model import build
 from anat_mj.model_error import apply_model_error
@@ -32,7 +34,6 @@ from anat_mj.scenario import (
     resolved_faults,
 )
 from anat_mj.stages import ControlInput, Decision, ObserverOutput, ReferenceSample
-from anat_mj.supervisor import Supervisor
 
 #: Cut-off of the velocity filter used when no observer provides q̂̇ [Hz].
 VELOCITY_FILTER_HZ = 20.0
@@ -120,30 +121,53 @@ class _Loop:
         self.joints = self.nominal.joint_names
         self.faults = resolved_faults(scenario)
         self.stages: Stages = instantiate_stages(scenario, scenario.name, self.nominal)
+        self.banks = self.stages.banks
+        encoder = _encoder_config(scenario, self.joints)
         self.plant = Plant(
             self.model,
             self.faults,
-            encoder=_encoder_config(scenario, self.joints),
+            encoder=encoder,
             rng=np.random.default_rng(plant_seed),
             substeps=scenario.substeps,
         )
-        self.supervisor = Supervisor(self.joints, reconfigure=scenario.supervisor.reconfigure)
+        sup = scenario.supervisor
+        self.supervisor = Supervisor(
+            self.joints,
+            period,
+            _noise_floor(encoder, self.nominal.model),
+            response=sup.effective_response,
+            guard_time=sup.guard_time,
+            arbitration=sup.arbitration,
+            stuck=sup.stuck,
+        )
         self.period = period
         n = self.nominal.n
         self.ref = ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n))
         self.zeros = np.zeros(n)
         self.tau = np.zeros(n)
         self.q_feedback = np.zeros(n)
+        self.y_corrected = np.zeros(n)
+        self._comp = np.zeros(n)
 
     def start(self) -> np.ndarray:
         s = self.scenario
         q0, qd0 = initial_position(s, self.model), initial_velocity(s, self.model)
         y = self.plant.reset(q0, qd0).copy()
         self.trajectory = s.reference.bind(self.joints, q0)
-        self.stages.controller.reset(self.nominal)
-        if self.stages.observer is not None:
-            self.stages.observer.reset(self.nominal, y, self.zeros)
-            self.stages.detector.reset(self.nominal, self.stages.observer)
+        controller = self.stages.controller
+        controller.reset(self.nominal)
+        infos, names, self._slices = [], [], []
+        for bank in self.banks:
+            bank.observer.reset(self.nominal, y, self.zeros)
+            bank.detector.reset(self.nominal, bank.observer)
+            residuals = bank.observer.residual_names
+            self._slices.append(slice(len(names), len(names) + len(residuals)))
+            names.extend(residuals)
+            infos.append(
+                BankInfo(_bank_label(bank), bank.observer.isolates, bank.observer.signature)
+            )
+        self.fhat_bank = _fhat_bank(self.banks, getattr(controller, "fhat_source", None))
+        self.supervisor.reset(infos, self._remap_sensor, _accommodation_text(self))
         self.velocity = VelocityFilter(y, self.period)
         self.control_input = ControlInput(
             t=0.0,
@@ -154,41 +178,72 @@ class _Loop:
             sensor_ok=self.supervisor.sensor_ok,
             accommodate=self.supervisor.accommodate,
         )
-        # Residual names are known once the observer has seen the model (reset).
-        residuals = self.stages.observer.residual_names if self.stages.observer else ()
+        # Residual names are known once the observers have seen the model (reset).
         self.recorder = ColumnRecorder(
-            s.steps, self.joints, residuals, [str(f.id) for f in self.faults]
+            s.steps, self.joints, names, [str(f.id) for f in self.faults]
         )
+        self.residual_names = tuple(names)
         self.alarm_events: list[dict[str, Any]] = []
-        self._alarm_prev = np.zeros(len(residuals), bool)
-        self._alarm_key = self._alarm_prev.tobytes()
+        self._alarm_prev = [np.zeros(sl.stop - sl.start, bool) for sl in self._slices]
+        self._alarm_key = [a.tobytes() for a in self._alarm_prev]
+        self._loop_compensates = controller.fault_compensation == "loop"
         return y
 
-    def observe(self, t: float, y: np.ndarray) -> tuple[ObserverOutput, Decision | None]:
-        observer = self.stages.observer
-        if observer is None:
+    def _remap_sensor(self, joint: int, scale: float, shift: float, velocity: float | None) -> None:
+        for bank in self.banks:
+            bank.observer.remap_sensor(joint, scale, shift, velocity)
+        self.velocity.prev[joint] = scale * self.velocity.prev[joint] + shift
+        self.velocity.v[joint] *= scale
+
+    def observe(
+        self, t: float, y: np.ndarray
+    ) -> tuple[list[ObserverOutput], list[Decision | None]]:
+        y = self.supervisor.correct(y, self.y_corrected)
+        if not self.banks:
             qd = self.velocity.update(y)
-            return ObserverOutput(qhat=y, qdhat=qd, fhat=self.zeros, residuals=np.zeros(0)), None
-        out = observer.update(t, y, self.tau)
-        return out, self.stages.detector.update(t, out)
+            out = ObserverOutput(qhat=y, qdhat=qd, fhat=self.zeros, residuals=np.zeros(0))
+            return [out], []
+        outs, decisions = [], []
+        for bank in self.banks:
+            out = bank.observer.update(t, y, self.tau)
+            outs.append(out)
+            decisions.append(bank.detector.update(t, out))
+        return outs, decisions
 
     def tick(self, k: int, t: float, y: np.ndarray) -> None:
-        out, decision = self.observe(t, y)
-        self.supervisor.update(t, decision)
-        ok = self.supervisor.sensor_ok
-        np.copyto(self.q_feedback, out.qhat)
-        np.copyto(self.q_feedback, y, where=ok)
+        outs, decisions = self.observe(t, y)
+        primary = outs[0]
+        sup = self.supervisor
         self.trajectory.sample(t, self.ref)
+        np.copyto(self.q_feedback, primary.qhat)
+        np.copyto(self.q_feedback, self.y_corrected, where=sup.sensor_ok)
+        if decisions:
+            corrections = sup.corrections
+            sup.update(t, decisions, self.ref.q, self.q_feedback)
+            if sup.corrections != corrections:  # a correction changed at this tick
+                sup.apply(y, self.y_corrected)
+                np.copyto(self.q_feedback, self.y_corrected, where=sup.sensor_ok)
+        fhat = outs[self.fhat_bank].fhat
         u = self.control_input  # one object for the run: the per-tick path allocates nothing
-        u.t, u.qd, u.fhat = t, out.qdhat, out.fhat
+        u.t, u.qd, u.fhat = t, primary.qdhat, fhat
         tau = self.stages.controller.compute(u)
+        if self._loop_compensates and sup.any_accommodation:
+            np.multiply(fhat, sup.accommodate, out=self._comp)
+            np.subtract(tau, self._comp, out=self.tau)
+            tau = self.tau
         limit = self.nominal.torque_limit
         np.minimum(tau, limit, out=self.tau)
         np.maximum(self.tau, -limit, out=self.tau)
-        self._record(k, t, y, out, decision)
+        self._record(k, t, y, primary, outs, decisions)
 
     def _record(
-        self, k: int, t: float, y: np.ndarray, out: ObserverOutput, decision: Decision | None
+        self,
+        k: int,
+        t: float,
+        y: np.ndarray,
+        primary: ObserverOutput,
+        outs: list[ObserverOutput],
+        decisions: list[Decision | None],
     ) -> None:
         rec, truth = self.recorder, self.plant.truth
         rec.t[k] = t
@@ -197,33 +252,80 @@ class _Loop:
         block["qd"][k] = truth.qd
         block["y"][k] = y
         block["qref"][k] = self.ref.q
-        block["qhat"][k] = out.qhat
+        block["qhat"][k] = self.q_feedback
         block["tau_cmd"][k] = self.tau
-        block["fhat"][k] = out.fhat
+        block["fhat"][k] = outs[self.fhat_bank].fhat
         rec.fault[k] = truth.beta
-        if decision is not None:
-            rec.residual[k] = out.residuals
-            rec.threshold[k] = self.stages.detector.thresholds
+        for b, decision in enumerate(decisions):
+            if decision is None:
+                continue
+            sl = self._slices[b]
+            rec.residual[k, sl] = outs[b].residuals
+            rec.threshold[k, sl] = self.banks[b].detector.thresholds
             alarms = decision.alarms
-            rec.alarm[k] = alarms
+            rec.alarm[k, sl] = alarms
             # the alarm pattern rarely changes: comparing its bytes costs a twentieth of
             # an array reduction, which is worth it on the per-tick path
             key = alarms.tobytes()
-            if key != self._alarm_key:
-                rising = alarms & ~self._alarm_prev
+            if key != self._alarm_key[b]:
+                prev = self._alarm_prev[b]
+                rising = alarms & ~prev
                 if rising.any():
-                    self._log_alarms(t, rising, decision)
-                self._alarm_prev[:] = alarms
-                self._alarm_key = key
+                    self._log_alarms(t, b, rising, decision)
+                prev[:] = alarms
+                self._alarm_key[b] = key
         rec.rows = k + 1
 
-    def _log_alarms(self, t: float, rising: np.ndarray, decision: Decision) -> None:
-        names = self.stages.observer.residual_names
+    def _log_alarms(self, t: float, bank: int, rising: np.ndarray, decision: Decision) -> None:
+        names = self.banks[bank].observer.residual_names
         isolated = None
         if decision.isolated is not None:
             isolated = {"target": decision.isolated[0], "joint": decision.isolated[1]}
         for i in np.flatnonzero(rising):
             self.alarm_events.append({"time": t, "residual": names[i], "isolated": isolated})
+
+
+def _noise_floor(encoder: EncoderConfig, nominal_model: mujoco.MjModel) -> np.ndarray:
+    """The encoders' datasheet noise [m or rad]: the configured noise std, or the
+    MJCF's, with the quantisation's own std (resolution / √12) as a floor. The
+    controller may know its sensors' specifications (not their readings' truth)."""
+    layout = ModelLayout.of(nominal_model)
+    noise, resolution, _ = encoder_arrays(encoder, nominal_model, layout)
+    return np.maximum(noise, resolution / math.sqrt(12.0))
+
+
+def _bank_label(bank: Any) -> str:
+    observer = bank.observer
+    scheme = getattr(observer, "scheme", None)
+    name = getattr(observer, "name", type(observer).__name__)
+    return f"{name}.{scheme}" if scheme else str(name)
+
+
+def _fhat_bank(banks: list[Any], source: str | None) -> int:
+    """The index of the bank whose f̂ the controller gets (validated in scenario)."""
+    for i, bank in enumerate(banks):
+        if source is not None and getattr(bank.observer, "name", None) == source:
+            return i
+    if source is None:
+        for i, bank in enumerate(banks):
+            if bank.observer.isolates == "actuator":
+                return i
+    return 0
+
+
+def _accommodation_text(loop: _Loop) -> str:
+    """What accommodating an actuator fault does with this controller ({joint})."""
+    controller = loop.stages.controller
+    mode = controller.fault_compensation
+    label = _bank_label(loop.banks[loop.fhat_bank]) if loop.banks else "none"
+    name = getattr(controller, "name", type(controller).__name__)
+    if mode == "loop":
+        return f"f̂ of {label} subtracted from the command of {{joint}} by the loop"
+    if mode == "isolated":
+        return f"u_c = −f̂ ({label}) switched on for {{joint}} by {name}"
+    if mode == "always":
+        return f"none: {name} compensates f̂ ({label}) on every joint from t = 0"
+    return f"none: {name} is passive (it uses no fault estimate)"
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = None) -> RunResult:

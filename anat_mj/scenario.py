@@ -16,7 +16,7 @@ from __future__ import annotations
 import copy
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import mujoco
 import numpy as np
@@ -130,17 +130,75 @@ class ControllerConfig(StageConfig):
     type: str = "pd"
 
 
-class FdiConfig(BaseModel):
-    model_config = _STRICT
+class BankConfig(NamedTuple):
+    """One FDI bank: an observer and the detector of its residuals, with the key
+    paths that name them in errors (``fdi.observer[1]``, ``fdi.detector``)."""
+
     observer: StageConfig
-    detector: DetectorConfig = Field(default_factory=DetectorConfig)
+    detector: DetectorConfig
+    observer_key: str
+    detector_key: str
+
+
+class FdiConfig(BaseModel):
+    """``fdi``: one bank (an observer mapping) or several (a list of them). The
+    detector mapping serves every bank, or a list gives one per bank."""
+
+    model_config = _STRICT
+    observer: StageConfig | list[StageConfig]
+    detector: DetectorConfig | list[DetectorConfig] = Field(default_factory=DetectorConfig)
+
+    @model_validator(mode="after")
+    def _one_detector_per_bank(self) -> FdiConfig:
+        observers = self.observer if isinstance(self.observer, list) else [self.observer]
+        if not observers:
+            raise ValueError("observer: expected an observer mapping or a non-empty list")
+        if isinstance(self.detector, list) and len(self.detector) != len(observers):
+            raise ValueError(
+                f"detector: expected one detector mapping, or a list of {len(observers)} "
+                f"(one per observer), got a list of {len(self.detector)}"
+            )
+        return self
+
+    def banks(self) -> list[BankConfig]:
+        """The banks in order, each with its own detector configuration."""
+        many = isinstance(self.observer, list)
+        observers = self.observer if many else [self.observer]
+        out = []
+        for i, observer in enumerate(observers):
+            okey = f"fdi.observer[{i}]" if many else "fdi.observer"
+            if isinstance(self.detector, list):
+                detector, dkey = self.detector[i], f"fdi.detector[{i}]"
+            else:
+                detector, dkey = self.detector, "fdi.detector"
+            out.append(BankConfig(observer, detector, okey, dkey))
+        return out
 
 
 class SupervisorConfig(BaseModel):
-    """What the supervisor does with isolation decisions (anat_mj/supervisor.py)."""
+    """What the supervisor does with isolation decisions (anat_mj/fdi/supervisor.py,
+    docs/fault-tolerance.md). Times in seconds."""
 
     model_config = _STRICT
+    response: Literal["auto", "none"] = "auto"
+    #: Legacy switch: ``false`` is ``response: none``.
     reconfigure: bool = True
+    guard_time: float = Field(0.5, gt=0)
+    arbitration: float = Field(0.1, ge=0)
+    stuck: Literal["refuse", "substitute"] = "refuse"
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SupervisorConfig:
+        if not self.reconfigure and "response" in self.model_fields_set and self.response != "none":
+            raise ValueError(
+                "expected either response or the legacy reconfigure: reconfigure false "
+                f"means response none, got response {self.response!r}"
+            )
+        return self
+
+    @property
+    def effective_response(self) -> Literal["auto", "none"]:
+        return "none" if not self.reconfigure else self.response
 
 
 class Output(BaseModel):
@@ -211,7 +269,17 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
     return ScenarioError("\n".join(lines))
 
 
-_UNION_TAGS = {"hold", "step", "sine", "multisine", "quintic"}
+_UNION_TAGS = {
+    "hold",
+    "step",
+    "sine",
+    "multisine",
+    "quintic",
+    "StageConfig",
+    "list[StageConfig]",
+    "DetectorConfig",
+    "list[DetectorConfig]",
+}
 
 
 def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:
@@ -258,11 +326,12 @@ def parse_scenario(
 def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
     """Files a scenario names (a detector's calibration) are relative to the scenario."""
     fdi = data.get("fdi")
-    detector = fdi.get("detector") if isinstance(fdi, dict) else None
-    if isinstance(detector, dict) and isinstance(detector.get("calibration"), str):
-        calibration = Path(detector["calibration"])
-        if not calibration.is_absolute():
-            detector["calibration"] = str(base / calibration)
+    detectors = fdi.get("detector") if isinstance(fdi, dict) else None
+    for detector in detectors if isinstance(detectors, list) else [detectors]:
+        if isinstance(detector, dict) and isinstance(detector.get("calibration"), str):
+            calibration = Path(detector["calibration"])
+            if not calibration.is_absolute():
+                detector["calibration"] = str(base / calibration)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -357,17 +426,41 @@ def check_stages(scenario: Scenario, source: str, nominal: Any, q0: np.ndarray) 
     try:
         if _builtin(config):
             stages.controller.reset(nominal)
-        fdi = scenario.fdi
-        if fdi is not None and _builtin(fdi.observer):
-            key, config = "fdi.observer", fdi.observer
-            stages.observer.reset(nominal, q0.copy(), np.zeros(nominal.n))
-            if _builtin(fdi.detector):
-                key, config = "fdi.detector", fdi.detector
-                stages.detector.reset(nominal, stages.observer)  # names from the observer
+        banks = scenario.fdi.banks() if scenario.fdi is not None else []
+        names: dict[str, str] = {}
+        for cfg, bank in zip(banks, stages.banks, strict=True):
+            if not _builtin(cfg.observer):
+                continue
+            key, config = cfg.observer_key, cfg.observer
+            bank.observer.reset(nominal, q0.copy(), np.zeros(nominal.n))
+            for name in bank.observer.residual_names:
+                if name in names:
+                    raise ScenarioError(
+                        f"residual {name!r} is also a residual of {names[name]}: expected "
+                        "banks with distinct residual names (another observer or scheme)"
+                    )
+                names[name] = cfg.observer_key
+            if _builtin(cfg.detector):
+                key, config = cfg.detector_key, cfg.detector
+                bank.detector.reset(nominal, bank.observer)  # names from the observer
+        key = "controller"
+        check_fhat_source(scenario, stages)
     except AnatError as exc:
         raise ScenarioError(f"{source}: {key}: {exc}") from None
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"{source}: {key}: bad parameters for {config.type!r}: {exc}") from None
+
+
+def check_fhat_source(scenario: Scenario, stages: Any) -> None:
+    """A controller's ``fhat_source`` must name one of the scenario's banks."""
+    source = getattr(stages.controller, "fhat_source", None)
+    if source is None:
+        return
+    types = [cfg.observer.type for cfg in scenario.fdi.banks()] if scenario.fdi else []
+    if source not in types:
+        raise ScenarioError(
+            f"fhat_source: expected the type of one of the fdi banks {types}, got {source!r}"
+        )
 
 
 def _builtin(*configs: StageConfig) -> bool:

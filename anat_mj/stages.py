@@ -76,6 +76,32 @@ class Observer(ABC):
             tau: (n,) torque commanded over the period ending at ``t`` [N or N·m].
         """
 
+    def remap_sensor(
+        self, joint: int, scale: float, shift: float, velocity: float | None = None
+    ) -> bool:
+        """Move the state that tracks sensor ``joint`` into new reading coordinates.
+
+        The supervisor calls this when it starts (or changes) correcting a faulty
+        reading: from the next update the observer sees ``y' = scale·y + shift`` on
+        that joint, and its estimates of that joint's position and velocity should
+        follow (``x1 ← scale·x1 + shift``, ``x2 ← scale·x2``), so that the correction
+        is no new jump in its innovation.
+
+        Args:
+            joint: Index of the joint.
+            scale: Factor on the reading [-].
+            shift: Offset added after scaling [m or rad].
+            velocity: The joint's velocity in the new coordinates [m/s or rad/s],
+                when the caller knows it better than the observer (right after a
+                reading's jump, whose transient the observer's velocity still
+                carries); None keeps the scaled velocity.
+
+        Returns:
+            Whether the observer moved its state. The default does nothing and returns
+            False: the observer then sees the correction as a jump (a transient).
+        """
+        return False
+
 
 @dataclass
 class Decision:
@@ -83,14 +109,17 @@ class Decision:
 
     Attributes:
         alarms: (r,) bool, residual k is above its threshold (after persistence).
-        isolated: ``(target, joint)``, e.g. ``("sensor", "q3")``, once the fired
-            residuals match a column of the signature table; else None.
+        isolated: ``(target, joint)``, e.g. ``("sensor", "q3")``: the latest isolation
+            (the fired residuals matched a column of the signature table); else None.
         magnitude: Estimated fault magnitude for the isolated joint, or None.
+        new_isolation: True on the one tick at which ``isolated`` was decided (an
+            alarm episode isolates once; a later episode may isolate again).
     """
 
     alarms: np.ndarray
     isolated: tuple[str, str] | None = None
     magnitude: float | None = None
+    new_isolation: bool = False
 
 
 class Detector(ABC):
@@ -146,6 +175,16 @@ class ControlInput:
 class Controller(ABC):
     """Computes the commanded torque. Output is clipped to the torque limits by the
     runner; a controller with integral action should apply its own anti-windup."""
+
+    #: How an isolated actuator fault's estimate reaches the command: ``"loop"`` (the
+    #: controller ignores ``fhat``; the loop subtracts f̂_j on joints marked for
+    #: accommodation), ``"always"`` or ``"isolated"`` (the controller compensates
+    #: ``fhat`` itself, on every joint or on marked ones), ``"passive"`` (no FDI
+    #: information is used: nothing is compensated).
+    fault_compensation: str = "loop"
+    #: The observer type of the FDI bank whose ``fhat`` this controller receives;
+    #: None: the first bank that isolates actuator faults, else the first bank.
+    fhat_source: str | None = None
 
     @abstractmethod
     def reset(self, nominal: NominalModel) -> None:

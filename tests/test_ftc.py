@@ -67,7 +67,10 @@ class RecordingSTW(STWSOSMFTC):
         return tau
 
 
-def test_isolated_sensor_fault_takes_the_sensor_out_of_the_control_law():
+def test_isolated_sensor_bias_is_corrected_in_the_control_law():
+    """The supervisor corrects the q3 reading by the identified bias (docs/
+    fault-tolerance.md): the controller's feedback is y − b̂, which is the true q3 to
+    within the encoder noise, and that is what the control law's error is made of."""
     SEEN.clear()
     doc = {
         "name": "reconfigure_q3",
@@ -109,13 +112,12 @@ def test_isolated_sensor_fault_takes_the_sensor_out_of_the_control_law():
     ok3 = np.array([s[2][2] for s in SEEN])
     e3 = np.array([s[3] for s in SEEN])
     after = times > t_iso + 1e-9
-    assert not ok3[after].any() and ok3[times < 1.5].all()
-    y3, qhat3, qref3 = (np.asarray(c[f"{k}.q3"]) for k in ("y", "qhat", "qref"))
+    assert ok3.all()  # corrected, not substituted
+    y3, q3, qref3 = (np.asarray(c[f"{k}.q3"]) for k in ("y", "q", "qref"))
     k = np.searchsorted(t, times[after])
-    # the feedback is the observer's estimate, not the faulty encoder ...
-    assert np.array_equal(fb3[after], qhat3[k])
-    assert np.all(np.abs(fb3[after] - y3[k]) > 0.03)  # the 0.05 bias is not in it
-    # ... and that is what the control law's error is made of
+    correction = y3[k] - fb3[after]
+    assert np.allclose(correction, correction[0]) and abs(correction[0] - 0.05) < 1e-3
+    assert np.max(np.abs(fb3[after] - q3[k])) < 2e-3  # the 0.05 bias is not in it
     assert np.allclose(e3[after], fb3[after] - qref3[k])
 
 

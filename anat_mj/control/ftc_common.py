@@ -73,6 +73,14 @@ def check_choice(owner: str, key: str, value: object, allowed: Sequence[str]) ->
     return str(value)
 
 
+def check_fhat_source_name(owner: str, value: object) -> str | None:
+    """``fhat_source``: None or an observer type name (checked against the scenario's
+    banks at validation)."""
+    if value is not None and (not isinstance(value, str) or not value):
+        raise ScenarioError(f"{owner}.fhat_source: expected an observer type name, got {value!r}")
+    return value
+
+
 class SlidingSurfaceController(Controller):
     """Base of the sliding-mode controllers: surface, u_eq and u_c.
 
@@ -90,17 +98,27 @@ class SlidingSurfaceController(Controller):
         compensation: ``"always"``: u_c = −f̂ on every joint from t = 0 (eq. 4.25:
             ẑ_eq reconstructs Δ + φ, uncertainty included); ``"isolated"``: only on
             joints the supervisor marked for accommodation. Ignored when passive.
+        fhat_source: The observer type of the FDI bank whose f̂ is compensated
+            (``stw_tosmo``, ``momentum``, …); None: the first bank that isolates
+            actuator faults, else the first bank.
     """
 
     #: Passive variants (table 2.1) set this False: no FDI information used.
     active: bool = True
     name: str = "sliding"
 
-    def __init__(self, *, lam: GainLike = 5.0, compensation: str = "always") -> None:
+    def __init__(
+        self, *, lam: GainLike = 5.0, compensation: str = "always", fhat_source: str | None = None
+    ) -> None:
         self._lam = check_gain(self.name, "lam", lam)
         self.compensation = check_choice(
             self.name, "compensation", compensation, COMPENSATION_MODES
         )
+        self.fhat_source = check_fhat_source_name(self.name, fhat_source)
+
+    @property
+    def fault_compensation(self) -> str:  # type: ignore[override]
+        return self.compensation if self.active else "passive"
 
     def reset(self, nominal: NominalModel) -> None:
         n = nominal.n

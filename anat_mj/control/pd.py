@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from anat_mj.control.ftc_common import check_fhat_source_name
 from anat_mj.errors import ScenarioError
 from anat_mj.nominal import NominalModel
 from anat_mj.params import refuse_booleans
@@ -33,6 +34,9 @@ class PDController(Controller):
             term; on the physics plant the lift q1 carries the whole arm (eq. 1.20),
             which Kp = 5.8 N/m alone cannot hold (a static error of tens of meters),
             so it is on by default. Set false for eq. 3.36 verbatim.
+        fhat_source: Which FDI bank's f̂ the loop subtracts on a joint whose
+            actuator fault the supervisor isolated (the observer type, e.g.
+            ``momentum``); default: the first actuator bank.
     """
 
     def __init__(
@@ -40,7 +44,9 @@ class PDController(Controller):
         kp: float | list[float] = 5.8,
         kd: float | list[float] = 4.2,
         gravity_compensation: bool = True,
+        fhat_source: str | None = None,
     ) -> None:
+        self.fhat_source = check_fhat_source_name("pd", fhat_source)
         self._kp_given, self._kd_given = kp, kd
         if not isinstance(gravity_compensation, bool):
             raise ScenarioError(

@@ -29,6 +29,8 @@ class SMCFTC(SlidingSurfaceController):
         nu: ν, the switching gain [rad/s² or m/s²], scalar or per joint. Default
             1.5 ε̄ = 2.1 (eq. 4.28 needs ν > ε̄; ε̄ measured, docs/control.md).
         compensation: ``"always"`` (eq. 4.25) or ``"isolated"``.
+        fhat_source: Which FDI bank's f̂ is compensated (the observer type), e.g.
+            ``stw_tosmo`` or ``momentum``; default: the first actuator bank.
     """
 
     name = "smc_ftc"
@@ -40,8 +42,9 @@ class SMCFTC(SlidingSurfaceController):
         lam: GainLike = 5.0,
         nu: GainLike = GAIN_MARGIN * EPSILON_BAR,
         compensation: str = "always",
+        fhat_source: str | None = None,
     ) -> None:
-        super().__init__(lam=lam, compensation=compensation)
+        super().__init__(lam=lam, compensation=compensation, fhat_source=fhat_source)
         self._nu = check_gain(self.name, "nu", nu)
 
     def _reset_law(self, n: int) -> None:

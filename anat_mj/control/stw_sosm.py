@@ -76,6 +76,8 @@ class STWSOSMFTC(SlidingSurfaceController):
         k2: [rad/s³]; default from :func:`eq432_gains`. Given gains are checked
             against eq. 4.32 for ``epsilon_bar``.
         compensation: ``"always"`` (eq. 4.25) or ``"isolated"``.
+        fhat_source: Which FDI bank's f̂ is compensated (the observer type), e.g.
+            ``stw_tosmo`` or ``momentum``; default: the first actuator bank.
         anti_windup: Conditional integration of z2 at the torque limit. Default true.
     """
 
@@ -91,8 +93,9 @@ class STWSOSMFTC(SlidingSurfaceController):
         k2: GainLike | None = None,
         compensation: str = "always",
         anti_windup: bool = True,
+        fhat_source: str | None = None,
     ) -> None:
-        super().__init__(lam=lam, compensation=compensation)
+        super().__init__(lam=lam, compensation=compensation, fhat_source=fhat_source)
         self._eps = check_gain(self.name, "epsilon_bar", epsilon_bar)
         self._k1 = None if k1 is None else check_gain(self.name, "k1", k1)
         self._k2 = None if k2 is None else check_gain(self.name, "k2", k2)

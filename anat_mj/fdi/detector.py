@@ -7,8 +7,11 @@ Per tick, for residual k with threshold c_k:
   (``ceil(persistence / dt)`` ticks; 0 s = no persistence).
 - Isolation: the residuals that alarmed since the alarm episode began are OR-ed into a
   ``fired`` pattern; the first time it equals a column j of the observer's signature
-  exactly, ``(observer.isolates, joint_j)`` is latched for the rest of the run. An
-  episode ends (pattern cleared) when no alarm is active, unless isolation latched.
+  exactly, ``(observer.isolates, joint_j)`` is the episode's isolation, announced once
+  (``Decision.new_isolation``). An episode ends (pattern cleared) on the first tick with
+  no alarm active, and the next episode may isolate again, the same joint or another:
+  nothing latches after the first isolation, so several faults in one run, or a fault
+  that ends and comes back, are each isolated.
 - Identification: for an actuator, an exponential average (time constant
   ``identification_tau``) of fhat_j since isolation; for a sensor, the peak of the
   fired residuals over their runs above threshold (a bias step b shows as |b| in the innovation).
@@ -101,16 +104,22 @@ class ThresholdDetector(Detector):
         # with every residual at or below its threshold then changes nothing
         self._quiet = True
         self._fired_idx: np.ndarray | None = None
+        #: The latest isolation (kept after its episode ends) and its joint index.
         self.isolated: tuple[str, str] | None = None
         self.isolated_index: int | None = None
         self.isolation_time: float | None = None
         self.magnitude: float | None = None
+        self.isolation_count = 0
+        self._kept_peak = 0.0
+        self._episode_isolated = False
+        self._new = False
         self._ema_gain = 1.0 if self.identification_tau == 0 else self.dt / self.identification_tau
         # the decision of a tick that changes nothing, handed out again (no allocation)
         self._idle = Decision(self.alarms, None, None)
 
     def update(self, t: float, output: ObserverOutput) -> Decision:
         res = output.residuals
+        self._new = False
         if t < self.startup:
             return self._decision()
         # fast path: all residuals at or below threshold (NaN is neither, so it takes
@@ -118,15 +127,16 @@ class ThresholdDetector(Detector):
         # into every counter, alarm and run peak, and _isolate would clear fired/peak.
         np.less_equal(res, self.thresholds, out=self._below)
         if self._below.all():
-            if not self._quiet:
+            if not self._quiet:  # the episode ends: the next one may isolate anew
+                self._identify(output)
                 self._count.fill(0)
                 self.alarms.fill(False)
                 self._run_peak.fill(0.0)
-                if self.isolated is None:
-                    self.fired.fill(False)
-                    self._peak.fill(0.0)
-                    self._quiet = True
-            if self.isolated is not None:
+                self.fired.fill(False)
+                self._peak.fill(0.0)
+                self._episode_isolated = False
+                self._quiet = True
+            elif self.target == "actuator" and self.isolated is not None:
                 self._identify(output)
             return self._decision()
         self._quiet = False
@@ -139,7 +149,7 @@ class ThresholdDetector(Detector):
         self._run_peak *= self._running
         np.multiply(res, self._above, out=self._tmp)
         np.maximum(self._run_peak, self._tmp, out=self._run_peak)
-        if self.isolated is None:
+        if not self._episode_isolated:
             self._isolate(t, res)
         self._identify(output)
         return self._decision()
@@ -147,7 +157,7 @@ class ThresholdDetector(Detector):
     def _decision(self) -> Decision:
         if self.isolated is None and self.magnitude is None:
             return self._idle
-        return Decision(self.alarms, self.isolated, self.magnitude)
+        return Decision(self.alarms, self.isolated, self.magnitude, self._new)
 
     def _isolate(self, t: float, res: np.ndarray) -> None:
         if not self.alarms.any():
@@ -160,10 +170,19 @@ class ThresholdDetector(Detector):
         match = np.flatnonzero((self.signature == self.fired[:, None]).all(axis=0))
         if match.size == 1:
             j = int(match[0])
-            self.isolated = (self.target, self.joint_names[j])
+            isolated = (self.target, self.joint_names[j])
+            if isolated != self.isolated:  # another fault: its identification starts afresh
+                self.magnitude = None
+                self._kept_peak = 0.0
+            elif self.magnitude is not None and self.target == "sensor":
+                self._kept_peak = self.magnitude  # the same fault again: keep its peak
+            self.isolated = isolated
             self.isolated_index = j
             self.isolation_time = t
-            self._fired_idx = np.flatnonzero(self.fired)  # fired is latched from here on
+            self.isolation_count += 1
+            self._episode_isolated = True
+            self._new = True
+            self._fired_idx = np.flatnonzero(self.fired)  # fired is fixed for the episode
 
     def _identify(self, output: ObserverOutput) -> None:
         j = self.isolated_index
@@ -173,8 +192,7 @@ class ThresholdDetector(Detector):
             f = float(output.fhat[j])
             m = self.magnitude
             self.magnitude = f if m is None else m + self._ema_gain * (f - m)
-        else:
-            if self.alarms.any():  # keep the peak while the episode lasts
-                np.multiply(self._run_peak, self.fired, out=self._tmp)
-                np.maximum(self._peak, self._tmp, out=self._peak)
-            self.magnitude = float(self._peak.take(self._fired_idx).max())
+        elif self._episode_isolated:  # the peak of the episode; kept once it ends
+            np.multiply(self._run_peak, self.fired, out=self._tmp)
+            np.maximum(self._peak, self._tmp, out=self._peak)
+            self.magnitude = max(self._kept_peak, float(self._peak.take(self._fired_idx).max()))

@@ -211,6 +211,25 @@ class BankObserver(Observer):
     def _reset_law(self, n: int) -> None:
         """Per-law preallocation and gains (subclasses)."""
 
+    def remap_sensor(
+        self, joint: int, scale: float, shift: float, velocity: float | None = None
+    ) -> bool:
+        """Move the members that read sensor ``joint`` into the new reading
+        coordinates (:meth:`anat_mj.stages.Observer.remap_sensor`); a GOS member that
+        does not read it keeps its own open-loop estimate. Given a ``velocity``, the
+        readers' x̂2 takes it and their unknown input of that joint restarts from 0:
+        both still carry the transient of the reading's jump, which is not motion."""
+        readers = self.inj[:, joint] > 0
+        self.x1[readers, joint] *= scale
+        self.x1[readers, joint] += shift
+        if velocity is None:
+            self.x2[readers, joint] *= scale
+            self.z[readers, joint] *= scale
+        else:
+            self.x2[readers, joint] = velocity
+            self.z[readers, joint] = 0.0
+        return True  # the fused outputs follow at the next update
+
     # ---------------------------------------------------------------- update
     def _clip_into(self, out: np.ndarray, x: np.ndarray) -> None:
         clip_ufunc(x, self._lo, self._hi, out=out)

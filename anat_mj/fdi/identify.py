@@ -1,0 +1,144 @@
+"""Identification of an isolated sensor fault from the encoder's own readings.
+
+A position sensor fault on a joint whose axis is parallel to gravity (q2–q5 of ANAT) is
+observable only through the discontinuity it makes in the reading: the rest of the
+arm constrains that joint's *acceleration* through the inertia coupling, so any
+estimate built from the other sensors drifts as a double integral (the GOS estimate
+of an unread joint, docs/thesis-notes.md). The discontinuity, however, is sharp: the
+true position and velocity are continuous, so just before and just after the onset
+the reading differs from the truth only by the fault.
+
+:func:`identify_sensor_fault` fits a quadratic in time to the readings before and
+after the largest one-tick jump of a window, and compares the two fits at the jump:
+
+- ``offset`` (bias, scale, the first step of a drift): the reading after the jump is
+  ``y = g·q + c`` of the continuous truth, with either g = 1 (a bias: c is the jump)
+  or c = 0 (a scale: g is the ratio of the values at the jump). The ratio of the two
+  slopes decides, when the joint moved fast enough for the two hypotheses' ratios
+  (1 and g) to be told apart; otherwise the fault is taken as a bias;
+- ``frozen`` (stuck, constant): the reading stops changing, noise included;
+- ``erratic`` (noise, garbage): the reading's scatter about its fit grows tenfold.
+
+The result is returned, not stored: the supervisor decides what to do with it.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+__all__ = ["SensorFaultEstimate", "identify_sensor_fault"]
+
+SensorFaultKind = Literal["offset", "frozen", "erratic", "none"]
+
+#: Share of exactly repeated readings after the jump that makes a reading "frozen".
+_FROZEN_SHARE = 0.9
+#: Growth of the scatter about the fit that makes a reading "erratic".
+_ERRATIC_RATIO = 10.0
+#: Bias and scale are told apart when their predicted slope ratios differ by this
+#: many standard errors of the measured ratio.
+_GAIN_SNR_SEP = 3.0
+
+
+class SensorFaultEstimate(NamedTuple):
+    """One identification of a sensor fault.
+
+    Attributes:
+        kind: ``"offset"``, ``"frozen"``, ``"erratic"``, or ``"none"`` (no jump
+            stands out of the noise: nothing to identify).
+        offset: c of ``y = g·q + c`` [m or rad] (``offset`` only; else 0).
+        gain: g of ``y = g·q + c`` [-] (1 unless resolved).
+        gain_resolved: Whether the slopes could tell a bias from a scale; when not,
+            the estimate is a bias (g = 1).
+        jump_index: Index in the window of the first reading after the jump.
+        jump: The reading's step at the jump, corrected for the motion [m or rad].
+        velocity: The reading's slope just before the jump [m/s or rad/s] (the
+            joint's velocity, in the reading's coordinates before the fault).
+    """
+
+    kind: SensorFaultKind
+    offset: float
+    gain: float
+    gain_resolved: bool
+    jump_index: int
+    jump: float
+    velocity: float = 0.0
+
+
+def _fit(
+    t: np.ndarray, y: np.ndarray, degree: int, floor: float
+) -> tuple[np.ndarray, float, float]:
+    """Least-squares polynomial in t (highest power first), its residual std, and
+    the standard error of its slope at t = 0 (the scatter floored at ``floor``, so
+    that quantised, nearly exact readings do not claim infinite precision)."""
+    degree = min(degree, t.size - 2)
+    vander = np.vander(t, degree + 1)
+    coef, *_ = np.linalg.lstsq(vander, y, rcond=None)
+    dof = t.size - degree - 1
+    scatter = float(np.sqrt(np.sum((y - vander @ coef) ** 2) / dof)) if dof > 0 else 0.0
+    if degree < 1:
+        return coef, np.inf
+    cov = np.linalg.pinv(vander.T @ vander) * max(scatter, floor) ** 2
+    return coef, float(np.sqrt(cov[degree - 1, degree - 1]))
+
+
+def identify_sensor_fault(
+    y: np.ndarray, dt: float, *, noise_floor: float, min_jump: float | None = None
+) -> SensorFaultEstimate:
+    """Identify a sensor fault from a window of one joint's readings.
+
+    Args:
+        y: (m,) consecutive readings of the joint [m or rad], oldest first; the window
+            must hold at least 3 readings on each side of the jump.
+        dt: Time between readings [s].
+        noise_floor: The encoder's noise standard deviation [m or rad] (frozen and
+            erratic are judged against it).
+        min_jump: Smallest step [m or rad] that counts as a jump; default 6 × the
+            one-tick noise of a difference (6·√2·noise_floor).
+
+    Returns:
+        The estimate; ``kind == "none"`` when no jump stands out.
+    """
+    y = np.asarray(y, dtype=float)
+    if y.ndim != 1 or y.size < 8:
+        raise ValueError(f"identify_sensor_fault: expected >= 8 readings, got shape {y.shape}")
+    floor = max(float(noise_floor), 1e-12)
+    min_jump = 6.0 * np.sqrt(2.0) * floor if min_jump is None else float(min_jump)
+    d = np.diff(y)
+    # the jump against the local motion: a smooth arm moves by about the median step
+    score = np.abs(d - np.median(d))
+    score[:2] = score[-3:] = 0.0  # keep 3 readings on each side
+    k = int(np.argmax(score))
+    jump_index = k + 1
+    t = np.arange(y.size) * dt
+    t_jump = t[jump_index] - 0.5 * dt  # the onset lies between the two readings
+    pre_t, pre_y = t[:jump_index] - t_jump, y[:jump_index]
+    post_t, post_y = t[jump_index:] - t_jump, y[jump_index:]
+    pre, pre_se = _fit(pre_t, pre_y, 2, floor)
+    if np.count_nonzero(np.diff(post_y) == 0.0) >= _FROZEN_SHARE * (post_y.size - 1):
+        return SensorFaultEstimate("frozen", 0.0, 1.0, False, jump_index, float(d[k]))
+    post, post_se = _fit(post_t, post_y, 2, floor)
+    # second differences see the noise, not the motion (q̈·dt² is ~1e-6 rad)
+    pre_hf = float(np.std(np.diff(pre_y, 2))) if pre_y.size > 3 else 0.0
+    post_hf = float(np.std(np.diff(post_y, 2))) if post_y.size > 3 else 0.0
+    if post_hf > _ERRATIC_RATIO * max(pre_hf, floor):
+        return SensorFaultEstimate("erratic", 0.0, 1.0, False, jump_index, float(d[k]))
+    p_before, p_after = np.polyval(pre, 0.0), np.polyval(post, 0.0)
+    jump = float(p_after - p_before)
+    if abs(jump) < min_jump:
+        return SensorFaultEstimate("none", 0.0, 1.0, False, jump_index, jump)
+    v_before = float(np.polyval(np.polyder(pre), 0.0))
+    v_after = float(np.polyval(np.polyder(post), 0.0))
+    # bias (y = q + c: the slope is unchanged) or scale (y = g·q: the slope scales by
+    # the same g that explains the jump); the slopes decide between the two only when
+    # their predictions differ by more than the slopes' resolution
+    se_ratio = float(np.hypot(pre_se, post_se)) / max(abs(v_before), 1e-12)
+    g_scale = p_after / p_before if abs(p_before) > 10 * floor else 1.0
+    ratio = v_after / v_before if abs(v_before) > 0 else 1.0
+    resolved = abs(g_scale - 1.0) > _GAIN_SNR_SEP * se_ratio
+    if resolved and abs(ratio - g_scale) < abs(ratio - 1.0):
+        return SensorFaultEstimate(
+            "offset", 0.0, float(g_scale), True, jump_index, jump, float(g_scale * v_before)
+        )
+    return SensorFaultEstimate("offset", jump, 1.0, resolved, jump_index, jump, v_before)

@@ -1,0 +1,403 @@
+"""The supervisor: turns the FDI banks' isolations into responses, and checks them.
+
+It sits on the controller's side of the information wall: it sees the readings y, the
+banks' decisions and signatures, the reference and the position feedback, never the
+plant. Each response depends on what was isolated and identified
+(docs/fault-tolerance.md):
+
+- **Sensor, offset-like** (bias, scale, the first step of a drift): the reading is
+  corrected, ``y_c = (y − c)/g``, with (c, g) identified from the reading's jump at
+  isolation (:mod:`anat_mj.fdi.identify`). Every bank's state is moved into the corrected
+  coordinates (:meth:`Observer.remap_sensor`), so the correction itself is no new
+  jump. A later isolation of the same sensor (the fault grows, changes or ends)
+  re-identifies from the corrected readings and composes the corrections.
+- **Sensor, frozen or erratic** (stuck, constant, garbage, lost): no drift-free
+  estimate exists for a joint whose only position information is its own encoder;
+  by default the response is refused and logged (``stuck: refuse``); ``stuck:
+  substitute`` switches the feedback to the bank's estimate anyway.
+- **Actuator** (bias, loss of effectiveness): the fault estimate f̂ of the
+  controller's f̂ source is compensated on that joint, by the controller itself when
+  it uses f̂ (``smc_ftc``, ``stw_sosm_ftc``) or by the loop (τ − f̂_j) otherwise. An
+  actuator isolation waits ``arbitration`` seconds: a sensor isolation within that
+  time explains it (a reading's jump also kicks torque-domain residuals), and the
+  actuator response is then not taken.
+- **The guard.** ``guard_time`` after a response, the fault's residuals (its column of
+  the isolating bank's signature) must have come back below threshold (sensor
+  responses), or the joint's tracking error must not have grown (actuator
+  responses); otherwise the response is undone and logged, and not taken again.
+
+``response: none`` runs the same detection, identification and logging with no
+action: the baseline of every tolerance comparison.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from anat_mj.fdi.identify import SensorFaultEstimate, identify_sensor_fault
+from anat_mj.stages import Decision
+
+__all__ = ["BankInfo", "Supervisor"]
+
+#: Readings kept for identification [s] (the pre-jump fit uses up to 0.1 s of them).
+HISTORY = 0.4
+#: Corrections smaller than these are "no correction" (the fault has ended).
+_OFFSET_TOL, _GAIN_TOL = 1e-6, 1e-6
+
+
+@dataclass(frozen=True)
+class BankInfo:
+    """What the supervisor knows of one FDI bank.
+
+    Attributes:
+        name: The bank's label for the event log (``stw_tosmo.gos``).
+        isolates: ``"sensor"`` or ``"actuator"``.
+        signature: (r, n) bool, the bank's signature table.
+    """
+
+    name: str
+    isolates: str
+    signature: np.ndarray
+
+
+@dataclass
+class _Guard:
+    key: tuple[str, str]
+    joint: int
+    due: float
+    bank: int
+    cleared: bool = False
+    baseline: float = 0.0
+
+
+class Supervisor:
+    """Responses to isolations, with their identification, guard and event log.
+
+    Args:
+        joint_names: ``q1..qn``.
+        dt: Control period [s].
+        noise_floor: (n,) encoder noise standard deviation [m or rad].
+        response: ``"auto"`` (respond) or ``"none"`` (detect and log only).
+        guard_time: Time a response has to clear its residuals [s].
+        arbitration: Delay of an actuator response, during which a sensor isolation
+            takes precedence [s].
+        stuck: ``"refuse"`` or ``"substitute"`` for frozen or erratic sensors.
+    """
+
+    def __init__(
+        self,
+        joint_names: Sequence[str],
+        dt: float,
+        noise_floor: np.ndarray,
+        *,
+        response: Literal["auto", "none"] = "auto",
+        guard_time: float = 0.5,
+        arbitration: float = 0.1,
+        stuck: Literal["refuse", "substitute"] = "refuse",
+    ) -> None:
+        self.joint_names = tuple(joint_names)
+        self.index = {name: i for i, name in enumerate(self.joint_names)}
+        n = len(self.joint_names)
+        self.dt = dt
+        self.noise_floor = np.broadcast_to(np.asarray(noise_floor, float), (n,)).copy()
+        self.response = response
+        self.guard_time = guard_time
+        self.arbitration = arbitration
+        self.stuck = stuck
+        self.sensor_ok = np.ones(n, bool)
+        self.accommodate = np.zeros(n, bool)
+        self.offset = np.zeros(n)
+        self.gain = np.ones(n)
+        self.corrected = np.zeros(n, bool)
+        self.any_correction = False
+        #: Incremented whenever a sensor correction changes (the loop re-applies it).
+        self.corrections = 0
+        self._n_accommodated = 0
+        self.events: list[dict[str, Any]] = []
+        self._H = max(16, math.ceil(HISTORY / dt))
+        self._hist = np.zeros((self._H, n))
+        self._k = 0
+        self._track = np.zeros(n)  # EMA of the squared tracking error (actuator guard)
+        self._track_gain = min(1.0, dt / max(guard_time, dt))
+        self._err = np.zeros(n)
+        self._refused: set[tuple[str, str]] = set()
+        self._pending: list[tuple[float, tuple[str, str], int, float | None]] = []
+        self._guards: list[_Guard] = []
+        self._last_sensor: dict[int, float] = {}
+        self._regime: dict[int, int] = {}  # joint → absolute tick of its last corrected jump
+        self.banks: list[BankInfo] = []
+        self._remap: Callable[[int, float, float, float | None], None] = lambda *a: None
+
+    def reset(
+        self,
+        banks: Sequence[BankInfo],
+        remap: Callable[[int, float, float, float | None], None],
+        accommodation: str = "f̂ compensated on {joint}",
+    ) -> None:
+        """Bind the run.
+
+        Args:
+            banks: The run's FDI banks, in order.
+            remap: Moves every bank's state of a sensor into new reading coordinates
+                (``x ← a·x + b``): ``remap(joint_index, a, b, velocity)``.
+            accommodation: What accommodating an actuator fault does with this
+                run's controller, for the event log (``{joint}`` is filled in).
+        """
+        self.banks = list(banks)
+        self._remap = remap
+        self._accommodation = accommodation
+
+    # ------------------------------------------------------------ per tick
+    def correct(self, y: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """out ← the corrected readings (y where nothing is corrected); the raw
+        readings are kept for identification."""
+        self._hist[self._k % self._H] = y
+        self._k += 1
+        return self.apply(y, out)
+
+    def apply(self, y: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """out ← the corrected readings, without keeping them."""
+        np.copyto(out, y)
+        if self.any_correction:
+            out -= self.offset
+            out /= self.gain
+        return out
+
+    @property
+    def any_accommodation(self) -> bool:
+        return self._n_accommodated > 0
+
+    def update(
+        self,
+        t: float,
+        decisions: Sequence[Decision | None],
+        q_ref: np.ndarray,
+        q_feedback: np.ndarray,
+    ) -> None:
+        """Take one tick's decisions, one per bank (None for a bank before startup)."""
+        np.subtract(q_ref, q_feedback, out=self._err)
+        self._err *= self._err
+        self._err -= self._track
+        self._err *= self._track_gain
+        self._track += self._err
+        for b, decision in enumerate(decisions):
+            if decision is not None and decision.new_isolation and decision.isolated:
+                self._isolated(t, b, decision)
+        if self._pending:
+            self._due_actuators(t)
+        if self._guards:
+            self._check_guards(t, decisions)
+
+    # ------------------------------------------------------------- decisions
+    def _event(self, t: float, key: tuple[str, str], bank: int, action: str, **extra: Any) -> None:
+        event = {
+            "time": t,
+            "target": key[0],
+            "joint": key[1],
+            "bank": self.banks[bank].name if self.banks else None,
+            "action": action,
+        }
+        event.update(extra)
+        self.events.append(event)
+
+    def _isolated(self, t: float, bank: int, decision: Decision) -> None:
+        key = decision.isolated
+        assert key is not None
+        j = self.index.get(key[1])
+        if j is None:
+            return
+        if key[0] == "sensor":
+            self._last_sensor[j] = t
+            for _, pending_key, pending_bank, magnitude in self._pending:
+                self._event(
+                    t,
+                    pending_key,
+                    pending_bank,
+                    f"none: the sensor fault on {key[1]} isolated within {self.arbitration:g} s "
+                    "explains this torque residual",
+                    magnitude=magnitude,
+                )
+            self._pending = []
+            self._sensor(t, bank, key, j, decision.magnitude)
+        elif key[0] == "actuator":
+            recent = [s for s in self._last_sensor.values() if t - s <= self.arbitration]
+            if recent:
+                self._event(
+                    t,
+                    key,
+                    bank,
+                    "none: a sensor fault isolated "
+                    f"{t - max(recent):.3f} s before explains this torque residual",
+                    magnitude=decision.magnitude,
+                )
+                return
+            self._pending.append((t + self.arbitration, key, bank, decision.magnitude))
+
+    def _due_actuators(self, t: float) -> None:
+        keep = []
+        for due, key, bank, magnitude in self._pending:
+            if t + 1e-12 < due:
+                keep.append((due, key, bank, magnitude))
+                continue
+            self._actuator(t, bank, key, self.index[key[1]], magnitude)
+        self._pending = keep
+
+    # ---------------------------------------------------------------- sensor
+    def _window(self, start: int) -> tuple[np.ndarray, int]:
+        """The raw readings from absolute tick ``start`` (or the oldest kept) to now,
+        (m, n), and the absolute tick of their first row."""
+        start = max(start, self._k - self._H, 0)
+        return self._hist[np.arange(start, self._k) % self._H], start
+
+    def _identify(self, j: int, start: int) -> tuple[SensorFaultEstimate, int]:
+        window, first = self._window(start)
+        estimate = identify_sensor_fault(window[:, j], self.dt, noise_floor=self.noise_floor[j])
+        return estimate, first + estimate.jump_index
+
+    def _set_total(self, j: int, offset: float, gain: float, velocity: float | None = None) -> None:
+        """Make the total correction of j ``y_c = (y − offset)/gain``; ``velocity`` is
+        the joint's velocity identified at the jump (raw units), if known."""
+        g_cur, c_cur = self.gain[j], self.offset[j]
+        v = None if velocity is None else velocity / gain
+        self._compose(j, (offset - c_cur) / g_cur, gain / g_cur, v)
+
+    def _sensor(
+        self, t: float, bank: int, key: tuple[str, str], j: int, magnitude: float | None
+    ) -> None:
+        if key in self._refused:
+            self._event(t, key, bank, "none: this response was undone by the guard before")
+            return
+        # a jump already corrected for is not this isolation's: look after it
+        start = max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
+        estimate, jump_tick = self._identify(j, start)
+        info = {"magnitude": magnitude, "identified": estimate.kind}
+        if estimate.kind == "none":
+            self._event(t, key, bank, "none: no jump in the reading to identify", **info)
+            return
+        if estimate.kind in ("frozen", "erratic"):
+            self._replacement(t, bank, key, j, estimate, info)
+            return
+        # the fit relates the readings after the jump to those before, which were
+        # under the correction then in force (y = g0·q + c0): compose the two
+        c0, g0 = self.offset[j], self.gain[j]
+        gain = estimate.gain * g0
+        offset = estimate.offset + estimate.gain * c0
+        info.update(offset=offset, gain=gain)
+        if self.response == "none":
+            self._event(t, key, bank, "none (response: none)", **info)
+            return
+        self._set_total(j, offset, gain, velocity=estimate.velocity)
+        self._regime[j] = jump_tick
+        self._guards.append(_Guard(key, j, t + self.guard_time, bank))
+        kind = "scale" if estimate.gain != 1.0 else "bias"
+        told = "" if estimate.gain_resolved else " (bias and scale not told apart: taken as bias)"
+        self._event(
+            t,
+            key,
+            bank,
+            f"reading of {key[1]} corrected as a {kind}: (y − ({offset:+.6g})) / {gain:.6g}{told}",
+            **info,
+        )
+
+    def _replacement(
+        self,
+        t: float,
+        bank: int,
+        key: tuple[str, str],
+        j: int,
+        estimate: SensorFaultEstimate,
+        info: dict[str, Any],
+    ) -> None:
+        if self.response == "none":
+            self._event(t, key, bank, "none (response: none)", **info)
+        elif self.stuck == "refuse":
+            self._event(
+                t,
+                key,
+                bank,
+                f"none: the reading is {estimate.kind} and no estimate of {key[1]} stays "
+                "bounded without its own encoder (docs/fault-tolerance.md); response refused",
+                **info,
+            )
+        else:
+            self.sensor_ok[j] = False
+            self._event(
+                t,
+                key,
+                bank,
+                f"position feedback of {key[1]} switched to the bank's estimate "
+                "(stuck: substitute; unbounded drift, docs/fault-tolerance.md)",
+                **info,
+            )
+
+    def _compose(self, j: int, offset: float, gain: float, velocity: float | None = None) -> None:
+        """Apply a further correction y_c' = (y_c − offset)/gain on top of the current
+        one, and move the banks' states into the new coordinates (``velocity``: the
+        joint's velocity in them, when known better than the banks' transient)."""
+        self.offset[j] += self.gain[j] * offset
+        self.gain[j] *= gain
+        self._remap(j, 1.0 / gain, -offset / gain, velocity)
+        done = abs(self.offset[j]) < _OFFSET_TOL and abs(self.gain[j] - 1.0) < _GAIN_TOL
+        if done:
+            self.offset[j], self.gain[j] = 0.0, 1.0
+        self.corrected[j] = not done
+        self.any_correction = bool(self.corrected.any())
+        self.corrections += 1
+
+    # -------------------------------------------------------------- actuator
+    def _actuator(
+        self, t: float, bank: int, key: tuple[str, str], j: int, magnitude: float | None
+    ) -> None:
+        info = {"magnitude": magnitude}
+        if self.response == "none":
+            self._event(t, key, bank, "none (response: none)", **info)
+            return
+        if key in self._refused:
+            self._event(t, key, bank, "none: this response was undone by the guard before")
+            return
+        if self.accommodate[j]:
+            self._event(t, key, bank, "none: already compensated", **info)
+            return
+        self.accommodate[j] = True
+        self._n_accommodated += 1
+        self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=self._track[j]))
+        self._event(t, key, bank, self._accommodation.format(joint=key[1]), **info)
+
+    # ----------------------------------------------------------------- guard
+    def _check_guards(self, t: float, decisions: Sequence[Decision | None]) -> None:
+        keep = []
+        for g in self._guards:
+            if g.key[0] == "sensor" and not g.cleared:
+                decision = decisions[g.bank]
+                column = self.banks[g.bank].signature[:, g.joint]
+                g.cleared = decision is None or not decision.alarms[column].any()
+            if t + 1e-12 < g.due:
+                keep.append(g)
+                continue
+            if g.key[0] == "actuator":
+                # a compensation that helps leaves the tracking no worse than it was
+                # at the isolation (which already carried the fault's effect)
+                g.cleared = self._track[g.joint] <= max(4.0 * g.baseline, 1e-10)
+            if not g.cleared:
+                self._undo(t, g)
+        self._guards = keep
+
+    def _undo(self, t: float, g: _Guard) -> None:
+        self._refused.add(g.key)
+        j = g.joint
+        if g.key[0] == "sensor":
+            if self.corrected[j]:
+                gain, offset = self.gain[j], self.offset[j]
+                # back to the raw reading: y = g·y_c + c
+                self._compose(j, -offset / gain, 1.0 / gain)
+            why = f"its residuals were still above threshold {self.guard_time:g} s after it"
+        else:
+            self.accommodate[j] = False
+            self._n_accommodated -= 1
+            why = f"the tracking error of {g.key[1]} grew in the {self.guard_time:g} s after it"
+        self._event(t, g.key, g.bank, f"guard: response undone ({why})")
