@@ -92,6 +92,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if progress is not None:
         sys.stderr.write("\n")
     print_run_table(result)
+    baseline = scenario.output.baseline if args.baseline is None else args.baseline
+    if baseline and result.status == "ok" and scenario.faults:
+        from anat_mj.tolerance import tolerance_block, tolerance_lines
+
+        seed = scenario.seed if args.seed is None else args.seed
+        block = tolerance_block(scenario, result.summary, seed)
+        print("\n" + "\n".join(tolerance_lines(block)))
     return EXIT_DIVERGED if result.status == "diverged" else EXIT_OK
 
 
@@ -146,6 +153,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run directory (default: runs/<scenario name>)")
     run.add_argument("--seed", type=int, help="override the scenario's seed")
     run.add_argument("--no-rerun", action="store_true", help="do not write run.rrd")
+    run.add_argument(
+        "--baseline",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also run response: none and the fault-free run on the same seed, and print "
+        "the faulty joints' post-fault tracking of all three (default: output.baseline)",
+    )
     run.set_defaults(func=_cmd_run)
 
     cal = sub.add_parser("calibrate", help="calibrate detector thresholds on fault-free runs")

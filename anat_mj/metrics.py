@@ -35,26 +35,72 @@ def fault_activity(columns: Mapping[str, np.ndarray], fault_ids: Sequence[str]) 
     return active
 
 
+def signature_residuals(
+    fault: FaultSpec, residuals: Sequence[str], rows: Mapping[str, Mapping[str, Any]] | None
+) -> list[str]:
+    """The residuals in the fault's signature row: those of a bank that isolates the
+    fault's target and fire for its joint. Component faults (and runs whose rows are
+    unknown) count every residual."""
+    if rows is None or fault.target == "component":
+        return list(residuals)
+    return [
+        r
+        for r in residuals
+        if rows[r]["isolates"] == fault.target and fault.joint in rows[r]["joints"]
+    ]
+
+
+def _rising(alarm: np.ndarray) -> np.ndarray:
+    return alarm & ~np.r_[False, alarm[:-1]]
+
+
+def _attributed_isolation(
+    fault: FaultSpec, isolations: Sequence[Mapping[str, Any]], next_onset: float
+) -> Mapping[str, Any] | None:
+    """The first isolation after the onset that names the fault; else the first one
+    between the onset and the next fault's onset (a wrong isolation)."""
+    after = [e for e in isolations if e["time"] >= fault.onset - 1e-12]
+    if fault.end is not None:
+        after = [e for e in after if e["time"] < fault.end + 1.0]
+    for e in after:
+        if e["target"] == fault.target and e["joint"] == fault.joint:
+            return e
+    return next((e for e in after if e["time"] < next_onset), None)
+
+
 def fault_metrics(
     columns: Mapping[str, np.ndarray],
     faults: Sequence[FaultSpec],
     isolations: Sequence[Mapping[str, Any]],
+    residual_rows: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Per fault id: detected, detection_delay, isolated_as, isolation_correct,
     isolation_delay, and residuals_fired (the residuals in alarm at some tick while
     the fault is on: the fault's row of the measured signature table). Delays in
-    seconds from the fault's onset."""
+    seconds from the fault's onset.
+
+    A detection is credited to a fault only by an alarm that *rises* at or after its
+    onset on a residual of its signature row (:func:`signature_residuals`), so an
+    alarm still on from an earlier fault, or a bank that does not isolate this kind of
+    fault, detects nothing. ``residual_rows`` maps each residual to the ``isolates``
+    target and the ``joints`` of its bank's signature row (the summary's
+    ``residual_signatures``)."""
     t = np.asarray(columns["t"])
-    alarm = any_alarm(columns)
     residuals = [k.removeprefix("alarm.") for k in columns if k.startswith("alarm.")]
+    onsets = sorted(f.onset for f in faults)
     out: dict[str, dict[str, Any]] = {}
     for fault in faults:
         window = t >= fault.onset - 1e-12
         if fault.end is not None:
             window &= t < fault.end
         fired = [r for r in residuals if np.asarray(columns[f"alarm.{r}"], bool)[window].any()]
-        first = _first_at_or_after(t, alarm, fault.onset)
-        iso = next((e for e in isolations if e["time"] >= fault.onset - 1e-12), None)
+        own = signature_residuals(fault, residuals, residual_rows)
+        rising = np.zeros(t.size, bool)
+        for r in own:
+            rising |= _rising(np.asarray(columns[f"alarm.{r}"], bool))
+        first = _first_at_or_after(t, rising, fault.onset)
+        next_onset = min((o for o in onsets if o > fault.onset + 1e-12), default=np.inf)
+        iso = _attributed_isolation(fault, isolations, next_onset)
         isolated_as = None if iso is None else {"target": iso["target"], "joint": iso["joint"]}
         correct = None
         if iso is not None:
@@ -150,11 +196,12 @@ def run_metrics(
     faults: Sequence[FaultSpec],
     isolations: Sequence[Mapping[str, Any]],
     settling_time: float,
+    residual_rows: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """Every metric of a run, as written under summary.json's keys."""
     ids = [str(f.id) for f in faults]
     first_onset = min((f.onset for f in faults), default=None)
-    out: dict[str, Any] = {"metrics": fault_metrics(columns, faults, isolations)}
+    out: dict[str, Any] = {"metrics": fault_metrics(columns, faults, isolations, residual_rows)}
     out["false_alarms"] = false_alarm_count(columns, ids)
     out.update(sample_rates(columns, ids))
     out.update(tracking_metrics(columns, joints, settling_time, first_onset))

@@ -42,6 +42,11 @@ def run_table(summary: dict[str, Any], run_dir: Any = None) -> str:
                 f"{fault['id']:<34}{fault['onset']:>7.3g}s{_fmt(m['detected']):>10}"
                 f"{_fmt(m['detection_delay'], ' s'):>10}  {iso_text}"
             )
+    responses = [r for r in summary.get("responses", []) if not r["action"].startswith("none")]
+    if responses:
+        lines.append("")
+        lines.append(f"responses  ({summary.get('response', 'auto')})")
+        lines.extend(f"  {r['time']:>8.4g} s  {r['action']}" for r in responses)
     if run_dir is not None:
         lines.append("")
         lines.append(f"wrote      {run_dir}")

@@ -189,6 +189,16 @@ class _Loop:
         self._loop_compensates = controller.fault_compensation == "loop"
         return y
 
+    def residual_rows(self) -> dict[str, dict[str, Any]]:
+        """Each residual's bank target and signature row (the joints it fires for)."""
+        rows: dict[str, dict[str, Any]] = {}
+        for bank in self.banks:
+            observer = bank.observer
+            for k, name in enumerate(observer.residual_names):
+                joints = [j for j, on in zip(self.joints, observer.signature[k], strict=True) if on]
+                rows[name] = {"isolates": observer.isolates, "joints": joints}
+        return rows
+
     def _remap_sensor(self, joint: int, scale: float, shift: float, velocity: float | None) -> None:
         for bank in self.banks:
             bank.observer.remap_sensor(joint, scale, shift, velocity)
@@ -394,12 +404,20 @@ def _summary(
         "joints": list(loop.joints),
         "faults": [f.model_dump(mode="json") for f in loop.faults],
         "residuals": list(loop.recorder.residuals),
+        "residual_signatures": loop.residual_rows(),
         "detections": loop.alarm_events,
-        "isolations": loop.supervisor.events,
+        "isolations": loop.supervisor.isolations,
+        "responses": loop.supervisor.events,
+        "response": s.supervisor.effective_response,
     }
     summary.update(
         run_metrics(
-            columns, loop.joints, loop.faults, loop.supervisor.events, s.output.settling_time
+            columns,
+            loop.joints,
+            loop.faults,
+            loop.supervisor.isolations,
+            s.output.settling_time,
+            summary["residual_signatures"],
         )
     )
     return summary

@@ -206,6 +206,8 @@ class Output(BaseModel):
     rerun: bool = True
     body_rate_hz: float = Field(50.0, gt=0)
     settling_time: float = Field(2.0, ge=0)
+    #: ``anat-mj run`` also runs response: none and the fault-free run (same seed).
+    baseline: bool = False
 
 
 class Scenario(BaseModel):

@@ -16,7 +16,8 @@ after the largest one-tick jump of a window, and compares the two fits at the ju
   or c = 0 (a scale: g is the ratio of the values at the jump). The ratio of the two
   slopes decides, when the joint moved fast enough for the two hypotheses' ratios
   (1 and g) to be told apart; otherwise the fault is taken as a bias;
-- ``frozen`` (stuck, constant): the reading stops changing, noise included;
+- ``frozen`` (stuck, constant): the reading stops changing, noise included (its last
+  five readings are exactly equal);
 - ``erratic`` (noise, garbage): the reading's scatter about its fit grows tenfold.
 
 The result is returned, not stored: the supervisor decides what to do with it.
@@ -32,8 +33,6 @@ __all__ = ["SensorFaultEstimate", "identify_sensor_fault"]
 
 SensorFaultKind = Literal["offset", "frozen", "erratic", "none"]
 
-#: Share of exactly repeated readings after the jump that makes a reading "frozen".
-_FROZEN_SHARE = 0.9
 #: Growth of the scatter about the fit that makes a reading "erratic".
 _ERRATIC_RATIO = 10.0
 #: Bias and scale are told apart when their predicted slope ratios differ by this
@@ -106,18 +105,23 @@ def identify_sensor_fault(
     floor = max(float(noise_floor), 1e-12)
     min_jump = 6.0 * np.sqrt(2.0) * floor if min_jump is None else float(min_jump)
     d = np.diff(y)
-    # the jump against the local motion: a smooth arm moves by about the median step
+    moving = np.flatnonzero(d != 0.0)
+    if d.size - (moving[-1] + 1 if moving.size else 0) >= 5:
+        # a reading that repeats exactly has lost its noise: stuck or constant
+        jump_index = int(moving[-1] + 1) if moving.size else 0
+        return SensorFaultEstimate("frozen", 0.0, 1.0, False, jump_index, 0.0)
+    # the jump against the local motion: a smooth arm moves by about the median step;
+    # the first step that stands out is the onset (garbage has larger ones later)
     score = np.abs(d - np.median(d))
     score[:2] = score[-3:] = 0.0  # keep 3 readings on each side
-    k = int(np.argmax(score))
+    standing_out = np.flatnonzero(score > min_jump)
+    k = int(standing_out[0]) if standing_out.size else int(np.argmax(score))
     jump_index = k + 1
     t = np.arange(y.size) * dt
     t_jump = t[jump_index] - 0.5 * dt  # the onset lies between the two readings
     pre_t, pre_y = t[:jump_index] - t_jump, y[:jump_index]
     post_t, post_y = t[jump_index:] - t_jump, y[jump_index:]
     pre, pre_se = _fit(pre_t, pre_y, 2, floor)
-    if np.count_nonzero(np.diff(post_y) == 0.0) >= _FROZEN_SHARE * (post_y.size - 1):
-        return SensorFaultEstimate("frozen", 0.0, 1.0, False, jump_index, float(d[k]))
     post, post_se = _fit(post_t, post_y, 2, floor)
     # second differences see the noise, not the motion (q̈·dt² is ~1e-6 rad)
     pre_hf = float(np.std(np.diff(pre_y, 2))) if pre_y.size > 3 else 0.0

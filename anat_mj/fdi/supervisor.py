@@ -21,10 +21,11 @@ plant. Each response depends on what was isolated and identified
   actuator isolation waits ``arbitration`` seconds: a sensor isolation within that
   time explains it (a reading's jump also kicks torque-domain residuals), and the
   actuator response is then not taken.
-- **The guard.** ``guard_time`` after a response, the fault's residuals (its column of
-  the isolating bank's signature) must have come back below threshold (sensor
-  responses), or the joint's tracking error must not have grown (actuator
-  responses); otherwise the response is undone and logged, and not taken again.
+- **The guard.** Over the second half of ``guard_time`` after a response, the fault's
+  residuals (its column of the isolating bank's signature) must stay below threshold
+  (sensor responses); ``guard_time`` after an actuator response, the joint's tracking
+  error must not have grown fourfold. Otherwise the response is undone and logged,
+  and not taken again for that fault.
 
 ``response: none`` runs the same detection, identification and logging with no
 action: the baseline of every tolerance comparison.
@@ -71,7 +72,7 @@ class _Guard:
     joint: int
     due: float
     bank: int
-    cleared: bool = False
+    cleared: bool = True
     baseline: float = 0.0
 
 
@@ -118,7 +119,10 @@ class Supervisor:
         #: Incremented whenever a sensor correction changes (the loop re-applies it).
         self.corrections = 0
         self._n_accommodated = 0
+        #: Every response decision, in order: the event log (summary ``responses``).
         self.events: list[dict[str, Any]] = []
+        #: Every isolation the banks announced (summary ``isolations``).
+        self.isolations: list[dict[str, Any]] = []
         self._H = max(16, math.ceil(HISTORY / dt))
         self._hist = np.zeros((self._H, n))
         self._k = 0
@@ -208,6 +212,15 @@ class Supervisor:
     def _isolated(self, t: float, bank: int, decision: Decision) -> None:
         key = decision.isolated
         assert key is not None
+        self.isolations.append(
+            {
+                "time": t,
+                "target": key[0],
+                "joint": key[1],
+                "bank": self.banks[bank].name if self.banks else None,
+                "magnitude": decision.magnitude,
+            }
+        )
         j = self.index.get(key[1])
         if j is None:
             return
@@ -372,10 +385,15 @@ class Supervisor:
     def _check_guards(self, t: float, decisions: Sequence[Decision | None]) -> None:
         keep = []
         for g in self._guards:
-            if g.key[0] == "sensor" and not g.cleared:
+            if g.key in self._refused:
+                continue  # undone already (by an earlier guard of the same fault)
+            if g.key[0] == "sensor" and t + 1e-12 >= g.due - 0.5 * self.guard_time:
+                # the second half of the guard window: the fault's residuals must have
+                # come back below threshold and stayed there
                 decision = decisions[g.bank]
                 column = self.banks[g.bank].signature[:, g.joint]
-                g.cleared = decision is None or not decision.alarms[column].any()
+                if decision is not None and decision.alarms[column].any():
+                    g.cleared = False
             if t + 1e-12 < g.due:
                 keep.append(g)
                 continue
@@ -395,7 +413,10 @@ class Supervisor:
                 gain, offset = self.gain[j], self.offset[j]
                 # back to the raw reading: y = g·y_c + c
                 self._compose(j, -offset / gain, 1.0 / gain)
-            why = f"its residuals were still above threshold {self.guard_time:g} s after it"
+            why = (
+                "its residuals were above threshold again between "
+                f"{0.5 * self.guard_time:g} and {self.guard_time:g} s after it"
+            )
         else:
             self.accommodate[j] = False
             self._n_accommodated -= 1

@@ -1,9 +1,10 @@
 # An abrupt additive bias of 0.05 rad on the q3 encoder at t = 5 s.
-# Look at: y.q3 jumping away from the true q.q3 at 5 s while q3 itself moves the
-# other way (the PD tracks the corrupted reading until the supervisor switches q3's
-# feedback to the observer's estimate); the GOS residuals of every observer that reads
-# sensor q3 crossing their calibrated thresholds (table 4.1's signature), the
-# isolation "sensor q3", and the reconfiguration event.
+# Look at: y.q3 jumping away from the true q.q3 at 5 s; the GOS residuals of every
+# observer that reads sensor q3 crossing their calibrated thresholds (table 4.1's
+# signature), the isolation "sensor q3", and the supervisor's response: it identifies
+# the bias from the reading's jump and corrects the reading (qhat.q3, the feedback the
+# PD uses, is back on q.q3 19 ms after the onset). The run prints q3's post-fault
+# tracking beside the same seed with `supervisor: {response: none}` and fault-free.
 name: sensor_bias
 robot: {model: anat5}
 duration: 10.0
@@ -27,3 +28,6 @@ controller:
   type: pd
   kp: [2000.0, 5.8, 5.8, 5.8, 5.8]   # q1 carries the arm's weight: see docs/scenarios.md
   kd: [400.0, 4.2, 4.2, 4.2, 4.2]
+# The first command of the README: also run `supervisor: {response: none}` and the
+# fault-free run on the same seed, and print q3's post-fault tracking in all three.
+output: {baseline: true}

@@ -1,0 +1,80 @@
+"""The tolerance check of one run: the same scenario and seed with no response, and
+with no fault, beside the run itself (docs/fault-tolerance.md).
+
+Every fault-tolerant response is judged against these two baselines: a response that
+leaves the faulty joint's post-fault tracking worse than ``response: none`` is a bug,
+and the fault-free run is what a perfect response would give.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from anat_mj.scenario import Scenario
+
+__all__ = ["tolerance_block", "tolerance_lines"]
+
+
+def _variant(scenario: Scenario, **update: Any) -> Scenario:
+    """A copy of the scenario with top-level keys replaced (already validated parts)."""
+    return scenario.model_copy(update=update)
+
+
+def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Post-fault tracking RMSE of each faulty joint [m or rad]: with the response,
+    with ``response: none``, and in the fault-free run, on the same seed.
+
+    Returns:
+        ``{joint: {"response": …, "none": …, "fault_free": …}}``, plus ``"onset"``,
+        the first onset [s] from which the post-fault RMSE is taken in all three.
+    """
+    from anat_mj.runner import run_scenario
+
+    joints = sorted({f["joint"] for f in summary["faults"] if f.get("joint")})
+    none = _variant(
+        scenario, supervisor=scenario.supervisor.model_copy(update={"response": "none"})
+    )
+    free = _variant(scenario, faults=[])
+    onset = min(f["onset"] for f in summary["faults"])
+    baselines = {
+        "none": run_scenario(none, seed=seed).summary,
+        "fault_free": _post_fault(run_scenario(free, seed=seed), onset),
+    }
+    block: dict[str, Any] = {"onset": onset}
+    for joint in joints:
+        post = summary.get("tracking_rmse_post_fault") or {}
+        block[joint] = {
+            "response": post.get(joint),
+            "none": (baselines["none"].get("tracking_rmse_post_fault") or {}).get(joint),
+            "fault_free": baselines["fault_free"].get(joint),
+        }
+    return block
+
+
+def _post_fault(result: Any, onset: float) -> dict[str, float]:
+    """The fault-free run's tracking RMSE from ``onset`` on, per joint."""
+    import numpy as np
+
+    c = result.columns
+    keep = np.asarray(c["t"]) >= onset
+    return {
+        j: float(np.sqrt(np.mean((c[f"qref.{j}"][keep] - c[f"q.{j}"][keep]) ** 2)))
+        for j in result.summary["joints"]
+    }
+
+
+def tolerance_lines(block: dict[str, Any]) -> list[str]:
+    """The CLI's lines for a tolerance block."""
+    lines = [
+        f"post-fault tracking RMSE from {block['onset']:.4g} s [m or rad]:",
+        f"  {'joint':<8}{'response':>12}{'none':>12}{'fault-free':>12}",
+    ]
+    for joint, row in block.items():
+        if joint == "onset":
+            continue
+        cells = "".join(
+            f"{'-' if v is None else format(v, '.4g'):>12}"
+            for v in (row["response"], row["none"], row["fault_free"])
+        )
+        lines.append(f"  {joint:<8}{cells}")
+    return lines

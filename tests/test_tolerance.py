@@ -1,0 +1,150 @@
+"""Fault tolerance on MuJoCo data (docs/fault-tolerance.md): the supervisor's sensor
+correction against the same seed with ``response: none`` and fault-free, the
+identification of bias and scale from the reading's jump, the refusal for a stuck
+sensor, and the guard undoing a response that does not clear its residuals."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from anat_mj.fdi.identify import identify_sensor_fault
+from anat_mj.metrics import fault_metrics
+from anat_mj.runner import run_scenario
+from anat_mj.scenario import parse_scenario, read_yaml
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
+
+
+def _example(**fault) -> dict:
+    data = read_yaml(EXAMPLES / "sensor_bias.yaml")
+    data["faults"][0].update(fault)
+    data["output"] = {"rerun": False}
+    return data
+
+
+def _run(data: dict, response: str | None = None, faults: bool = True, seed: int = 5):
+    data = copy.deepcopy(data)
+    if response is not None:
+        data["supervisor"] = {"response": response}
+    if not faults:
+        data["faults"] = []
+    return run_scenario(parse_scenario(data, "test", base_dir=EXAMPLES), seed=seed)
+
+
+def _post_rmse(result, joint: str, onset: float) -> float:
+    c = result.columns
+    keep = c["t"] >= onset
+    return float(np.sqrt(np.mean((c[f"qref.{joint}"][keep] - c[f"q.{joint}"][keep]) ** 2)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("joint", "kind", "magnitude"),
+    [("q4", "bias", 0.03), ("q5", "bias", -0.04), ("q4", "scale", 0.3)],
+)
+def test_sensor_correction_against_no_response_and_fault_free(joint, kind, magnitude):
+    """Joints, magnitudes and a seed the example was not made with: the corrected run
+    tracks within 1.5× the fault-free run; a bias correction is never worse than no
+    response (a scale raises a weak PD's loop gain, so no response may track better
+    than fault-free: the bound against it is the fault-free one, docs)."""
+    onset = 5.3 if kind == "scale" else 4.2  # a scale needs the joint away from 0 and moving
+    data = _example(joint=joint, type=kind, magnitude=magnitude, onset=onset, id="f")
+    auto, none, free = _run(data), _run(data, "none"), _run(data, faults=False)
+    rmse = {
+        k: _post_rmse(r, joint, onset) for k, r in (("auto", auto), ("none", none), ("free", free))
+    }
+    assert rmse["auto"] <= 1.5 * rmse["free"], rmse
+    if kind == "bias":
+        assert rmse["auto"] <= rmse["none"], rmse
+    first = auto.summary["responses"][0]
+    assert first["joint"] == joint and first["identified"] == "offset"
+    if kind == "bias":
+        assert abs(first["offset"] - magnitude) < 2e-3 and first["gain"] == 1.0
+    else:
+        assert abs(first["gain"] - (1 + magnitude)) < 0.02 and first["offset"] == 0.0
+    # response: none detects the same fault and does nothing
+    assert none.summary["metrics"]["f"]["isolation_correct"]
+    assert all(r["action"].startswith("none") for r in none.summary["responses"])
+
+
+def test_identification_of_bias_scale_and_stuck_from_a_reading():
+    """A synthetic reading of a moving joint with encoder noise: each fault type is
+    identified with its parameter (bias c, scale g) from the jump alone."""
+    rng = np.random.default_rng(0)
+    t = np.arange(150) * 1e-3
+    q = 0.2 + 0.5 * t - 0.5 * t**2  # a smooth joint motion [rad], 0.38 rad/s at the onset
+    noise = rng.normal(0, 1e-4, t.size)
+    onset = 120
+    bias = q + noise
+    bias[onset:] += 0.03
+    est = identify_sensor_fault(bias, 1e-3, noise_floor=1e-4)
+    assert est.kind == "offset" and est.jump_index == onset and abs(est.offset - 0.03) < 5e-4
+    scale = q + noise
+    scale[onset:] *= 1.5
+    est = identify_sensor_fault(scale, 1e-3, noise_floor=1e-4)
+    assert est.kind == "offset" and abs(est.gain - 1.5) < 0.01 and est.offset == 0.0
+    stuck = q + noise
+    stuck[onset:] = stuck[onset]
+    assert identify_sensor_fault(stuck, 1e-3, noise_floor=1e-4).kind == "frozen"
+    garbage = q + noise
+    garbage[onset:] = rng.uniform(-1, 1, t.size - onset)
+    assert identify_sensor_fault(garbage, 1e-3, noise_floor=1e-4).kind == "erratic"
+    assert identify_sensor_fault(q + noise, 1e-3, noise_floor=1e-4).kind == "none"
+
+
+def test_stuck_sensor_response_is_refused_and_logged():
+    data = _example(type="stuck", magnitude=None, id="f")
+    data["faults"][0].pop("magnitude")
+    auto = _run(data, seed=2)
+    response = auto.summary["responses"][0]
+    assert response["identified"] == "frozen" and "refused" in response["action"]
+    assert auto.summary["metrics"]["f"]["isolation_correct"]
+    assert bool(np.all(auto.columns["qhat.q3"] == auto.columns["y.q3"]))  # nothing switched
+
+
+def test_guard_undoes_a_correction_that_does_not_clear_its_residuals():
+    """A bias that toggles every 40 ms (intermittent, period 80 ms) changes faster
+    than the correction can follow: the residuals fire again in the guard window, and
+    the correction is undone (the reading is the raw one again)."""
+    data = _example(profile="intermittent", period=0.08, duty=0.5, id="f")
+    auto = _run(data, seed=2)
+    undone = [r for r in auto.summary["responses"] if r["action"].startswith("guard")]
+    assert undone, auto.summary["responses"]
+    t_undo = undone[0]["time"]
+    assert 5.0 + 0.5 <= t_undo <= 5.0 + 0.5 + 0.1
+    c = auto.columns
+    after = c["t"] > t_undo + 1e-9
+    assert np.array_equal(c["qhat.q3"][after], c["y.q3"][after])
+
+
+def test_detection_is_credited_only_to_alarms_rising_after_the_fault():
+    """An alarm still on from the first fault does not detect the second, and an
+    alarm on a residual outside a fault's signature row does not detect it."""
+    from anat_mj.faults import FaultSpec
+
+    t = np.arange(1000) * 1e-3
+    a1 = (t >= 0.2) & (t < 0.8)  # sensor residual of q1, on across the second onset
+    a2 = t >= 0.9  # actuator residual of q2
+    columns = {"t": t, "alarm.s.q1": a1, "alarm.m.tau2": a2}
+    rows = {
+        "s.q1": {"isolates": "sensor", "joints": ["q1"]},
+        "m.tau2": {"isolates": "actuator", "joints": ["q2"]},
+    }
+    faults = [
+        FaultSpec(id="a", target="sensor", joint="q1", type="bias", magnitude=0.1, onset=0.2),
+        FaultSpec(id="b", target="actuator", joint="q2", type="bias", magnitude=1.0, onset=0.5),
+        FaultSpec(id="c", target="sensor", joint="q2", type="bias", magnitude=0.1, onset=0.6),
+    ]
+    isolations = [
+        {"time": 0.21, "target": "sensor", "joint": "q1"},
+        {"time": 0.95, "target": "actuator", "joint": "q2"},
+    ]
+    m = fault_metrics(columns, faults, isolations, rows)
+    assert m["a"]["detected"] and m["a"]["detection_delay"] == pytest.approx(0.0)
+    assert m["b"]["detection_delay"] == pytest.approx(0.4)  # not the q1 alarm at 0.5 s
+    assert m["b"]["isolation_correct"] and m["b"]["isolation_delay"] == pytest.approx(0.45)
+    assert not m["c"]["detected"]  # no sensor residual of q2 rose
