@@ -6,11 +6,15 @@ the detector's ``startup`` time are pooled, and each residual's threshold is the
 (1 − p) quantile times a margin (:func:`anat_mj.fdi.thresholds.calibrate_thresholds`).
 The result is written next to the scenario as ``<stem>.calibration.json``; the
 scenario then uses it with ``fdi.detector.calibration: <stem>.calibration.json``.
+The file records the scenario's fingerprint (anat_mj/fingerprint.py), so that loading
+it into a scenario it was not made for is refused. Whether the runs asked for can
+resolve the target rate is checked before any of them starts.
 """
 
 from __future__ import annotations
 
 import copy
+import math
 import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -18,8 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from anat_mj.errors import ScenarioError
-from anat_mj.scenario import parse_scenario, read_yaml
+from anat_mj.errors import ScenarioError, UsageError
+from anat_mj.fingerprint import fingerprint
+from anat_mj.limits import VALIDATED, Checks
+from anat_mj.scenario import Scenario, parse_scenario, read_yaml
+
+__all__ = ["calibrate", "check_resolvable", "fault_free_variant", "pooled_samples"]
 
 #: Threshold used while calibrating: high enough that no alarm ever fires.
 _NEVER = 1e30
@@ -42,7 +50,7 @@ def _residuals(args: tuple[dict[str, Any], str, int]) -> tuple[list[str], np.nda
     from anat_mj.runner import run_scenario
 
     data, source, seed = args
-    scenario = parse_scenario(data, source)
+    scenario = parse_scenario(data, source, checks=VALIDATED)  # checked before the pool
     result = run_scenario(scenario, seed=seed)
     if result.status != "ok":
         raise ScenarioError(f"{source}: fault-free calibration run with seed {seed} diverged")
@@ -53,6 +61,42 @@ def _residuals(args: tuple[dict[str, Any], str, int]) -> tuple[list[str], np.nda
     return names, block
 
 
+def pooled_samples(scenario: Scenario, startup: float) -> int:
+    """Residual samples one run adds to the pool: its ticks at ``t >= startup`` (the
+    run's times are ``k * period``, k = 0 .. steps − 1, as in the runner)."""
+    period = scenario.timestep * scenario.substeps
+    first = max(0, math.ceil(startup / period))
+    while first > 0 and (first - 1) * period >= startup:  # round-off of the division
+        first -= 1
+    while first * period < startup:
+        first += 1
+    return max(0, scenario.steps - first)
+
+
+def check_resolvable(scenario: Scenario, startup: float, runs: int, rate: float) -> None:
+    """Refuse, before any run, ``runs`` whose pooled samples cannot resolve ``rate``
+    (the quantile needs at least 1 / rate samples per residual).
+
+    Raises:
+        UsageError: Naming ``--runs`` and ``--rate``, and the ``--runs`` that would do.
+    """
+    per_run = pooled_samples(scenario, startup)
+    need = math.ceil(1 / rate)
+    if runs * per_run >= need:
+        return
+    if per_run == 0:
+        raise UsageError(
+            f"--runs {runs}: a run of {scenario.duration:g} s keeps no sample after the "
+            f"detector's startup {startup:g} s; expected a duration longer than startup"
+        )
+    raise UsageError(
+        f"--runs {runs}, --rate {rate:g}: {runs} run(s) of {per_run} samples (after the "
+        f"detector's startup {startup:g} s) give {runs * per_run} samples per residual, "
+        f"which cannot resolve a rate of {rate:g}; expected at least {need}: use --runs "
+        f"{math.ceil(need / per_run)} or more, or a larger --rate"
+    )
+
+
 def calibrate(
     path: str | Path,
     *,
@@ -61,6 +105,7 @@ def calibrate(
     target_false_alarm_rate: float = 1e-5,
     margin: float = 1.2,
     jobs: int | None = None,
+    checks: Checks | None = None,
 ) -> Path:
     """Calibrate the thresholds of a scenario's detector and write the file.
 
@@ -71,6 +116,7 @@ def calibrate(
         target_false_alarm_rate: Per-sample exceedance probability p.
         margin: Multiplier (≥ 1) on the quantile.
         jobs: Worker processes (default: all cores).
+        checks: Validation limits (anat_mj.limits.Checks); None for the defaults.
 
     Returns:
         The calibration file's path.
@@ -82,7 +128,10 @@ def calibrate(
     if runs < 1:
         raise ScenarioError(f"--runs: expected >= 1, got {runs}")
     variant = fault_free_variant(read_yaml(path), source)
-    parse_scenario(variant, source)  # validate once before starting workers
+    # Validate once, and check the pool can resolve the rate, before starting workers.
+    scenario = parse_scenario(variant, source, checks=checks)
+    startup = float((variant["fdi"].get("detector") or {}).get("startup", 0.0))
+    check_resolvable(scenario, startup, runs, target_false_alarm_rate)
     seeds = list(range(seed0, seed0 + runs))
     tasks = [(variant, source, s) for s in seeds]
     with ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
@@ -101,4 +150,5 @@ def calibrate(
         scenario=path.name,
         samples_per_residual=int(samples.shape[0]),
         max_fault_free=[float(v) for v in samples.max(axis=0)],
+        fingerprint=fingerprint(scenario),
     )

@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+import time
+import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from anat_mj.errors import AnatError, ScenarioError, UsageError
+from anat_mj.limits import MAX_STEPS, Checks
 
 EXIT_OK = 0
 EXIT_INVALID = 2
@@ -38,21 +42,84 @@ def _cmd_model(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _progress_bar(total_label: str):
-    """A one-line progress bar on a terminal; nothing when stderr is not one."""
-    if not sys.stderr.isatty():
-        return None
+#: A run's progress bar appears once it has taken this long [s]: short runs stay quiet.
+PROGRESS_AFTER = 2.0
 
-    def show(done: int, total: int) -> None:
+
+class ProgressBar:
+    """A one-line progress bar with an ETA on stderr, for a run past
+    :data:`PROGRESS_AFTER` seconds; see :func:`progress_bar` for when there is one."""
+
+    def __init__(self, label: str, stream: Any = None, after: float = PROGRESS_AFTER) -> None:
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.after = after
+        self.start = time.monotonic()
+        self.shown = False
+        self._last = 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        elapsed = now - self.start
+        # redraw at most 10 times a second: the runner calls every 1000 ticks
+        if elapsed < self.after or (now - self._last < 0.1 and done < total):
+            return
+        self._last = now
+        fraction = min(done / max(total, 1), 1.0)
+        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
         width = 30
-        filled = int(width * done / max(total, 1))
-        sys.stderr.write(
-            f"\r{total_label} [{'#' * filled}{'.' * (width - filled)}] "
-            f"{100 * done / max(total, 1):3.0f}%"
+        filled = int(width * fraction)
+        self.stream.write(
+            f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:3.0f}% "
+            f"{_clock(elapsed)} elapsed, ETA {_clock(eta)} "
         )
-        sys.stderr.flush()
+        self.stream.flush()
+        self.shown = True
 
-    return show
+    def close(self) -> None:
+        """End the bar's line, if it was drawn."""
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _clock(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "--:--"
+    minutes, sec = divmod(int(seconds + 0.5), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{sec:02d}" if hours else f"{minutes:02d}:{sec:02d}"
+
+
+def progress_bar(label: str) -> ProgressBar | None:
+    """A progress bar when stderr is a terminal; None (nothing written) otherwise."""
+    return ProgressBar(label) if sys.stderr.isatty() else None
+
+
+def checks_from(args: argparse.Namespace, swept: tuple[str, ...] = ()) -> Checks:
+    """The validation limits that ``--max-steps`` and ``--allow-stale-calibration`` ask
+    for (see add_check_options)."""
+    max_steps = getattr(args, "max_steps", MAX_STEPS)
+    if max_steps is not None and max_steps < 0:
+        raise UsageError(f"--max-steps: expected an integer >= 0 (0: no limit), got {max_steps}")
+    stale = "warn" if getattr(args, "allow_stale_calibration", False) else "refuse"
+    return Checks(max_steps=max_steps or None, stale_calibration=stale, swept=swept)
+
+
+def add_check_options(parser: argparse.ArgumentParser) -> None:
+    """``--max-steps`` and ``--allow-stale-calibration`` (docs/scenarios.md, Limits)."""
+    parser.add_argument(
+        "--max-steps",
+        type=int,
+        default=MAX_STEPS,
+        metavar="N",
+        help=f"refuse runs of more than N physics steps ({MAX_STEPS:.0e}; 0: no limit)",
+    )
+    parser.add_argument(
+        "--allow-stale-calibration",
+        action="store_true",
+        help="run with a calibration made for another scenario (a warning, not an error)",
+    )
 
 
 def default_out(root: str, name: str, source: str) -> Path:
@@ -76,21 +143,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from anat_mj.scenario import load_scenario
 
     path = Path(args.scenario)
-    scenario = load_scenario(path)
+    scenario = load_scenario(path, checks=checks_from(args))
     if args.seed is not None and args.seed < 0:
         raise ScenarioError(f"--seed: expected an integer >= 0, got {args.seed}")
     out = Path(args.out) if args.out else default_out("runs", scenario.name, str(path))
-    progress = _progress_bar(scenario.name)
-    result = run_to_directory(
-        scenario,
-        out,
-        seed=args.seed,
-        rerun=False if args.no_rerun else None,
-        scenario_yaml=path.read_text(),
-        progress=progress,
-    )
-    if progress is not None:
-        sys.stderr.write("\n")
+    progress = progress_bar(scenario.name)
+    try:
+        result = run_to_directory(
+            scenario,
+            out,
+            seed=args.seed,
+            rerun=False if args.no_rerun else None,
+            scenario_yaml=path.read_text(encoding="utf-8"),
+            progress=progress,
+        )
+    finally:
+        if progress is not None:
+            progress.close()
     print_run_table(result)
     return EXIT_DIVERGED if result.status == "diverged" else EXIT_OK
 
@@ -122,8 +191,11 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         target_false_alarm_rate=args.rate,
         margin=args.margin,
         jobs=args.jobs,
+        checks=checks_from(args),
     )
     print(f"wrote {out}")
+    # the file sits next to the scenario, so its bare name is the key's value
+    print(f"put this under the scenario's fdi.detector:\n  calibration: {out.name}")
     return EXIT_OK
 
 
@@ -146,6 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run directory (default: runs/<scenario name>)")
     run.add_argument("--seed", type=int, help="override the scenario's seed")
     run.add_argument("--no-rerun", action="store_true", help="do not write run.rrd")
+    add_check_options(run)
     run.set_defaults(func=_cmd_run)
 
     cal = sub.add_parser("calibrate", help="calibrate detector thresholds on fault-free runs")
@@ -157,6 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     cal.add_argument("--margin", type=float, default=1.2, help="margin on the quantile (1.2)")
     cal.add_argument("-j", "--jobs", type=int, help="worker processes (all cores)")
+    add_check_options(cal)
     cal.set_defaults(func=_cmd_calibrate)
 
     replay = sub.add_parser("replay", help="open run directories or .rrd files in rerun")
@@ -182,17 +256,52 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return int(args.func(args))
-    except AnatError as exc:
-        print_error(exc)
-        return EXIT_INVALID
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")  # each distinct warning once
+        warnings.showwarning = _show_warning
+        try:
+            return int(args.func(args))
+        except AnatError as exc:
+            print_error(exc)
+            return EXIT_INVALID
+
+
+#: Longest line of an error message [characters]; a quoted value past it is cut.
+LINE_LIMIT = 1000
+
+
+def _clip(line: str) -> str:
+    if len(line) <= LINE_LIMIT:
+        return line
+    return f"{line[:LINE_LIMIT]}... ({len(line) - LINE_LIMIT} more characters)"
 
 
 def print_error(exc: AnatError) -> None:
     """``anat-mj: error: <file>: <key>: ...`` on stderr, one such line per problem."""
     for line in str(exc).splitlines() or [""]:
-        print(f"anat-mj: error: {line}", file=sys.stderr)
+        print(f"anat-mj: error: {_clip(line)}", file=sys.stderr)
+
+
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """anat-mj's own warnings as ``anat-mj: warning: ...`` lines; others as Python
+    prints them."""
+    from anat_mj.errors import AnatWarning
+
+    if not issubclass(category, AnatWarning):
+        _python_showwarning(message, category, filename, lineno, file, line)
+        return
+    for text in str(message).splitlines():
+        print(f"anat-mj: warning: {_clip(text)}", file=sys.stderr)
+
+
+_python_showwarning: Callable[..., None] = warnings.showwarning
 
 
 if __name__ == "__main__":

@@ -3,6 +3,37 @@
 
 from __future__ import annotations
 
+import reprlib
+from typing import Any
+
+__all__ = [
+    "AnatError",
+    "AnatWarning",
+    "CallbackOwnershipError",
+    "FaultDefinitionError",
+    "ModelParameterError",
+    "ScenarioError",
+    "SimulationDivergedError",
+    "UsageError",
+    "quote",
+]
+
+#: Longest quoted value in a message [characters].
+QUOTE_LIMIT = 120
+
+_REPR = reprlib.Repr()
+# A few items per level and a few levels: the cost is bounded whatever the value is
+# (a list of a million numbers, or a structure of shared lists that is exponential).
+_REPR.maxlevel = 3
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 6
+_REPR.maxstring = _REPR.maxother = 60
+
+
+def quote(value: Any, limit: int = QUOTE_LIMIT) -> str:
+    """``repr(value)``, shortened to about ``limit`` characters for a message."""
+    text = _REPR.repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
 
 class AnatError(Exception):
     """Root of every anat-mj error."""
@@ -30,3 +61,9 @@ class UsageError(AnatError, ValueError):
 
 class SimulationDivergedError(AnatError, RuntimeError):
     """The physics went non-finite or MuJoCo raised an instability warning."""
+
+
+class AnatWarning(UserWarning):
+    """Something anat-mj runs anyway but the user should know (a stale calibration let
+    through by ``--allow-stale-calibration``, a very small timestep). The command line
+    prints it as ``anat-mj: warning: ...``."""

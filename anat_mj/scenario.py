@@ -29,8 +29,10 @@ from pydantic import (
     model_validator,
 )
 
-from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError
+from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
+from anat_mj.fingerprint import check_calibrations
+from anat_mj.limits import Checks, check_run_size
 from anat_mj.model import CHECKED_IN, Configuration
 from anat_mj.reference import Hold, Reference, check_limits
 from anat_mj.yaml_io import read_yaml
@@ -263,7 +265,7 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
         # drop it so the path is the file's own key path.
         loc = tuple(p for p in e["loc"] if p not in _UNION_TAGS)
         given = e.get("input")
-        given_text = "" if e["type"] == "missing" else f" (got {given!r})"
+        given_text = "" if e["type"] == "missing" else f" (got {quote(given)})"
         message = e["msg"].removeprefix("Value error, ")
         lines.append(f"{source}: {_key_path(loc)}: {message}{given_text}")
     return ScenarioError("\n".join(lines))
@@ -301,7 +303,10 @@ def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:
 
 
 def parse_scenario(
-    data: dict[str, Any], source: str = "<scenario>", base_dir: Path | None = None
+    data: dict[str, Any],
+    source: str = "<scenario>",
+    base_dir: Path | None = None,
+    checks: Checks | None = None,
 ) -> Scenario:
     """Validate a scenario mapping (both passes); raise ScenarioError.
 
@@ -310,7 +315,10 @@ def parse_scenario(
         source: Named in error messages (the file, or a sweep run).
         base_dir: Directory that relative file names in the scenario (a detector's
             calibration) are relative to; None leaves them as given.
+        checks: Run-size limit and stale-calibration policy (anat_mj.limits.Checks);
+            None for the defaults.
     """
+    checks = Checks() if checks is None else checks
     if base_dir is not None:
         data = copy.deepcopy(data)
         resolve_relative_files(data, Path(base_dir))
@@ -319,7 +327,9 @@ def parse_scenario(
     except ValidationError as err:
         raise _format_pydantic(source, err) from None
     _bools_for_numbers(source, data)
+    check_run_size(scenario, source, checks)  # before anything sized by the run
     check_against_robot(scenario, source)
+    check_calibrations(scenario, source, checks)
     return scenario
 
 
@@ -334,10 +344,10 @@ def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
                 detector["calibration"] = str(base / calibration)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file."""
+def load_scenario(path: str | Path, checks: Checks | None = None) -> Scenario:
+    """Read and validate a scenario file (``checks``: see :func:`parse_scenario`)."""
     path = Path(path)
-    return parse_scenario(read_yaml(path), str(path), base_dir=path.parent)
+    return parse_scenario(read_yaml(path), str(path), base_dir=path.parent, checks=checks)
 
 
 def _joint_error(source: str, key: str, names: set[str], joints: tuple[str, ...]) -> None:

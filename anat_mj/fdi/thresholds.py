@@ -1,7 +1,8 @@
 """Thresholds: fixed, from the bound of eq. 4.23, or calibrated on fault-free runs.
 
 A calibration file sits next to its scenario (``<scenario>.calibration.json``) and
-maps residual names to thresholds, with its provenance (seeds, duration, target rate).
+maps residual names to thresholds, with its provenance (seeds, duration, target rate)
+and the fingerprint of the scenario it was made for (anat_mj/fingerprint.py).
 """
 
 from __future__ import annotations
@@ -74,9 +75,11 @@ def save_calibration(
     duration: float,
     target_false_alarm_rate: float,
     margin: float,
+    fingerprint: dict[str, Any] | None = None,
     **provenance: Any,
 ) -> Path:
-    """Write a calibration file: residual name → threshold, and where it came from."""
+    """Write a calibration file: residual name → threshold, where it came from, and
+    the fingerprint of the scenario it holds for (left out when None)."""
     th = np.asarray(thresholds, dtype=float)
     if th.shape != (len(names),):
         raise ScenarioError(f"save_calibration: {len(names)} names but thresholds {th.shape}")
@@ -91,6 +94,8 @@ def save_calibration(
             **provenance,
         },
     }
+    if fingerprint is not None:
+        doc["fingerprint"] = fingerprint
     p = Path(path)
     tmp = p.with_name(p.name + ".tmp")
     tmp.write_text(json.dumps(doc, indent=2) + "\n")
@@ -122,6 +127,8 @@ def load_calibration(path: str | Path, names: Sequence[str]) -> np.ndarray:
         raise ScenarioError(f"{p}: expected a calibration file (anat-mj calibrate), got {found}")
     try:
         doc = json.loads(p.read_text())
+    except RecursionError:
+        raise ScenarioError(f"{p}: expected a calibration file in JSON (nested too deep)") from None
     except (OSError, ValueError) as exc:
         raise ScenarioError(f"{p}: expected a calibration file in JSON ({exc})") from None
     table = doc.get("thresholds") if isinstance(doc, dict) else None

@@ -70,7 +70,7 @@ def check_out(out: Path, name: str, resume: bool) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Expand, validate every run, execute, and print the summary."""
-    from anat_mj.cli import default_out
+    from anat_mj.cli import checks_from, default_out
     from anat_mj.sweep.driver import SweepOptions, run_sweep
     from anat_mj.sweep.results import read_results
     from anat_mj.sweep.spec import expand, load_sweep
@@ -83,7 +83,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not args.dry_run:
         check_out(out, sweep.name, args.resume)
     points, dropped = expand(sweep)
-    stats = validate_points(points, sweep.source)
+    swept = (*sweep.overrides, *(a for a in sweep.axes if a not in ("base", "seed")))
+    stats = validate_points(points, sweep.source, checks_from(args, swept))
     print(
         f"{sweep.source}: {len(points)} runs ({stats.distinct} distinct scenarios) "
         f"validated in {stats.seconds:.2f} s"
@@ -206,6 +207,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="expand and validate only; run nothing"
     )
+    from anat_mj.cli import add_check_options
+
+    add_check_options(sweep)
     sweep.set_defaults(func=cmd_sweep)
 
     report = sub.add_parser("report", help="markdown tables and PNG plots of a sweep")

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from anat_mj.errors import ScenarioError
+from anat_mj.limits import Checks
 from anat_mj.sweep.spec import RunPoint, SweepError, canonical_json
 
 
@@ -31,8 +32,14 @@ def _check_seed(source: str, point: RunPoint) -> None:
         raise SweepError(f"{source}: {point.label()}: seed: expected an integer >= 0, got {seed!r}")
 
 
-def validate_points(points: Sequence[RunPoint], source: str) -> ValidationStats:
+def validate_points(
+    points: Sequence[RunPoint], source: str, checks: Checks | None = None
+) -> ValidationStats:
     """Run ``parse_scenario`` on every distinct scenario of the sweep.
+
+    ``checks`` (limits, stale-calibration policy, and the keys the sweep sets or
+    sweeps: a calibration that differs only in those is a warning) apply to each run;
+    the workers re-parse without them (anat_mj.limits.VALIDATED).
 
     Raises:
         SweepError: The first bad run, named by its id and swept values, with the
@@ -49,7 +56,7 @@ def validate_points(points: Sequence[RunPoint], source: str) -> ValidationStats:
             continue
         done.add(key)
         try:
-            parse_scenario(point.scenario, f"{source}: {point.label()}")
+            parse_scenario(point.scenario, f"{source}: {point.label()}", checks=checks)
         except ScenarioError as exc:
             raise SweepError(str(exc)) from None
     return ValidationStats(len(points), len(done), time.perf_counter() - t0)

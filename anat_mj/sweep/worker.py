@@ -129,13 +129,15 @@ def _write_run(task: RunTask, scenario: Any, result: Any, tb: str | None) -> Non
 
 def execute(task: RunTask) -> dict[str, Any]:
     """Run one task; return ``{status, error, wall_time, metrics: {...}}``."""
+    from anat_mj.limits import VALIDATED
     from anat_mj.runner import run_scenario
     from anat_mj.scenario import parse_scenario
 
     t0 = time.perf_counter()
     scenario = result = tb = None
     try:
-        scenario = parse_scenario(task.scenario, task.label)
+        # validate_points checked limits and calibrations before any run started
+        scenario = parse_scenario(task.scenario, task.label, checks=VALIDATED)
         result = run_scenario(scenario)
         row = {
             "status": result.status,
