@@ -4,18 +4,25 @@ Built-in names: controllers ``pd``, ``computed_torque``, ``smc_ftc``,
 ``stw_sosm_ftc`` and the passive ``smc`` and ``stw_sosm``; observers ``hgo``,
 ``hgo_exp``, ``stw_uio``, ``stw_tosmo``; detector ``threshold``. A user's class is
 named ``package.module:ClassName`` and must derive from the matching base in
-:mod:`anat_mj.stages` (docs/extending.md).
+:mod:`anat_mj.stages` (docs/extending.md). Its module is looked for next to the
+scenario file first, then on the Python path.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.machinery
+import os
+import re
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from anat_mj.errors import AnatError, ScenarioError
 from anat_mj.nominal import NominalModel
 from anat_mj.stages import Controller, Detector, Observer
+from anat_mj.suggest import did_you_mean, parameters_of
 
 
 def _builtin(kind: str) -> dict[str, type]:
@@ -32,7 +39,65 @@ def _builtin(kind: str) -> dict[str, type]:
     return dict(DETECTORS)
 
 
+__all__ = [
+    "PLUGIN_PATH_ENV",
+    "Stages",
+    "add_scenario_dir",
+    "instantiate_stages",
+    "resolve",
+    "scenario_dirs",
+]
+
 _BASES: dict[str, type] = {"controller": Controller, "observer": Observer, "detector": Detector}
+
+
+#: Folders of the scenarios that name a ``module:Class`` stage, most recent first,
+#: separated by os.pathsep. An environment variable, so that worker processes (spawned
+#: by sweeps, calibrate, compare) look where their parent did; users may set it too.
+PLUGIN_PATH_ENV = "ANAT_MJ_PLUGIN_PATH"
+
+
+def scenario_dirs() -> list[str]:
+    """The folders searched for a stage's module before the Python path."""
+    return [d for d in os.environ.get(PLUGIN_PATH_ENV, "").split(os.pathsep) if d]
+
+
+def add_scenario_dir(folder: str | Path) -> None:
+    """Look for ``module:Class`` stages in ``folder`` first (the scenario's folder)."""
+    here = str(Path(folder).resolve())
+    others = [d for d in scenario_dirs() if d != here]
+    os.environ[PLUGIN_PATH_ENV] = os.pathsep.join([here, *others])
+
+
+def _import(module_name: str, key: str) -> Any:
+    """Import a stage's module from the scenarios' folders, else from the Python path.
+
+    Raises:
+        ScenarioError: Naming ``key`` and every place looked in.
+    """
+    top = module_name.split(".")[0]
+    for folder in scenario_dirs():
+        if importlib.machinery.PathFinder.find_spec(top, [folder]) is None:
+            continue
+        sys.path.insert(0, folder)  # only while importing: the module lives on in sys.modules
+        try:
+            return importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ScenarioError(
+                f"{key}: cannot import module {module_name!r} from {folder}: {exc}"
+            ) from None
+        finally:
+            sys.path.remove(folder)
+    try:
+        return importlib.import_module(module_name)
+    except ImportError as exc:
+        shown = [p or "." for p in sys.path[:6]] + (["..."] if len(sys.path) > 6 else [])
+        looked = ", ".join(scenario_dirs()) or "(no scenario folder)"
+        raise ScenarioError(
+            f"{key}: cannot import module {module_name!r}: {exc}; looked next to the "
+            f"scenario ({looked}), then on the Python path ({', '.join(shown)}); expected "
+            f"{top}.py or a {top}/ package in one of them"
+        ) from None
 
 
 def resolve(kind: str, name: str, key: str) -> type:
@@ -40,10 +105,7 @@ def resolve(kind: str, name: str, key: str) -> type:
     base = _BASES[kind]
     if ":" in name:
         module_name, _, attr = name.partition(":")
-        try:
-            module = importlib.import_module(module_name)
-        except ImportError as exc:
-            raise ScenarioError(f"{key}: cannot import module {module_name!r}: {exc}") from None
+        module = _import(module_name, key)
         cls = getattr(module, attr, None)
         if cls is None:
             raise ScenarioError(f"{key}: module {module_name!r} has no attribute {attr!r}")
@@ -66,7 +128,16 @@ def _make(kind: str, name: str, params: dict[str, Any], key: str) -> Any:
     except AnatError as exc:  # before ValueError: domain errors keep their message
         raise ScenarioError(f"{key}: {exc}") from None
     except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}") from None
+        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}{_hint(exc, cls)}") from None
+
+
+def _hint(exc: Exception, cls: type) -> str:
+    """A "did you mean" for ``unexpected keyword argument 'kpp'``, from the class's
+    own parameters."""
+    match = re.search(r"unexpected keyword argument '(\w+)'", str(exc))
+    if match is None:
+        return ""
+    return did_you_mean(match.group(1), parameters_of(cls))
 
 
 @dataclass

@@ -35,6 +35,7 @@ from anat_mj.fingerprint import check_calibrations
 from anat_mj.limits import Checks, check_run_size
 from anat_mj.model import CHECKED_IN, Configuration
 from anat_mj.reference import Hold, Reference, check_limits
+from anat_mj.suggest import did_you_mean, keys_at
 from anat_mj.yaml_io import read_yaml
 
 _STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -267,6 +268,8 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
         given = e.get("input")
         given_text = "" if e["type"] == "missing" else f" (got {quote(given)})"
         message = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
+            message += did_you_mean(loc[-1], keys_at(Scenario, e["loc"][:-1]))
         lines.append(f"{source}: {_key_path(loc)}: {message}{given_text}")
     return ScenarioError("\n".join(lines))
 
@@ -334,7 +337,12 @@ def parse_scenario(
 
 
 def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
-    """Files a scenario names (a detector's calibration) are relative to the scenario."""
+    """Files a scenario names (a detector's calibration) are relative to the scenario,
+    and a ``module:Class`` stage's module is looked for next to it first."""
+    if _names_a_plugin(data):
+        from anat_mj.registry import add_scenario_dir
+
+        add_scenario_dir(base)
     fdi = data.get("fdi")
     detectors = fdi.get("detector") if isinstance(fdi, dict) else None
     for detector in detectors if isinstance(detectors, list) else [detectors]:
@@ -342,6 +350,16 @@ def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
             calibration = Path(detector["calibration"])
             if not calibration.is_absolute():
                 detector["calibration"] = str(base / calibration)
+
+
+def _names_a_plugin(node: Any) -> bool:
+    """Whether a ``type: module:Class`` appears anywhere in the mapping."""
+    if isinstance(node, dict):
+        kind = node.get("type")
+        return (isinstance(kind, str) and ":" in kind) or any(
+            _names_a_plugin(v) for v in node.values()
+        )
+    return isinstance(node, list) and any(_names_a_plugin(v) for v in node)
 
 
 def load_scenario(path: str | Path, checks: Checks | None = None) -> Scenario:

@@ -36,6 +36,7 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.scenario import read_yaml, resolve_relative_files
+from anat_mj.suggest import did_you_mean
 from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
 
 _TOP_KEYS = {"name", "description", "base", "set", "grid", "zip", "random", "seeds", "seed"}
@@ -314,7 +315,9 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
     """
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
-        raise _fail(source, unknown[0], f"unknown sweep key; expected some of {sorted(_TOP_KEYS)}")
+        hint = did_you_mean(unknown[0], _TOP_KEYS) or ";"
+        expected = f"expected some of {sorted(_TOP_KEYS)}"
+        raise _fail(source, unknown[0], f"unknown sweep key{hint} {expected}")
     if "base" not in data:
         raise _fail(source, "base", "missing: a base scenario (path or mapping) is required")
     overrides = data.get("set") or {}
