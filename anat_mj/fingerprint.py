@@ -73,6 +73,15 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _detector_inputs(detector: dict[str, Any]) -> dict[str, Any]:
+    """A detector's threshold-relevant keys; the threshold detector's ``startup``
+    default (0 s) written out, so that leaving it out and writing it agree."""
+    out = {k: v for k, v in detector.items() if k not in _DETECTOR_FREE}
+    if out.get("type") == "threshold":
+        out.setdefault("startup", 0.0)
+    return out
+
+
 def _strip_detectors(node: Any) -> Any:
     """``node`` with the threshold-free keys dropped from every ``detector`` mapping,
     wherever it sits (``fdi.detector``, a list of them, or inside a bank)."""
@@ -84,12 +93,7 @@ def _strip_detectors(node: Any) -> Any:
     for key, value in node.items():
         if key == "detector":
             items = value if isinstance(value, list) else [value]
-            stripped = [
-                {k: v for k, v in d.items() if k not in _DETECTOR_FREE}
-                if isinstance(d, dict)
-                else d
-                for d in items
-            ]
+            stripped = [_detector_inputs(d) if isinstance(d, dict) else d for d in items]
             out[key] = stripped if isinstance(value, list) else stripped[0]
         else:
             out[key] = _strip_detectors(value)

@@ -44,6 +44,7 @@ def test_calibrated_thresholds_are_the_fault_free_quantile(tmp_path):
     out = calibrate(path, runs=2, seed0=7, target_false_alarm_rate=1e-3, margin=1.0, jobs=1)
     doc = json.loads(out.read_text())
     assert out == tmp_path / "cal.calibration.json"
+    assert doc["fingerprint"]["inputs"]["fdi"]["detector"] == {"type": "threshold", "startup": 0.3}
     assert doc["provenance"]["seeds"] == [7, 8]
     # Recompute the quantile from the same fault-free runs.
     variant = parse_scenario(fault_free_variant(SCENARIO, "x"), "x")
@@ -83,3 +84,17 @@ def test_checked_in_example_calibrations_equal_their_recipe(tmp_path, name):
     for key, value in committed["thresholds"].items():
         assert made["thresholds"][key] == pytest.approx(value, rel=1e-3), key
     assert made["provenance"]["seeds"] == committed["provenance"]["seeds"]
+    assert made["fingerprint"] == committed["fingerprint"]
+
+
+def test_committed_calibrations_fit_every_scenario_that_names_them():
+    """Each example and thesis scenario loads its calibration with no stale refusal
+    and no warning: the files carry the fingerprint of the scenario that uses them."""
+    import warnings
+
+    root = Path(__file__).resolve().parent.parent / "scenarios"
+    paths = sorted([*root.glob("examples/*.yaml"), *root.glob("thesis/*.yaml")])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        named = [p for p in paths if load_scenario(p).fdi is not None]
+    assert len(named) > 10
