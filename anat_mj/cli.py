@@ -96,14 +96,14 @@ def progress_bar(label: str) -> ProgressBar | None:
     return ProgressBar(label) if sys.stderr.isatty() else None
 
 
-def checks_from(args: argparse.Namespace, swept: tuple[str, ...] = ()) -> Checks:
+def checks_from(args: argparse.Namespace) -> Checks:
     """The validation limits that ``--max-steps`` and ``--allow-stale-calibration`` ask
     for (see add_check_options)."""
     max_steps = getattr(args, "max_steps", MAX_STEPS)
     if max_steps is not None and max_steps < 0:
         raise UsageError(f"--max-steps: expected an integer >= 0 (0: no limit), got {max_steps}")
     stale = "warn" if getattr(args, "allow_stale_calibration", False) else "refuse"
-    return Checks(max_steps=max_steps or None, stale_calibration=stale, swept=swept)
+    return Checks(max_steps=max_steps or None, stale_calibration=stale)
 
 
 def add_check_options(parser: argparse.ArgumentParser) -> None:

@@ -83,8 +83,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not args.dry_run:
         check_out(out, sweep.name, args.resume)
     points, dropped = expand(sweep)
-    swept = (*sweep.overrides, *(a for a in sweep.axes if a not in ("base", "seed")))
-    stats = validate_points(points, sweep.source, checks_from(args, swept))
+    stats = validate_points(points, sweep.source, checks_from(args))
     print(
         f"{sweep.source}: {len(points)} runs ({stats.distinct} distinct scenarios) "
         f"validated in {stats.seconds:.2f} s"

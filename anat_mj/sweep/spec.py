@@ -81,6 +81,8 @@ class RunPoint:
         values: The swept values, by axis key path (``seed`` included).
         scenario: The resolved scenario mapping (its ``seed`` key set).
         seed: The run's seed.
+        changed: The key paths the sweep file sets or sweeps over the base (a
+            calibration that differs from the run only in those is a warning).
     """
 
     run_id: str
@@ -88,6 +90,7 @@ class RunPoint:
     values: dict[str, Any]
     scenario: dict[str, Any]
     seed: int
+    changed: tuple[str, ...] = ()
 
     def label(self) -> str:
         """``run <id> (key=value, ...)`` for messages."""
@@ -120,6 +123,12 @@ class Sweep:
         names = ["base"] if len(self.bases) > 1 else []
         names += [*self.grid, *self.zipped, *(a.key for a in self.random)]
         return [*names, "seed"] if "seed" not in names else names
+
+    @property
+    def changed(self) -> tuple[str, ...]:
+        """Every scenario key path the sweep file sets (``set:``) or sweeps."""
+        swept = (a for a in self.axes if a not in ("base", "seed"))
+        return tuple(dict.fromkeys([*self.overrides, *swept]))
 
     @property
     def groupable(self) -> list[str]:
@@ -456,5 +465,6 @@ def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
                 continue
             seen.add(rid)
             point_values = {**values, "seed": seed}
-            points.append(RunPoint(rid, len(points), point_values, scenario, seed))
+            point = RunPoint(rid, len(points), point_values, scenario, seed, sweep.changed)
+            points.append(point)
     return points, dropped

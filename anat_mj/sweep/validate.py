@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from anat_mj.errors import ScenarioError
 from anat_mj.limits import Checks
@@ -37,9 +37,10 @@ def validate_points(
 ) -> ValidationStats:
     """Run ``parse_scenario`` on every distinct scenario of the sweep.
 
-    ``checks`` (limits, stale-calibration policy, and the keys the sweep sets or
-    sweeps: a calibration that differs only in those is a warning) apply to each run;
-    the workers re-parse without them (anat_mj.limits.VALIDATED).
+    ``checks`` (limits, stale-calibration policy; None for the defaults) apply to each
+    run, with the point's ``changed`` keys: a calibration that differs from the run
+    only in keys the sweep sets or sweeps is a warning. The workers re-parse without
+    them (anat_mj.limits.VALIDATED).
 
     Raises:
         SweepError: The first bad run, named by its id and swept values, with the
@@ -56,7 +57,8 @@ def validate_points(
             continue
         done.add(key)
         try:
-            parse_scenario(point.scenario, f"{source}: {point.label()}", checks=checks)
+            run_checks = replace(checks or Checks(), swept=point.changed)
+            parse_scenario(point.scenario, f"{source}: {point.label()}", checks=run_checks)
         except ScenarioError as exc:
             raise SweepError(str(exc)) from None
     return ValidationStats(len(points), len(done), time.perf_counter() - t0)
