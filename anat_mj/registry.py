@@ -41,6 +41,7 @@ def _builtin(kind: str) -> dict[str, type]:
 
 __all__ = [
     "PLUGIN_PATH_ENV",
+    "Bank",
     "Stages",
     "add_scenario_dir",
     "instantiate_stages",
