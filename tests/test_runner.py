@@ -13,6 +13,7 @@ import stage_spies
 from conftest import REPO
 
 from anat_mj.cli import main
+from anat_mj.limits import Checks
 from anat_mj.model import build
 from anat_mj.record.columns import JOINT_SIGNALS
 from anat_mj.runner import run_scenario, run_to_directory
@@ -39,9 +40,9 @@ SUMMARY_KEYS = {
 WALL_FIELDS = {"wall_time", "realtime_factor"}
 
 
-def parse_scenario_here(data: dict, source: str):
+def parse_scenario_here(data: dict, source: str, checks=None):
     """Parse an example's mapping with its relative files resolved as load_scenario does."""
-    return parse_scenario(data, source, base_dir=REPO / "scenarios" / "examples")
+    return parse_scenario(data, source, base_dir=REPO / "scenarios" / "examples", checks=checks)
 
 
 def short(path: Path, duration: float = 1.0, **extra) -> dict:
@@ -111,7 +112,10 @@ def test_sensor_bias_shifts_the_reading_not_the_joint():
         1.0,
         sensors={"noise_std": 0.0, "resolution": 0.0},
     )
-    result = run_scenario(parse_scenario_here(data, "s.yaml"))
+    # a noise-free encoder makes the example's calibration stale; this test is about the
+    # reading, not about detection, so the stale thresholds are let through
+    ignore_stale = Checks(stale_calibration="ignore")
+    result = run_scenario(parse_scenario_here(data, "s.yaml", ignore_stale))
     c = result.columns
     after = c["t"] >= result.summary["faults"][0]["onset"]
     np.testing.assert_allclose((c["y.q3"] - c["q.q3"])[after], 0.05, atol=1e-12)
