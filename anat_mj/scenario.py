@@ -29,10 +29,13 @@ from pydantic import (
     model_validator,
 )
 
-from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError
+from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
+from anat_mj.fingerprint import check_calibrations
+from anat_mj.limits import Checks, check_run_size
 from anat_mj.model import CHECKED_IN, Configuration
 from anat_mj.reference import Hold, Reference, check_limits
+from anat_mj.suggest import did_you_mean, keys_at
 from anat_mj.yaml_io import read_yaml
 
 _STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -265,8 +268,10 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
         # drop it so the path is the file's own key path.
         loc = tuple(p for p in e["loc"] if p not in _UNION_TAGS)
         given = e.get("input")
-        given_text = "" if e["type"] == "missing" else f" (got {given!r})"
+        given_text = "" if e["type"] == "missing" else f" (got {quote(given)})"
         message = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
+            message += did_you_mean(loc[-1], keys_at(Scenario, e["loc"][:-1]))
         lines.append(f"{source}: {_key_path(loc)}: {message}{given_text}")
     return ScenarioError("\n".join(lines))
 
@@ -303,7 +308,10 @@ def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:
 
 
 def parse_scenario(
-    data: dict[str, Any], source: str = "<scenario>", base_dir: Path | None = None
+    data: dict[str, Any],
+    source: str = "<scenario>",
+    base_dir: Path | None = None,
+    checks: Checks | None = None,
 ) -> Scenario:
     """Validate a scenario mapping (both passes); raise ScenarioError.
 
@@ -312,7 +320,10 @@ def parse_scenario(
         source: Named in error messages (the file, or a sweep run).
         base_dir: Directory that relative file names in the scenario (a detector's
             calibration) are relative to; None leaves them as given.
+        checks: Run-size limit and stale-calibration policy (anat_mj.limits.Checks);
+            None for the defaults.
     """
+    checks = Checks() if checks is None else checks
     if base_dir is not None:
         data = copy.deepcopy(data)
         resolve_relative_files(data, Path(base_dir))
@@ -321,12 +332,19 @@ def parse_scenario(
     except ValidationError as err:
         raise _format_pydantic(source, err) from None
     _bools_for_numbers(source, data)
+    check_run_size(scenario, source, checks)  # before anything sized by the run
     check_against_robot(scenario, source)
+    check_calibrations(scenario, source, checks)
     return scenario
 
 
 def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
-    """Files a scenario names (a detector's calibration) are relative to the scenario."""
+    """Files a scenario names (a detector's calibration) are relative to the scenario,
+    and a ``module:Class`` stage's module is looked for next to it first."""
+    if _names_a_plugin(data):
+        from anat_mj.registry import add_scenario_dir
+
+        add_scenario_dir(base)
     fdi = data.get("fdi")
     detectors = fdi.get("detector") if isinstance(fdi, dict) else None
     for detector in detectors if isinstance(detectors, list) else [detectors]:
@@ -336,10 +354,20 @@ def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
                 detector["calibration"] = str(base / calibration)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file."""
+def _names_a_plugin(node: Any) -> bool:
+    """Whether a ``type: module:Class`` appears anywhere in the mapping."""
+    if isinstance(node, dict):
+        kind = node.get("type")
+        return (isinstance(kind, str) and ":" in kind) or any(
+            _names_a_plugin(v) for v in node.values()
+        )
+    return isinstance(node, list) and any(_names_a_plugin(v) for v in node)
+
+
+def load_scenario(path: str | Path, checks: Checks | None = None) -> Scenario:
+    """Read and validate a scenario file (``checks``: see :func:`parse_scenario`)."""
     path = Path(path)
-    return parse_scenario(read_yaml(path), str(path), base_dir=path.parent)
+    return parse_scenario(read_yaml(path), str(path), base_dir=path.parent, checks=checks)
 
 
 def _joint_error(source: str, key: str, names: set[str], joints: tuple[str, ...]) -> None:

@@ -36,6 +36,7 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.scenario import read_yaml, resolve_relative_files
+from anat_mj.suggest import did_you_mean
 from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
 
 _TOP_KEYS = {"name", "description", "base", "set", "grid", "zip", "random", "seeds", "seed"}
@@ -80,6 +81,8 @@ class RunPoint:
         values: The swept values, by axis key path (``seed`` included).
         scenario: The resolved scenario mapping (its ``seed`` key set).
         seed: The run's seed.
+        changed: The key paths the sweep file sets or sweeps over the base (a
+            calibration that differs from the run only in those is a warning).
     """
 
     run_id: str
@@ -87,6 +90,7 @@ class RunPoint:
     values: dict[str, Any]
     scenario: dict[str, Any]
     seed: int
+    changed: tuple[str, ...] = ()
 
     def label(self) -> str:
         """``run <id> (key=value, ...)`` for messages."""
@@ -119,6 +123,12 @@ class Sweep:
         names = ["base"] if len(self.bases) > 1 else []
         names += [*self.grid, *self.zipped, *(a.key for a in self.random)]
         return [*names, "seed"] if "seed" not in names else names
+
+    @property
+    def changed(self) -> tuple[str, ...]:
+        """Every scenario key path the sweep file sets (``set:``) or sweeps."""
+        swept = (a for a in self.axes if a not in ("base", "seed"))
+        return tuple(dict.fromkeys([*self.overrides, *swept]))
 
     @property
     def groupable(self) -> list[str]:
@@ -314,7 +324,9 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
     """
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
-        raise _fail(source, unknown[0], f"unknown sweep key; expected some of {sorted(_TOP_KEYS)}")
+        hint = did_you_mean(unknown[0], _TOP_KEYS) or ";"
+        expected = f"expected some of {sorted(_TOP_KEYS)}"
+        raise _fail(source, unknown[0], f"unknown sweep key{hint} {expected}")
     if "base" not in data:
         raise _fail(source, "base", "missing: a base scenario (path or mapping) is required")
     overrides = data.get("set") or {}
@@ -453,5 +465,6 @@ def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
                 continue
             seen.add(rid)
             point_values = {**values, "seed": seed}
-            points.append(RunPoint(rid, len(points), point_values, scenario, seed))
+            point = RunPoint(rid, len(points), point_values, scenario, seed, sweep.changed)
+            points.append(point)
     return points, dropped
