@@ -1,4 +1,5 @@
-"""Observers of thesis chapters 3 and 4, as vectorised banks (DOS or GOS).
+"""Observers of thesis chapters 3 and 4, as vectorised banks (DOS or GOS), and the
+generalized-momentum residual (``momentum``, De Luca & Mattone 2003).
 
 ``OBSERVERS`` maps the scenario names to the classes; see docs/observers.md.
 """
@@ -13,6 +14,7 @@ from anat_mj.observers.gains import (
     vandermonde_gains,
 )
 from anat_mj.observers.hgo import ExponentialHighGainObserver, HighGainObserver
+from anat_mj.observers.momentum import MomentumObserver
 from anat_mj.observers.sliding import SuperTwistingTOSMO, SuperTwistingUIO
 from anat_mj.stages import Observer
 
@@ -21,6 +23,7 @@ OBSERVERS: dict[str, type[Observer]] = {
     "hgo_exp": ExponentialHighGainObserver,
     "stw_uio": SuperTwistingUIO,
     "stw_tosmo": SuperTwistingTOSMO,
+    "momentum": MomentumObserver,
 }
 
 __all__ = [
@@ -28,6 +31,7 @@ __all__ = [
     "BankObserver",
     "ExponentialHighGainObserver",
     "HighGainObserver",
+    "MomentumObserver",
     "SuperTwistingTOSMO",
     "SuperTwistingUIO",
     "exp_hgo_gain",

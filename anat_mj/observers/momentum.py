@@ -1,0 +1,196 @@
+"""Generalized-momentum observer for actuator faults (``momentum``).
+
+De Luca & Mattone (ICRA 2003); Haddadin, De Luca & Albu-Schäffer (IEEE T-RO 2017, §IV).
+With p = M(q) q̇ and ṗ = τ + Cᵀ(q, q̇) q̇ − G(q) − D q̇ + τ_f, the residual
+
+    r(t) = K (p(t) − p(0) − ∫₀ᵗ (τ + Cᵀ q̇ − G − D q̇ + r) ds)
+
+obeys ṙ = K (τ_f − r): each r_j is a first-order low-pass of the unknown joint torque
+τ_f,j with time constant 1/K_j, decoupled across joints (no M⁻¹ anywhere), so
+``fhat = r`` and the signature is the identity.
+
+Discrete form (every term from MuJoCo calls on the observer's own MjData of the
+*nominal* model): Cᵀq̇ = Ṁq̇ − C q̇, and β = C q̇ + G + D q̇ is ``mj_rne`` minus
+``qfrc_passive`` (as :meth:`anat_mj.nominal.NominalModel.bias_forces`), so over the
+control period ending at tick k the momentum balance leaves
+
+    u_k = (p_k − p_(k−1)) − dt (τ_k − β_k) − (M_k − M_(k−1)) q̇_k    [N·m·s]
+
+(Ṁq̇ dt as the difference of M between ticks), and the integral law is the recursion
+r_k = r_(k−1) + α (u_k / dt − r_(k−1)). With α = K dt this *is* the formula above
+(differencing it between ticks); the observer uses α = 1 − exp(−K dt), the exact
+zero-order-hold discretisation of ṙ = K(τ_f − r), which keeps the time constant 1/K
+at any K dt and needs no growing integral. q is the measurement y (clipped to the
+joint range); q̇ is a filtered difference of y (``velocity``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from anat_mj.errors import ScenarioError
+from anat_mj.nominal import NominalModel
+from anat_mj.observers.bank import clip_ufunc, per_joint, positive
+from anat_mj.params import refuse_booleans
+from anat_mj.stages import Observer, ObserverOutput
+
+#: Velocity estimates from the encoder: one first-order low-pass of the difference
+#: (y_k − y_(k−1))/dt, or two in cascade (critically damped, second order).
+VELOCITY_SCHEMES = ("filtered_difference", "second_order")
+
+__all__ = ["VELOCITY_SCHEMES", "MomentumObserver"]
+
+
+class MomentumObserver(Observer):
+    """Generalized-momentum residual, one per joint; isolates actuator faults.
+
+    The observer has no position estimate of its own: ``qhat`` is the measurement y.
+    ``qdhat`` is the first-order filtered difference of y (which a PD controller reads
+    as its q̇), ``fhat = r`` [N or N·m] and ``residuals = |r|``.
+
+    Args:
+        gain: K [1/s], scalar or per joint; the residual's bandwidth. Default 10
+            (measured trade-off of noise floor against delay, docs/observers.md).
+        velocity_filter_hz: Cut-off of each low-pass stage of the velocity estimate
+            [Hz], below the Nyquist frequency 1/(2 dt). Default 10.
+        velocity: ``"second_order"`` (default) or ``"filtered_difference"``.
+            The encoder difference's noise rises with frequency, so one first-order
+            stage passes it flat up to Nyquist; a second stage (used in p and β only,
+            not in ``qdhat``) cuts it as 1/ω.
+        qdhat0: (n,) initial velocity [m/s or rad/s]; zeros when None (p(0) = M q̇0).
+    """
+
+    name = "momentum"
+    isolates = "actuator"
+
+    def __init__(
+        self,
+        *,
+        gain: float | Sequence[float] = 10.0,
+        velocity_filter_hz: float = 10.0,
+        velocity: str = "second_order",
+        qdhat0: Sequence[float] | None = None,
+    ) -> None:
+        owner = self.name
+        # per joint needs n: check the shape against itself here, against n in reset
+        refuse_booleans(f"{owner}.gain", gain)
+        self._gain_given = gain
+        per_joint(owner, "gain", gain, np.size(gain) if np.ndim(gain) == 1 else 1)
+        self.velocity_filter_hz = positive(owner, "velocity_filter_hz", velocity_filter_hz)
+        if velocity not in VELOCITY_SCHEMES:
+            raise ScenarioError(
+                f"{owner}.velocity: expected one of {list(VELOCITY_SCHEMES)}, got {velocity!r}"
+            )
+        self.velocity = str(velocity)
+        self._qdhat0 = None if qdhat0 is None else np.asarray(qdhat0, dtype=float)
+
+    # ----------------------------------------------------------------- reset
+    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> None:
+        owner, n, dt = self.name, nominal.n, nominal.dt
+        self.nominal, self.n, self.dt = nominal, n, dt
+        self.gain = per_joint(owner, "gain", self._gain_given, n)
+        if self.velocity_filter_hz >= 0.5 / dt:
+            raise ScenarioError(
+                f"{owner}.velocity_filter_hz: expected < the Nyquist frequency "
+                f"{0.5 / dt:g} Hz of dt = {dt:g} s, got {self.velocity_filter_hz!r}"
+            )
+        qd0 = np.zeros(n) if self._qdhat0 is None else self._qdhat0
+        if qd0.shape != (n,) or not np.all(np.isfinite(qd0)):
+            raise ScenarioError(
+                f"{owner}.qdhat0: expected {n} finite numbers, got {np.asarray(qd0).tolist()}"
+            )
+        self.alpha = 1.0 - np.exp(-self.gain * dt)  # (n,) per-tick residual update
+        self._a = math.exp(-2.0 * math.pi * self.velocity_filter_hz * dt)
+        self._b = (1.0 - self._a) / dt  # a first stage's gain on the position step
+        self._two_stage = self.velocity == "second_order"
+        # MjData's array attributes build a new view on every access: keep them
+        self.m = nominal.model
+        self.d = mujoco.MjData(self.m)
+        self._qpos, self._qvel = self.d.qpos, self.d.qvel
+        self._passive = self.d.qfrc_passive
+        self._lo = nominal.q_range[:, 0].copy()
+        self._hi = nominal.q_range[:, 1].copy()
+        y0 = np.asarray(y0, dtype=float)
+        self._y_prev = y0.copy()
+        self.qhat = y0.copy()
+        # the controller reads qdhat, the first stage: the extra lag of a second stage
+        # destabilises the thesis PD (kd/I ~ 80 /s; measured: τ saturates at ±20 N·m)
+        self.qdhat = qd0.copy()
+        self._v2 = qd0.copy()
+        self._qd = self._v2 if self._two_stage else self.qdhat  # the momentum's q̇
+        # M at this tick and the last one: two buffers swapped by reference each tick
+        self._M = np.zeros((n, n))
+        self._M_prev = np.zeros((n, n))
+        self._p = np.zeros(n)
+        self._p_prev = np.zeros(n)
+        self._beta = np.zeros(n)
+        self._u = np.zeros(n)
+        self._tmp = np.zeros(n)
+        self._dM = np.zeros((n, n))
+        self._evaluate(y0, qd0, self._M_prev)
+        np.dot(self._M_prev, qd0, out=self._p_prev)  # p(0)
+        self.r = np.zeros(n)
+        self.fhat = self.r  # r is the estimate of τ_f itself
+        self.residuals = np.zeros(n)
+        self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
+        self.residual_names = tuple(
+            f"{owner}.tau{j[1:] if j.startswith('q') else j}" for j in nominal.joint_names
+        )
+        self.signature = np.eye(n, dtype=bool)
+
+    def _evaluate(self, q: np.ndarray, qd: np.ndarray, M: np.ndarray) -> None:
+        """M ← M(q) and self._beta ← C q̇ + G + D q̇ at (clip(q), q̇), one kinematics pass."""
+        m, d = self.m, self.d
+        clip_ufunc(q, self._lo, self._hi, out=self._qpos)
+        np.copyto(self._qvel, qd)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_crb(m, d)
+        mujoco.mj_fullM(m, d, M)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_rne(m, d, 0, self._beta)
+        mujoco.mj_passive(m, d)
+        self._beta -= self._passive  # qfrc_passive = −D q̇ (+ springs)
+
+    # ---------------------------------------------------------------- update
+    def _velocity(self, y: np.ndarray) -> None:
+        """qdhat ← the first-order filtered difference of y; the momentum's q̇ is it, or
+        (``second_order``) a second stage on it."""
+        tmp, a = self._tmp, self._a
+        np.subtract(y, self._y_prev, out=tmp)
+        tmp *= self._b  # (1 − a) (y_k − y_(k−1)) / dt
+        np.copyto(self._y_prev, y)
+        self.qdhat *= a
+        self.qdhat += tmp
+        if self._two_stage:
+            self._v2 *= a
+            np.multiply(self.qdhat, 1.0 - a, out=tmp)
+            self._v2 += tmp
+
+    def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
+        np.copyto(self.qhat, y)
+        self._velocity(y)
+        qd, M, u, tmp = self._qd, self._M, self._u, self._tmp
+        self._evaluate(y, qd, M)
+        np.dot(M, qd, out=self._p)
+        # u = Δp − dt (τ − β) − ΔM q̇: dt · τ_f over the period (plus noise, model error)
+        np.subtract(self._p, self._p_prev, out=u)
+        np.subtract(tau, self._beta, out=tmp)
+        tmp *= self.dt
+        u -= tmp
+        np.subtract(M, self._M_prev, out=self._dM)
+        np.dot(self._dM, qd, out=tmp)
+        u -= tmp
+        # r ← r + α (u/dt − r): the integral law, differenced between ticks
+        u /= self.dt
+        u -= self.r
+        u *= self.alpha
+        self.r += u
+        np.abs(self.r, out=self.residuals)
+        self._M, self._M_prev = self._M_prev, self._M
+        self._p, self._p_prev = self._p_prev, self._p
+        return self._output
