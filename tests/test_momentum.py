@@ -1,0 +1,208 @@
+"""The generalized-momentum observer (``momentum``) on plain-MuJoCo anat5 runs
+(tests/test_observers_sim.py: +5 % mass, +20 % damping in the nominal model, encoder
+noise): it is De Luca's integral law, tracks an injected actuator torque as a
+first-order lag 1/K without cross-talk, its encoder-noise floor is the one its linear
+filters predict, and its parameters are validated."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from stage_spies import reachable_ids
+from test_observers_sim import DT, NOISE, nominal, run_observer, simulate
+
+from anat_mj.errors import ScenarioError
+from anat_mj.observers import OBSERVERS
+from anat_mj.observers.momentum import MomentumObserver
+from anat_mj.runner import run_scenario
+from anat_mj.scenario import parse_scenario
+from anat_mj.thesis_fdi import THESIS_DIR, scaled
+
+ONSET = 1.5  # [s]
+
+
+def reference_residual(run, gain: float, hz: float, second_order: bool) -> np.ndarray:
+    """r_k = K' (p_k − p_0 − I_k), I_k = I_(k−1) + dt (τ_k − β_k + r_(k−1)) + ΔM_k q̇_k,
+    written out from NominalModel (mj_fullM, bias_forces) with numpy, K' dt = 1 − e^(−K dt):
+    De Luca's integral form, independent of the observer's incremental recursion."""
+    nom = nominal()
+    a = math.exp(-2 * math.pi * hz * DT)
+    k_eff = (1 - math.exp(-gain * DT)) / DT
+    n = nom.n
+    v1, v2 = np.zeros(n), np.zeros(n)
+    M_prev = nom.mass_matrix(run.y[0]).copy()
+    p0 = M_prev @ v2
+    integral, r = np.zeros(n), np.zeros(n)
+    out = np.zeros_like(run.y)
+    y_prev = run.y[0]
+    for k in range(run.t.size):
+        y = run.y[k]
+        v1 = a * v1 + (1 - a) * (y - y_prev) / DT
+        v2 = a * v2 + (1 - a) * v1
+        y_prev = y
+        qd = v2 if second_order else v1
+        M, beta = (x.copy() for x in nom.dynamics(y, qd))
+        integral = integral + DT * (run.tau[k] - beta + r) + (M - M_prev) @ qd
+        r = k_eff * (M @ qd - p0 - integral)
+        M_prev = M
+        out[k] = r
+    return out
+
+
+@pytest.mark.parametrize("velocity", ["second_order", "filtered_difference"])
+def test_is_the_integral_law_of_de_luca(velocity):
+    run = simulate(3.0, actuator=(2, 1.0, ONSET))
+    obs = MomentumObserver(gain=10.0, velocity_filter_hz=10.0, velocity=velocity)
+    rec = run_observer(obs, run)
+    ref = reference_residual(run, 10.0, 10.0, velocity == "second_order")
+    assert np.allclose(rec["fhat"], ref, rtol=1e-7, atol=1e-9)
+    assert np.array_equal(rec["residuals"], np.abs(rec["fhat"]))
+    assert np.array_equal(rec["qhat"], run.y)
+
+
+@pytest.mark.parametrize(("joint", "dtau"), [(2, 1.0), (0, 30.0), (4, 0.5), (1, 2.0)])
+def test_residual_tracks_the_injected_torque(joint, dtau):
+    """ṙ = K(τ_f − r), seen against the same seed's fault-free run (whose r is the
+    model error: mismatch, unknown friction loss, velocity lag; bounded below): from 5/K
+    after onset the mean of r_j − r_j,free is Δτ within 2 %, the other joints move by
+    under 2 % of Δτ, and r_j − r_j,free crosses (1 − e⁻¹) Δτ near 1/K: the lagged
+    velocity in p = M q̇ shapes the step (measured 89 ms on the lift, up to 160 ms on
+    the rotaries, where the two stages add ~32 ms and the PD's reaction the rest)."""
+    K = 10.0
+    run = simulate(3.0, actuator=(joint, dtau, ONSET))
+    r = run_observer(MomentumObserver(gain=K), run)["fhat"]
+    r0 = run_observer(MomentumObserver(gain=K), simulate(3.0))["fhat"]
+    d = r - r0
+    late = run.t >= ONSET + 5 / K
+    assert abs(d[late, joint].mean() - dtau) < 0.02 * dtau, d[late, joint].mean()
+    others = np.arange(5) != joint
+    cross = np.abs(d[late][:, others]).max(axis=0)
+    assert np.all(cross < 0.02 * dtau), cross
+    assert np.all(np.abs(d[run.t < ONSET]) == 0.0)  # causal: identical before the fault
+    k63 = np.argmax((run.t >= ONSET) & (d[:, joint] >= (1 - math.exp(-1)) * dtau))
+    assert 0.8 / K <= run.t[k63] - ONSET <= 1 / K + 0.06, run.t[k63] - ONSET
+
+
+def _noise_gain(K: float, hz: float, second_order: bool, n: int = 4000) -> float:
+    """RMS of r per unit white encoder noise and unit inertia: the impulse response of
+    difference → velocity stage(s) → p = q̇ → r ← r + α(Δp/dt − r), for constant M."""
+    a, alpha = math.exp(-2 * math.pi * hz * DT), 1 - math.exp(-K * DT)
+    x = np.zeros(n)
+    x[1] = 1.0
+    v1 = v2 = r = p_prev = 0.0
+    h = np.zeros(n)
+    for k in range(1, n):
+        v1 = a * v1 + (1 - a) * (x[k] - x[k - 1]) / DT
+        v2 = a * v2 + (1 - a) * v1
+        p = v2 if second_order else v1
+        r += alpha * ((p - p_prev) / DT - r)
+        p_prev = p
+        h[k] = r
+    return float(np.sqrt(np.sum(h**2)))
+
+
+@pytest.mark.parametrize(("velocity", "K"), [("second_order", 10.0), ("filtered_difference", 5.0)])
+def test_fault_free_noise_floor_is_the_predicted_one(velocity, K):
+    """Same run, observed through the true positions and through the noisy encoder:
+    the difference is the observer's response to encoder noise alone, of std
+    ≈ gain · sqrt(Σ_i M_ji² σ_i²) (M at the start pose), and has zero mean."""
+    run = simulate(3.0)
+    clean = type(run)(**{**run.__dict__, "y": run.q})
+    obs = {"gain": K, "velocity": velocity}
+    d = run_observer(MomentumObserver(**obs), run)["fhat"]
+    d = d - run_observer(MomentumObserver(**obs), clean)["fhat"]
+    d = d[run.t >= 0.5]
+    M = nominal().mass_matrix(run.q[0])
+    predicted = _noise_gain(K, 10.0, velocity == "second_order") * np.sqrt((M**2) @ NOISE**2)
+    assert np.all(np.abs(d.std(axis=0) / predicted - 1) < 0.3), (d.std(axis=0), predicted)
+    assert np.all(np.abs(d.mean(axis=0)) < 0.5 * predicted)
+
+
+def test_fault_free_residual_stays_under_a_bound_over_seeds():
+    """Fault-free, three seeds: |r_j| after the 0.5 s start-up under the model-error
+    level of the noise-free run plus 6 σ of the predicted noise."""
+    K = 10.0
+    M = nominal().mass_matrix(simulate(3.0).q[0])
+    sigma = _noise_gain(K, 10.0, True) * np.sqrt((M**2) @ NOISE**2)
+    clean = run_observer(MomentumObserver(gain=K), simulate(3.0, noise=False))["fhat"]
+    level = np.abs(clean[500:]).max(axis=0)
+    for seed in (1, 2, 3):
+        r = run_observer(MomentumObserver(gain=K), simulate(3.0, seed=seed))["fhat"][500:]
+        assert np.all(np.abs(r).max(axis=0) < level + 6 * sigma), (seed, np.abs(r).max(0))
+
+
+def test_identity_signature_and_names():
+    obs = OBSERVERS["momentum"]()
+    obs.reset(nominal(), np.array([0.9, 0.2, -0.3, 0.4, -0.2]), np.zeros(5))
+    assert obs.residual_names == tuple(f"momentum.tau{j}" for j in range(1, 6))
+    assert obs.signature.dtype == bool and np.array_equal(obs.signature, np.eye(5, dtype=bool))
+    assert obs.isolates == "actuator"
+
+
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"gain": 0.0}, r"momentum\.gain: .*got 0\.0"),
+        ({"gain": -5}, r"momentum\.gain: .*got -5"),
+        ({"gain": True}, r"momentum\.gain: expected numbers, not booleans, got True"),
+        ({"gain": "fast"}, r"momentum\.gain: .*got 'fast'"),
+        ({"gain": [[1.0]]}, r"momentum\.gain"),
+        ({"velocity_filter_hz": 0}, r"momentum\.velocity_filter_hz: .*got 0"),
+        ({"velocity_filter_hz": float("nan")}, r"momentum\.velocity_filter_hz: .*got nan"),
+        ({"velocity": "kalman"}, r"momentum\.velocity: expected one of .*got 'kalman'"),
+    ],
+)
+def test_bad_parameters_are_refused_at_construction(params, match):
+    with pytest.raises(ScenarioError, match=match):
+        MomentumObserver(**params)
+
+
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"gain": [10.0, 10.0]}, r"momentum\.gain: expected a number or 5 numbers, got \[10"),
+        ({"velocity_filter_hz": 500.0}, r"momentum\.velocity_filter_hz: expected < .*500 Hz"),
+        ({"qdhat0": [0.0, 0.0]}, r"momentum\.qdhat0: expected 5 finite numbers, got \[0"),
+    ],
+)
+def test_bad_parameters_against_the_robot_are_refused_at_reset(params, match):
+    obs = MomentumObserver(**params)
+    with pytest.raises(ScenarioError, match=match):
+        obs.reset(nominal(), np.zeros(5), np.zeros(5))
+
+
+def test_scenario_key_is_named():
+    path = THESIS_DIR / "ch3_momentum_actuator_q3.yaml"
+    data = scaled(path)
+    data["fdi"]["observer"] = {"type": "momentum", "gain": [1.0, 2.0]}
+    with pytest.raises(ScenarioError, match=r"fdi\.observer: momentum\.gain"):
+        parse_scenario(data, str(path))
+
+
+def test_reaches_only_y_tau_and_the_nominal_model(monkeypatch):
+    """As the bank observers (tests/test_thesis_fdi.py): nothing the observer can
+    reach while it updates is the plant's MjModel or MjData."""
+    from anat_mj import plant as plant_module
+
+    plants: list[object] = []
+    seen: list[set[int]] = []
+    init, update = plant_module.Plant.__init__, MomentumObserver.update
+
+    def spy_init(self, *a, **k):
+        init(self, *a, **k)
+        plants.append(self)
+
+    def spy_update(self, t, y, tau):
+        if len(seen) < 2:
+            seen.append(reachable_ids([self, y, tau]))
+        return update(self, t, y, tau)
+
+    monkeypatch.setattr(plant_module.Plant, "__init__", spy_init)
+    monkeypatch.setattr(MomentumObserver, "update", spy_update)
+    path = THESIS_DIR / "ch3_momentum_actuator_q3.yaml"
+    run_scenario(parse_scenario(scaled(path, 0.01, 0.005), str(path)))
+    plant = plants[-1]
+    truth = {id(plant), id(plant.model), id(plant.data)}
+    assert len(seen) == 2 and not any(ids & truth for ids in seen)
