@@ -1,0 +1,19 @@
+# ch3_momentum: an abrupt additive actuator bias of 50.0 N on q1 at 3.0 s, 10 s run.
+# generalized-momentum observer (De Luca & Mattone 2003; docs/observers.md), default tuning, residuals |r_j|, r = K (p - p0 - int(tau - beta + Mdot qd + r)) -> dtau_j; thesis identity signature (as table 3.2).
+# Default encoder noise and model mismatch; zero initial conditions (q1 at home 0.9 m).
+# Look at: the alarm.* columns after 3.0 s: the residuals that fire form row q1 of
+# the identity (anat-mj fdi-tables --scheme ch3_momentum measures it); fhat.q1 against tau_act.q1 - tau_cmd.q1
+# for an actuator fault.
+name: ch3_momentum_actuator_q1
+duration: 10.0
+seed: 0
+faults:
+  - {id: actuator_bias_q1, target: actuator, joint: q1, type: bias, magnitude: 50.0, onset: 3.0}
+robot: {model: anat5}
+initial: {q: {q1: 0.9, q2: 0.0, q3: 0.0, q4: 0.0, q5: 0.0}}
+reference: {type: sine, amplitude: {q2: 0.3, q3: 0.2, q4: 0.2, q5: 0.2}, frequency: 0.1}
+fdi:
+  observer: {type: momentum}
+  detector: {type: threshold, calibration: ch3_momentum_fault_free.calibration.json, persistence: 0.02, startup: 1.0}
+controller: {type: pd, kp: [2000.0, 5.8, 5.8, 5.8, 5.8], kd: [400.0, 4.2, 4.2, 4.2, 4.2]}
+output: {rerun: false}
