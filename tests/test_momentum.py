@@ -23,9 +23,10 @@ from anat_mj.thesis_fdi import THESIS_DIR, scaled
 ONSET = 1.5  # [s]
 
 
-def reference_residual(run, gain: float, hz: float, second_order: bool) -> np.ndarray:
-    """r_k = K' (p_k − p_0 − I_k), I_k = I_(k−1) + dt (τ_k − β_k + r_(k−1)) + ΔM_k q̇_k,
-    written out from NominalModel (mj_fullM, bias_forces) with numpy, K' dt = 1 − e^(−K dt):
+def reference_residual(run, gain: float, hz: float, second_order: bool, matched: bool):
+    """r_k = K' (p_k − p_0 − I_k), I_k = I_(k−1) + dt (H[τ − β + Ṁq̇]_k + r_(k−1)), written
+    out from NominalModel (mj_fullM, bias_forces) with numpy, K' dt = 1 − e^(−K dt), H the
+    velocity's stage(s) (identity when not matched), started at the first tick:
     De Luca's integral form, independent of the observer's incremental recursion."""
     nom = nominal()
     a = math.exp(-2 * math.pi * hz * DT)
@@ -33,7 +34,6 @@ def reference_residual(run, gain: float, hz: float, second_order: bool) -> np.nd
     n = nom.n
     v1, v2 = np.zeros(n), np.zeros(n)
     M_prev = nom.mass_matrix(run.y[0]).copy()
-    p0 = M_prev @ v2
     integral, r = np.zeros(n), np.zeros(n)
     out = np.zeros_like(run.y)
     y_prev = run.y[0]
@@ -44,19 +44,31 @@ def reference_residual(run, gain: float, hz: float, second_order: bool) -> np.nd
         y_prev = y
         qd = v2 if second_order else v1
         M, beta = (x.copy() for x in nom.dynamics(y, qd))
-        integral = integral + DT * (run.tau[k] - beta + r) + (M - M_prev) @ qd
-        r = k_eff * (M @ qd - p0 - integral)
+        w = run.tau[k] - beta + (M - M_prev) @ qd / DT
         M_prev = M
+        if k == 0:  # the start: p_0
+            p0 = M @ qd
+            continue
+        if k == 1:
+            h1, h2 = w.copy(), w.copy()
+        h1 = a * h1 + (1 - a) * w
+        h2 = a * h2 + (1 - a) * h1
+        wf = (h2 if second_order else h1) if matched else w
+        integral = integral + DT * (wf + r)
+        r = k_eff * (M @ qd - p0 - integral)
         out[k] = r
     return out
 
 
-@pytest.mark.parametrize("velocity", ["second_order", "filtered_difference"])
-def test_is_the_integral_law_of_de_luca(velocity):
+@pytest.mark.parametrize(
+    ("velocity", "matched"),
+    [("second_order", True), ("filtered_difference", True), ("second_order", False)],
+)
+def test_is_the_integral_law_of_de_luca(velocity, matched):
     run = simulate(3.0, actuator=(2, 1.0, ONSET))
-    obs = MomentumObserver(gain=10.0, velocity_filter_hz=10.0, velocity=velocity)
+    obs = MomentumObserver(velocity_filter_hz=10.0, velocity=velocity, matched=matched)
     rec = run_observer(obs, run)
-    ref = reference_residual(run, 10.0, 10.0, velocity == "second_order")
+    ref = reference_residual(run, 10.0, 10.0, velocity == "second_order", matched)
     assert np.allclose(rec["fhat"], ref, rtol=1e-7, atol=1e-9)
     assert np.array_equal(rec["residuals"], np.abs(rec["fhat"]))
     assert np.array_equal(rec["qhat"], run.y)
@@ -67,7 +79,8 @@ def test_residual_tracks_the_injected_torque(joint, dtau):
     """ṙ = K(τ_f − r), seen against the same seed's fault-free run (whose r is the
     model error: mismatch, unknown friction loss, velocity lag; bounded below): from 5/K
     after onset the mean of r_j − r_j,free is Δτ within 2 %, the other joints move by
-    under 2 % of Δτ, and r_j − r_j,free crosses (1 − e⁻¹) Δτ near 1/K: the lagged
+    under 3 % of Δτ at any time after onset (matched filter: no velocity-lag
+    cross-talk), and r_j − r_j,free crosses (1 − e⁻¹) Δτ near 1/K: the lagged
     velocity in p = M q̇ shapes the step (measured 89 ms on the lift, up to 160 ms on
     the rotaries, where the two stages add ~32 ms and the PD's reaction the rest)."""
     K = 10.0
@@ -78,11 +91,26 @@ def test_residual_tracks_the_injected_torque(joint, dtau):
     late = run.t >= ONSET + 5 / K
     assert abs(d[late, joint].mean() - dtau) < 0.02 * dtau, d[late, joint].mean()
     others = np.arange(5) != joint
-    cross = np.abs(d[late][:, others]).max(axis=0)
-    assert np.all(cross < 0.02 * dtau), cross
+    cross = np.abs(d[run.t >= ONSET][:, others]).max(axis=0)  # the transient included
+    assert np.all(cross < 0.03 * dtau), cross
     assert np.all(np.abs(d[run.t < ONSET]) == 0.0)  # causal: identical before the fault
     k63 = np.argmax((run.t >= ONSET) & (d[:, joint] >= (1 - math.exp(-1)) * dtau))
     assert 0.8 / K <= run.t[k63] - ONSET <= 1 / K + 0.06, run.t[k63] - ONSET
+
+
+@pytest.mark.parametrize(("joint", "dtau"), [(2, 1.0), (4, 0.5)])
+def test_matched_filter_removes_the_velocity_lag_cross_talk(joint, dtau):
+    """Unmatched, p = M H[q̇] lags and K M_kj (H − 1) q̇_j enters r_k when the fault
+    accelerates joint j: measured 6–8 % of Δτ on a neighbour, over 3 × the matched."""
+
+    def cross(matched: bool) -> float:
+        obs = {"matched": matched}
+        run = simulate(3.0, actuator=(joint, dtau, ONSET))
+        d = run_observer(MomentumObserver(**obs), run)["fhat"]
+        d = d - run_observer(MomentumObserver(**obs), simulate(3.0))["fhat"]
+        return float(np.abs(np.delete(d[run.t >= ONSET], joint, axis=1)).max() / dtau)
+
+    assert cross(False) > 0.05 and cross(False) > 3 * cross(True), (cross(False), cross(True))
 
 
 def _noise_gain(K: float, hz: float, second_order: bool, n: int = 4000) -> float:
@@ -152,6 +180,7 @@ def test_identity_signature_and_names():
         ({"velocity_filter_hz": 0}, r"momentum\.velocity_filter_hz: .*got 0"),
         ({"velocity_filter_hz": float("nan")}, r"momentum\.velocity_filter_hz: .*got nan"),
         ({"velocity": "kalman"}, r"momentum\.velocity: expected one of .*got 'kalman'"),
+        ({"matched": 1}, r"momentum\.matched: expected true or false, got 1"),
     ],
 )
 def test_bad_parameters_are_refused_at_construction(params, match):
@@ -206,3 +235,21 @@ def test_reaches_only_y_tau_and_the_nominal_model(monkeypatch):
     plant = plants[-1]
     truth = {id(plant), id(plant.model), id(plant.data)}
     assert len(seen) == 2 and not any(ids & truth for ids in seen)
+
+
+@pytest.mark.slow
+def test_thesis_momentum_scenarios_give_the_identity():
+    """The ch3_momentum scenarios, shortened, with their committed calibration: every
+    fault detected and isolated on its own joint within 0.1 s, the identity signature
+    (table 3.2's), no alarm before onset, no false alarm on two fault-free seeds."""
+    from anat_mj.thesis_fdi import SCHEMES, measure
+
+    scheme = next(s for s in SCHEMES if s.key == "ch3_momentum")
+    res = measure((scheme,), runs=2, jobs=2, duration=6.0, onset=3.0)[scheme.key]
+    assert np.array_equal(np.array(res["matrix"]), np.eye(5, dtype=int)), res["matrix"]
+    for f in res["faults"]:
+        m = f["metrics"]
+        assert not f["alarm_before_onset"] and m["isolation_correct"], f["source"]
+        assert m["detection_delay"] < 0.1, (f["source"], m["detection_delay"])
+        assert f["rmse_ratio"] < 0.05, (f["source"], f["rmse_ratio"])
+    assert [f["false_alarms"] for f in res["free"]] == [0, 0]

@@ -17,11 +17,15 @@ control period ending at tick k the momentum balance leaves
     u_k = (p_k − p_(k−1)) − dt (τ_k − β_k) − (M_k − M_(k−1)) q̇_k    [N·m·s]
 
 (Ṁq̇ dt as the difference of M between ticks), and the integral law is the recursion
-r_k = r_(k−1) + α (u_k / dt − r_(k−1)). With α = K dt this *is* the formula above
+r_k = r_(k−1) + α (u_k / dt − r_(k−1)), started at the first tick (p(0) = p at the
+first update: no control period ends there). With α = K dt this *is* the formula above
 (differencing it between ticks); the observer uses α = 1 − exp(−K dt), the exact
 zero-order-hold discretisation of ṙ = K(τ_f − r), which keeps the time constant 1/K
 at any K dt and needs no growing integral. q is the measurement y (clipped to the
-joint range); q̇ is a filtered difference of y (``velocity``).
+joint range); q̇ is a filtered difference of y (``velocity``), H[q̇]. Since
+p = M H[q̇] ≈ H[p] lags the momentum, the known side τ − β + Ṁq̇ goes through the same
+stage(s) H (``matched``), so that r ≈ K/(s + K) H[τ_f] stays decoupled across joints
+while a fault accelerates one of them.
 """
 
 from __future__ import annotations
@@ -61,6 +65,11 @@ class MomentumObserver(Observer):
             The encoder difference's noise rises with frequency, so one first-order
             stage passes it flat up to Nyquist; a second stage (used in p and β only,
             not in ``qdhat``) cuts it as 1/ω.
+        matched: Pass the known side of the balance, τ − β + Ṁq̇, through the same
+            stage(s) H as q̇ (default True). p = M H[q̇] ≈ H[p] lags the true momentum;
+            unmatched, the lag leaves K M_kj (H − 1) q̇_j in every r_k, a cross-talk
+            transient when a fault accelerates joint j (measured: it isolates q2's
+            fault as q3). Matched, ṙ ≈ K (H[τ_f] − r): decoupled, H's lag added.
         qdhat0: (n,) initial velocity [m/s or rad/s]; zeros when None (p(0) = M q̇0).
     """
 
@@ -73,6 +82,7 @@ class MomentumObserver(Observer):
         gain: float | Sequence[float] = 10.0,
         velocity_filter_hz: float = 10.0,
         velocity: str = "second_order",
+        matched: bool = True,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
         owner = self.name
@@ -86,6 +96,9 @@ class MomentumObserver(Observer):
                 f"{owner}.velocity: expected one of {list(VELOCITY_SCHEMES)}, got {velocity!r}"
             )
         self.velocity = str(velocity)
+        if not isinstance(matched, bool):
+            raise ScenarioError(f"{owner}.matched: expected true or false, got {matched!r}")
+        self.matched = matched
         self._qdhat0 = None if qdhat0 is None else np.asarray(qdhat0, dtype=float)
 
     # ----------------------------------------------------------------- reset
@@ -129,6 +142,12 @@ class MomentumObserver(Observer):
         self._p_prev = np.zeros(n)
         self._beta = np.zeros(n)
         self._u = np.zeros(n)
+        self._w = np.zeros(n)
+        # H[w], the balance's known side through the velocity's own stage(s) (matched)
+        self._w1 = np.zeros(n)
+        self._w2 = np.zeros(n)
+        self._wf = (self._w2 if self._two_stage else self._w1) if self.matched else self._w
+        self._k = 0  # ticks seen, up to 2
         self._tmp = np.zeros(n)
         self._dM = np.zeros((n, n))
         self._evaluate(y0, qd0, self._M_prev)
@@ -174,23 +193,45 @@ class MomentumObserver(Observer):
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
         np.copyto(self.qhat, y)
         self._velocity(y)
-        qd, M, u, tmp = self._qd, self._M, self._u, self._tmp
+        qd, M, u, w = self._qd, self._M, self._u, self._w
         self._evaluate(y, qd, M)
         np.dot(M, qd, out=self._p)
-        # u = Δp − dt (τ − β) − ΔM q̇: dt · τ_f over the period (plus noise, model error)
-        np.subtract(self._p, self._p_prev, out=u)
-        np.subtract(tau, self._beta, out=tmp)
-        tmp *= self.dt
-        u -= tmp
+        # the momentum balance's known side over the period: w = τ − β + Ṁq̇ [N·m]
+        np.subtract(tau, self._beta, out=w)
         np.subtract(M, self._M_prev, out=self._dM)
-        np.dot(self._dM, qd, out=tmp)
-        u -= tmp
-        # r ← r + α (u/dt − r): the integral law, differenced between ticks
-        u /= self.dt
-        u -= self.r
-        u *= self.alpha
-        self.r += u
-        np.abs(self.r, out=self.residuals)
+        np.dot(self._dM, qd, out=self._tmp)
+        self._tmp /= self.dt
+        w += self._tmp
+        if self._k == 0:
+            # no period ends at the first tick (its τ moved nothing): start here,
+            # with the balance filter at rest on the first real w of the next tick
+            self._k = 1
+        else:
+            if self.matched:
+                if self._k == 1:
+                    self._w1[:] = w
+                    self._w2[:] = w
+                    self._k = 2
+                self._lowpass(w)
+            # r ← r + α ((Δp − dt w)/dt − r): the integral law, differenced between ticks
+            np.subtract(self._p, self._p_prev, out=u)
+            u /= self.dt
+            u -= self._wf
+            u -= self.r
+            u *= self.alpha
+            self.r += u
+            np.abs(self.r, out=self.residuals)
         self._M, self._M_prev = self._M_prev, self._M
         self._p, self._p_prev = self._p_prev, self._p
         return self._output
+
+    def _lowpass(self, w: np.ndarray) -> None:
+        """w1, w2 ← the velocity's stage(s) applied to w: H[w] in self._wf."""
+        a, tmp = self._a, self._tmp
+        self._w1 *= a
+        np.multiply(w, 1.0 - a, out=tmp)
+        self._w1 += tmp
+        if self._two_stage:
+            self._w2 *= a
+            np.multiply(self._w1, 1.0 - a, out=tmp)
+            self._w2 += tmp
