@@ -9,10 +9,12 @@ encoder noise and model mismatch, PD on a 0.1 Hz sine) through
     python benchmarks/momentum_floor.py faults --gain 10 --filter-hz 10
 
 ``floor``: max |r_j| over the seeds after the 1 s start-up, per (K, filter, scheme).
-``faults``: for additive actuator biases (0.5, 1, 2, 5 N·m on q2..q5; 50, 100, 200 N on
-q1) at several onsets, the first alarm and isolation against thresholds calibrated on
-fault-free seeds 1000.. (p = 1e-5, margin 1.2, as ``anat-mj calibrate``), and
-RMSE(f̂ − Δτ) from 0.5 s after onset; and the false alarms of fault-free seeds 0..19.
+``faults``: for additive actuator biases (0.5, 1, 2, 5 N·m on q2..q5; 50, 100, 200 N
+on q1) at several onsets, the first alarm and isolation against thresholds calibrated
+on fault-free seeds 1000.. (p = 1e-5, margin 1.2, as ``anat-mj calibrate``),
+RMSE(f̂ − Δτ) from 0.5 s after onset, and the largest |r_k| / threshold_k over the
+other joints k after onset (≥ 1: cross-talk at an alarm level); and the false alarms
+of fault-free seeds 0..19.
 """
 
 from __future__ import annotations
@@ -61,7 +63,12 @@ def _run(task):
         err = c[f"fhat.{j}"][sl] - (c[f"tau_act.{j}"][sl] - c[f"tau_cmd.{j}"][sl])
         out["rmse"] = float(np.sqrt(np.mean(err**2)))
         others = [i for i, q in enumerate(JOINTS) if q != j]
-        out["cross"] = float(np.abs(c_fhat(c)[sl][:, others]).max())
+        after = c["t"] >= f["onset"]
+        ratio = (
+            np.abs(c_fhat(c)[after][:, others])
+            / np.asarray(data["fdi"]["detector"]["threshold"])[others]
+        )
+        out["cross"] = float(ratio.max())
         del out["r"]
     return out
 
@@ -77,6 +84,7 @@ def floor(args, pool) -> None:
         for hz in args.filter_hz:
             for K in args.gain:
                 obs = {"gain": K, "velocity_filter_hz": hz, "velocity": scheme}
+                obs["matched"] = not args.unmatched
                 tasks = [(_mapping(obs, args.duration), 1000 + s) for s in range(args.seeds)]
                 res = list(pool.map(_run, tasks))
                 mx = np.max([np.abs(x["r"]).max(axis=0) for x in res], axis=0)
@@ -87,6 +95,7 @@ def floor(args, pool) -> None:
 def faults(args, pool) -> None:
     obs = {"gain": args.gain[0], "velocity_filter_hz": args.filter_hz[0]}
     obs["velocity"] = args.schemes[0]
+    obs["matched"] = not args.unmatched
     print(f"observer {obs}")
     cal = [(_mapping(obs, 40.0), 1000 + s) for s in range(args.cal_runs)]
     blocks = np.stack([x["r"] for x in pool.map(_run, cal)])
@@ -104,7 +113,10 @@ def faults(args, pool) -> None:
                 f.update(magnitude=mag, onset=onset)
                 tasks.append((_mapping(obs, onset + 4.0, thr.tolist(), f), 0))
                 keys.append((j, mag, onset))
-    print("| joint | Δτ | onset [s] | detection delay [s] | isolated | RMSE/|Δτ| | cross-talk |")
+    print(
+        "| joint | Δτ | onset [s] | detection delay [s] | isolated | RMSE/|Δτ| "
+        "| max other |r_k|/c_k |"
+    )
     print("|---|---|---|---|---|---|---|")
     for (j, mag, onset), x in zip(keys, pool.map(_run, tasks), strict=True):
         m = x["summary"]["metrics"]["a"]
@@ -130,6 +142,7 @@ def main() -> None:
     p.add_argument("--cal-runs", type=int, default=20)
     p.add_argument("--free-runs", type=int, default=20)
     p.add_argument("--onsets", type=float, nargs="+", default=[2.0, 3.37, 5.1])
+    p.add_argument("--unmatched", action="store_true", help="momentum.matched: false")
     p.add_argument("-j", "--jobs", type=int, default=os.cpu_count())
     args = p.parse_args()
     with ProcessPoolExecutor(args.jobs) as pool:
