@@ -2,13 +2,14 @@
 (``anat-mj fdi-tables``).
 
 For each scheme (ch3 HGO, ch3 HGO + PD, ch3 exponential HGO, ch3 STW-UIO at two filter
-constants, ch4 GOS STW-TOSMO) it runs the five fault scenarios of ``scenarios/thesis/``
-and measures the 5×5 matrix S[i, j] = "residual j alarmed at some tick t ≥ onset" for
-the fault on joint i. It compares S with thesis table 3.1, 3.2 or 4.1, counts the false
-alarms of 20 seeded fault-free 40 s runs (seeds 0–19, apart from the calibration seeds
-1000–1019) with the committed calibration, and writes the detection/isolation delays
-and, for actuator faults, the reconstruction RMSE of Δτ̂ − Δτ (Δτ = τ_act − τ_cmd) from
-0.5 s after onset, over |Δτ|.
+constants, the generalized-momentum observer on the same actuator scenarios, which must
+give table 3.2's identity too, and ch4 GOS STW-TOSMO) it runs the five fault scenarios
+of ``scenarios/thesis/`` and measures the 5×5 matrix S[i, j] = "residual j alarmed at
+some tick t ≥ onset" for the fault on joint i. It compares S with thesis table 3.1,
+3.2 or 4.1, counts the false alarms of 20 seeded fault-free 40 s runs (seeds 0–19,
+apart from the calibration seeds 1000–1019) with the committed calibration, and
+writes the detection/isolation delays and, for actuator faults, the reconstruction
+RMSE of Δτ̂ − Δτ (Δτ = τ_act − τ_cmd) from 0.5 s after onset, over |Δτ|.
 """
 
 from __future__ import annotations
@@ -64,6 +65,13 @@ SCHEMES = (
     Scheme(
         "ch3_stw_uio_p05",
         "STW-UIO, DOS, actuator faults, filter p = 0.5 s (eq. 3.61)",
+        "actuator",
+        "3.2",
+        _EYE,
+    ),
+    Scheme(
+        "ch3_momentum",
+        "Generalized-momentum observer (De Luca & Mattone 2003), actuator faults",
         "actuator",
         "3.2",
         _EYE,
