@@ -2,9 +2,9 @@
 
 Built-in names: controllers ``pd``, ``computed_torque``, ``smc_ftc``,
 ``stw_sosm_ftc`` and the passive ``smc`` and ``stw_sosm``; observers ``hgo``,
-``hgo_exp``, ``stw_uio``, ``stw_tosmo``; detector ``threshold``. A user's class is
-named ``package.module:ClassName`` and must derive from the matching base in
-:mod:`anat_mj.stages` (docs/extending.md).
+``hgo_exp``, ``stw_uio``, ``stw_tosmo``, ``momentum``; detector ``threshold``. A
+user's class is named ``package.module:ClassName`` and must derive from the matching
+base in :mod:`anat_mj.stages` (docs/extending.md).
 """
 
 from __future__ import annotations
