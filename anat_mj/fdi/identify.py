@@ -110,12 +110,18 @@ def identify_sensor_fault(
         # a reading that repeats exactly has lost its noise: stuck or constant
         jump_index = int(moving[-1] + 1) if moving.size else 0
         return SensorFaultEstimate("frozen", 0.0, 1.0, False, jump_index, 0.0)
-    # the jump against the local motion: a smooth arm moves by about the median step;
-    # the first step that stands out is the onset (garbage has larger ones later)
-    score = np.abs(d - np.median(d))
+    # the jump against the local motion: a step stands out of its two neighbours,
+    # smooth motion (even a hard acceleration, q̈·dt² ~ 1e-5 rad) does not; the first
+    # step that stands out is the onset (garbage has larger ones later)
+    score = np.zeros(d.size)
+    score[1:-1] = np.abs(d[1:-1] - 0.5 * (d[:-2] + d[2:]))
     score[:2] = score[-3:] = 0.0  # keep 3 readings on each side
     standing_out = np.flatnonzero(score > min_jump)
-    k = int(standing_out[0]) if standing_out.size else int(np.argmax(score))
+    if standing_out.size:  # a step of b scores b, its neighbours b/2: take the peak
+        first = int(standing_out[0])
+        k = first + int(np.argmax(score[first : first + 3]))
+    else:
+        k = int(np.argmax(score))
     jump_index = k + 1
     t = np.arange(y.size) * dt
     t_jump = t[jump_index] - 0.5 * dt  # the onset lies between the two readings
@@ -130,7 +136,9 @@ def identify_sensor_fault(
         return SensorFaultEstimate("erratic", 0.0, 1.0, False, jump_index, float(d[k]))
     p_before, p_after = np.polyval(pre, 0.0), np.polyval(post, 0.0)
     jump = float(p_after - p_before)
-    if abs(jump) < min_jump:
+    step = float(d[k] - 0.5 * (d[k - 1] + d[k + 1]))
+    if abs(jump) < min_jump or abs(jump - step) > max(0.5 * abs(jump), min_jump):
+        # no step, or the fits disagree with the one-tick step: curvature, not a fault
         return SensorFaultEstimate("none", 0.0, 1.0, False, jump_index, jump)
     v_before = float(np.polyval(np.polyder(pre), 0.0))
     v_after = float(np.polyval(np.polyder(post), 0.0))

@@ -225,6 +225,9 @@ class Supervisor:
         if j is None:
             return
         if key[0] == "sensor":
+            kind = self._sensor(t, bank, key, j, decision.magnitude)
+            if kind == "none":
+                return  # no jump in the reading: no sensor fault to explain anything
             self._last_sensor[j] = t
             for _, pending_key, pending_bank, magnitude in self._pending:
                 self._event(
@@ -236,7 +239,6 @@ class Supervisor:
                     magnitude=magnitude,
                 )
             self._pending = []
-            self._sensor(t, bank, key, j, decision.magnitude)
         elif key[0] == "actuator":
             recent = [s for s in self._last_sensor.values() if t - s <= self.arbitration]
             if recent:
@@ -281,20 +283,23 @@ class Supervisor:
 
     def _sensor(
         self, t: float, bank: int, key: tuple[str, str], j: int, magnitude: float | None
-    ) -> None:
+    ) -> str:
+        """Identify and correct (or refuse); returns the identified kind."""
         if key in self._refused:
             self._event(t, key, bank, "none: this response was undone by the guard before")
-            return
+            return "refused"
         # a jump already corrected for is not this isolation's: look after it
         start = max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
         estimate, jump_tick = self._identify(j, start)
         info = {"magnitude": magnitude, "identified": estimate.kind}
         if estimate.kind == "none":
-            self._event(t, key, bank, "none: no jump in the reading to identify", **info)
-            return
+            self._event(
+                t, key, bank, "none: no jump in the reading, so no sensor fault to correct", **info
+            )
+            return "none"
         if estimate.kind in ("frozen", "erratic"):
             self._replacement(t, bank, key, j, estimate, info)
-            return
+            return estimate.kind
         # the fit relates the readings after the jump to those before, which were
         # under the correction then in force (y = g0·q + c0): compose the two
         c0, g0 = self.offset[j], self.gain[j]
@@ -303,7 +308,7 @@ class Supervisor:
         info.update(offset=offset, gain=gain)
         if self.response == "none":
             self._event(t, key, bank, "none (response: none)", **info)
-            return
+            return estimate.kind
         self._set_total(j, offset, gain, velocity=estimate.velocity)
         self._regime[j] = jump_tick
         self._guards.append(_Guard(key, j, t + self.guard_time, bank))
@@ -316,6 +321,7 @@ class Supervisor:
             f"reading of {key[1]} corrected as a {kind}: (y − ({offset:+.6g})) / {gain:.6g}{told}",
             **info,
         )
+        return estimate.kind
 
     def _replacement(
         self,

@@ -176,6 +176,19 @@ class MomentumObserver(Observer):
         self._beta -= self._passive  # qfrc_passive = −D q̇ (+ springs)
 
     # ---------------------------------------------------------------- update
+    def remap_sensor(
+        self, joint: int, scale: float, shift: float, velocity: float | None = None
+    ) -> bool:
+        """Move the velocity filter's state of ``joint`` into new reading coordinates
+        (:meth:`anat_mj.stages.Observer.remap_sensor`), and the last momentum with it,
+        so the next difference of p carries no step. What r integrated of the
+        reading's jump before the correction decays with 1/K (it is not undone)."""
+        self._y_prev[joint] = scale * self._y_prev[joint] + shift
+        for v in (self.qdhat, self._v2) if self._two_stage else (self.qdhat,):
+            v[joint] = scale * v[joint] if velocity is None else velocity
+        np.dot(self._M_prev, self._qd, out=self._p_prev)
+        return True
+
     def _velocity(self, y: np.ndarray) -> None:
         """qdhat ← the first-order filtered difference of y; the momentum's q̇ is it, or
         (``second_order``) a second stage on it."""
