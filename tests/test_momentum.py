@@ -253,3 +253,32 @@ def test_thesis_momentum_scenarios_give_the_identity():
         assert m["detection_delay"] < 0.1, (f["source"], m["detection_delay"])
         assert f["rmse_ratio"] < 0.05, (f["source"], f["rmse_ratio"])
     assert [f["false_alarms"] for f in res["free"]] == [0, 0]
+
+
+def test_a_corrected_reading_is_no_jump_in_r():
+    """The supervisor's correction of a biased reading (remap_sensor): a 0.05 rad step
+    of y on q3 is a velocity spike and an r transient (measured 9.6 N·m) unless the
+    observer moves into the new coordinates; remapped, r stays within 0.03 N·m of the
+    same run without the step (measured 0.021: the model at the shifted q3)."""
+    run = simulate(3.0)
+    k0, bias = 1500, 0.05
+    stepped = run.y.copy()
+    stepped[k0:, 2] += bias
+    base = run_observer(MomentumObserver(), run)["fhat"][k0:]
+
+    def observe(remap: bool) -> np.ndarray:
+        obs = MomentumObserver()
+        obs.reset(nominal(), run.y[0], run.tau[0])
+        out = np.zeros((run.t.size - k0, 5))
+        for k in range(run.t.size):
+            if remap and k == k0:
+                assert obs.remap_sensor(2, 1.0, bias)
+            o = obs.update(run.t[k], stepped[k], run.tau[k])
+            if k >= k0:
+                out[k - k0] = o.fhat
+        return out
+
+    jump, remapped = (np.abs(observe(r) - base).max() for r in (False, True))
+    assert jump > 1.0  # the step: K M Δq̇, N·m
+    # what is left: the model at y' (q3 off by 0.05 rad) against the base run's
+    assert remapped < 0.03 and remapped < jump / 200

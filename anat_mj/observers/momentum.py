@@ -175,6 +175,22 @@ class MomentumObserver(Observer):
         mujoco.mj_passive(m, d)
         self._beta -= self._passive  # qfrc_passive = −D q̇ (+ springs)
 
+    def remap_sensor(
+        self, joint: int, scale: float, shift: float, velocity: float | None = None
+    ) -> bool:
+        """Follow a corrected reading y' = scale·y + shift of ``joint``
+        (:meth:`anat_mj.stages.Observer.remap_sensor`): the last reading and the
+        velocity stages move into the new coordinates (or take ``velocity``), and
+        M_(k−1), p_(k−1) are recomputed there, so the correction is no jump in q̇, M or
+        Δp (a step of the reading would otherwise enter r as K M Δq̇, and ΔM q̇ / dt
+        through the matched filter)."""
+        self._y_prev[joint] = scale * self._y_prev[joint] + shift
+        for v in (self.qdhat, self._v2):
+            v[joint] = scale * v[joint] if velocity is None else velocity
+        self._evaluate(self._y_prev, self._qd, self._M_prev)  # β is redone by update
+        np.dot(self._M_prev, self._qd, out=self._p_prev)
+        return True
+
     # ---------------------------------------------------------------- update
     def remap_sensor(
         self, joint: int, scale: float, shift: float, velocity: float | None = None
