@@ -282,3 +282,20 @@ def test_a_corrected_reading_is_no_jump_in_r():
     assert jump > 1.0  # the step: K M Δq̇, N·m
     # what is left: the model at y' (q3 off by 0.05 rad) against the base run's
     assert remapped < 0.03 and remapped < jump / 200
+
+
+def test_runs_in_a_multi_bank_run():
+    """First of two banks (fdi.observer/detector lists; the first bank's qdhat drives
+    the PD, as in its calibration): the actuator fault is isolated on its own joint and
+    only that momentum residual fires. (Second behind stw_tosmo, the PD reads the
+    TOSMO's x̂2, a closed loop the ch3_momentum thresholds were not calibrated in.)"""
+    path = THESIS_DIR / "ch3_momentum_actuator_q3.yaml"
+    data = scaled(path, 1.6, 1.2)
+    det = data["fdi"]["detector"]
+    data["fdi"]["observer"] = [{"type": "momentum"}, {"type": "stw_tosmo"}]
+    data["fdi"]["detector"] = [det, {"type": "threshold", "threshold": 1.0}]
+    res = run_scenario(parse_scenario(data, str(path)))
+    m = res.summary["metrics"]["actuator_bias_q3"]
+    assert res.status == "ok" and m["isolated_as"] == {"target": "actuator", "joint": "q3"}
+    assert [r for r in m["residuals_fired"] if r.startswith("momentum")] == ["momentum.tau3"]
+    assert res.summary["isolations"][0]["bank"] == "momentum"

@@ -11,21 +11,22 @@ obeys ṙ = K (τ_f − r): each r_j is a first-order low-pass of the unknown jo
 
 Discrete form (every term from MuJoCo calls on the observer's own MjData of the
 *nominal* model): Cᵀq̇ = Ṁq̇ − C q̇, and β = C q̇ + G + D q̇ is ``mj_rne`` minus
-``qfrc_passive`` (as :meth:`anat_mj.nominal.NominalModel.bias_forces`), so over the
-control period ending at tick k the momentum balance leaves
+``qfrc_passive`` (as :meth:`anat_mj.nominal.NominalModel.bias_forces`), so the known
+side of the balance over the control period ending at tick k is
 
-    u_k = (p_k − p_(k−1)) − dt (τ_k − β_k) − (M_k − M_(k−1)) q̇_k    [N·m·s]
+    w_k = τ_k − β_k + (M_k − M_(k−1)) q̇_k / dt    [N·m]
 
-(Ṁq̇ dt as the difference of M between ticks), and the integral law is the recursion
-r_k = r_(k−1) + α (u_k / dt − r_(k−1)), started at the first tick (p(0) = p at the
-first update: no control period ends there). With α = K dt this *is* the formula above
-(differencing it between ticks); the observer uses α = 1 − exp(−K dt), the exact
-zero-order-hold discretisation of ṙ = K(τ_f − r), which keeps the time constant 1/K
-at any K dt and needs no growing integral. q is the measurement y (clipped to the
-joint range); q̇ is a filtered difference of y (``velocity``), H[q̇]. Since
-p = M H[q̇] ≈ H[p] lags the momentum, the known side τ − β + Ṁq̇ goes through the same
-stage(s) H (``matched``), so that r ≈ K/(s + K) H[τ_f] stays decoupled across joints
-while a fault accelerates one of them.
+(Ṁq̇ as the difference of M between ticks), u_k = (p_k − p_(k−1)) − dt w_k is dt τ_f
+over the period, and the integral law is the recursion r_k = r_(k−1) + α (u_k / dt −
+r_(k−1)), started at the first tick (p(0) = p at the first update: no control period
+ends there). With α = K dt this *is* the formula above (differencing it between
+ticks); the observer uses α = 1 − exp(−K dt), the exact zero-order-hold
+discretisation of ṙ = K(τ_f − r), which keeps the time constant 1/K at any K dt and
+needs no growing integral. q is the measurement y (clipped to the joint range); q̇ is
+a filtered difference of y (``velocity``), H[q̇]. Since p = M H[q̇] ≈ H[p] lags the
+momentum, w goes through the same stage(s) H (``matched``): u_k = Δp − dt H[w]_k, so
+that r ≈ K/(s + K) H[τ_f] stays decoupled across joints while a fault accelerates one
+of them (docs/observers.md).
 """
 
 from __future__ import annotations
@@ -70,7 +71,8 @@ class MomentumObserver(Observer):
             unmatched, the lag leaves K M_kj (H − 1) q̇_j in every r_k, a cross-talk
             transient when a fault accelerates joint j (measured: it isolates q2's
             fault as q3). Matched, ṙ ≈ K (H[τ_f] − r): decoupled, H's lag added.
-        qdhat0: (n,) initial velocity [m/s or rad/s]; zeros when None (p(0) = M q̇0).
+        qdhat0: (n,) initial velocity [m/s or rad/s]; zeros when None (where
+            the velocity stages start).
     """
 
     name = "momentum"
@@ -118,7 +120,8 @@ class MomentumObserver(Observer):
             )
         self.alpha = 1.0 - np.exp(-self.gain * dt)  # (n,) per-tick residual update
         self._a = math.exp(-2.0 * math.pi * self.velocity_filter_hz * dt)
-        self._b = (1.0 - self._a) / dt  # a first stage's gain on the position step
+        self._1ma = 1.0 - self._a  # a stage's gain on its input
+        self._b = self._1ma / dt  # the first stage's gain on the position step
         self._two_stage = self.velocity == "second_order"
         # MjData's array attributes build a new view on every access: keep them
         self.m = nominal.model
@@ -216,7 +219,7 @@ class MomentumObserver(Observer):
         self.qdhat += tmp
         if self._two_stage:
             self._v2 *= a
-            np.multiply(self.qdhat, 1.0 - a, out=tmp)
+            np.multiply(self.qdhat, self._1ma, out=tmp)
             self._v2 += tmp
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
@@ -258,9 +261,9 @@ class MomentumObserver(Observer):
         """w1, w2 ← the velocity's stage(s) applied to w: H[w] in self._wf."""
         a, tmp = self._a, self._tmp
         self._w1 *= a
-        np.multiply(w, 1.0 - a, out=tmp)
+        np.multiply(w, self._1ma, out=tmp)
         self._w1 += tmp
         if self._two_stage:
             self._w2 *= a
-            np.multiply(self._w1, 1.0 - a, out=tmp)
+            np.multiply(self._w1, self._1ma, out=tmp)
             self._w2 += tmp
