@@ -299,3 +299,15 @@ def test_runs_in_a_multi_bank_run():
     assert res.status == "ok" and m["isolated_as"] == {"target": "actuator", "joint": "q3"}
     assert [r for r in m["residuals_fired"] if r.startswith("momentum")] == ["momentum.tau3"]
     assert res.summary["isolations"][0]["bank"] == "momentum"
+
+
+def test_velocity_converges_from_a_wrong_initial_velocity():
+    """qdhat0 off by 0.5 /s: after 1 s the velocity a controller reads (the first stage)
+    tracks the truth, and r has forgotten the start (e^(−K·1 s))."""
+    run = simulate(2.0)
+    rec = run_observer(MomentumObserver(qdhat0=np.full(5, 0.5)), run)
+    ref = run_observer(MomentumObserver(), run)
+    late = run.t >= 1.0
+    vrms = np.sqrt(((rec["qdhat"][late] - run.qd[late]) ** 2).mean(axis=0))
+    assert np.all(vrms < 0.05), vrms
+    assert np.abs(rec["fhat"][late] - ref["fhat"][late]).max() < 1e-2  # 4.7e-3 N on q1

@@ -15,6 +15,7 @@ from anat_mj.observers import (
     hgo_scaled_gains,
     vandermonde_gains,
 )
+from anat_mj.observers.bank import BankObserver
 from anat_mj.observers.gains import companion, eigenvalues_from_w
 
 
@@ -51,7 +52,10 @@ def test_s_theta_solves_the_lyapunov_equation(theta, m):
 WRONG = np.array([0.02, 0.1, -0.1, 0.1, -0.1])
 
 
-@pytest.mark.parametrize("name", sorted(OBSERVERS))
+BANKS = sorted(k for k, c in OBSERVERS.items() if issubclass(c, BankObserver))  # DOS/GOS
+
+
+@pytest.mark.parametrize("name", BANKS)
 @pytest.mark.parametrize("scheme", ["dos", "gos"])
 def test_converges_from_wrong_initial_conditions(name, scheme):
     """x̂(0) off by 0.1 rad / 0.02 m and 0.5 /s: after 1 s the estimates a controller uses
