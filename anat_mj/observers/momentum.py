@@ -186,7 +186,8 @@ class MomentumObserver(Observer):
         velocity stages move into the new coordinates (or take ``velocity``), and
         M_(k−1), p_(k−1) are recomputed there, so the correction is no jump in q̇, M or
         Δp (a step of the reading would otherwise enter r as K M Δq̇, and ΔM q̇ / dt
-        through the matched filter)."""
+        through the matched filter). What r integrated of the reading's jump before
+        the correction decays with 1/K (it is not undone)."""
         self._y_prev[joint] = scale * self._y_prev[joint] + shift
         for v in (self.qdhat, self._v2):
             v[joint] = scale * v[joint] if velocity is None else velocity
@@ -195,19 +196,6 @@ class MomentumObserver(Observer):
         return True
 
     # ---------------------------------------------------------------- update
-    def remap_sensor(
-        self, joint: int, scale: float, shift: float, velocity: float | None = None
-    ) -> bool:
-        """Move the velocity filter's state of ``joint`` into new reading coordinates
-        (:meth:`anat_mj.stages.Observer.remap_sensor`), and the last momentum with it,
-        so the next difference of p carries no step. What r integrated of the
-        reading's jump before the correction decays with 1/K (it is not undone)."""
-        self._y_prev[joint] = scale * self._y_prev[joint] + shift
-        for v in (self.qdhat, self._v2) if self._two_stage else (self.qdhat,):
-            v[joint] = scale * v[joint] if velocity is None else velocity
-        np.dot(self._M_prev, self._qd, out=self._p_prev)
-        return True
-
     def _velocity(self, y: np.ndarray) -> None:
         """qdhat ← the first-order filtered difference of y; the momentum's q̇ is it, or
         (``second_order``) a second stage on it."""
