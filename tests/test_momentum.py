@@ -14,6 +14,7 @@ from stage_spies import reachable_ids
 from test_observers_sim import DT, NOISE, nominal, run_observer, simulate
 
 from anat_mj.errors import ScenarioError
+from anat_mj.fdi.thresholds import load_calibration
 from anat_mj.observers import OBSERVERS
 from anat_mj.observers.momentum import MomentumObserver
 from anat_mj.runner import run_scenario
@@ -292,6 +293,10 @@ def test_runs_in_a_multi_bank_run():
     path = THESIS_DIR / "ch3_momentum_actuator_q3.yaml"
     data = scaled(path, 1.6, 1.2)
     det = data["fdi"]["detector"]
+    # the single-bank calibration's thresholds, as numbers: its fingerprint is of the
+    # single-bank scenario, and the loader rightly calls it stale for a bank list
+    names = [f"momentum.tau{j}" for j in range(1, 6)]
+    det["threshold"] = load_calibration(det.pop("calibration"), names).tolist()
     data["fdi"]["observer"] = [{"type": "momentum"}, {"type": "stw_tosmo"}]
     data["fdi"]["detector"] = [det, {"type": "threshold", "threshold": 1.0}]
     res = run_scenario(parse_scenario(data, str(path)))
