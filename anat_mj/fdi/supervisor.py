@@ -23,9 +23,9 @@ plant. Each response depends on what was isolated and identified
   actuator response is then not taken.
 - **The guard.** Over the second half of ``guard_time`` after a response, the fault's
   residuals (its column of the isolating bank's signature) must stay below threshold
-  (sensor responses); ``guard_time`` after an actuator response, the joint's tracking
-  error must not have grown fourfold. Otherwise the response is undone and logged,
-  and not taken again for that fault.
+  (sensor responses); over the second half of ``guard_time`` after an actuator
+  response, the joint's squared tracking error must not have doubled. Otherwise the
+  response is undone and logged, and not taken again for that fault.
 
 ``response: none`` runs the same detection, identification and logging with no
 action: the baseline of every tolerance comparison.
@@ -47,6 +47,9 @@ __all__ = ["BankInfo", "Supervisor"]
 
 #: Readings kept for identification [s] (the pre-jump fit uses up to 0.1 s of them).
 HISTORY = 0.4
+#: Growth of the actuator guard's squared tracking error over the second half of the
+#: guard window that undoes a compensation.
+_GROWTH = 2.0
 #: Corrections smaller than these are "no correction" (the fault has ended).
 _OFFSET_TOL, _GAIN_TOL = 1e-6, 1e-6
 
@@ -126,8 +129,9 @@ class Supervisor:
         self._H = max(16, math.ceil(HISTORY / dt))
         self._hist = np.zeros((self._H, n))
         self._k = 0
-        self._track = np.zeros(n)  # EMA of the squared tracking error (actuator guard)
-        self._track_gain = min(1.0, dt / max(guard_time, dt))
+        # EMA of the squared tracking error, time constant guard_time / 4 (actuator guard)
+        self._track = np.zeros(n)
+        self._track_gain = min(1.0, dt / max(0.25 * guard_time, dt))
         self._err = np.zeros(n)
         self._refused: set[tuple[str, str]] = set()
         self._pending: list[tuple[float, tuple[str, str], int, float | None]] = []
@@ -384,7 +388,7 @@ class Supervisor:
             return
         self.accommodate[j] = True
         self._n_accommodated += 1
-        self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=self._track[j]))
+        self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=-1.0))
         self._event(t, key, bank, self._accommodation.format(joint=key[1]), **info)
 
     # ----------------------------------------------------------------- guard
@@ -400,13 +404,21 @@ class Supervisor:
                 column = self.banks[g.bank].signature[:, g.joint]
                 if decision is not None and decision.alarms[column].any():
                     g.cleared = False
+            if (
+                g.key[0] == "actuator"
+                and g.baseline < 0
+                and t + 1e-12 >= g.due - 0.5 * self.guard_time
+            ):
+                g.baseline = float(self._track[g.joint])  # the error at mid-window
             if t + 1e-12 < g.due:
                 keep.append(g)
                 continue
             if g.key[0] == "actuator":
-                # a compensation that helps leaves the tracking no worse than it was
-                # at the isolation (which already carried the fault's effect)
-                g.cleared = self._track[g.joint] <= max(4.0 * g.baseline, 1e-10)
+                # the fault's deflection takes a slow loop seconds to undo, so the error
+                # need not be small yet; but a compensation that helps stops its growth,
+                # while a wrong one (another joint's fault, or the wrong sign) adds to it
+                floor = float(self.noise_floor[g.joint]) ** 2
+                g.cleared = self._track[g.joint] <= _GROWTH * g.baseline + 4.0 * floor
             if not g.cleared:
                 self._undo(t, g)
         self._guards = keep
