@@ -63,10 +63,17 @@ def scenario_dirs() -> list[str]:
     return [d for d in os.environ.get(PLUGIN_PATH_ENV, "").split(os.pathsep) if d]
 
 
+#: The folders the user (or a parent process) set before this process loaded any
+#: scenario: kept for every scenario, where earlier scenarios' folders are not (a
+#: plugin must not be found next to another scenario than the one naming it).
+_INHERITED_DIRS = scenario_dirs()
+
+
 def add_scenario_dir(folder: str | Path) -> None:
-    """Look for ``module:Class`` stages in ``folder`` first (the scenario's folder)."""
+    """Look for ``module:Class`` stages in ``folder`` first (the scenario's folder),
+    then in the inherited folders; the previous scenario's folder is dropped."""
     here = str(Path(folder).resolve())
-    others = [d for d in scenario_dirs() if d != here]
+    others = [d for d in _INHERITED_DIRS if d != here]
     os.environ[PLUGIN_PATH_ENV] = os.pathsep.join([here, *others])
 
 

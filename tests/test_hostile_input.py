@@ -37,6 +37,8 @@ def _cap_memory() -> None:
 def anat_mj(args: list[str], cwd: Path, env: dict[str, str] | None = None):
     """Run ``anat-mj ARGS`` in ``cwd``; return (exit code, stderr, seconds, peak RSS MB).
     The child is killed at the time limit (the test then fails on its exit code)."""
+    if env is None:  # a user's fresh shell: not the folders this test process searched
+        env = {k: v for k, v in os.environ.items() if k != "ANAT_MJ_PLUGIN_PATH"}
     # stderr to a scratch file outside the test's folder (which must stay as it was)
     with open(os.devnull, "wb") as out, tempfile.TemporaryFile() as err:
         t0 = time.monotonic()
