@@ -39,11 +39,24 @@ def fault_free_variant(data: dict[str, Any], source: str) -> dict[str, Any]:
         raise ScenarioError(f"{source}: fdi: calibration needs an observer and a detector")
     variant = copy.deepcopy(data)
     variant["faults"] = []
-    detector = dict(variant["fdi"].get("detector") or {"type": "threshold"})
-    detector.pop("calibration", None)
-    detector["threshold"] = _NEVER
-    variant["fdi"]["detector"] = detector
+    given = variant["fdi"].get("detector")
+    detectors = [dict(d or {"type": "threshold"}) for d in given] if isinstance(given, list) else [
+        dict(given or {"type": "threshold"})
+    ]
+    for detector in detectors:
+        detector.pop("calibration", None)
+        detector["threshold"] = _NEVER
+    variant["fdi"]["detector"] = detectors if isinstance(given, list) else detectors[0]
     return variant
+
+
+def detector_startup(data: dict[str, Any]) -> float:
+    """The detector's ``startup`` [s]; for a list of detectors (one per bank), the
+    latest one: every bank's samples are pooled from the same ticks, and one file
+    holds every bank's thresholds."""
+    given = data["fdi"].get("detector")
+    detectors = given if isinstance(given, list) else [given]
+    return max(float((d or {}).get("startup", 0.0)) for d in detectors)
 
 
 def _residuals(args: tuple[dict[str, Any], str, int]) -> tuple[list[str], np.ndarray]:
@@ -55,7 +68,7 @@ def _residuals(args: tuple[dict[str, Any], str, int]) -> tuple[list[str], np.nda
     if result.status != "ok":
         raise ScenarioError(f"{source}: fault-free calibration run with seed {seed} diverged")
     names = sorted(k.removeprefix("residual.") for k in result.columns if k.startswith("residual."))
-    startup = float((data["fdi"].get("detector") or {}).get("startup", 0.0))
+    startup = detector_startup(data)
     keep = result.columns["t"] >= startup
     block = np.stack([result.columns[f"residual.{n}"][keep] for n in names], axis=1)
     return names, block
@@ -130,7 +143,7 @@ def calibrate(
     variant = fault_free_variant(read_yaml(path), source)
     # Validate once, and check the pool can resolve the rate, before starting workers.
     scenario = parse_scenario(variant, source, checks=checks)
-    startup = float((variant["fdi"].get("detector") or {}).get("startup", 0.0))
+    startup = detector_startup(variant)
     check_resolvable(scenario, startup, runs, target_false_alarm_rate)
     seeds = list(range(seed0, seed0 + runs))
     tasks = [(variant, source, s) for s in seeds]

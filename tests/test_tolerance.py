@@ -148,3 +148,30 @@ def test_detection_is_credited_only_to_alarms_rising_after_the_fault():
     assert m["b"]["detection_delay"] == pytest.approx(0.4)  # not the q1 alarm at 0.5 s
     assert m["b"]["isolation_correct"] and m["b"]["isolation_delay"] == pytest.approx(0.45)
     assert not m["c"]["detected"]  # no sensor residual of q2 rose
+
+
+def test_calibrate_a_scenario_with_one_detector_per_bank(tmp_path):
+    """``fdi.detector`` as a list (one per bank): calibrate writes one file with every
+    bank's residuals, both detectors load it, and the run isolates with two banks."""
+    from anat_mj.calibrate import calibrate
+    from anat_mj.fdi import load_calibration
+    from anat_mj.scenario import load_scenario
+
+    data = read_yaml(EXAMPLES / "mixed_faults.yaml")
+    data.update(duration=2.5, output={"rerun": False})
+    data["faults"] = [data["faults"][1] | {"onset": 2.0}]  # the actuator fault only
+    data["fdi"]["detector"] = [
+        {"calibration": "two.calibration.json", "startup": 0.8},
+        {"calibration": "two.calibration.json", "startup": 1.0},
+    ]
+    path = tmp_path / "two.yaml"
+    import yaml
+
+    path.write_text(yaml.safe_dump(data))
+    written = calibrate(path, runs=4, target_false_alarm_rate=1e-3, margin=1.5, jobs=2)
+    scenario = load_scenario(path)
+    names = [f"stw_tosmo.gos.q{j}" for j in range(1, 6)] + [f"momentum.tau{j}" for j in range(1, 6)]
+    assert load_calibration(written, names).shape == (10,)
+    result = run_scenario(scenario, seed=3)
+    assert result.summary["false_alarms"] == 0
+    assert result.summary["metrics"][data["faults"][0]["id"]]["isolation_correct"]
