@@ -6,6 +6,7 @@ sensor, and the guard undoing a response that does not clear its residuals."""
 from __future__ import annotations
 
 import copy
+import re
 from pathlib import Path
 
 import numpy as np
@@ -175,3 +176,70 @@ def test_calibrate_a_scenario_with_one_detector_per_bank(tmp_path):
     result = run_scenario(scenario, seed=3)
     assert result.summary["false_alarms"] == 0
     assert result.summary["metrics"][data["faults"][0]["id"]]["isolation_correct"]
+
+
+@pytest.mark.slow
+def test_mixed_sensor_and_actuator_faults_are_each_isolated_by_their_own_bank():
+    """scenarios/examples/mixed_faults.yaml: a q3 encoder bias at 3 s and a q4 actuator
+    bias at 6 s, a GOS STW-TOSM bank and a momentum bank. Each fault is detected by an
+    alarm of its own signature row rising after its onset, and isolated correctly; the
+    momentum residuals the reading's jump kicks trigger no actuator response; each
+    response leaves its joint better than response: none on the same seed."""
+    from anat_mj.scenario import load_scenario
+
+    scenario = load_scenario(EXAMPLES / "mixed_faults.yaml")
+    auto = run_scenario(scenario)
+    none = run_scenario(
+        scenario.model_copy(
+            update={"supervisor": scenario.supervisor.model_copy(update={"response": "none"})}
+        )
+    )
+    m = auto.summary["metrics"]
+    assert auto.summary["false_alarms"] == 0
+    assert m["sensor_q3"]["isolated_as"] == {"target": "sensor", "joint": "q3"}
+    assert m["actuator_q4"]["isolated_as"] == {"target": "actuator", "joint": "q4"}
+    assert 0 < m["sensor_q3"]["detection_delay"] < 0.05
+    assert 0 < m["actuator_q4"]["detection_delay"] < 0.1
+    # the actuator fault's detection is the first momentum.tau4 alarm rising after 6 s
+    first_own = min(
+        d["time"]
+        for d in auto.summary["detections"]
+        if d["residual"] == "momentum.tau4" and d["time"] >= 6.0
+    )
+    assert first_own == pytest.approx(6.0 + m["actuator_q4"]["detection_delay"])
+    actions = [(r["target"], r["joint"], r["action"]) for r in auto.summary["responses"]]
+    assert not any(
+        t == "actuator" and not a.startswith("none") for t, j, a in actions if j != "q4"
+    ), actions
+    for joint in ("q3", "q4"):
+        post = auto.summary["tracking_rmse_post_fault"][joint]
+        assert post < none.summary["tracking_rmse_post_fault"][joint], joint
+
+
+def test_bank_lists_are_validated_with_their_key_paths():
+    base = read_yaml(EXAMPLES / "mixed_faults.yaml")
+    cases = [
+        (
+            {
+                "observer": [{"type": "stw_tosmo", "scheme": "gos"}] * 2,
+                "detector": {"threshold": 1.0},
+            },
+            "fdi.observer[1]: residual 'stw_tosmo.gos.q1' is also a residual of fdi.observer[0]",
+        ),
+        (
+            {"observer": [{"type": "momentum"}], "detector": [{"threshold": 1.0}] * 2},
+            "one detector mapping, or a list of 1",
+        ),
+        ({"observer": [], "detector": {"threshold": 1.0}}, "non-empty list"),
+    ]
+    from anat_mj.errors import ScenarioError
+
+    for fdi, message in cases:
+        data = copy.deepcopy(base) | {"fdi": fdi}
+        with pytest.raises(ScenarioError, match=re.escape(message)):
+            parse_scenario(data, "mixed.yaml", base_dir=EXAMPLES)
+    data = copy.deepcopy(base)
+    data["controller"]["fhat_source"] = "stw_uio"
+    data["fdi"]["detector"] = {"threshold": 1.0}
+    with pytest.raises(ScenarioError, match=r"controller: fhat_source: expected the type of one"):
+        parse_scenario(data, "mixed.yaml", base_dir=EXAMPLES)
