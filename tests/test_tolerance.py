@@ -243,3 +243,42 @@ def test_bank_lists_are_validated_with_their_key_paths():
     data["fdi"]["detector"] = {"threshold": 1.0}
     with pytest.raises(ScenarioError, match=r"controller: fhat_source: expected the type of one"):
         parse_scenario(data, "mixed.yaml", base_dir=EXAMPLES)
+
+
+def test_a_sensor_isolation_without_a_jump_takes_no_response():
+    """The first wave's anat7 case: an intermittent actuator bias on q4 fires the GOS
+    sensor bank, which isolates 'sensor q4'. The reading never jumped, so there is no
+    sensor fault to correct: the supervisor logs that and does nothing, and the run is
+    the response: none run (before, the wrong correction ended 1.5 rad off)."""
+    kp, kd = [2000.0] + [5.8] * 6, [400.0] + [4.2] * 6
+    data = {
+        "name": "anat7_intermittent_actuator",
+        "robot": {"model": "anat7"},
+        "duration": 6.0,
+        "seed": 1,
+        "reference": {"type": "sine", "amplitude": {"q2": 0.3, "q4": 0.2}, "frequency": 0.2},
+        "faults": [
+            {
+                "id": "f",
+                "target": "actuator",
+                "joint": "q4",
+                "type": "bias",
+                "magnitude": 2.0,
+                "onset": 4.0,
+                "profile": "intermittent",
+                "period": 2.0,
+                "duty": 0.5,
+            }
+        ],
+        "fdi": {
+            "observer": {"type": "stw_tosmo", "scheme": "gos"},
+            "detector": {"threshold": 0.003, "startup": 1.0},
+        },
+        "controller": {"type": "pd", "kp": kp, "kd": kd},
+        "output": {"rerun": False},
+    }
+    auto = run_scenario(parse_scenario(data, "anat7"))
+    none = run_scenario(parse_scenario(data | {"supervisor": {"response": "none"}}, "anat7"))
+    assert auto.summary["metrics"]["f"]["isolated_as"] == {"target": "sensor", "joint": "q4"}
+    assert all("no jump" in r["action"] for r in auto.summary["responses"])
+    assert np.array_equal(auto.columns["q.q4"], none.columns["q.q4"])
