@@ -40,9 +40,11 @@ def fault_free_variant(data: dict[str, Any], source: str) -> dict[str, Any]:
     variant = copy.deepcopy(data)
     variant["faults"] = []
     given = variant["fdi"].get("detector")
-    detectors = [dict(d or {"type": "threshold"}) for d in given] if isinstance(given, list) else [
-        dict(given or {"type": "threshold"})
-    ]
+    detectors = (
+        [dict(d or {"type": "threshold"}) for d in given]
+        if isinstance(given, list)
+        else [dict(given or {"type": "threshold"})]
+    )
     for detector in detectors:
         detector.pop("calibration", None)
         detector["threshold"] = _NEVER

@@ -35,6 +35,8 @@ SensorFaultKind = Literal["offset", "frozen", "erratic", "none"]
 
 #: Growth of the scatter about the fit that makes a reading "erratic".
 _ERRATIC_RATIO = 10.0
+#: Readings fitted on each side of the jump, at most.
+_FIT_TICKS = 60
 #: Bias and scale are told apart when their predicted slope ratios differ by this
 #: many standard errors of the measured ratio.
 _GAIN_SNR_SEP = 3.0
@@ -125,8 +127,10 @@ def identify_sensor_fault(
     jump_index = k + 1
     t = np.arange(y.size) * dt
     t_jump = t[jump_index] - 0.5 * dt  # the onset lies between the two readings
-    pre_t, pre_y = t[:jump_index] - t_jump, y[:jump_index]
-    post_t, post_y = t[jump_index:] - t_jump, y[jump_index:]
+    # local fits: a quadratic holds over tens of ms of a moving arm, not over a window
+    first, last = max(0, jump_index - _FIT_TICKS), jump_index + _FIT_TICKS
+    pre_t, pre_y = t[first:jump_index] - t_jump, y[first:jump_index]
+    post_t, post_y = t[jump_index:last] - t_jump, y[jump_index:last]
     pre, pre_se = _fit(pre_t, pre_y, 2, floor)
     post, post_se = _fit(post_t, post_y, 2, floor)
     # second differences see the noise, not the motion (q̈·dt² is ~1e-6 rad)
@@ -137,8 +141,8 @@ def identify_sensor_fault(
     p_before, p_after = np.polyval(pre, 0.0), np.polyval(post, 0.0)
     jump = float(p_after - p_before)
     step = float(d[k] - 0.5 * (d[k - 1] + d[k + 1]))
-    if abs(jump) < min_jump or abs(jump - step) > max(0.5 * abs(jump), min_jump):
-        # no step, or the fits disagree with the one-tick step: curvature, not a fault
+    if min(abs(jump), abs(step)) < min_jump or abs(jump - step) > max(0.5 * abs(jump), min_jump):
+        # no one-tick step, or the fits disagree with it: curvature and noise, not a fault
         return SensorFaultEstimate("none", 0.0, 1.0, False, jump_index, jump)
     v_before = float(np.polyval(np.polyder(pre), 0.0))
     v_after = float(np.polyval(np.polyder(post), 0.0))

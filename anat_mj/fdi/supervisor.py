@@ -133,6 +133,7 @@ class Supervisor:
         self._track = np.zeros(n)
         self._track_gain = min(1.0, dt / max(0.25 * guard_time, dt))
         self._err = np.zeros(n)
+        self._tracking = 0  # actuator guards running
         self._refused: set[tuple[str, str]] = set()
         self._pending: list[tuple[float, tuple[str, str], int, float | None]] = []
         self._guards: list[_Guard] = []
@@ -188,11 +189,12 @@ class Supervisor:
         q_feedback: np.ndarray,
     ) -> None:
         """Take one tick's decisions, one per bank (None for a bank before startup)."""
-        np.subtract(q_ref, q_feedback, out=self._err)
-        self._err *= self._err
-        self._err -= self._track
-        self._err *= self._track_gain
-        self._track += self._err
+        if self._tracking:  # only while an actuator response is under guard
+            np.subtract(q_ref, q_feedback, out=self._err)
+            self._err *= self._err
+            self._err -= self._track
+            self._err *= self._track_gain
+            self._track += self._err
         for b, decision in enumerate(decisions):
             if decision is not None and decision.new_isolation and decision.isolated:
                 self._isolated(t, b, decision)
@@ -389,14 +391,17 @@ class Supervisor:
         self.accommodate[j] = True
         self._n_accommodated += 1
         self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=-1.0))
+        self._track[j] = 0.0  # warms up over the guard's first half (time constant T/4)
+        self._tracking += 1
         self._event(t, key, bank, self._accommodation.format(joint=key[1]), **info)
 
     # ----------------------------------------------------------------- guard
     def _check_guards(self, t: float, decisions: Sequence[Decision | None]) -> None:
         keep = []
         for g in self._guards:
-            if g.key in self._refused:
-                continue  # undone already (by an earlier guard of the same fault)
+            if g.key in self._refused:  # undone already (an earlier guard of the same fault)
+                self._tracking -= g.key[0] == "actuator"
+                continue
             if g.key[0] == "sensor" and t + 1e-12 >= g.due - 0.5 * self.guard_time:
                 # the second half of the guard window: the fault's residuals must have
                 # come back below threshold and stayed there
@@ -414,6 +419,7 @@ class Supervisor:
                 keep.append(g)
                 continue
             if g.key[0] == "actuator":
+                self._tracking -= 1
                 # the fault's deflection takes a slow loop seconds to undo, so the error
                 # need not be small yet; but a compensation that helps stops its growth,
                 # while a wrong one (another joint's fault, or the wrong sign) adds to it
