@@ -1,0 +1,74 @@
+"""The sensor-fault tolerance table of docs/fault-tolerance.md.
+
+For bias and scale faults on q2–q5 of anat5 at two magnitudes each, runs
+``scenarios/examples/sensor_bias.yaml`` with its fault replaced, three ways on the same
+seed: with the supervisor's response, with ``supervisor: {response: none}``, and
+fault-free; prints the faulty joint's post-fault tracking RMSE [rad] of each, their
+ratios, and the supervisor's first response.
+
+    python benchmarks/sensor_tolerance.py --seed 2
+    python benchmarks/sensor_tolerance.py --seed 11 --types scale
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+from pathlib import Path
+
+import numpy as np
+
+from anat_mj.runner import run_scenario
+from anat_mj.scenario import parse_scenario, read_yaml
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
+MAGNITUDES = {"bias": (0.02, 0.05), "scale": (0.1, 0.3)}
+JOINTS = ("q2", "q3", "q4", "q5")
+
+
+def post_rmse(result, joint: str, onset: float) -> float:
+    c = result.columns
+    keep = c["t"] >= onset
+    return float(np.sqrt(np.mean((c[f"qref.{joint}"][keep] - c[f"q.{joint}"][keep]) ** 2)))
+
+
+def row(kind: str, joint: str, magnitude: float, seed: int) -> str:
+    base = read_yaml(EXAMPLES / "sensor_bias.yaml")
+    base["output"] = {"rerun": False}
+    base["faults"][0].update(type=kind, joint=joint, magnitude=magnitude, id="f")
+    onset = base["faults"][0]["onset"]
+    rmse, first = {}, "-"
+    for mode in ("free", "none", "auto"):
+        data = copy.deepcopy(base)
+        if mode == "free":
+            data["faults"] = []
+        data["supervisor"] = {"response": "auto" if mode == "auto" else "none"}
+        result = run_scenario(parse_scenario(data, mode, base_dir=EXAMPLES), seed=seed)
+        rmse[mode] = post_rmse(result, joint, onset)
+        if mode == "auto" and result.summary["responses"]:
+            first = result.summary["responses"][0]["action"]
+    return (
+        f"| {kind} | {joint} | {magnitude:g} | {rmse['free']:.4f} | {rmse['none']:.4f} | "
+        f"{rmse['auto']:.4f} | {rmse['auto'] / rmse['free']:.2f} | "
+        f"{rmse['auto'] / rmse['none']:.2f} | {first} |"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=2)
+    parser.add_argument("--types", nargs="+", choices=sorted(MAGNITUDES), default=["bias", "scale"])
+    args = parser.parse_args()
+    print(
+        "| fault | joint | m | fault-free | none | response | response / fault-free "
+        "| response / none | first response |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for kind in args.types:
+        for joint in JOINTS:
+            for magnitude in MAGNITUDES[kind]:
+                print(row(kind, joint, magnitude, args.seed), flush=True)
+
+
+if __name__ == "__main__":
+    main()
