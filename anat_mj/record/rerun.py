@@ -276,7 +276,13 @@ def write_recording(
         rec.send_blueprint(default_blueprint(layout, thresholds), make_active=True)
         ev.log_fault_events(rec, t, columns, faults)
         ev.log_alarm_events(rec, t, columns, _residuals(columns))
-        ev.log_decisions(rec, summary.get("detections") or [], summary.get("status", "?"), t[-1])
+        ev.log_decisions(
+            rec,
+            summary.get("detections") or [],
+            summary.get("status", "?"),
+            t[-1],
+            summary.get("responses") or [],
+        )
         log_arm(rec, model, t, columns, summary, body_rate_hz)
         rec.flush()
     finally:

@@ -90,13 +90,24 @@ def log_alarm_events(rec, t: np.ndarray, columns, residuals: Sequence[str]) -> N
     _send_log(rec, "events/alarms", rows)
 
 
-def log_decisions(rec, detections: Sequence[Mapping[str, Any]], status: str, end: float) -> None:
-    """``events/decisions``: every detection with its isolation, and how the run ended."""
+def log_decisions(
+    rec,
+    detections: Sequence[Mapping[str, Any]],
+    status: str,
+    end: float,
+    responses: Sequence[Mapping[str, Any]] = (),
+) -> None:
+    """``events/decisions``: every detection with its isolation, every response of the
+    supervisor (what the loop did, or why it did nothing), and how the run ended."""
     rows = []
     for d in detections:
         iso = d.get("isolated")
         what = "not isolated" if not iso else f"isolated as {iso['target']} fault on {iso['joint']}"
         rows.append((float(d["time"]), f"detection by {d['residual']}: {what}", "ERROR"))
+    for r in responses:
+        level = "INFO" if str(r["action"]).startswith("none") else "WARN"
+        text = f"response to {r['target']} {r['joint']} ({r.get('bank')}): {r['action']}"
+        rows.append((float(r["time"]), text, level))
     level = "INFO" if status == "ok" else "CRITICAL"
     rows.append((end, f"run ended: status {status}", level))
     _send_log(rec, "events/decisions", rows)
