@@ -171,6 +171,25 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_DIVERGED if result.status == "diverged" else EXIT_OK
 
 
+def _cmd_plot(args: argparse.Namespace) -> int:
+    import json
+
+    from anat_mj.record.files import SUMMARY, TIMESERIES, read_timeseries
+    from anat_mj.record.plot import quick_look
+
+    run_dir = Path(args.run_dir)
+    if not (run_dir / SUMMARY).is_file() or not (run_dir / TIMESERIES).is_file():
+        raise UsageError(
+            f"{run_dir}: expected a run directory with {SUMMARY} and {TIMESERIES} "
+            "(anat-mj run writes one)"
+        )
+    out = Path(args.output) if args.output else run_dir / "quicklook.png"
+    summary = json.loads((run_dir / SUMMARY).read_text(encoding="utf-8"))
+    quick_look(read_timeseries(run_dir / TIMESERIES), summary, out)
+    print(f"wrote      {out}")
+    return EXIT_OK
+
+
 def _cmd_replay(args: argparse.Namespace) -> int:
     from anat_mj.replay import replay
 
@@ -211,6 +230,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="anat-mj",
         description="MuJoCo testbench for FDI and FTC of the modular ANAT manipulator.",
     )
+    from anat_mj import __version__
+
+    parser.add_argument("--version", action="version", version=f"anat-mj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     model = sub.add_parser("model", help="write an assembled ANAT arm as MJCF")
@@ -246,6 +268,11 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("-j", "--jobs", type=int, help="worker processes (all cores)")
     add_check_options(cal)
     cal.set_defaults(func=_cmd_calibrate)
+
+    plot = sub.add_parser("plot", help="write a run directory's quick-look PNG (no viewer)")
+    plot.add_argument("run_dir", metavar="RUN_DIR", help="a run directory")
+    plot.add_argument("-o", "--output", help="PNG file (default: RUN_DIR/quicklook.png)")
+    plot.set_defaults(func=_cmd_plot)
 
     replay = sub.add_parser("replay", help="open run directories or .rrd files in rerun")
     replay.add_argument("paths", nargs="+", metavar="RUN_DIR_OR_RRD")

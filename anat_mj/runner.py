@@ -295,6 +295,12 @@ class _Loop:
             self.alarm_events.append({"time": t, "residual": names[i], "isolated": isolated})
 
 
+def _joint_units(model: mujoco.MjModel, joints: tuple[str, ...]) -> dict[str, str]:
+    """Each joint's position unit: m for a slide (the lift), rad for a hinge."""
+    slide = mujoco.mjtJoint.mjJNT_SLIDE
+    return {j: "m" if model.joint(j).type[0] == slide else "rad" for j in joints}
+
+
 def _noise_floor(encoder: EncoderConfig, nominal_model: mujoco.MjModel) -> np.ndarray:
     """The encoders' datasheet noise [m or rad]: the configured noise std, or the
     MJCF's, with the quantisation's own std (resolution / √12) as a floor. The
@@ -402,6 +408,7 @@ def _summary(
         "realtime_factor": sim_time / wall if wall > 0 else None,
         "robot": s.robot.configuration().name,
         "joints": list(loop.joints),
+        "joint_units": _joint_units(loop.model, loop.joints),
         "faults": [f.model_dump(mode="json") for f in loop.faults],
         "residuals": list(loop.recorder.residuals),
         "residual_signatures": loop.residual_rows(),

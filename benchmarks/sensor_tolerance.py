@@ -8,6 +8,13 @@ ratios, and the supervisor's first response.
 
     python benchmarks/sensor_tolerance.py --seed 2
     python benchmarks/sensor_tolerance.py --seed 11 --types scale
+
+``--random N --rng K`` draws N variants instead (fault type, joint, onset in [2, 8] s,
+magnitude: bias ±[0.01, 0.08] rad, scale ±[0.05, 0.4]; a seed in [0, 1000)) from
+``numpy.random.default_rng(K)`` and ends with the counts of responses worse than
+none (by more than 5 %) and worse than 1.5× fault-free:
+
+    python benchmarks/sensor_tolerance.py --random 30 --rng 0
 """
 
 from __future__ import annotations
@@ -32,10 +39,14 @@ def post_rmse(result, joint: str, onset: float) -> float:
     return float(np.sqrt(np.mean((c[f"qref.{joint}"][keep] - c[f"q.{joint}"][keep]) ** 2)))
 
 
-def row(kind: str, joint: str, magnitude: float, seed: int) -> str:
+def row(
+    kind: str, joint: str, magnitude: float, seed: int, onset: float | None = None
+) -> tuple[str, dict[str, float]]:
     base = read_yaml(EXAMPLES / "sensor_bias.yaml")
     base["output"] = {"rerun": False}
     base["faults"][0].update(type=kind, joint=joint, magnitude=magnitude, id="f")
+    if onset is not None:
+        base["faults"][0]["onset"] = onset
     onset = base["faults"][0]["onset"]
     rmse, first = {}, "-"
     for mode in ("free", "none", "auto"):
@@ -47,10 +58,35 @@ def row(kind: str, joint: str, magnitude: float, seed: int) -> str:
         rmse[mode] = post_rmse(result, joint, onset)
         if mode == "auto" and result.summary["responses"]:
             first = result.summary["responses"][0]["action"]
-    return (
+    text = (
         f"| {kind} | {joint} | {magnitude:g} | {rmse['free']:.4f} | {rmse['none']:.4f} | "
         f"{rmse['auto']:.4f} | {rmse['auto'] / rmse['free']:.2f} | "
         f"{rmse['auto'] / rmse['none']:.2f} | {first} |"
+    )
+    return text, rmse
+
+
+def random_variants(n: int, rng_seed: int) -> None:
+    rng = np.random.default_rng(rng_seed)
+    worse_none = worse_free = 0
+    print(
+        "| fault | joint | m | onset [s] | seed | fault-free | none | response | first response |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for _ in range(n):
+        kind = str(rng.choice(["bias", "scale"]))
+        joint = str(rng.choice(JOINTS))
+        onset = round(float(rng.uniform(2, 8)), 3)
+        span = (0.01, 0.08) if kind == "bias" else (0.05, 0.4)
+        magnitude = round(float(rng.uniform(*span) * rng.choice([-1, 1])), 4)
+        seed = int(rng.integers(0, 1000))
+        text, rmse = row(kind, joint, magnitude, seed, onset)
+        cells = text.split(" | ")
+        print(" | ".join([*cells[:3], f"{onset:g}", str(seed), *cells[3:6], cells[-1]]))
+        worse_none += rmse["auto"] > 1.05 * rmse["none"]
+        worse_free += rmse["auto"] > 1.5 * rmse["free"]
+    print(
+        f"\nworse than none by > 5 %: {worse_none} of {n}; worse than 1.5× fault-free: {worse_free}"
     )
 
 
@@ -58,7 +94,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=2)
     parser.add_argument("--types", nargs="+", choices=sorted(MAGNITUDES), default=["bias", "scale"])
+    parser.add_argument("--random", type=int, help="draw this many variants instead")
+    parser.add_argument("--rng", type=int, default=0, help="seed of the variant draw")
     args = parser.parse_args()
+    if args.random:
+        random_variants(args.random, args.rng)
+        return
     print(
         "| fault | joint | m | fault-free | none | response | response / fault-free "
         "| response / none | first response |"
@@ -67,7 +108,7 @@ def main() -> None:
     for kind in args.types:
         for joint in JOINTS:
             for magnitude in MAGNITUDES[kind]:
-                print(row(kind, joint, magnitude, args.seed), flush=True)
+                print(row(kind, joint, magnitude, args.seed)[0], flush=True)
 
 
 if __name__ == "__main__":

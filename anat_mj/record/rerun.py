@@ -232,6 +232,38 @@ def log_arm(rec, model: mujoco.MjModel, t, columns, summary, body_rate_hz: float
     ev.log_module_colours(rec, t, geoms, states)
 
 
+def log_run(
+    rec: rr.RecordingStream,
+    model: mujoco.MjModel,
+    columns: Mapping[str, np.ndarray],
+    summary: Mapping[str, Any],
+    scenario_yaml: str,
+    body_rate_hz: float = 50.0,
+    recording_name: str | None = None,
+) -> None:
+    """Log a finished run into ``rec`` (a file sink, or the notebook viewer's stream):
+    everything :func:`write_recording` puts in run.rrd."""
+    t = _check(columns)
+    name = recording_name or f"{summary.get('scenario', 'run')} seed {summary.get('seed', '?')}"
+    faults = summary.get("faults") or []
+    log_properties(rec, summary, name)
+    log_documents(rec, summary, scenario_yaml)
+    log_joint_signals(rec, t, columns, faults)
+    thresholds = log_residuals(rec, t, columns)
+    layout = {j: [s[3] for s in joint_signals(columns, j)] for j in _joints(columns)}
+    rec.send_blueprint(default_blueprint(layout, thresholds), make_active=True)
+    ev.log_fault_events(rec, t, columns, faults)
+    ev.log_alarm_events(rec, t, columns, _residuals(columns))
+    ev.log_decisions(
+        rec,
+        summary.get("detections") or [],
+        summary.get("status", "?"),
+        t[-1],
+        summary.get("responses") or [],
+    )
+    log_arm(rec, model, t, columns, summary, body_rate_hz)
+
+
 def write_recording(
     run_dir: Path,
     model: mujoco.MjModel,
@@ -259,31 +291,14 @@ def write_recording(
     Raises:
         RecordingError: ``t`` missing or columns of unequal length.
     """
-    t = _check(columns)
+    _check(columns)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     path = run_dir / RRD_NAME
-    name = recording_name or f"{summary.get('scenario', 'run')} seed {summary.get('seed', '?')}"
-    faults = summary.get("faults") or []
     rec = rr.RecordingStream(APPLICATION_ID, send_properties=True)
     try:
         rec.save(path)
-        log_properties(rec, summary, name)
-        log_documents(rec, summary, scenario_yaml)
-        log_joint_signals(rec, t, columns, faults)
-        thresholds = log_residuals(rec, t, columns)
-        layout = {j: [s[3] for s in joint_signals(columns, j)] for j in _joints(columns)}
-        rec.send_blueprint(default_blueprint(layout, thresholds), make_active=True)
-        ev.log_fault_events(rec, t, columns, faults)
-        ev.log_alarm_events(rec, t, columns, _residuals(columns))
-        ev.log_decisions(
-            rec,
-            summary.get("detections") or [],
-            summary.get("status", "?"),
-            t[-1],
-            summary.get("responses") or [],
-        )
-        log_arm(rec, model, t, columns, summary, body_rate_hz)
+        log_run(rec, model, columns, summary, scenario_yaml, body_rate_hz, recording_name)
         rec.flush()
     finally:
         rec.disconnect()

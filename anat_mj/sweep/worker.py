@@ -23,6 +23,7 @@ SKIPPED_KEYS = frozenset(
         "status",
         "error",
         "joints",
+        "joint_units",
         "faults",
         "detections",
         "isolations",

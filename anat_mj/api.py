@@ -1,0 +1,194 @@
+"""The Python API: :func:`load`, :func:`run` and :func:`sweep` (re-exported as
+``anat_mj.load``, ``anat_mj.run``, ``anat_mj.sweep``).
+
+Overrides are written as a sweep file's axes write key paths
+(``{"faults[0].magnitude": 0.1, "controller.kp[1]": 8.0}``) and are applied to the
+scenario's mapping *before* validation, so an overridden scenario is checked exactly
+like a file: a ScenarioError names the key that does not fit.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from anat_mj.errors import ScenarioError
+from anat_mj.result import RunResult
+from anat_mj.scenario import Scenario, parse_scenario, read_yaml
+
+__all__ = ["SweepResult", "load", "run", "sweep"]
+
+
+def _with_overrides(
+    data: dict[str, Any], overrides: Mapping[str, Any] | None, source: str
+) -> dict[str, Any]:
+    from anat_mj.sweep.keypath import KeyPathError, set_path
+
+    if not overrides:
+        return data
+    data = copy.deepcopy(data)
+    for key, value in overrides.items():
+        try:
+            set_path(data, str(key), copy.deepcopy(value))
+        except KeyPathError as exc:
+            raise ScenarioError(f"{source}: overrides[{key!r}]: {exc}") from None
+    return data
+
+
+def _source(path_or_dict: str | Path | Mapping[str, Any]) -> tuple[dict[str, Any], str, Path]:
+    if isinstance(path_or_dict, Mapping):
+        return copy.deepcopy(dict(path_or_dict)), "<dict>", Path.cwd()
+    if isinstance(path_or_dict, (str, Path)):
+        path = Path(path_or_dict)
+        return read_yaml(path), str(path), path.parent
+    raise ScenarioError(
+        "anat_mj.load: expected a scenario file path or a mapping, "
+        f"got {type(path_or_dict).__name__}"
+    )
+
+
+def load(
+    path_or_dict: str | Path | Mapping[str, Any],
+    *,
+    overrides: Mapping[str, Any] | None = None,
+) -> Scenario:
+    """Read and validate a scenario.
+
+    Parameters
+    ----------
+    path_or_dict : str, Path or mapping
+        A scenario YAML file, or the scenario as a mapping (relative file names in
+        it, such as a detector's calibration, are relative to the working directory).
+    overrides : mapping, optional
+        Key path → value, applied before validation.
+
+    Returns
+    -------
+    Scenario
+        The validated, frozen scenario.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file (or ``<dict>``), the key path and what was expected.
+    """
+    data, source, base = _source(path_or_dict)
+    return parse_scenario(_with_overrides(data, overrides, source), source, base_dir=base)
+
+
+def run(
+    scenario_or_path: Scenario | str | Path | Mapping[str, Any],
+    *,
+    seed: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    record: bool | str | Path = False,
+) -> RunResult:
+    """Run one scenario in memory.
+
+    Parameters
+    ----------
+    scenario_or_path : Scenario, str, Path or mapping
+        A validated scenario, or anything :func:`load` takes.
+    seed : int, optional
+        Overrides the scenario's seed (>= 0).
+    overrides : mapping, optional
+        Key path → value (see :func:`load`); with a Scenario, applied to its mapping
+        and validated again.
+    record : bool or path
+        Also write the run directory with run.rrd: to this path, or (``True``) to
+        ``runs/<name>``.
+
+    Returns
+    -------
+    RunResult
+        Typed summary, columns, ``to_pandas()``, ``plot()``, ``show()``, ``save()``.
+    """
+    from anat_mj.runner import run_scenario
+
+    if isinstance(scenario_or_path, Scenario):
+        scenario = scenario_or_path
+        if overrides:
+            data = scenario.model_dump(mode="json", exclude_unset=True)
+            scenario = parse_scenario(
+                _with_overrides(data, overrides, scenario.name), scenario.name
+            )
+        text = ""
+    else:
+        scenario = load(scenario_or_path, overrides=overrides)
+        path = scenario_or_path if isinstance(scenario_or_path, (str, Path)) else None
+        text = Path(path).read_text(encoding="utf-8") if path is not None else ""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise ScenarioError(f"anat_mj.run: seed: expected an integer >= 0, got {seed!r}")
+    result = RunResult(
+        run_scenario(scenario, seed=seed), text, body_rate_hz=scenario.output.body_rate_hz
+    )
+    if record is not False:
+        out = Path("runs") / scenario.name if record is True else Path(record)
+        result.save(out, record=True)
+    return result
+
+
+class SweepResult:
+    """A finished sweep: its directory and its results table.
+
+    Attributes:
+        out: The sweep directory (results.parquet, sweep.yaml, …).
+        ok, failed, skipped: Run counts.
+    """
+
+    def __init__(self, out: Path, report: Any) -> None:
+        self.out = out
+        self.ok, self.failed, self.skipped = report.ok, report.failed, report.skipped
+        self.wall_time = report.wall_time
+
+    def to_pandas(self) -> Any:
+        """results.parquet as a ``pandas.DataFrame`` (one row per run)."""
+        import pyarrow.parquet as pq
+
+        return pq.read_table(self.out / "results.parquet").to_pandas()
+
+    def __repr__(self) -> str:
+        return f"SweepResult(out={str(self.out)!r}, ok={self.ok}, failed={self.failed})"
+
+
+def sweep(
+    path: str | Path,
+    *,
+    out: str | Path | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+) -> SweepResult:
+    """Expand, validate and run a sweep file (``anat-mj sweep``'s engine).
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep YAML.
+    out : str or Path, optional
+        The sweep directory; default ``sweeps/<name>``.
+    jobs : int, optional
+        Local worker processes (default: every core).
+    scheduler : str, optional
+        A Dask scheduler address, or ``local:N``.
+    resume : bool
+        Skip runs already in ``out``.
+
+    Returns
+    -------
+    SweepResult
+    """
+    from anat_mj.sweep.driver import SweepOptions, run_sweep
+    from anat_mj.sweep.spec import expand, load_sweep
+    from anat_mj.sweep.validate import validate_points
+
+    spec = load_sweep(path)
+    target = Path(out) if out is not None else Path("sweeps") / spec.name
+    points, _ = expand(spec)
+    validate_points(points, spec.source)
+    options = SweepOptions(
+        out=target, jobs=jobs, scheduler=scheduler, resume=resume, progress=False
+    )
+    return SweepResult(target, run_sweep(spec, points, options))

@@ -1,0 +1,239 @@
+"""What a run returns to Python: :class:`RunResult`, with a typed :class:`Summary`.
+
+In the spirit of python-control's ``TimeResponseData``: the recorded columns as a
+pyarrow Table (``timeseries``), ``to_pandas()``, per-joint blocks as (T, n) arrays
+(``joint("q")``), and the summary as frozen dataclasses. ``save`` writes the run
+directory (docs/architecture.md), ``plot`` draws a quick look, ``show`` opens rerun.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FaultOutcome", "RunResult", "Summary"]
+
+
+def _joint_pair(value: Mapping[str, Any] | None) -> tuple[str, str] | None:
+    return None if value is None else (str(value["target"]), str(value["joint"]))
+
+
+@dataclass(frozen=True)
+class FaultOutcome:
+    """One injected fault against its detection and isolation (docs/metrics.md).
+
+    Attributes:
+        id: The fault's id.
+        target: ``sensor``, ``actuator`` or ``component``.
+        joint: The joint it acts on (None for a payload).
+        type: Its type (``bias``, ``stuck``, …).
+        magnitude: Its magnitude [unit of the type], or None.
+        onset: Onset [s].
+        detected: An alarm of its signature row rose at or after the onset.
+        detection_delay: First such alarm − onset [s], or None.
+        isolated_as: ``(target, joint)`` credited to it, or None.
+        isolation_correct: Whether that names this fault; None if not isolated.
+        isolation_delay: Isolation − onset [s], or None.
+        residuals_fired: The residuals in alarm while it was on.
+    """
+
+    id: str
+    target: str
+    joint: str | None
+    type: str
+    magnitude: float | None
+    onset: float
+    detected: bool
+    detection_delay: float | None
+    isolated_as: tuple[str, str] | None
+    isolation_correct: bool | None
+    isolation_delay: float | None
+    residuals_fired: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Summary:
+    """A run's summary (the typed view of summary.json; ``to_dict`` gives the file).
+
+    Attributes:
+        scenario: The scenario's name.
+        seed: The seed the run used.
+        status: ``ok`` or ``diverged``.
+        sim_time: Simulated time [s].
+        steps: Control ticks recorded.
+        wall_time: Wall-clock time of the loop [s].
+        robot: The robot's module configuration name.
+        joints: ``q1..qn``.
+        faults: Each injected fault with its outcome.
+        false_alarms: Alarm onsets while no fault was active.
+        tracking_rmse: Per joint, RMSE of q_ref − q after the settling time [m or rad].
+        tracking_rmse_post_fault: Per joint, from the first onset on [m or rad].
+        response: The supervisor's mode, ``auto`` or ``none``.
+        responses: The supervisor's event log, in order.
+    """
+
+    scenario: str
+    seed: int
+    status: str
+    sim_time: float
+    steps: int
+    wall_time: float
+    robot: str
+    joints: tuple[str, ...]
+    faults: tuple[FaultOutcome, ...]
+    false_alarms: int
+    tracking_rmse: Mapping[str, float] | None
+    tracking_rmse_post_fault: Mapping[str, float] | None
+    response: str
+    responses: tuple[Mapping[str, Any], ...]
+    _raw: Mapping[str, Any] = field(repr=False, compare=False, default_factory=dict)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Summary:
+        """From a summary.json mapping."""
+        metrics = data.get("metrics") or {}
+        faults = tuple(
+            FaultOutcome(
+                id=str(f["id"]),
+                target=str(f["target"]),
+                joint=f.get("joint"),
+                type=str(f["type"]),
+                magnitude=f.get("magnitude"),
+                onset=float(f["onset"]),
+                detected=bool(metrics[f["id"]]["detected"]),
+                detection_delay=metrics[f["id"]]["detection_delay"],
+                isolated_as=_joint_pair(metrics[f["id"]]["isolated_as"]),
+                isolation_correct=metrics[f["id"]]["isolation_correct"],
+                isolation_delay=metrics[f["id"]]["isolation_delay"],
+                residuals_fired=tuple(metrics[f["id"]]["residuals_fired"]),
+            )
+            for f in data.get("faults", [])
+        )
+        return cls(
+            scenario=str(data["scenario"]),
+            seed=int(data["seed"]),
+            status=str(data["status"]),
+            sim_time=float(data["sim_time"]),
+            steps=int(data["steps"]),
+            wall_time=float(data["wall_time"]),
+            robot=str(data["robot"]),
+            joints=tuple(data["joints"]),
+            faults=faults,
+            false_alarms=int(data["false_alarms"]),
+            tracking_rmse=data.get("tracking_rmse"),
+            tracking_rmse_post_fault=data.get("tracking_rmse_post_fault"),
+            response=str(data.get("response", "auto")),
+            responses=tuple(data.get("responses", ())),
+            _raw=dict(data),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary.json mapping (every key, including those not typed here)."""
+        return dict(self._raw)
+
+    def fault(self, fault_id: str) -> FaultOutcome:
+        """The outcome of one fault, by id."""
+        for f in self.faults:
+            if f.id == fault_id:
+                return f
+        raise KeyError(f"no fault {fault_id!r}; the run has {[f.id for f in self.faults]}")
+
+
+class RunResult:
+    """A finished (or diverged) run, as :func:`anat_mj.run` returns it.
+
+    Attributes:
+        summary: The typed summary.
+        columns: The recorded columns, contract names → (T,) arrays.
+        run_dir: The run directory once written (``record=True`` or :meth:`save`).
+    """
+
+    def __init__(self, raw: Any, scenario_yaml: str = "", body_rate_hz: float = 50.0) -> None:
+        self._raw = raw
+        self._yaml = scenario_yaml
+        self._body_rate_hz = body_rate_hz
+        self.summary = Summary.from_dict(raw.summary)
+        self.columns: dict[str, np.ndarray] = raw.columns
+
+    @property
+    def run_dir(self) -> Path | None:
+        return self._raw.run_dir
+
+    @property
+    def t(self) -> np.ndarray:
+        """(T,) tick times [s]."""
+        return self.columns["t"]
+
+    @property
+    def timeseries(self) -> Any:
+        """The columns as a ``pyarrow.Table`` (the timeseries.parquet schema)."""
+        import pyarrow as pa
+
+        return pa.table({name: pa.array(values) for name, values in self.columns.items()})
+
+    def to_pandas(self) -> Any:
+        """The columns as a ``pandas.DataFrame`` indexed by ``t`` (needs pandas)."""
+        return self.timeseries.to_pandas().set_index("t")
+
+    def joint(self, signal: str) -> np.ndarray:
+        """(T, n) block of a per-joint signal: ``q``, ``qd``, ``y``, ``qref``, ``qhat``,
+        ``tau_cmd``, ``tau_act`` or ``fhat`` (columns ``<signal>.<joint>``)."""
+        names = [f"{signal}.{j}" for j in self.summary.joints]
+        missing = [n for n in names if n not in self.columns]
+        if missing:
+            known = sorted({k.split(".")[0] for k in self.columns if "." in k})
+            raise KeyError(f"no per-joint signal {signal!r}; expected one of {known}")
+        return np.stack([self.columns[n] for n in names], axis=1)
+
+    def save(self, directory: str | Path, *, record: bool = False) -> Path:
+        """Write the run directory (timeseries.parquet, summary.json, and run.rrd when
+        ``record``); an existing anat-mj run there is replaced, atomically."""
+        from anat_mj.runner import write_result
+
+        return write_result(
+            self._raw,
+            Path(directory),
+            record=record,
+            scenario_yaml=self._yaml,
+            body_rate_hz=self._body_rate_hz,
+        )
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """A matplotlib quick look (:func:`anat_mj.record.plot.quick_look`); with
+        ``path``, also saved there as PNG. Returns the Figure."""
+        from anat_mj.record.plot import quick_look
+
+        return quick_look(self.columns, self.summary.to_dict(), path)
+
+    def show(self) -> None:
+        """Open the run in the rerun viewer: inside Jupyter its notebook viewer, else
+        the native viewer on a run.rrd (the run directory's, or a temporary one)."""
+        try:
+            get_ipython  # type: ignore[name-defined]  # noqa: B018
+        except NameError:
+            from anat_mj.replay import replay
+
+            if self.run_dir is None or not (self.run_dir / "run.rrd").exists():
+                import tempfile
+
+                self.save(Path(tempfile.mkdtemp(prefix="anat-mj-")) / "run", record=True)
+            replay([self.run_dir])
+            return
+        import rerun as rr  # pragma: no cover - inside Jupyter
+
+        from anat_mj.record.rerun import APPLICATION_ID, log_run
+
+        rec = rr.RecordingStream(APPLICATION_ID)
+        log_run(rec, self._raw.model, self.columns, self.summary.to_dict(), self._yaml)
+        rr.notebook_show(recording=rec)
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (
+            f"RunResult(scenario={s.scenario!r}, seed={s.seed}, status={s.status!r}, "
+            f"steps={s.steps}, faults={[f.id for f in s.faults]})"
+        )
