@@ -95,6 +95,10 @@ def test_identification_of_bias_scale_and_stuck_from_a_reading():
     garbage[onset:] = rng.uniform(-1, 1, t.size - onset)
     assert identify_sensor_fault(garbage, 1e-3, noise_floor=1e-4).kind == "erratic"
     assert identify_sensor_fault(q + noise, 1e-3, noise_floor=1e-4).kind == "none"
+    spiked = bias.copy()
+    spiked[60] += 8e-4  # one 8σ reading well before the onset: a spike, not the jump
+    est = identify_sensor_fault(spiked, 1e-3, noise_floor=1e-4)
+    assert est.kind == "offset" and est.jump_index == onset and abs(est.offset - 0.03) < 5e-4
 
 
 def test_stuck_sensor_response_is_refused_and_logged():

@@ -67,25 +67,33 @@ class SensorFaultEstimate(NamedTuple):
     velocity: float = 0.0
 
 
-def _fit(
-    t: np.ndarray, y: np.ndarray, degree: int, floor: float
-) -> tuple[np.ndarray, float, float]:
-    """Least-squares polynomial in t (highest power first), its residual std, and
-    the standard error of its slope at t = 0 (the scatter floored at ``floor``, so
-    that quantised, nearly exact readings do not claim infinite precision)."""
+def _spread(x: np.ndarray) -> float:
+    """Robust standard deviation (1.4826 × median absolute deviation): a few outliers,
+    a step's or a spike's, do not move it."""
+    return float(1.4826 * np.median(np.abs(x - np.median(x))))
+
+
+def _fit(t: np.ndarray, y: np.ndarray, degree: int, floor: float) -> tuple[np.ndarray, float]:
+    """Least-squares polynomial in t (highest power first) and the standard error of
+    its slope at t = 0 (the scatter floored at ``floor``, so that quantised, nearly
+    exact readings do not claim infinite precision)."""
     degree = min(degree, t.size - 2)
+    if degree < 1:
+        return np.polyfit(t, y, 0), np.inf
     vander = np.vander(t, degree + 1)
     coef, *_ = np.linalg.lstsq(vander, y, rcond=None)
     dof = t.size - degree - 1
     scatter = float(np.sqrt(np.sum((y - vander @ coef) ** 2) / dof)) if dof > 0 else 0.0
-    if degree < 1:
-        return coef, np.inf
     cov = np.linalg.pinv(vander.T @ vander) * max(scatter, floor) ** 2
     return coef, float(np.sqrt(cov[degree - 1, degree - 1]))
 
 
 def identify_sensor_fault(
-    y: np.ndarray, dt: float, *, noise_floor: float, min_jump: float | None = None
+    y: np.ndarray,
+    dt: float,
+    *,
+    noise_floor: float,
+    min_jump: float | None = None,
 ) -> SensorFaultEstimate:
     """Identify a sensor fault from a window of one joint's readings.
 
@@ -115,14 +123,28 @@ def identify_sensor_fault(
     # the jump against the local motion: a step stands out of its two neighbours,
     # smooth motion (even a hard acceleration, q̈·dt² ~ 1e-5 rad) does not; the first
     # step that stands out is the onset (garbage has larger ones later)
+    motion = float(np.median(d))  # the arm's own step per reading
     score = np.zeros(d.size)
     score[1:-1] = np.abs(d[1:-1] - 0.5 * (d[:-2] + d[2:]))
     score[:2] = score[-3:] = 0.0  # keep 3 readings on each side
-    standing_out = np.flatnonzero(score > min_jump)
-    if standing_out.size:  # a step of b scores b, its neighbours b/2: take the peak
-        first = int(standing_out[0])
-        k = first + int(np.argmax(score[first : first + 3]))
-    else:
+    standing_out = [int(i) for i in np.flatnonzero(score > min_jump)]
+    if standing_out:
+        # erratic readings (noise, garbage): second differences see the noise, not the
+        # motion (q̈·dt² is ~1e-6 rad); after the first step that stands out they grow
+        first = standing_out[0]
+        onset = first + int(np.argmax(score[first : first + 3])) + 1  # first odd reading
+        before, after = np.diff(y[:onset], 2), np.diff(y[onset:], 2)
+        erratic = before.size > 2 and after.size > 2  # robust spreads: one step or spike
+        if erratic and _spread(after) > _ERRATIC_RATIO * max(_spread(before), floor):
+            return SensorFaultEstimate("erratic", 0.0, 1.0, False, onset, float(d[onset - 1]))
+    k = -1
+    for first in standing_out:  # a step of b scores b, its neighbours b/2: take the peak
+        i = first + int(np.argmax(score[first : first + 3]))
+        # a step stays; a one-reading spike reverts at the next step (d_i + d_(i+1) ≈ 0)
+        if i + 1 < d.size and abs(d[i] + d[i + 1] - 2 * motion) > 0.5 * abs(d[i] - motion):
+            k = i
+            break
+    if k < 0:
         k = int(np.argmax(score))
     jump_index = k + 1
     t = np.arange(y.size) * dt
@@ -133,11 +155,6 @@ def identify_sensor_fault(
     post_t, post_y = t[jump_index:last] - t_jump, y[jump_index:last]
     pre, pre_se = _fit(pre_t, pre_y, 2, floor)
     post, post_se = _fit(post_t, post_y, 2, floor)
-    # second differences see the noise, not the motion (q̈·dt² is ~1e-6 rad)
-    pre_hf = float(np.std(np.diff(pre_y, 2))) if pre_y.size > 3 else 0.0
-    post_hf = float(np.std(np.diff(post_y, 2))) if post_y.size > 3 else 0.0
-    if post_hf > _ERRATIC_RATIO * max(pre_hf, floor):
-        return SensorFaultEstimate("erratic", 0.0, 1.0, False, jump_index, float(d[k]))
     p_before, p_after = np.polyval(pre, 0.0), np.polyval(post, 0.0)
     jump = float(p_after - p_before)
     step = float(d[k] - 0.5 * (d[k - 1] + d[k + 1]))
