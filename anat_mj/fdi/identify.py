@@ -140,8 +140,12 @@ def identify_sensor_fault(
     k = -1
     for first in standing_out:  # a step of b scores b, its neighbours b/2: take the peak
         i = first + int(np.argmax(score[first : first + 3]))
-        # a step stays; a one-reading spike reverts at the next step (d_i + d_(i+1) ≈ 0)
-        if i + 1 < d.size and abs(d[i] + d[i + 1] - 2 * motion) > 0.5 * abs(d[i] - motion):
+        # a step stays; a one-reading spike is two steps that cancel (d_(i−1) + d_i ≈ 0
+        # at its falling edge, d_i + d_(i+1) ≈ 0 at its rising edge)
+        size = 0.5 * abs(d[i] - motion)
+        stays = abs(d[i] + d[i + 1] - 2 * motion) > size if i + 1 < d.size else False
+        came = abs(d[i - 1] + d[i] - 2 * motion) > size if i >= 1 else True
+        if stays and came:
             k = i
             break
     if k < 0:
