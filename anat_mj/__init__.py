@@ -10,6 +10,8 @@ The Python API (numpydoc in each function)::
     s = anat_mj.sweep("scenarios/sweeps/ci_small.yaml", jobs=2); s.to_pandas()
 
 The names are imported on first use, so ``import anat_mj`` (and the CLI) stays light.
+``anat_mj.sweep`` is the sweep package, which can be called: ``anat_mj.sweep(path)``
+is :func:`anat_mj.api.sweep`.
 """
 
 from __future__ import annotations
@@ -34,7 +36,6 @@ __all__ = [
 _LAZY = {
     "load": "anat_mj.api",
     "run": "anat_mj.api",
-    "sweep": "anat_mj.api",
     "SweepResult": "anat_mj.api",
     "RunResult": "anat_mj.result",
     "Summary": "anat_mj.result",
@@ -44,13 +45,17 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:  # pragma: no cover
-    from anat_mj.api import SweepResult, load, run, sweep
+    from anat_mj.api import SweepResult, load, run
     from anat_mj.errors import ScenarioError
     from anat_mj.result import FaultOutcome, RunResult, Summary
     from anat_mj.scenario import Scenario
 
 
 def __getattr__(name: str) -> Any:
+    if name == "sweep":  # the callable package (anat_mj/sweep/__init__.py)
+        import importlib
+
+        return importlib.import_module("anat_mj.sweep")
     if name in _LAZY:
         import importlib
 

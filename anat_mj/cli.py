@@ -137,6 +137,29 @@ def default_out(root: str, name: str, source: str) -> Path:
     return Path(root) / name
 
 
+def _run_out(args: argparse.Namespace, name: str, source: str, seed: int) -> Path:
+    """Where ``anat-mj run`` writes: ``--out`` (refused if it holds a run, unless
+    ``--force``), else a new folder ``runs/<name>/<UTC time>_seed<N>`` (as Hydra does),
+    so that no run is ever overwritten."""
+    from anat_mj.record.files import SUMMARY
+
+    if args.out:
+        out = Path(args.out)
+        if (out / SUMMARY).exists() and not args.force:
+            raise UsageError(
+                f"--out {out}: holds a run already; pass --force to replace it, or leave "
+                f"--out out (each run then gets its own folder under runs/{name}/)"
+            )
+        return out
+    root = default_out("runs", name, source)
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    out, k = root / f"{stamp}_seed{seed}", 1
+    while out.exists():  # two runs in the same second
+        k += 1
+        out = root / f"{stamp}_seed{seed}_{k}"
+    return out
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from anat_mj.report import print_run_table
     from anat_mj.runner import run_to_directory
@@ -146,7 +169,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = load_scenario(path, checks=checks_from(args))
     if args.seed is not None and args.seed < 0:
         raise ScenarioError(f"--seed: expected an integer >= 0, got {args.seed}")
-    out = Path(args.out) if args.out else default_out("runs", scenario.name, str(path))
+    seed = scenario.seed if args.seed is None else args.seed
+    out = _run_out(args, scenario.name, str(path), seed)
     progress = progress_bar(scenario.name)
     try:
         result = run_to_directory(
@@ -165,7 +189,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if baseline and result.status == "ok" and scenario.faults:
         from anat_mj.tolerance import tolerance_block, tolerance_lines
 
-        seed = scenario.seed if args.seed is None else args.seed
         block = tolerance_block(scenario, result.summary, seed)
         print("\n" + "\n".join(tolerance_lines(block)))
     return EXIT_DIVERGED if result.status == "diverged" else EXIT_OK
@@ -176,8 +199,9 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     from anat_mj.record.files import SUMMARY, TIMESERIES, read_timeseries
     from anat_mj.record.plot import quick_look
+    from anat_mj.replay import newest_run
 
-    run_dir = Path(args.run_dir)
+    run_dir = newest_run(Path(args.run_dir))
     if not (run_dir / SUMMARY).is_file() or not (run_dir / TIMESERIES).is_file():
         raise UsageError(
             f"{run_dir}: expected a run directory with {SUMMARY} and {TIMESERIES} "
@@ -244,7 +268,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one scenario and write its run directory")
     run.add_argument("scenario", help="scenario YAML file")
-    run.add_argument("--out", help="run directory (default: runs/<scenario name>)")
+    run.add_argument(
+        "--out", help="run directory (default: a new runs/<scenario name>/<UTC time>_seed<N>)"
+    )
+    run.add_argument("--force", action="store_true", help="replace the run already in --out")
     run.add_argument("--seed", type=int, help="override the scenario's seed")
     run.add_argument("--no-rerun", action="store_true", help="do not write run.rrd")
     run.add_argument(

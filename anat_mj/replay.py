@@ -29,13 +29,22 @@ class ReplayError(AnatError, ValueError):
     """A run directory without ``run.rrd``, a missing file, or no viewer to run."""
 
 
+def newest_run(path: Path) -> Path:
+    """``runs/<name>`` (the folder of a scenario's runs) → its newest run folder; any
+    other path as it is. Run folders are named by UTC time, so the newest sorts last."""
+    if not path.is_dir() or (path / "summary.json").exists():
+        return path
+    runs = sorted(p for p in path.iterdir() if p.is_dir() and (p / "summary.json").exists())
+    return runs[-1] if runs else path
+
+
 def resolve(path: Path) -> Path:
     """The ``.rrd`` of a run directory, or the ``.rrd`` file itself.
 
     Raises:
         ReplayError: Nothing there, or a directory without ``run.rrd``.
     """
-    path = Path(path)
+    path = newest_run(Path(path))
     if path.is_dir():
         rrd = path / RRD_NAME
         if not rrd.is_file():

@@ -79,3 +79,30 @@ def test_sweep_returns_its_results_table(tmp_path):
     df = result.to_pandas()
     assert len(df) == 8 and set(df["faults[0].joint"]) == {"q2", "q3"}
     assert (df["status"] == "ok").all()
+
+
+def test_run_folders_are_never_overwritten(tmp_path, monkeypatch, capsys):
+    """anat-mj run writes a new runs/<name>/<UTC time>_seed<N> per run; an --out that
+    holds a run is refused (exit 2, untouched) unless --force; replay and plot take
+    runs/<name> as its newest run."""
+    from anat_mj.cli import main
+    from anat_mj.replay import newest_run, resolve
+
+    monkeypatch.chdir(tmp_path)
+    example = str(ROOT / "scenarios" / "examples" / "fault_free.yaml")
+    assert main(["run", example, "--no-rerun", "--seed", "4"]) == 0
+    assert main(["run", example, "--seed", "4"]) == 0
+    runs = sorted((tmp_path / "runs" / "fault_free").iterdir())
+    assert len(runs) == 2 and all(r.name.split("_seed")[1].startswith("4") for r in runs)
+    assert newest_run(tmp_path / "runs" / "fault_free") == runs[-1]
+    assert resolve(tmp_path / "runs" / "fault_free") == runs[-1] / "run.rrd"
+    out = tmp_path / "mine"
+    assert main(["run", example, "--out", str(out), "--no-rerun"]) == 0
+    before = (out / "summary.json").read_bytes()
+    capsys.readouterr()
+    assert main(["run", example, "--out", str(out), "--no-rerun", "--seed", "9"]) == 2
+    assert "--force" in capsys.readouterr().err and (out / "summary.json").read_bytes() == before
+    assert main(["run", example, "--out", str(out), "--no-rerun", "--seed", "9", "--force"]) == 0
+    assert (out / "summary.json").read_bytes() != before
+    assert main(["plot", str(tmp_path / "runs" / "fault_free")]) == 0
+    assert (runs[-1] / "quicklook.png").is_file()

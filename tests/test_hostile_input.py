@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import shutil
 import signal
 import subprocess
@@ -30,8 +29,27 @@ RSS_LIMIT_MB = 200.0
 _AS_CAP = 4 * 2**30
 
 
-def _cap_memory() -> None:
-    resource.setrlimit(resource.RLIMIT_AS, (_AS_CAP, _AS_CAP))
+#: The child caps its own address space before it imports anything, and writes its
+#: peak resident memory (VmHWM of /proc/self/status, the memory of its own executable
+#: image) when it exits. ru_maxrss cannot serve: a forked child's counts the copy of
+#: this (possibly large) test process it was before its exec.
+_CHILD = (
+    "import atexit, os, resource, runpy, sys; "
+    f"resource.setrlimit(resource.RLIMIT_AS, ({_AS_CAP}, {_AS_CAP})); "
+    "hwm = os.environ.pop('ANAT_MJ_TEST_HWM'); "
+    "atexit.register(lambda: open(hwm, 'w').write(open('/proc/self/status').read())); "
+    "sys.argv[0] = 'anat-mj'; runpy.run_module('anat_mj.cli', run_name='__main__')"
+)
+
+
+def _peak_mb(status_file: Path) -> float:
+    """VmHWM [MB] from the child's /proc status; inf if it did not get to write it."""
+    if not status_file.exists():
+        return float("inf")
+    for line in status_file.read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return float("inf")
 
 
 def anat_mj(args: list[str], cwd: Path, env: dict[str, str] | None = None):
@@ -39,32 +57,36 @@ def anat_mj(args: list[str], cwd: Path, env: dict[str, str] | None = None):
     The child is killed at the time limit (the test then fails on its exit code)."""
     if env is None:  # a user's fresh shell: not the folders this test process searched
         env = {k: v for k, v in os.environ.items() if k != "ANAT_MJ_PLUGIN_PATH"}
-    # stderr to a scratch file outside the test's folder (which must stay as it was)
+    # stderr and the peak-memory report go to scratch files outside the test's folder
+    # (which must stay as it was)
+    scratch = Path(tempfile.mkdtemp(prefix="anat-mj-hwm-"))
+    env = {**env, "ANAT_MJ_TEST_HWM": str(scratch / "status")}
     with open(os.devnull, "wb") as out, tempfile.TemporaryFile() as err:
         t0 = time.monotonic()
         child = subprocess.Popen(
-            [sys.executable, "-m", "anat_mj.cli", *args],
+            [sys.executable, "-c", _CHILD, *args],
             cwd=cwd,
             stdout=out,
             stderr=err,
             env=env,
-            preexec_fn=_cap_memory,
         )
         deadline = t0 + TIME_LIMIT_S + 5  # room to see how far past the limit it went
         while True:
-            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
+            pid, status = os.waitpid(child.pid, os.WNOHANG)
             if pid:
                 break
             if time.monotonic() > deadline:
                 os.kill(child.pid, signal.SIGKILL)
-                pid, status, usage = os.wait4(child.pid, 0)
+                pid, status = os.waitpid(child.pid, 0)
                 break
             time.sleep(0.01)
         seconds = time.monotonic() - t0
         child.returncode = os.waitstatus_to_exitcode(status)
         err.seek(0)
         text = err.read().decode("utf-8", "replace")
-    return child.returncode, text, seconds, usage.ru_maxrss / 1024  # ru_maxrss is in kB
+    peak = _peak_mb(scratch / "status")
+    shutil.rmtree(scratch, ignore_errors=True)
+    return child.returncode, text, seconds, peak
 
 
 def refused(tmp_path: Path, args: list[str], *expected: str) -> str:
