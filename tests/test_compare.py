@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from anat_mj.compare import RunFigures, tabulate
 
+THESIS = Path(__file__).resolve().parents[1] / "scenarios" / "thesis"
 T = np.arange(0.0, 4.0, 0.01)
 
 
@@ -34,3 +37,39 @@ def test_claims_and_active_passive_ratios():
     assert "0.100 holds" in claims and "3.00 **fails**" in claims and "10.00 holds" in claims
     ratios = text.splitlines()[-1]
     assert ratios == "| q2 | 0.5 | 0.5 |"
+
+
+def test_momentum_rows_and_the_response_none_column_are_produced(tmp_path):
+    # The ch4 files shortened: fault at 1.5 s, 2.5 s runs, metrics from 0.5 s.
+    import yaml
+
+    from anat_mj.compare import run_all
+
+    paths = []
+    for stem in (
+        "ch4_ftc_pd_q3",
+        "ch4_ftc_pd_free",
+        "ch4_ftc_stw_sosm_ftc_q3",
+        "ch4_ftc_stw_sosm_ftc_free",
+        "ch4_ftc_stw_sosm_ftc_momentum_q3",
+        "ch4_ftc_stw_sosm_ftc_momentum_free",
+    ):
+        doc = yaml.safe_load((THESIS / f"{stem}.yaml").read_text())
+        doc.update(duration=2.5, output={"rerun": False, "settling_time": 0.5})
+        for fault in doc.get("faults", []):
+            fault["onset"] = 1.5
+        path = tmp_path / f"{stem}.yaml"
+        path.write_text(yaml.safe_dump(doc))
+        paths.append(str(path))
+    runs = run_all(sorted(paths), jobs=1, baseline=True)
+    # PD states response: none (its own baseline): 6 runs + 4 reruns
+    assert len(runs) == 10 and sum(r.baseline for r in runs) == 4
+    assert {r.response for r in runs if r.controller == "pd"} == {"none"}
+    text = tabulate(runs)
+    assert "| RMSE post, response: none |" in text.splitlines()[0]
+    rows = {line.split(" | ")[0]: line for line in text.splitlines() if "| q3 | ok |" in line}
+    assert set(rows) == {"| pd", "| stw_sosm_ftc", "| stw_sosm_ftc, f̂ momentum"}
+    # compensation "always" ignores the supervisor's accommodation: none = auto
+    cells = rows["| stw_sosm_ftc, f̂ momentum"].split(" | ")
+    assert cells[3] == "auto" and cells[5] == cells[6]
+    assert "(b) f̂ momentum (≤ 2.0)" in text

@@ -25,4 +25,5 @@ controller:
   type: pd                       # eq. 3.36, no FTC; q1 stiffer (docs/scenarios.md)
   kp: [2000.0, 5.8, 5.8, 5.8, 5.8]
   kd: [400.0, 4.2, 4.2, 4.2, 4.2]
+supervisor: {response: none}   # the thesis's PD is the no-FDI baseline (claim (c), docs/control.md)
 output: {rerun: false}
