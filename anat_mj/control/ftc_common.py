@@ -134,6 +134,7 @@ class SlidingSurfaceController(Controller):
         self._us = np.zeros(n)  # u_s / (−M): the switching law in acceleration units
         self.tau = np.zeros(n)
         self.u_c = np.zeros(n)
+        self._accommodated = np.zeros(n, bool)
         self._reset_law(n)
 
     def _reset_law(self, n: int) -> None:
@@ -154,6 +155,11 @@ class SlidingSurfaceController(Controller):
         self._surface(u)
         M, h = self.nominal.dynamics(u.q, u.qd)
         self._M = M  # the nominal model's buffer, valid until its next call
+        if self.active and self.compensation == "isolated":
+            switched_on = u.accommodate & ~self._accommodated
+            if switched_on.any():
+                self._compensation_switched_on(u, switched_on)
+            np.copyto(self._accommodated, u.accommodate)
         acc = self._acc
         np.multiply(self.lam, self.edot, out=acc)
         np.subtract(u.reference.qdd, acc, out=acc)  # q̈_d − λ ė
@@ -167,6 +173,10 @@ class SlidingSurfaceController(Controller):
             self.tau += self.u_c
         self._after(u)
         return self.tau
+
+    def _compensation_switched_on(self, u: ControlInput, joints: np.ndarray) -> None:
+        """Hook when u_c is switched on for ``joints`` ((n,) bool; ``isolated`` mode):
+        a law with an integrator moves what it has absorbed of the fault into u_c."""
 
     def _after(self, u: ControlInput) -> None:
         """Hook after τ is formed (anti-windup of the STW integrator)."""
