@@ -16,4 +16,7 @@ fdi:
   observer: {type: hgo_exp, scheme: dos, theta: 40.0}
   detector: {type: threshold, calibration: ch3_hgo_exp_fault_free.calibration.json, persistence: 0.005, startup: 1.0}
 controller: {type: pd, kp: [2000.0, 5.8, 5.8, 5.8, 5.8], kd: [400.0, 4.2, 4.2, 4.2, 4.2]}
+# Detection and isolation only, as in chapter 3 (fault tolerance is chapter 4's):
+# without this the supervisor corrects the identified bias after the isolation.
+supervisor: {response: none}
 output: {rerun: false}

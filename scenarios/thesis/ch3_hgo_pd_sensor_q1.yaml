@@ -16,4 +16,7 @@ fdi:
   observer: {type: hgo, scheme: dos, qhat0: [1.25, 1.25, 0.25, 0.25, 0.75]}
   detector: {type: threshold, calibration: ch3_hgo_pd_fault_free.calibration.json, persistence: 0.005, startup: 2.0}
 controller: {type: pd, kp: [2000.0, 5.8, 5.8, 5.8, 5.8], kd: [400.0, 4.2, 4.2, 4.2, 4.2]}
+# Detection and isolation only, as in chapter 3 (fault tolerance is chapter 4's):
+# without this the supervisor corrects the identified bias after the isolation.
+supervisor: {response: none}
 output: {rerun: false}

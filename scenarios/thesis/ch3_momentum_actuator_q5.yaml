@@ -16,4 +16,8 @@ fdi:
   observer: {type: momentum}
   detector: {type: threshold, calibration: ch3_momentum_fault_free.calibration.json, persistence: 0.02, startup: 1.0}
 controller: {type: pd, kp: [2000.0, 5.8, 5.8, 5.8, 5.8], kd: [400.0, 4.2, 4.2, 4.2, 4.2]}
+# Detection and isolation only, as in chapter 3 (its PD, eq. 3.36, takes no f̂;
+# accommodation is chapter 4's, §4.4): without this the loop would subtract f̂
+# from the PD's command after the isolation (docs/fault-tolerance.md).
+supervisor: {response: none}
 output: {rerun: false}
