@@ -3,6 +3,13 @@ detector) and of the whole ch4 closed loop (``run_scenario``) against raw ``mj_s
 on anat5, in one run, with a breakdown by layer. Target: closed loop / raw <= 10.
 
     python benchmarks/bench_fdi.py [--scenario FILE] [--duration S] [--repeats R] [--profile]
+                                   [--momentum]
+
+``--momentum`` also times the same ch4 loop with its FDI replaced by a
+generalized-momentum bank (``momentum``, the ch3_momentum thresholds) and by two banks
+(``stw_tosmo`` DOS with the fault residual, then ``momentum``; the PD's
+``fhat_source: momentum``), each against raw ``mj_step`` on its own τ_cmd in the same
+repeat (issue 12: the ch4 loop with the momentum bank stays <= 10x raw).
 
 The stages are timed alone on the y and τ_cmd columns of one closed-loop run of the
 scenario (so they see realistic inputs); "runner" is the closed loop minus the sum of
@@ -32,6 +39,9 @@ from anat_mj.scenario import parse_scenario, read_yaml, resolved_faults  # noqa:
 from anat_mj.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "thesis" / "ch4_gos_sensor_q3.yaml"
+MOMENTUM_CALIBRATION = ROOT / "scenarios" / "thesis" / "ch3_momentum_fault_free.calibration.json"
+#: The STW-TOSMO DOS fault residual's thresholds of the ch4 FTC scenarios (N, N·m).
+TOSMO_FAULT_THRESHOLDS = [30.0, 1.5, 1.5, 1.5, 1.5]
 
 
 def _us(fn, steps: int) -> float:
@@ -122,6 +132,61 @@ def _shortened(path: Path, duration: float):
     return parse_scenario(data, str(path))
 
 
+def _momentum_detector(det: dict) -> dict:
+    """The scenario's detector with the ch3_momentum thresholds, as numbers (that
+    calibration's fingerprint is of the ch3 scenario; the cost is the same)."""
+    from anat_mj.fdi.thresholds import load_calibration
+
+    names = [f"momentum.tau{j}" for j in range(1, 6)]
+    out = {k: v for k, v in det.items() if k not in ("calibration", "threshold")}
+    out["threshold"] = load_calibration(MOMENTUM_CALIBRATION, names).tolist()
+    out["persistence"] = 0.02
+    return out
+
+
+def momentum_variants(path: Path, duration: float) -> dict[str, object]:
+    """The ch4 loop of ``path`` with a momentum bank, and with [stw_tosmo DOS fault,
+    momentum] and the PD's f̂ from momentum (module docstring)."""
+    data = read_yaml(path)
+    data["duration"] = duration
+    for f in data.get("faults", []):
+        f["onset"] = min(duration / 2, f["onset"])
+    det = _momentum_detector(data["fdi"]["detector"])
+    single = {**data, "fdi": {"observer": {"type": "momentum"}, "detector": det}}
+    tosmo = {"type": "stw_tosmo", "scheme": "dos", "residual": "fault"}
+    tosmo_det = {"type": "threshold", "threshold": TOSMO_FAULT_THRESHOLDS}
+    tosmo_det.update(persistence=0.02, startup=det.get("startup", 1.0))
+    two = {
+        **data,
+        "fdi": {"observer": [tosmo, {"type": "momentum"}], "detector": [tosmo_det, det]},
+        "controller": {**data["controller"], "fhat_source": "momentum"},
+    }
+    return {
+        "momentum": parse_scenario(single, str(path)),
+        "stw_tosmo dos + momentum": parse_scenario(two, str(path)),
+    }
+
+
+def fdi_stack(scenario, loop: _Loop, cols: dict) -> float:
+    """µs per tick of every bank's observer.update + detector.update, alone."""
+    joints = loop.joints
+    y = np.stack([cols[f"y.{j}"] for j in joints], axis=1)
+    tau = np.stack([cols[f"tau_cmd.{j}"] for j in joints], axis=1)
+    t = cols["t"]
+    nominal = NominalModel(loop.nominal.model, loop.period)
+    banks = instantiate_stages(scenario, scenario.name, nominal).banks
+    for b in banks:
+        b.observer.reset(nominal, y[0], tau[0])
+        b.detector.reset(nominal, b.observer)
+
+    def go() -> None:
+        for k in range(len(t)):
+            for b in banks:
+                b.detector.update(t[k], b.observer.update(t[k], y[k], tau[k]))
+
+    return _us(go, len(t))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, default=SCENARIO)
@@ -130,11 +195,17 @@ def main() -> None:
     )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--profile", action="store_true", help="cProfile one closed loop")
+    parser.add_argument(
+        "--momentum", action="store_true", help="also time the loop with momentum banks"
+    )
     args = parser.parse_args()
     scenario = _shortened(args.scenario, args.duration)
     loop = _Loop(scenario, seed=0)
     steps = scenario.steps
     best: dict[str, float] = {}
+    variants = momentum_variants(args.scenario, args.duration) if args.momentum else {}
+    vloops = {k: _Loop(v, seed=0) for k, v in variants.items()}
+    vbest: dict[str, dict[str, float]] = {k: {} for k in variants}
 
     def keep(name: str, value: float) -> None:
         best[name] = min(best.get(name, np.inf), value)
@@ -148,6 +219,17 @@ def main() -> None:
         keep("plant (noise + fault)", plant(scenario, loop, tau))
         for k, v in stages(scenario, loop, res.columns).items():
             keep(k, v)
+        for name, sc in variants.items():  # same repeat, raw on the variant's own τ
+            b = vbest[name]
+            t0 = time.perf_counter()
+            vres = run_scenario(sc, seed=0)
+            wall = (time.perf_counter() - t0) / sc.steps * 1e6
+            vtau = np.stack([vres.columns[f"tau_cmd.{j}"] for j in loop.joints], axis=1)
+            vraw = raw(loop.model, vtau)
+            stack = fdi_stack(sc, vloops[name], vres.columns)
+            for key, v in (("loop", wall), ("raw", vraw), ("stack", stack)):
+                b[key] = min(b.get(key, np.inf), v)
+            b.setdefault("ratios", []).append(wall / vraw)
     r = best["raw mj_step"]
     layers = ("plant (noise + fault)", "observer", "detector", "controller+reference")
     best["runner + recording (rest)"] = best["closed loop (run_scenario)"] - sum(
@@ -163,6 +245,13 @@ def main() -> None:
     print(f"{'ch4 stack (bank+detector)':28s} {stack:8.2f} us/tick  {stack / r:6.2f}x raw")
     ratio = best["closed loop (run_scenario)"] / r
     print(f"closed loop / raw mj_step = {ratio:.2f}x (target <= 10x)")
+    for name, b in vbest.items():
+        per = ", ".join(f"{x:.2f}" for x in b["ratios"])
+        print(
+            f"[{name}] closed loop {b['loop']:.2f} us/tick, raw mj_step {b['raw']:.2f}, "
+            f"FDI stack {b['stack']:.2f}: best/best {b['loop'] / b['raw']:.2f}x raw "
+            f"(per repeat: {per}; target <= 10x)"
+        )
     if args.profile:
         prof = cProfile.Profile()
         prof.runcall(run_scenario, scenario, 0)
