@@ -174,9 +174,23 @@ def test_active_variants_compensate_minus_fhat(name, rng):
     u.q[:] = HOME + OFFSET
     u.fhat[:] = fhat
     u.accommodate[:] = [False, False, True, False, False]
-    expected = taus[0].copy()
-    expected[2] -= fhat[2]
-    assert np.allclose(ctrl.compute(u), expected)
+    tau = ctrl.compute(u).copy()
+    assert np.allclose(ctrl.u_c, [0, 0, -fhat[2], 0, 0])
+    if name == "smc_ftc":
+        expected = taus[0].copy()
+        expected[2] -= fhat[2]
+        assert np.allclose(tau, expected)
+    else:
+        # STW: the switch-on is bumpless; f̂ moves into the integrator's coordinates
+        # (z2 += M⁻¹ f̂ e3), so τ is continuous on that tick and u_c carries f̂ after it
+        assert np.allclose(tau, taus[0])
+        shift = np.linalg.solve(nominal.mass_matrix(u.q), [0, 0, fhat[2], 0, 0])
+        reference = CONTROLLERS[name]()
+        reference.reset(nominal)
+        u0 = make_input(5)
+        u0.q[:] = HOME + OFFSET
+        reference.compute(u0)
+        assert np.allclose(ctrl.z2 - reference.z2, shift)
 
 
 def test_compute_reuses_its_output_array():
