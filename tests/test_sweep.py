@@ -120,6 +120,24 @@ def test_flatten():
     assert flat == {"metrics.f.detected": True, "x": None, "l": [1, 2]}
 
 
+def test_fault_columns_are_keyed_by_position_not_by_id():
+    """A fault whose id embeds a joint (bias_q3) swept onto q2 keeps one set of
+    columns, fault0.*, with its id as a value; lists are list values."""
+    from anat_mj.sweep.worker import metric_columns
+
+    summary = {
+        "faults": [{"id": "bias_q3", "target": "sensor", "joint": "q2", "type": "bias",
+                    "magnitude": 0.1, "onset": 1.0, "profile": "abrupt"}],
+        "metrics": {"bias_q3": {"detected": True, "isolated_as": {"target": "sensor",
+                                "joint": "q2"}, "residuals_fired": ["a", "b"]}},
+        "false_alarms": 0,
+    }  # fmt: skip
+    cols = metric_columns(summary)
+    assert cols["fault0.id"] == "bias_q3" and cols["fault0.joint"] == "q2"
+    assert cols["fault0.isolated_as.joint"] == "q2" and cols["fault0.residuals_fired"] == ["a", "b"]
+    assert not any(k.startswith(("metrics.", "faults.")) for k in cols)
+
+
 def _write(tmp_path: Path, data: dict) -> Path:
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -182,8 +200,8 @@ def test_signature_tables_from_result_rows():
 
     def row(joint: str, fired: list[str]) -> dict:
         return {"status": "ok", "residuals": json.dumps(names),
-                "metrics.f.detected": True, "metrics.f.residuals_fired": fired,
-                "faults.f.target": "sensor", "faults.f.joint": joint}  # fmt: skip
+                "fault0.detected": True, "fault0.residuals_fired": fired,
+                "fault0.target": "sensor", "fault0.joint": joint}  # fmt: skip
 
     rows = [row("q1", ["obs.gos.q2"]), row("q2", ["obs.gos.q1"]), row("q2", [])]
     table = signature_tables(rows)["obs.gos"]
@@ -207,8 +225,8 @@ def test_differently_tuned_observers_get_their_own_signature_table():
 
     def row(observer: str, fired: list[str]) -> dict:
         return {"status": "ok", "residuals": names, "observer": observer,
-                "metrics.f.detected": True, "metrics.f.residuals_fired": fired,
-                "faults.f.target": "actuator", "faults.f.joint": "q2"}  # fmt: skip
+                "fault0.detected": True, "fault0.residuals_fired": fired,
+                "fault0.target": "actuator", "fault0.joint": "q2"}  # fmt: skip
 
     tables = signature_tables([row("stw_uio", []), row("stw_uio(filter_tau=0.5)", names[1:])])
     assert sorted(tables) == ["stw_uio.dos", "stw_uio.dos (filter_tau=0.5)"]

@@ -56,7 +56,8 @@ def test_identical_metrics_for_j1_j2(tmp_path):
     a, b = table(tmp_path / "j1"), table(tmp_path / "j2")
     assert [r["run_id"] for r in a] == [p.run_id for p in points]
     assert all(r["status"] == "ok" for r in a)
-    assert {"metrics.bias_q3.detection_delay", "false_alarms", "tracking_rmse.q2"} <= set(a[0])
+    assert {"fault0.detection_delay", "false_alarms", "tracking_rmse.q2"} <= set(a[0])
+    assert a[0]["fault0.id"] == "bias_q3"
     assert comparable(a) == comparable(b)
 
 

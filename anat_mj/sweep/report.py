@@ -54,7 +54,7 @@ def magnitude_table(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Detection rate and delay per (observer, fault type, magnitude)."""
     cells: dict[tuple[Any, ...], list[dict[str, Any]]] = defaultdict(list)
     for x in fault_records(rows):
-        fault_type = x["row"].get(f"faults.{x['fault']}.type")
+        fault_type = x["row"].get(f"{x['fault']}.type")
         cells[(x["row"].get("observer"), fault_type, x["magnitude"])].append(x)
     table = []
     for (observer, fault_type, magnitude), xs in sorted(cells.items(), key=lambda kv: str(kv[0])):

@@ -62,6 +62,14 @@ def _ends_with_newline(path: Path) -> bool:
 
 
 def _column(values: list[Any]) -> pa.Array:
+    lists = [v for v in values if isinstance(v, list)]
+    if lists and len(lists) == sum(v is not None for v in values):
+        flat = {type(x) for v in lists for x in v}
+        if flat <= {str} or flat <= {int, float} or flat <= {bool} or not flat:
+            try:  # a Parquet list column (residuals_fired, residuals)
+                return pa.array(values)
+            except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, OverflowError):
+                pass
     if any(isinstance(v, list | dict) for v in values):
         values = [None if v is None else json.dumps(v, sort_keys=True) for v in values]
     try:

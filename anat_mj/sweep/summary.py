@@ -24,7 +24,8 @@ import numpy as np
 
 from anat_mj.sweep.spec import SweepError
 
-_DETECTED = re.compile(r"^metrics\.(.+)\.detected$")
+_FAULT_COLUMN = re.compile(r"^fault\d+\.")
+_DETECTED = re.compile(r"^(fault\d+)\.detected$")
 SUMMARY_COLUMNS = (
     "runs", "failed", "faults", "detection_rate", "delay_mean", "delay_p95",
     "false_alarm_rate", "false_alarm_runs", "isolation_accuracy",
@@ -32,9 +33,10 @@ SUMMARY_COLUMNS = (
 
 
 def fault_ids(rows: Sequence[dict[str, Any]]) -> list[str]:
-    """Fault ids that have metric columns in any row."""
+    """The faults (``fault<i>``, by position in the scenario) that have metric columns
+    in any row."""
     ids = {m.group(1) for r in rows for k in r if (m := _DETECTED.match(k))}
-    return sorted(ids)
+    return sorted(ids, key=lambda name: int(name.removeprefix("fault")))
 
 
 def fault_records(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -45,10 +47,10 @@ def fault_records(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         if row.get("status") != "ok":
             continue
         for fid in ids:
-            detected = row.get(f"metrics.{fid}.detected")
+            detected = row.get(f"{fid}.detected")
             if detected is None:
                 continue
-            m, f = f"metrics.{fid}.", f"faults.{fid}."
+            m = f = f"{fid}."
             target = row.get(f"{m}isolated_as.target")
             out.append({
                 "row": row, "fault": fid, "detected": bool(detected),
@@ -73,7 +75,7 @@ def check_group_by(rows: Sequence[dict[str, Any]], by: Sequence[str]) -> None:
         if rows and key not in columns:
             raise SweepError(
                 f"--group-by: unknown column {key!r}; swept and descriptive columns are "
-                f"{sorted(c for c in columns if not c.startswith(('metrics.', 'faults.')))}"
+                f"{sorted(c for c in columns if not _FAULT_COLUMN.match(c))}"
             )
 
 
@@ -182,13 +184,13 @@ def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str,
 
     Each table has a row per true fault ``target/joint`` and a column per residual of
     the family: the share of (ok) runs with that fault in which the residual fired
-    while the fault was on (``metrics.<id>.residuals_fired``). With one run per fault
+    while the fault was on (``fault<i>.residuals_fired``). With one run per fault
     the entries are 0 or 1 and the table is the thesis's signature matrix.
     """
     fired_by: dict[tuple[str, str], dict[str, list[int]]] = {}
     for x in fault_records(rows):
         names = _as_list(x["row"].get("residuals"))
-        fired = set(_as_list(x["row"].get(f"metrics.{x['fault']}.residuals_fired")))
+        fired = set(_as_list(x["row"].get(f"{x['fault']}.residuals_fired")))
         tuning = _tuning(x["row"].get("observer"))
         for fam in {_family(r) + tuning for r in names}:
             cell = fired_by.setdefault((fam, x["true"]), {})

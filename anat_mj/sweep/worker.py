@@ -35,7 +35,7 @@ SKIPPED_KEYS = frozenset(
         "robot",
     }
 )
-#: Fields of each injected fault copied to ``faults.<id>.<field>`` columns.
+#: Fields of each injected fault copied to ``fault<i>.<field>`` columns.
 FAULT_FIELDS = ("target", "joint", "type", "magnitude", "onset", "profile")
 #: Summary keys whose value is a mapping when present (see :func:`flatten`).
 MAPPING_KEYS = frozenset(
@@ -97,13 +97,20 @@ def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def metric_columns(summary: dict[str, Any]) -> dict[str, Any]:
-    """The flattened, deterministic metrics of a summary.json mapping."""
-    kept = {k: v for k, v in summary.items() if k not in SKIPPED_KEYS}
-    truth = {
-        str(f.get("id")): {k: f.get(k) for k in FAULT_FIELDS if k in f}
-        for f in summary.get("faults") or []
-    }
-    return flatten({"faults": truth, **kept}) if truth else flatten(kept)
+    """The flattened, deterministic metrics of a summary.json mapping.
+
+    Per-fault columns are keyed by the fault's position in the scenario,
+    ``fault<i>.<field>`` (``fault0.detected``, ``fault0.joint``, ``fault0.id``): a key
+    made of the fault's id would embed its joint, and sweeping the joint would then
+    split one fault's figures over several columns."""
+    kept = {k: v for k, v in summary.items() if k not in SKIPPED_KEYS | {"metrics"}}
+    metrics = summary.get("metrics") or {}
+    per_fault = {}
+    for i, fault in enumerate(summary.get("faults") or []):
+        fid = str(fault.get("id"))
+        fields = {"id": fid, **{k: fault.get(k) for k in FAULT_FIELDS if k in fault}}
+        per_fault[f"fault{i}"] = {**fields, **(metrics.get(fid) or {})}
+    return flatten({**per_fault, **kept})
 
 
 def _wanted(policy: str, failed: bool) -> bool:
