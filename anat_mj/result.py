@@ -66,7 +66,7 @@ class Summary:
         sim_time: Simulated time [s].
         steps: Control ticks recorded.
         wall_time: Wall-clock time of the loop [s].
-        robot: The robot's module configuration name.
+        robot: The robot as the scenario named it (anat5), or its module structure's name.
         joints: ``q1..qn``.
         faults: Each injected fault with its outcome.
         false_alarms: Alarm onsets while no fault was active.

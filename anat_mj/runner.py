@@ -295,6 +295,13 @@ class _Loop:
             self.alarm_events.append({"time": t, "residual": names[i], "isolated": isolated})
 
 
+def _modules(scenario: Scenario) -> dict[str, Any]:
+    """The robot's module structure (summary ``modules``; ``robot`` is the name the
+    scenario gave, anat5, or the structure's name when it gave modules)."""
+    cfg = scenario.robot.configuration()
+    return {"name": cfg.name, "trunk": cfg.trunk, "prismatic": cfg.prismatic, "wrist": cfg.wrist}
+
+
 def _joint_units(model: mujoco.MjModel, joints: tuple[str, ...]) -> dict[str, str]:
     """Each joint's position unit: m for a slide (the lift), rad for a hinge."""
     slide = mujoco.mjtJoint.mjJNT_SLIDE
@@ -406,7 +413,8 @@ def _summary(
         "steps": rows,
         "wall_time": wall,
         "realtime_factor": sim_time / wall if wall > 0 else None,
-        "robot": s.robot.configuration().name,
+        "robot": s.robot.model or s.robot.configuration().name,
+        "modules": _modules(s),
         "joints": list(loop.joints),
         "joint_units": _joint_units(loop.model, loop.joints),
         "faults": [f.model_dump(mode="json") for f in loop.faults],

@@ -46,8 +46,15 @@ def _jsonable(value: Any) -> Any:
 
 
 def write_timeseries(path: Path, columns: Mapping[str, np.ndarray]) -> None:
-    table = pa.table({name: pa.array(values) for name, values in columns.items()})
-    pq.write_table(table, path, compression="zstd")
+    """timeseries.parquet, each field with its ``unit`` and ``description`` from the
+    data dictionary (docs/data-dictionary.md) in the schema's field metadata."""
+    from anat_mj.record.dictionary import field_metadata
+
+    arrays = {name: pa.array(values) for name, values in columns.items()}
+    schema = pa.schema(
+        [pa.field(n, a.type, metadata=field_metadata(n) or None) for n, a in arrays.items()]
+    )
+    pq.write_table(pa.table(arrays, schema=schema), path, compression="zstd")
 
 
 def write_summary(path: Path, summary: Mapping[str, Any]) -> None:

@@ -79,11 +79,21 @@ def _column(values: list[Any]) -> pa.Array:
 
 
 def rows_to_table(rows: Sequence[dict[str, Any]], first: Sequence[str] = ()) -> pa.Table:
-    """One column per key seen in any row (missing → null); ``first`` leads."""
+    """One column per key seen in any row (missing → null); ``first`` leads (the run
+    id, the swept axes, …). Each field carries its data-dictionary ``unit`` and
+    ``description`` (docs/data-dictionary.md) as metadata."""
+    from anat_mj.record.dictionary import field_metadata
+
     names = [n for n in first if any(n in r for r in rows)]
     seen = set(names)
     rest = sorted({k for r in rows for k in r} - seen)
-    return pa.table({n: _column([r.get(n) for r in rows]) for n in [*names, *rest]})
+    arrays = {n: _column([r.get(n) for r in rows]) for n in [*names, *rest]}
+    axes = tuple(first)
+    fields = [
+        pa.field(n, a.type, metadata=field_metadata(n, "results", axes) or None)
+        for n, a in arrays.items()
+    ]
+    return pa.table(arrays, schema=pa.schema(fields))
 
 
 def write_table_atomic(table: pa.Table, path: Path) -> None:

@@ -24,6 +24,7 @@ SKIPPED_KEYS = frozenset(
         "error",
         "joints",
         "joint_units",
+        "modules",
         "faults",
         "detections",
         "isolations",

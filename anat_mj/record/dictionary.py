@@ -1,0 +1,155 @@
+"""The data dictionary: every column a run (timeseries.parquet) or a sweep
+(results.parquet) writes, with its unit and meaning.
+
+Columns are matched by pattern: ``<joint>`` is a joint name (``q3``), ``<residual>`` a
+residual name (``stw_tosmo.gos.q3``), ``<fault>`` a fault id, ``<i>`` a fault's
+position in the scenario, ``<axis>`` a swept key path. The same entries go into the
+Parquet schema as field metadata (``unit``, ``description``) and into
+docs/data-dictionary.md; a test fails when a written column has no entry.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import NamedTuple
+
+__all__ = ["RESULTS", "TIMESERIES", "Entry", "describe", "field_metadata"]
+
+
+class Entry(NamedTuple):
+    """One column pattern.
+
+    Attributes:
+        pattern: The column name with placeholders (``q.<joint>``).
+        unit: Its unit (``m or rad``: m for the lift q1, rad for a rotary joint; ``-``
+            for a count, flag, ratio or name).
+        meaning: What it holds.
+    """
+
+    pattern: str
+    unit: str
+    meaning: str
+
+
+_POS = "m or rad"
+_VEL = "m/s or rad/s"
+_FORCE = "N or N·m"
+
+TIMESERIES: tuple[Entry, ...] = (
+    Entry("t", "s", "time of the control tick (one row per tick)"),
+    Entry("q.<joint>", _POS, "true joint position (ground truth; stages never see it)"),
+    Entry("qd.<joint>", _VEL, "true joint velocity (ground truth)"),
+    Entry("y.<joint>", _POS, "the encoder reading, after noise and sensor faults"),
+    Entry("qref.<joint>", _POS, "the reference position"),
+    Entry(
+        "qhat.<joint>",
+        _POS,
+        "the position feedback the controller used: the reading, the supervisor's "
+        "corrected reading, or a substitute estimate",
+    ),
+    Entry("tau_cmd.<joint>", _FORCE, "commanded joint force, after the torque-limit clip"),
+    Entry(
+        "tau_act.<joint>",
+        _FORCE,
+        "joint force the plant applied over the step after the tick (actuator faults, force range)",
+    ),
+    Entry("fhat.<joint>", _FORCE, "the controller's fault estimate f̂ (its fhat_source bank)"),
+    Entry(
+        "residual.<residual>",
+        "residual's own",
+        "residual value (rad/m for output residuals, N·m/N for torque residuals)",
+    ),
+    Entry("threshold.<residual>", "residual's own", "the detector's threshold in force"),
+    Entry("alarm.<residual>", "-", "true while the residual is in alarm (after persistence)"),
+    Entry("fault.<fault>", "-", "the fault's profile β(t) in [0, 1] (0: not active)"),
+)
+
+_PER_JOINT = "per joint, after output.settling_time"
+RESULTS: tuple[Entry, ...] = (
+    Entry("run_id", "-", "the run's stable id (hash of its resolved scenario and seed)"),
+    Entry("<axis>", "axis's own", "each swept key path's value in this run"),
+    Entry("seed", "-", "the run's seed"),
+    Entry("scenario", "-", "the scenario's name"),
+    Entry("observer", "-", "fdi.observer.type, with its tuning when any is set"),
+    Entry("status", "-", "ok, diverged, failed or timeout"),
+    Entry("error", "-", "why the run did not finish (null when ok)"),
+    Entry("wall_time", "s", "wall-clock time of the run"),
+    Entry("attempts", "-", "1, or 2 after a worker crash"),
+    Entry("sim_time", "s", "simulated time"),
+    Entry("steps", "-", "control ticks recorded"),
+    Entry("diverged_at", "s", "time of divergence (null when ok)"),
+    Entry("false_alarms", "-", "alarm onsets while no fault was active"),
+    Entry(
+        "false_alarm_rate",
+        "-",
+        "share of fault-free ticks with some residual in alarm (sample-based, not a count)",
+    ),
+    Entry(
+        "true_detection_rate",
+        "-",
+        "share of faulty ticks with some residual in alarm (sample-based; not whether a "
+        "fault was detected: that is fault<i>.detected)",
+    ),
+    Entry("residuals", "-", "the run's residual names (list)"),
+    Entry("tracking_rmse.<joint>", _POS, f"RMSE of q_ref − q, {_PER_JOINT}"),
+    Entry("tracking_max_error.<joint>", _POS, f"max |q_ref − q|, {_PER_JOINT}"),
+    Entry("tracking_rmse_pre_fault.<joint>", _POS, "RMSE of q_ref − q before the first onset"),
+    Entry("tracking_rmse_post_fault.<joint>", _POS, "RMSE of q_ref − q from the first onset"),
+    Entry("chattering.<joint>", f"{_FORCE} per tick", f"mean |Δτ_cmd|, {_PER_JOINT}"),
+    Entry("control_effort.<joint>", _FORCE, f"RMS τ_cmd, {_PER_JOINT}"),
+    Entry("fault<i>.id", "-", "the i-th fault's id"),
+    Entry("fault<i>.target", "-", "sensor, actuator or component"),
+    Entry("fault<i>.joint", "-", "the joint it acts on (null for a payload)"),
+    Entry("fault<i>.type", "-", "its type (bias, scale, stuck, …)"),
+    Entry("fault<i>.magnitude", "type's own", "its magnitude (docs/faults.md)"),
+    Entry("fault<i>.onset", "s", "its onset"),
+    Entry("fault<i>.profile", "-", "abrupt, incipient, ramp or intermittent"),
+    Entry("fault<i>.detected", "-", "an alarm of its signature row rose at or after onset"),
+    Entry("fault<i>.detection_delay", "s", "that alarm − onset (null if not detected)"),
+    Entry("fault<i>.isolated_as.target", "-", "target of the isolation credited to it"),
+    Entry("fault<i>.isolated_as.joint", "-", "joint of the isolation credited to it"),
+    Entry("fault<i>.isolation_correct", "-", "whether that isolation names this fault"),
+    Entry("fault<i>.isolation_delay", "s", "isolation − onset (null if not isolated)"),
+    Entry("fault<i>.residuals_fired", "-", "residuals in alarm while it was on (list)"),
+)
+
+_PLACEHOLDER = re.compile(r"<(\w+)>")
+_GROUPS = {
+    "joint": r"q\d+",
+    "residual": r"[\w.]+",
+    "fault": r"[\w.\-]+",
+    "i": r"\d+",
+    "axis": r".+",
+}
+
+
+def _regex(pattern: str) -> re.Pattern[str]:
+    parts = _PLACEHOLDER.split(pattern)
+    out = "".join(re.escape(p) if k % 2 == 0 else f"(?:{_GROUPS[p]})" for k, p in enumerate(parts))
+    return re.compile(f"^{out}$")
+
+
+def describe(column: str, table: str = "timeseries", axes: tuple[str, ...] = ()) -> Entry | None:
+    """The entry of a column of ``table`` (``timeseries`` or ``results``), or None.
+
+    Args:
+        column: The column name.
+        table: Which file it is in.
+        axes: The sweep's axes (results only): the ``<axis>`` entry matches them only.
+    """
+    entries = TIMESERIES if table == "timeseries" else RESULTS
+    for entry in entries:
+        if entry.pattern != "<axis>" and _regex(entry.pattern).match(column):
+            return entry
+    if table == "results" and column in axes:
+        return next(e for e in RESULTS if e.pattern == "<axis>")
+    return None
+
+
+def field_metadata(column: str, table: str = "timeseries", axes: tuple[str, ...] = ()) -> dict:
+    """Parquet field metadata for a column: ``unit`` and ``description`` (empty when the
+    column has no entry)."""
+    entry = describe(column, table, axes)
+    if entry is None:
+        return {}
+    return {b"unit": entry.unit.encode(), b"description": entry.meaning.encode()}
