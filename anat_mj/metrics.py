@@ -54,18 +54,61 @@ def _rising(alarm: np.ndarray) -> np.ndarray:
     return alarm & ~np.r_[False, alarm[:-1]]
 
 
+#: After a fault's ``end``, its own residuals may still be settling: an isolation this
+#: long after the end is still credited to it [s].
+END_GRACE = 1.0
+
+
+def _same_fault(a: FaultSpec, target: str, joint: str | None) -> bool:
+    return a.target == target and a.joint == joint
+
+
 def _attributed_isolation(
-    fault: FaultSpec, isolations: Sequence[Mapping[str, Any]], next_onset: float
+    fault: FaultSpec,
+    faults: Sequence[FaultSpec],
+    isolations: Sequence[Mapping[str, Any]],
+    next_onset: float,
 ) -> Mapping[str, Any] | None:
-    """The first isolation after the onset that names the fault; else the first one
-    between the onset and the next fault's onset (a wrong isolation)."""
-    after = [e for e in isolations if e["time"] >= fault.onset - 1e-12]
+    """The first isolation after the onset that names the fault, before a later fault
+    on the same target and joint starts (and within END_GRACE of its end); else the
+    first isolation before the next fault's onset that names no other fault (a wrong
+    isolation of this one)."""
+    upper = min(
+        (
+            f.onset
+            for f in faults
+            if f.onset > fault.onset + 1e-12 and _same_fault(f, fault.target, fault.joint)
+        ),
+        default=np.inf,
+    )
     if fault.end is not None:
-        after = [e for e in after if e["time"] < fault.end + 1.0]
+        upper = min(upper, fault.end + END_GRACE)
+    after = [e for e in isolations if fault.onset - 1e-12 <= e["time"] < upper]
     for e in after:
-        if e["target"] == fault.target and e["joint"] == fault.joint:
+        if _same_fault(fault, e["target"], e["joint"]):
             return e
-    return next((e for e in after if e["time"] < next_onset), None)
+
+    def names_another(e: Mapping[str, Any]) -> bool:
+        return any(
+            f is not fault
+            and f.onset <= e["time"] + 1e-12
+            and _same_fault(f, e["target"], e["joint"])
+            for f in faults
+        )
+
+    return next((e for e in after if e["time"] < next_onset and not names_another(e)), None)
+
+
+def _detection_window_end(
+    fault: FaultSpec, faults: Sequence[FaultSpec], own: set[str], rows: Mapping[str, set[str]]
+) -> float:
+    """A fault's detection is searched up to its end, and up to the onset of a later
+    fault that shares a residual of its signature row (that alarm may be the other's)."""
+    upper = np.inf if fault.end is None else fault.end
+    for other in faults:
+        if other.onset > fault.onset + 1e-12 and own & rows[str(other.id)]:
+            upper = min(upper, other.onset)
+    return upper
 
 
 def fault_metrics(
@@ -80,31 +123,34 @@ def fault_metrics(
     seconds from the fault's onset.
 
     A detection is credited to a fault only by an alarm that *rises* at or after its
-    onset on a residual of its signature row (:func:`signature_residuals`), so an
-    alarm still on from an earlier fault, or a bank that does not isolate this kind of
-    fault, detects nothing. ``residual_rows`` maps each residual to the ``isolates``
-    target and the ``joints`` of its bank's signature row (the summary's
-    ``residual_signatures``)."""
+    onset, before its end and before a later fault sharing the residual starts, on a
+    residual of its signature row (:func:`signature_residuals`): an alarm still on from
+    an earlier fault, one that belongs to a later fault, or one of a bank that does not
+    isolate this kind of fault detects nothing. ``residual_rows`` maps each residual to
+    the ``isolates`` target and the ``joints`` of its bank's signature row (the
+    summary's ``residual_signatures``)."""
     t = np.asarray(columns["t"])
     residuals = [k.removeprefix("alarm.") for k in columns if k.startswith("alarm.")]
     onsets = sorted(f.onset for f in faults)
+    rows = {str(f.id): set(signature_residuals(f, residuals, residual_rows)) for f in faults}
     out: dict[str, dict[str, Any]] = {}
     for fault in faults:
         window = t >= fault.onset - 1e-12
         if fault.end is not None:
             window &= t < fault.end
         fired = [r for r in residuals if np.asarray(columns[f"alarm.{r}"], bool)[window].any()]
-        own = signature_residuals(fault, residuals, residual_rows)
+        own = rows[str(fault.id)]
         rising = np.zeros(t.size, bool)
         for r in own:
             rising |= _rising(np.asarray(columns[f"alarm.{r}"], bool))
+        rising &= t < _detection_window_end(fault, faults, own, rows) - 1e-12
         first = _first_at_or_after(t, rising, fault.onset)
         next_onset = min((o for o in onsets if o > fault.onset + 1e-12), default=np.inf)
-        iso = _attributed_isolation(fault, isolations, next_onset)
+        iso = _attributed_isolation(fault, faults, isolations, next_onset)
         isolated_as = None if iso is None else {"target": iso["target"], "joint": iso["joint"]}
         correct = None
         if iso is not None:
-            correct = iso["target"] == fault.target and iso["joint"] == fault.joint
+            correct = _same_fault(fault, iso["target"], iso["joint"])
         out[str(fault.id)] = {
             "detected": first is not None,
             "detection_delay": None if first is None else first - fault.onset,

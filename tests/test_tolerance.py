@@ -113,17 +113,46 @@ def test_stuck_sensor_response_is_refused_and_logged():
 
 def test_guard_undoes_a_correction_that_does_not_clear_its_residuals():
     """A bias that toggles every 40 ms (intermittent, period 80 ms) changes faster
-    than the correction can follow: the residuals fire again in the guard window, and
-    the correction is undone (the reading is the raw one again)."""
+    than identification can follow: its residuals keep firing, each episode asks for a
+    new correction, and the third within guard_time undoes the correction (the raw
+    reading again, as with response: none), for the rest of the run."""
     data = _example(profile="intermittent", period=0.08, duty=0.5, id="f")
-    auto = _run(data, seed=2)
+    auto, none = _run(data, seed=2), _run(data, "none", seed=2)
     undone = [r for r in auto.summary["responses"] if r["action"].startswith("guard")]
-    assert undone, auto.summary["responses"]
+    assert len(undone) == 1, auto.summary["responses"]
     t_undo = undone[0]["time"]
-    assert 5.0 + 0.5 <= t_undo <= 5.0 + 0.5 + 0.1
+    assert 5.0 < t_undo <= 5.0 + 0.5
     c = auto.columns
     after = c["t"] > t_undo + 1e-9
     assert np.array_equal(c["qhat.q3"][after], c["y.q3"][after])
+    post = auto.summary["tracking_rmse_post_fault"]["q3"]
+    assert post <= 1.05 * none.summary["tracking_rmse_post_fault"]["q3"]
+
+
+def test_a_guard_undoes_a_correction_whose_residuals_come_back():
+    """The guard's rule on the supervisor alone: a 0.05 bias on a moving q2 is
+    isolated and corrected at 0.52 s; its residuals fire again from 0.85 s, in the
+    second half of the 0.5 s guard window, so at 1.02 s the correction is undone."""
+    from anat_mj.fdi.supervisor import BankInfo, Supervisor
+    from anat_mj.stages import Decision
+
+    n, dt = 2, 1e-3
+    sup = Supervisor(("q1", "q2"), dt, np.full(n, 1e-4), guard_time=0.5)
+    sup.reset([BankInfo("b", "sensor", np.eye(n, dtype=bool))], lambda *a: None)
+    rng = np.random.default_rng(0)
+    out = np.zeros(n)
+    quiet, firing = np.zeros(n, bool), np.array([False, True])
+    for k in range(1500):
+        t = k * dt
+        y = np.array([0.0, 0.3 * t + (0.05 if t >= 0.5 else 0.0)]) + rng.normal(0, 1e-4, n)
+        sup.correct(y, out)
+        isolating = k == 520
+        alarms = firing if (isolating or t > 0.85) else quiet
+        decision = Decision(alarms, ("sensor", "q2") if isolating else None, 0.05, isolating)
+        sup.update(t, [decision], np.zeros(n), out)
+    actions = [e["action"] for e in sup.events]
+    assert actions[0].startswith("reading of q2 corrected") and actions[-1].startswith("guard")
+    assert sup.offset[1] == 0.0 and sup.gain[1] == 1.0 and not sup.corrected[1]
 
 
 def test_detection_is_credited_only_to_alarms_rising_after_the_fault():
@@ -286,3 +315,77 @@ def test_a_sensor_isolation_without_a_jump_takes_no_response():
     assert auto.summary["metrics"]["f"]["isolated_as"] == {"target": "sensor", "joint": "q4"}
     assert all("no jump" in r["action"] for r in auto.summary["responses"])
     assert np.array_equal(auto.columns["q.q4"], none.columns["q.q4"])
+
+
+def test_metrics_do_not_credit_one_fault_with_anothers_alarms_or_isolation():
+    """Review cases: a fault that ended is not detected by a later fault's alarm; an
+    undetected fault does not take a later same-joint fault's detection or isolation;
+    an isolation that names another fault is not a wrong isolation of this one."""
+    from anat_mj.faults import FaultSpec
+
+    t = np.arange(15000) * 1e-3
+    off = np.zeros_like(t, bool)
+    rows = {
+        "g.q3": {"isolates": "sensor", "joints": ["q3"]},
+        "g.q4": {"isolates": "sensor", "joints": ["q4"]},
+        "m.tau4": {"isolates": "actuator", "joints": ["q4"]},
+    }
+
+    def fault(fid, target, joint, onset, **kw):
+        return FaultSpec(id=fid, target=target, joint=joint, type="bias", magnitude=0.05,
+                         onset=onset, **kw)  # fmt: skip
+
+    cols = {"t": t, "alarm.g.q3": (t >= 10.02) & (t < 10.2), "alarm.g.q4": off, "alarm.m.tau4": off}
+    faults = [fault("A", "sensor", "q3", 5.0, end=5.5), fault("B", "sensor", "q3", 10.0)]
+    m = fault_metrics(cols, faults, [{"time": 10.03, "target": "sensor", "joint": "q3"}], rows)
+    assert not m["A"]["detected"] and m["B"]["detection_delay"] == pytest.approx(0.02)
+    cols = {"t": t, "alarm.g.q3": off, "alarm.g.q4": off, "alarm.m.tau4": t >= 10.05}
+    faults = [fault("A", "actuator", "q4", 5.0), fault("B", "actuator", "q4", 10.0)]
+    m = fault_metrics(cols, faults, [{"time": 10.1, "target": "actuator", "joint": "q4"}], rows)
+    assert not m["A"]["detected"] and m["A"]["isolated_as"] is None
+    assert m["B"]["isolation_correct"]
+    cols = {"t": t, "alarm.g.q3": off, "alarm.g.q4": t >= 5.02, "alarm.m.tau4": off}
+    faults = [fault("A", "sensor", "q3", 5.0), fault("B", "sensor", "q4", 5.0)]
+    m = fault_metrics(cols, faults, [{"time": 5.03, "target": "sensor", "joint": "q4"}], rows)
+    assert m["A"]["isolated_as"] is None and m["B"]["isolation_correct"]
+
+
+@pytest.mark.slow
+def test_two_sensor_banks_isolating_one_jump_on_the_same_tick():
+    """Two DOS banks (HGO and exponential HGO, their thesis calibrations) isolate the
+    same q4 bias at the same tick: the first corrects it, the second is told the jump
+    is corrected already (it used to identify on a window of one reading and crash)."""
+    from anat_mj.limits import VALIDATED
+
+    thesis = EXAMPLES.parent / "thesis"
+    a, b = (
+        read_yaml(thesis / "ch3_hgo_sensor_q3.yaml"),
+        read_yaml(thesis / "ch3_hgo_exp_sensor_q3.yaml"),
+    )
+    data = copy.deepcopy(a)
+    data["fdi"] = {"observer": [a["fdi"]["observer"], b["fdi"]["observer"]],
+                   "detector": [a["fdi"]["detector"], b["fdi"]["detector"]]}  # fmt: skip
+    data.update(supervisor={"response": "auto"}, duration=16.0)
+    data["faults"][0].update(joint="q4", magnitude=0.05, id="f")
+    r = run_scenario(parse_scenario(data, "two", base_dir=thesis, checks=VALIDATED), seed=0)
+    first = [i for i in r.summary["isolations"] if i["time"] == r.summary["isolations"][0]["time"]]
+    assert {i["bank"] for i in first} == {"hgo.dos", "hgo_exp.dos"}
+    actions = [e["action"] for e in r.summary["responses"]]
+    assert actions[0].startswith("reading of q4 corrected") and "corrected already" in actions[1]
+
+
+def test_a_second_fault_on_a_corrected_sensor_is_corrected_and_kept():
+    """A 0.05 rad bias on q3 at 5 s, then 0.03 more at 5.35 s, inside the first
+    correction's guard window: the second jump is identified and composed, and the
+    first correction's guard does not undo both (it used to, leaving 0.08 rad in)."""
+    data = _example(id="a", onset=5.0)
+    data["faults"].append(
+        {"id": "b", "target": "sensor", "joint": "q3", "type": "bias", "magnitude": 0.03,
+         "onset": 5.35}
+    )  # fmt: skip
+    data["duration"] = 7.5
+    r = _run(data, seed=2)
+    assert not any(e["action"].startswith("guard") for e in r.summary["responses"])
+    c = r.columns
+    after = c["t"] >= 6.0
+    assert np.max(np.abs(c["qhat.q3"][after] - c["q.q3"][after])) < 2e-3

@@ -50,6 +50,14 @@ HISTORY = 0.4
 #: Growth of the actuator guard's squared tracking error over the second half of the
 #: guard window that undoes a compensation.
 _GROWTH = 2.0
+#: Gains of a sensor correction taken as plausible (a scale fault of −50 % to +100 %).
+_GAIN_RANGE = (0.5, 2.0)
+#: This many corrections of one sensor within guard_time mean the fault changes faster
+#: than identification follows: the correction is undone and not taken again.
+_MAX_CORRECTIONS = 3
+#: Fewest readings an identification window needs (3 on each side of a jump, and a
+#: margin).
+_MIN_READINGS = 12
 #: Corrections smaller than these are "no correction" (the fault has ended).
 _OFFSET_TOL, _GAIN_TOL = 1e-6, 1e-6
 
@@ -139,6 +147,7 @@ class Supervisor:
         self._guards: list[_Guard] = []
         self._last_sensor: dict[int, float] = {}
         self._regime: dict[int, int] = {}  # joint → absolute tick of its last corrected jump
+        self._corrected_at: dict[int, list[float]] = {}  # joint → times of its corrections
         self.banks: list[BankInfo] = []
         self._remap: Callable[[int, float, float, float | None], None] = lambda *a: None
 
@@ -296,6 +305,12 @@ class Supervisor:
             return "refused"
         # a jump already corrected for is not this isolation's: look after it
         start = max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
+        if self._k - start < _MIN_READINGS:
+            if j in self._regime:  # another bank, or the same episode, a few ticks on
+                self._event(t, key, bank, "none: the jump of this sensor is corrected already")
+                return "offset"
+            self._event(t, key, bank, "none: too few readings yet to identify the fault")
+            return "none"
         estimate, jump_tick = self._identify(j, start)
         info = {"magnitude": magnitude, "identified": estimate.kind}
         if estimate.kind == "none":
@@ -315,8 +330,33 @@ class Supervisor:
         if self.response == "none":
             self._event(t, key, bank, "none (response: none)", **info)
             return estimate.kind
+        if not _GAIN_RANGE[0] <= gain <= _GAIN_RANGE[1]:
+            self._event(
+                t, key, bank, f"none: an identified gain of {gain:.4g} is implausible", **info
+            )
+            return estimate.kind
+        recent = [c for c in self._corrected_at.get(j, []) if t - c < self.guard_time]
+        if len(recent) >= _MAX_CORRECTIONS - 1:
+            # the fault changes faster than identification follows: stop chasing it
+            self._refused.add(key)
+            if self.corrected[j]:
+                self._compose(j, -self.offset[j] / self.gain[j], 1.0 / self.gain[j])
+            self._guards = [g for g in self._guards if g.key != key]
+            self._event(
+                t,
+                key,
+                bank,
+                f"guard: response undone ({_MAX_CORRECTIONS} corrections of {key[1]} within "
+                f"{self.guard_time:g} s: the fault changes faster than identification follows)",
+                **info,
+            )
+            return estimate.kind
+        self._corrected_at[j] = [*recent, t]
         self._set_total(j, offset, gain, velocity=estimate.velocity)
         self._regime[j] = jump_tick
+        # the new guard judges the composed correction; an earlier one of this sensor
+        # would take the fault's change (what this correction answers) for a failure
+        self._guards = [g for g in self._guards if g.key != key]
         self._guards.append(_Guard(key, j, t + self.guard_time, bank))
         kind = "scale" if estimate.gain != 1.0 else "bias"
         told = "" if estimate.gain_resolved else " (bias and scale not told apart: taken as bias)"
