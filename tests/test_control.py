@@ -191,6 +191,13 @@ def test_active_variants_compensate_minus_fhat(name, rng):
         u0.q[:] = HOME + OFFSET
         reference.compute(u0)
         assert np.allclose(ctrl.z2 - reference.z2, shift)
+        # switched off again (the guard undid it): bumpless back, τ without u_c
+        before = ctrl.compute(u).copy()
+        u.accommodate[:] = False
+        after = ctrl.compute(u).copy()
+        assert np.allclose(ctrl.u_c, 0.0)
+        # q3's command moves by one integrator step, not by f̂3 (it would without it)
+        assert abs(after[2] - before[2]) < 0.1 * abs(fhat[2])
 
 
 def test_compute_reuses_its_output_array():

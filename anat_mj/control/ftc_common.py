@@ -158,7 +158,10 @@ class SlidingSurfaceController(Controller):
         if self.active and self.compensation == "isolated":
             switched_on = u.accommodate & ~self._accommodated
             if switched_on.any():
-                self._compensation_switched_on(u, switched_on)
+                self._compensation_switched(u, switched_on, on=True)
+            switched_off = self._accommodated & ~u.accommodate
+            if switched_off.any():  # the supervisor's guard undid the compensation
+                self._compensation_switched(u, switched_off, on=False)
             np.copyto(self._accommodated, u.accommodate)
         acc = self._acc
         np.multiply(self.lam, self.edot, out=acc)
@@ -174,9 +177,9 @@ class SlidingSurfaceController(Controller):
         self._after(u)
         return self.tau
 
-    def _compensation_switched_on(self, u: ControlInput, joints: np.ndarray) -> None:
-        """Hook when u_c is switched on for ``joints`` ((n,) bool; ``isolated`` mode):
-        a law with an integrator moves what it has absorbed of the fault into u_c."""
+    def _compensation_switched(self, u: ControlInput, joints: np.ndarray, *, on: bool) -> None:
+        """Hook when u_c is switched on (or off) for ``joints`` ((n,) bool; ``isolated``
+        mode): a law with an integrator hands the fault over between u_c and itself."""
 
     def _after(self, u: ControlInput) -> None:
         """Hook after τ is formed (anti-windup of the STW integrator)."""

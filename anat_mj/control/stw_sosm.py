@@ -139,14 +139,16 @@ class STWSOSMFTC(SlidingSurfaceController):
         self._us -= self.z2
         return self._us
 
-    def _compensation_switched_on(self, u: ControlInput, joints: np.ndarray) -> None:
+    def _compensation_switched(self, u: ControlInput, joints: np.ndarray, *, on: bool) -> None:
         # Bumpless transfer: by the time an actuator fault is isolated, the integrator
         # z2 has absorbed much of it. Switching u_c = −f̂ on on top of it would
         # compensate twice; moving f̂ into z2's coordinates (z2 += M⁻¹ f̂ on that joint)
         # keeps τ continuous, and from then on f̂ carries the fault and z2 only what f̂
-        # misses. (Moving only the part z2 had absorbed measured worse on q4.)
+        # misses. Switched off (the guard undid it), f̂ goes back into z2 the same way.
+        # (Moving only the part z2 had absorbed measured worse on q4.)
         np.multiply(u.fhat, joints, out=self._dtau)
-        self.z2 += np.linalg.solve(self._M, self._dtau)
+        step = np.linalg.solve(self._M, self._dtau)
+        self.z2 += step if on else -step
 
     def _after(self, u: ControlInput) -> None:
         # z2 enters τ as +M z2, so its increment dz = −k2 sign(s) dt moves τ by M dz.
