@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 import pytest
-from stage_spies import reachable_ids
 from test_observers_sim import DT, NOISE, nominal, run_observer, simulate
 
 from anat_mj.errors import ScenarioError
@@ -211,34 +210,6 @@ def test_scenario_key_is_named():
         parse_scenario(data, str(path))
 
 
-def test_reaches_only_y_tau_and_the_nominal_model(monkeypatch):
-    """As the bank observers (tests/test_thesis_fdi.py): nothing the observer can
-    reach while it updates is the plant's MjModel or MjData."""
-    from anat_mj import plant as plant_module
-
-    plants: list[object] = []
-    seen: list[set[int]] = []
-    init, update = plant_module.Plant.__init__, MomentumObserver.update
-
-    def spy_init(self, *a, **k):
-        init(self, *a, **k)
-        plants.append(self)
-
-    def spy_update(self, t, y, tau):
-        if len(seen) < 2:
-            seen.append(reachable_ids([self, y, tau]))
-        return update(self, t, y, tau)
-
-    monkeypatch.setattr(plant_module.Plant, "__init__", spy_init)
-    monkeypatch.setattr(MomentumObserver, "update", spy_update)
-    path = THESIS_DIR / "ch3_momentum_actuator_q3.yaml"
-    run_scenario(parse_scenario(scaled(path, 0.01, 0.005), str(path)))
-    plant = plants[-1]
-    truth = {id(plant), id(plant.model), id(plant.data)}
-    assert len(seen) == 2 and not any(ids & truth for ids in seen)
-
-
-@pytest.mark.slow
 def test_thesis_momentum_scenarios_give_the_identity():
     """The ch3_momentum scenarios, shortened, with their committed calibration: every
     fault detected and isolated on its own joint within 0.1 s, the identity signature

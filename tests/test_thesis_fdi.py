@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from stage_spies import reachable_ids
 
-from anat_mj.observers.bank import BankObserver
+from anat_mj.observers import OBSERVERS
 from anat_mj.runner import run_scenario
 from anat_mj.scenario import parse_scenario
 from anat_mj.thesis_fdi import SCHEMES, THESIS_DIR, measure, report, run_one, scaled
@@ -63,7 +63,7 @@ def test_every_thesis_scenario_loads_with_noise_and_mismatch():
             assert s.fault_free().with_suffix(".calibration.json").exists()
 
 
-@pytest.mark.parametrize("name", ["hgo", "hgo_exp", "stw_uio", "stw_tosmo"])
+@pytest.mark.parametrize("name", ["hgo", "hgo_exp", "stw_uio", "stw_tosmo", "momentum"])
 def test_observers_reach_only_y_tau_and_the_nominal_model(name, monkeypatch):
     """Everything an observer can reach while it updates excludes the plant's MjModel
     and MjData (the true model): it works from y, τ_cmd and the nominal model only."""
@@ -71,7 +71,8 @@ def test_observers_reach_only_y_tau_and_the_nominal_model(name, monkeypatch):
 
     plants: list[object] = []
     seen: list[set[int]] = []
-    init, update = plant_module.Plant.__init__, BankObserver.update
+    cls = OBSERVERS[name]
+    init, update = plant_module.Plant.__init__, cls.update
 
     def spy_init(self, *a, **k):
         init(self, *a, **k)
@@ -83,7 +84,7 @@ def test_observers_reach_only_y_tau_and_the_nominal_model(name, monkeypatch):
         return update(self, t, y, tau)
 
     monkeypatch.setattr(plant_module.Plant, "__init__", spy_init)
-    monkeypatch.setattr(BankObserver, "update", spy_update)
+    monkeypatch.setattr(cls, "update", spy_update)
     path = THESIS_DIR / "ch4_gos_sensor_q1.yaml"
     data = scaled(path, 0.01, 0.005)
     data["fdi"]["observer"] = {"type": name}
