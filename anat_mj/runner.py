@@ -169,6 +169,11 @@ class _Loop:
         self.fhat_bank = _fhat_bank(self.banks, getattr(controller, "fhat_source", None))
         self.supervisor.reset(infos, self._remap_sensor, _accommodation_text(self))
         self.velocity = VelocityFilter(y, self.period)
+        # the per-tick outputs: one slot per bank, or without banks the corrected
+        # reading and the filtered velocity (arrays updated in place)
+        none_out = ObserverOutput(self.y_corrected, self.velocity.v, self.zeros, np.zeros(0))
+        self._outs: list[ObserverOutput] = [none_out] * max(1, len(self.banks))
+        self._decisions: list[Decision | None] = [None] * len(self.banks)
         self.control_input = ControlInput(
             t=0.0,
             q=self.q_feedback,
@@ -209,15 +214,13 @@ class _Loop:
         self, t: float, y: np.ndarray
     ) -> tuple[list[ObserverOutput], list[Decision | None]]:
         y = self.supervisor.correct(y, self.y_corrected)
+        outs, decisions = self._outs, self._decisions  # filled in place every tick
         if not self.banks:
-            qd = self.velocity.update(y)
-            out = ObserverOutput(qhat=y, qdhat=qd, fhat=self.zeros, residuals=np.zeros(0))
-            return [out], []
-        outs, decisions = [], []
-        for bank in self.banks:
-            out = bank.observer.update(t, y, self.tau)
-            outs.append(out)
-            decisions.append(bank.detector.update(t, out))
+            self.velocity.update(y)  # its velocity is the output's qdhat (one object)
+            return outs, decisions
+        for b, bank in enumerate(self.banks):
+            outs[b] = out = bank.observer.update(t, y, self.tau)
+            decisions[b] = bank.detector.update(t, out)
         return outs, decisions
 
     def tick(self, k: int, t: float, y: np.ndarray) -> None:
