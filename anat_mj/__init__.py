@@ -37,18 +37,18 @@ _LAZY = {
     "load": "anat_mj.api",
     "run": "anat_mj.api",
     "SweepResult": "anat_mj.api",
-    "RunResult": "anat_mj.result",
-    "Summary": "anat_mj.result",
-    "FaultOutcome": "anat_mj.result",
-    "Scenario": "anat_mj.scenario",
+    "RunResult": "anat_mj.loop.result",
+    "Summary": "anat_mj.loop.result",
+    "FaultOutcome": "anat_mj.loop.result",
+    "Scenario": "anat_mj.config.scenario",
     "ScenarioError": "anat_mj.errors",
 }
 
 if TYPE_CHECKING:  # pragma: no cover
     from anat_mj.api import SweepResult, load, run
+    from anat_mj.config.scenario import Scenario
     from anat_mj.errors import ScenarioError
-    from anat_mj.result import FaultOutcome, RunResult, Summary
-    from anat_mj.scenario import Scenario
+    from anat_mj.loop.result import FaultOutcome, RunResult, Summary
 
 
 def __getattr__(name: str) -> Any:

@@ -14,9 +14,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from anat_mj.config.scenario import Scenario, parse_scenario, read_yaml
 from anat_mj.errors import ScenarioError
-from anat_mj.result import RunResult
-from anat_mj.scenario import Scenario, parse_scenario, read_yaml
+from anat_mj.loop.result import RunResult
 
 __all__ = ["SweepResult", "load", "run", "sweep"]
 
@@ -105,7 +105,7 @@ def run(
     RunResult
         Typed summary, columns, ``to_pandas()``, ``plot()``, ``show()``, ``save()``.
     """
-    from anat_mj.runner import run_scenario
+    from anat_mj.loop.runner import run_scenario
 
     if isinstance(scenario_or_path, Scenario):
         scenario = scenario_or_path

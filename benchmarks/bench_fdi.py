@@ -31,12 +31,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from anat_mj.nominal import NominalModel  # noqa: E402
-from anat_mj.plant import Plant  # noqa: E402
-from anat_mj.registry import instantiate_stages  # noqa: E402
-from anat_mj.runner import _encoder_config, _Loop, run_scenario  # noqa: E402
-from anat_mj.scenario import parse_scenario, read_yaml, resolved_faults  # noqa: E402
-from anat_mj.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
+from anat_mj.config.scenario import parse_scenario, read_yaml, resolved_faults  # noqa: E402
+from anat_mj.loop.registry import instantiate_stages  # noqa: E402
+from anat_mj.loop.runner import _encoder_config, _Loop, run_scenario  # noqa: E402
+from anat_mj.loop.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
+from anat_mj.model.nominal import NominalModel  # noqa: E402
+from anat_mj.plant.plant import Plant  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "thesis" / "ch4_gos_sensor_q3.yaml"
 MOMENTUM_CALIBRATION = ROOT / "scenarios" / "thesis" / "ch3_momentum_fault_free.calibration.json"

@@ -17,15 +17,19 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 os.environ.setdefault("RERUN_ANALYTICS", "off")
+# The synthetic run is a test fixture; the benchmark measures the recorder on the same run.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from synthetic_run import synthetic_run
 
 from anat_mj.model import build
 from anat_mj.record.rerun import write_recording
-from anat_mj.record.rerun_synthetic import synthetic_run
 
 DURATION = 40.0
 OVERHEAD_TARGET, SIZE_TARGET_MB = 0.15, 20.0
@@ -65,8 +69,8 @@ def main() -> None:
 
 
 def _runner_baseline(repeats: int) -> None:
-    from anat_mj.runner import run_scenario
-    from anat_mj.scenario import load_scenario, parse_scenario, read_yaml
+    from anat_mj.config.scenario import load_scenario, parse_scenario, read_yaml
+    from anat_mj.loop.runner import run_scenario
 
     path = Path(__file__).resolve().parent.parent / "scenarios/examples/sensor_bias.yaml"
     data = read_yaml(path)

@@ -52,8 +52,8 @@ def throughput(jobs: int, duration: float) -> float:
 
 def _solo(scenario: dict) -> float:
     """Seconds for one run_scenario of ``scenario`` in this process (no sweep code)."""
-    from anat_mj.runner import run_scenario
-    from anat_mj.scenario import parse_scenario
+    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.runner import run_scenario
 
     parsed = parse_scenario(scenario, "bench")
     t0 = time.perf_counter()
@@ -86,8 +86,8 @@ def machine_ceiling(duration: float) -> float:
 def validation(n: int) -> tuple[float, float]:
     """ms per distinct scenario: as the sweep validates (model build cache warm), and
     with the cache cleared before every parse (a compile per scenario)."""
+    from anat_mj.config.scenario import parse_scenario
     from anat_mj.model.assemble import _compiled
-    from anat_mj.scenario import parse_scenario
     from anat_mj.sweep.spec import RandomAxis, expand
     from anat_mj.sweep.validate import validate_points
 

@@ -3,7 +3,7 @@
 The figures of docs/observers.md, "Generalized-momentum observer". Each run is the
 thesis ch3 set-up (``scenarios/thesis/ch3_momentum_fault_free.yaml``: anat5, default
 encoder noise and model mismatch, PD on a 0.1 Hz sine) through
-:func:`anat_mj.runner.run_scenario`, with the observer's tuning replaced.
+:func:`anat_mj.loop.runner.run_scenario`, with the observer's tuning replaced.
 
     python benchmarks/momentum_floor.py floor --seeds 3 --duration 20
     python benchmarks/momentum_floor.py faults --gain 10 --filter-hz 10
@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
+from anat_mj.config.scenario import parse_scenario, read_yaml
 from anat_mj.fdi.thresholds import calibrate_thresholds
-from anat_mj.runner import run_scenario
-from anat_mj.scenario import parse_scenario, read_yaml
+from anat_mj.loop.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 BASE = ROOT / "scenarios" / "thesis" / "ch3_momentum_fault_free.yaml"

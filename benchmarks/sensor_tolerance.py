@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from anat_mj.runner import run_scenario
-from anat_mj.scenario import parse_scenario, read_yaml
+from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.loop.runner import run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 MAGNITUDES = {"bias": (0.02, 0.05), "scale": (0.1, 0.3)}

@@ -27,7 +27,7 @@ def _no_mujoco_callback_left():
     yield
     import mujoco
 
-    from anat_mj.faults.callbacks import live_owner
+    from anat_mj.plant.callbacks import live_owner
 
     left = {
         "sensor": mujoco.get_mjcb_sensor(),

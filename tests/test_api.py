@@ -44,7 +44,7 @@ def test_a_scenario_object_with_overrides_is_validated_again():
 
 
 def test_save_plot_and_the_cli_plot(tmp_path):
-    from anat_mj.cli import main
+    from anat_mj.cli.main import main
 
     r = anat_mj.run(str(EXAMPLE), overrides={"duration": 6.0})
     run_dir = r.save(tmp_path / "run")
@@ -63,7 +63,7 @@ def test_the_quickstart_notebook_runs(capsys):
 
 
 def test_version_and_lazy_names():
-    from anat_mj.cli import main
+    from anat_mj.cli.main import main
 
     with pytest.raises(SystemExit) as exc:
         main(["--version"])
@@ -85,8 +85,8 @@ def test_run_folders_are_never_overwritten(tmp_path, monkeypatch, capsys):
     """anat-mj run writes a new runs/<name>/<UTC time>_seed<N> per run; an --out that
     holds a run is refused (exit 2, untouched) unless --force; replay and plot take
     runs/<name> as its newest run."""
-    from anat_mj.cli import main
-    from anat_mj.replay import newest_run, resolve
+    from anat_mj.cli.main import main
+    from anat_mj.record.replay import newest_run, resolve
 
     monkeypatch.chdir(tmp_path)
     example = str(ROOT / "scenarios" / "examples" / "fault_free.yaml")

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from anat_mj.cli import main
+from anat_mj.cli.main import main
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE = REPO / "scenarios" / "examples" / "sensor_bias.yaml"
@@ -260,7 +260,7 @@ def test_every_line_of_a_multi_error_message_is_prefixed(tmp_path, capsys):
 def test_still_valid_inputs_load(tmp_path):
     """What the stricter checks must not refuse: YAML's ``1e-3`` (a string), a whole
     float for an integer, a merge key overriding a key, a model restating its modules."""
-    from anat_mj.scenario import load_scenario
+    from anat_mj.config.scenario import load_scenario
 
     path = tmp_path / "s.yaml"
     path.write_text(

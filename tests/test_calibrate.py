@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import yaml
 
-from anat_mj.calibrate import calibrate, fault_free_variant
-from anat_mj.cli import main
-from anat_mj.runner import run_scenario
-from anat_mj.scenario import load_scenario, parse_scenario
+from anat_mj.analysis.calibrate import calibrate, fault_free_variant
+from anat_mj.cli.main import main
+from anat_mj.config.scenario import load_scenario, parse_scenario
+from anat_mj.loop.runner import run_scenario
 
 SCENARIO = {
     "name": "cal",

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from anat_mj.compare import RunFigures, tabulate
+from anat_mj.analysis.compare import RunFigures, tabulate
 
 THESIS = Path(__file__).resolve().parents[1] / "scenarios" / "thesis"
 T = np.arange(0.0, 4.0, 0.01)
@@ -43,7 +43,7 @@ def test_momentum_rows_and_the_response_none_column_are_produced(tmp_path):
     # The ch4 files shortened: fault at 1.5 s, 2.5 s runs, metrics from 0.5 s.
     import yaml
 
-    from anat_mj.compare import run_all
+    from anat_mj.analysis.compare import run_all
 
     paths = []
     for stem in (

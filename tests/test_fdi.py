@@ -19,8 +19,8 @@ from anat_mj.fdi import (
     load_calibration,
     save_calibration,
 )
+from anat_mj.loop.stages import ObserverOutput
 from anat_mj.observers import OBSERVERS
-from anat_mj.stages import ObserverOutput
 
 ONSET = 1.0
 BIAS = 0.02  # [m or rad], additive sensor bias

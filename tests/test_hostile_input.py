@@ -38,7 +38,7 @@ _CHILD = (
     f"resource.setrlimit(resource.RLIMIT_AS, ({_AS_CAP}, {_AS_CAP})); "
     "hwm = os.environ.pop('ANAT_MJ_TEST_HWM'); "
     "atexit.register(lambda: open(hwm, 'w').write(open('/proc/self/status').read())); "
-    "sys.argv[0] = 'anat-mj'; runpy.run_module('anat_mj.cli', run_name='__main__')"
+    "sys.argv[0] = 'anat-mj'; runpy.run_module('anat_mj.cli.main', run_name='__main__')"
 )
 
 
@@ -235,7 +235,7 @@ def test_missing_plugin_says_where_it_looked(tmp_path):
 
 
 def test_allow_stale_calibration_runs_with_a_warning(tmp_path, capsys):
-    from anat_mj.cli import main
+    from anat_mj.cli.main import main
 
     path = with_calibration(tmp_path, short_example(**{"sensors.noise_std": 0.001}))
     argv = ["run", str(path), "--out", str(tmp_path / "run"), "--no-rerun"]
@@ -245,7 +245,7 @@ def test_allow_stale_calibration_runs_with_a_warning(tmp_path, capsys):
 
 
 def test_calibration_without_fingerprint_is_a_warning(tmp_path, capsys):
-    from anat_mj.cli import main
+    from anat_mj.cli.main import main
 
     path = with_calibration(tmp_path, short_example())
     cal = tmp_path / "sensor_bias.calibration.json"
@@ -257,8 +257,8 @@ def test_calibration_without_fingerprint_is_a_warning(tmp_path, capsys):
 
 
 def test_defaults_and_whole_numbers_do_not_change_the_fingerprint():
-    from anat_mj.fingerprint import fingerprint
-    from anat_mj.scenario import parse_scenario
+    from anat_mj.config.fingerprint import fingerprint
+    from anat_mj.config.scenario import parse_scenario
 
     def fp(**changes: object) -> str:
         data = short_example(**changes)
@@ -275,7 +275,7 @@ def test_defaults_and_whole_numbers_do_not_change_the_fingerprint():
 
 
 def test_sweep_axis_over_a_calibrated_base_is_a_warning(tmp_path, capsys):
-    from anat_mj.cli import main
+    from anat_mj.cli.main import main
 
     with_calibration(tmp_path, short_example())
     sweep = tmp_path / "sw.yaml"
@@ -286,7 +286,7 @@ def test_sweep_axis_over_a_calibrated_base_is_a_warning(tmp_path, capsys):
 
 
 def test_sweep_over_a_stale_base_is_refused(tmp_path, capsys):
-    from anat_mj.cli import main
+    from anat_mj.cli.main import main
 
     with_calibration(tmp_path, short_example(**{"model_error.mass": 0.2}))
     sweep = tmp_path / "sw.yaml"
@@ -299,7 +299,7 @@ def test_sweep_over_a_stale_base_is_refused(tmp_path, capsys):
 def test_progress_bar_shows_an_eta_only_after_a_while():
     import io
 
-    from anat_mj.cli import ProgressBar, progress_bar
+    from anat_mj.cli.common import ProgressBar, progress_bar
 
     quiet = ProgressBar("x", io.StringIO(), after=60.0)
     quiet(500, 1000)

@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 from test_observers_sim import DT, NOISE, nominal, run_observer, simulate
 
+from anat_mj.analysis.thesis_fdi import THESIS_DIR, scaled
+from anat_mj.config.scenario import parse_scenario
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration
+from anat_mj.loop.runner import run_scenario
 from anat_mj.observers import OBSERVERS
 from anat_mj.observers.momentum import MomentumObserver
-from anat_mj.runner import run_scenario
-from anat_mj.scenario import parse_scenario
-from anat_mj.thesis_fdi import THESIS_DIR, scaled
 
 ONSET = 1.5  # [s]
 
@@ -214,7 +214,7 @@ def test_thesis_momentum_scenarios_give_the_identity():
     """The ch3_momentum scenarios, shortened, with their committed calibration: every
     fault detected and isolated on its own joint within 0.1 s, the identity signature
     (table 3.2's), no alarm before onset, no false alarm on two fault-free seeds."""
-    from anat_mj.thesis_fdi import SCHEMES, measure
+    from anat_mj.analysis.thesis_fdi import SCHEMES, measure
 
     scheme = next(s for s in SCHEMES if s.key == "ch3_momentum")
     res = measure((scheme,), runs=2, jobs=2, duration=6.0, onset=3.0)[scheme.key]

@@ -1,6 +1,6 @@
 """Plain-MuJoCo simulation of anat5 for the observer and FDI tests.
 
-Deliberately independent of ``anat_mj.plant`` (written in parallel): the true model is
+Deliberately independent of ``anat_mj.plant.plant`` (written in parallel): the true model is
 ``build(trunk=4, wrist=False)``, faults are added here by hand (a torque offset before
 ``mj_step``, a bias on the measured position), encoder noise is Gaussian (1e-5 m on
 the lift, 1e-4 rad on the rotary joints). The controller is a PD on the measured
@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from anat_mj.model import ModelParameters, build
-from anat_mj.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel
 
 DT = 1e-3
 NOISE = np.array([1e-5, 1e-4, 1e-4, 1e-4, 1e-4])

@@ -1,4 +1,4 @@
-"""anat_mj.replay: resolving run directories and the viewer command line."""
+"""anat_mj.record.replay: resolving run directories and the viewer command line."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from ports import free_port_pair, listening, wait_port
 
 from anat_mj.errors import AnatError
-from anat_mj.replay import ReplayError, replay, resolve, viewer_command, web_url
+from anat_mj.record.replay import ReplayError, replay, resolve, viewer_command, web_url
 
 
 def test_run_dir_resolves_to_its_rrd(tmp_path):
@@ -63,7 +63,7 @@ def test_replay_runs_the_viewer(tmp_path, monkeypatch):
         seen["cmd"] = cmd
         return 0
 
-    monkeypatch.setattr("anat_mj.replay._run_viewer", fake_run_viewer)
+    monkeypatch.setattr("anat_mj.record.replay._run_viewer", fake_run_viewer)
     assert replay([tmp_path]) == 0
     assert seen["cmd"][-1] == str(tmp_path / "run.rrd")
 
@@ -93,9 +93,10 @@ def test_sigterm_to_replay_ends_the_viewer(tmp_path):
     import signal
     import sys
 
+    from synthetic_run import synthetic_run
+
     from anat_mj.model import build
     from anat_mj.record.rerun import write_recording
-    from anat_mj.record.rerun_synthetic import synthetic_run
 
     model = build(trunk=4, wrist=False)
     run = synthetic_run(model, duration=0.2)

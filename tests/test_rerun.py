@@ -12,10 +12,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from rerun.chunk import RrdReader
+from synthetic_run import synthetic_run
 
 from anat_mj.model import build
 from anat_mj.record.rerun import RecordingError, write_recording
-from anat_mj.record.rerun_synthetic import synthetic_run
 
 RERUN = str(Path(sys.executable).with_name("rerun"))
 

@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ports import free_port_pair, wait_port
+from synthetic_run import synthetic_run
 
 from anat_mj.model import build
+from anat_mj.record.replay import viewer_command, web_url
 from anat_mj.record.rerun import write_recording
-from anat_mj.record.rerun_synthetic import synthetic_run
-from anat_mj.replay import viewer_command, web_url
 
 CHROMIUM_ARGS = [
     "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",

@@ -12,12 +12,12 @@ import pytest
 import stage_spies
 from conftest import REPO
 
-from anat_mj.cli import main
-from anat_mj.limits import Checks
+from anat_mj.cli.main import main
+from anat_mj.config.limits import Checks
+from anat_mj.config.scenario import load_scenario, parse_scenario
+from anat_mj.loop.runner import run_scenario, run_to_directory
 from anat_mj.model import build
 from anat_mj.record.columns import JOINT_SIGNALS
-from anat_mj.runner import run_scenario, run_to_directory
-from anat_mj.scenario import load_scenario, parse_scenario
 
 EXAMPLES = sorted((REPO / "scenarios" / "examples").glob("*.yaml"))
 FAULT_FREE = REPO / "scenarios" / "examples" / "fault_free.yaml"
@@ -139,7 +139,7 @@ def test_divergence_gives_status_exit_3_and_partial_files(tmp_path):
 
 
 def test_stages_cannot_reach_the_plant(monkeypatch):
-    from anat_mj import plant as plant_module
+    from anat_mj.plant import plant as plant_module
 
     plants: list[object] = []
     original_init = plant_module.Plant.__init__
@@ -185,7 +185,7 @@ def _walk(root: object) -> list[object]:
 
 
 def test_nominal_model_is_mismatched_and_separate():
-    from anat_mj.runner import _Loop
+    from anat_mj.loop.runner import _Loop
 
     scenario = parse_scenario_here(short(FAULT_FREE, 0.1), "s.yaml")
     loop = _Loop(scenario, seed=5)

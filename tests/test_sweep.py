@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from anat_mj.sweep.cli import main
+from anat_mj.cli.sweep import main
 from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
 from anat_mj.sweep.spec import SweepError, expand, load_sweep, parse_sweep, run_id_of
 from anat_mj.sweep.validate import validate_points

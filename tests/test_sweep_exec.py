@@ -9,7 +9,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from anat_mj.sweep.cli import main
+from anat_mj.cli.sweep import main
 from anat_mj.sweep.driver import SweepOptions, run_sweep
 from anat_mj.sweep.executors import LocalPool
 from anat_mj.sweep.results import read_journal

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from anat_mj.control.pd import PDController
-from anat_mj.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel
 
 
 class CrashController(PDController):

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from stage_spies import reachable_ids
 
+from anat_mj.analysis.thesis_fdi import SCHEMES, THESIS_DIR, measure, report, run_one, scaled
+from anat_mj.config.scenario import parse_scenario
+from anat_mj.loop.runner import run_scenario
 from anat_mj.observers import OBSERVERS
-from anat_mj.runner import run_scenario
-from anat_mj.scenario import parse_scenario
-from anat_mj.thesis_fdi import SCHEMES, THESIS_DIR, measure, report, run_one, scaled
 
 BY_KEY = {s.key: s for s in SCHEMES}
 SHORT, ONSET = 6.0, 3.0  # [s]: the 40 s / 15 s thesis runs scaled down (startup 1–2 s)
@@ -67,7 +67,7 @@ def test_every_thesis_scenario_loads_with_noise_and_mismatch():
 def test_observers_reach_only_y_tau_and_the_nominal_model(name, monkeypatch):
     """Everything an observer can reach while it updates excludes the plant's MjModel
     and MjData (the true model): it works from y, τ_cmd and the nominal model only."""
-    from anat_mj import plant as plant_module
+    from anat_mj.plant import plant as plant_module
 
     plants: list[object] = []
     seen: list[set[int]] = []

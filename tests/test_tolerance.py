@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from anat_mj.analysis.metrics import fault_metrics
+from anat_mj.config.scenario import parse_scenario, read_yaml
 from anat_mj.fdi.identify import identify_sensor_fault
-from anat_mj.metrics import fault_metrics
-from anat_mj.runner import run_scenario
-from anat_mj.scenario import parse_scenario, read_yaml
+from anat_mj.loop.runner import run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 
@@ -134,7 +134,7 @@ def test_a_guard_undoes_a_correction_whose_residuals_come_back():
     isolated and corrected at 0.52 s; its residuals fire again from 0.85 s, in the
     second half of the 0.5 s guard window, so at 1.02 s the correction is undone."""
     from anat_mj.fdi.supervisor import BankInfo, Supervisor
-    from anat_mj.stages import Decision
+    from anat_mj.loop.stages import Decision
 
     n, dt = 2, 1e-3
     sup = Supervisor(("q1", "q2"), dt, np.full(n, 1e-4), guard_time=0.5)
@@ -187,9 +187,9 @@ def test_detection_is_credited_only_to_alarms_rising_after_the_fault():
 def test_calibrate_a_scenario_with_one_detector_per_bank(tmp_path):
     """``fdi.detector`` as a list (one per bank): calibrate writes one file with every
     bank's residuals, both detectors load it, and the run isolates with two banks."""
-    from anat_mj.calibrate import calibrate
+    from anat_mj.analysis.calibrate import calibrate
+    from anat_mj.config.scenario import load_scenario
     from anat_mj.fdi import load_calibration
-    from anat_mj.scenario import load_scenario
 
     data = read_yaml(EXAMPLES / "mixed_faults.yaml")
     data.update(duration=2.5, output={"rerun": False})
@@ -218,7 +218,7 @@ def test_mixed_sensor_and_actuator_faults_are_each_isolated_by_their_own_bank():
     alarm of its own signature row rising after its onset, and isolated correctly; the
     momentum residuals the reading's jump kicks trigger no actuator response; each
     response leaves its joint better than response: none on the same seed."""
-    from anat_mj.scenario import load_scenario
+    from anat_mj.config.scenario import load_scenario
 
     scenario = load_scenario(EXAMPLES / "mixed_faults.yaml")
     auto = run_scenario(scenario)
@@ -355,7 +355,7 @@ def test_two_sensor_banks_isolating_one_jump_on_the_same_tick():
     """Two DOS banks (HGO and exponential HGO, their thesis calibrations) isolate the
     same q4 bias at the same tick: the first corrects it, the second is told the jump
     is corrected already (it used to identify on a window of one reading and crash)."""
-    from anat_mj.limits import VALIDATED
+    from anat_mj.config.limits import VALIDATED
 
     thesis = EXAMPLES.parent / "thesis"
     a, b = (

@@ -23,8 +23,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from anat_mj.nominal import NominalModel
-from anat_mj.stages import ControlInput, Controller
+from anat_mj.loop.stages import ControlInput, Controller
+from anat_mj.model.nominal import NominalModel
 
 #: Quantile of |ε| taken as ε̄.
 QUANTILE = 0.999
@@ -85,8 +85,8 @@ def measure_epsilon_bar(
         settle: Observer start-up excluded from the statistics [s].
         quantile: The quantile of |ε| reported as ε̄.
     """
-    from anat_mj.runner import run_scenario
-    from anat_mj.scenario import parse_scenario
+    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.runner import run_scenario
 
     doc = dict(doc)
     ctrl = dict(doc.get("controller") or {"type": "pd"})

@@ -15,10 +15,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from anat_mj.config.params import refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.nominal import NominalModel
-from anat_mj.params import refuse_booleans
-from anat_mj.stages import ControlInput, Controller
+from anat_mj.loop.stages import ControlInput, Controller
+from anat_mj.model.nominal import NominalModel
 
 GainLike = float | Sequence[float]
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from anat_mj.config.params import refuse_booleans
 from anat_mj.control.ftc_common import check_fhat_source_name
 from anat_mj.errors import ScenarioError
-from anat_mj.nominal import NominalModel
-from anat_mj.params import refuse_booleans
-from anat_mj.stages import ControlInput, Controller
+from anat_mj.loop.stages import ControlInput, Controller
+from anat_mj.model.nominal import NominalModel
 
 
 def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:

@@ -18,7 +18,7 @@ from anat_mj.control.ftc_common import (
     broadcast_gain,
     check_gain,
 )
-from anat_mj.stages import ControlInput
+from anat_mj.loop.stages import ControlInput
 
 
 class SMCFTC(SlidingSurfaceController):

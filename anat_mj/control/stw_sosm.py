@@ -28,7 +28,7 @@ from anat_mj.control.ftc_common import (
     check_gain,
 )
 from anat_mj.errors import ScenarioError
-from anat_mj.stages import ControlInput
+from anat_mj.loop.stages import ControlInput
 
 
 def eq432_k2_bound(k1: np.ndarray, eps: np.ndarray) -> np.ndarray:

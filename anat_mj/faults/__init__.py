@@ -1,7 +1,6 @@
 """Fault injection: definitions, time profiles, sensor/actuator/component faults and
 the owner of MuJoCo's callbacks. See docs/faults.md."""
 
-from anat_mj.faults.callbacks import installed, live_owner, owned_callbacks
 from anat_mj.faults.profiles import TIME_TOL, Profile
 from anat_mj.faults.spec import (
     MENU,
@@ -11,6 +10,7 @@ from anat_mj.faults.spec import (
     fault_error,
     resolved_id,
 )
+from anat_mj.plant.callbacks import installed, live_owner, owned_callbacks
 
 __all__ = [
     "MENU",

@@ -1,4 +1,5 @@
-"""The encoder model and sensor faults, applied inside ``mjcb_sensor``.
+"""Sensor faults, applied inside ``mjcb_sensor`` after the encoder model
+(:mod:`anat_mj.plant.encoders`).
 
 At MuJoCo's position stage the ``jointpos`` encoders already hold the true q. The
 callback turns them, in place, into the measured y:
@@ -13,95 +14,10 @@ gives the same y.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from anat_mj.faults.profiles import Profile
 from anat_mj.faults.spec import FaultSpec
-
-#: Rows of noise drawn at a time (one row per physics step).
-NOISE_BLOCK = 1024
-
-
-class Encoders:
-    """Gaussian noise, quantization and a random-walk bias for n encoders.
-
-    Args:
-        dt: Physics timestep [s].
-        noise_std: (n,) white-noise std [m or rad].
-        resolution: (n,) quantization step [m or rad]; 0 disables it per channel.
-        walk_std: (n,) bias random-walk intensity [unit/√s]: Var b(t) = walk_std²·t.
-        noise_rng: Stream for the white noise.
-        walk_rng: Stream for the bias walk.
-    """
-
-    def __init__(
-        self,
-        dt: float,
-        noise_std: np.ndarray,
-        resolution: np.ndarray,
-        walk_std: np.ndarray,
-        noise_rng: np.random.Generator,
-        walk_rng: np.random.Generator,
-    ) -> None:
-        n = noise_std.shape[0]
-        self._std = noise_std.copy()
-        self._walk_scale = walk_std * np.sqrt(dt)
-        self._res = np.where(resolution > 0, resolution, 1.0)
-        self._quant_mask = resolution > 0
-        self._quant_all = bool(self._quant_mask.all())
-        self._quant_any = bool(self._quant_mask.any())
-        self._has_noise = bool((noise_std > 0).any())
-        self._has_walk = bool((walk_std > 0).any())
-        self._noise_rng, self._walk_rng = noise_rng, walk_rng
-        self._noise = np.zeros((NOISE_BLOCK, n))
-        self._steps = np.zeros((NOISE_BLOCK, n))
-        # Views made once: the per-step path only picks one.
-        self._noise_rows = list(self._noise)
-        self._step_rows = list(self._steps)
-        self.walk = np.zeros(n)
-        self._tmp = np.zeros(n)
-        self._row = NOISE_BLOCK
-        self._k = -1
-
-    def reset(self) -> None:
-        """Zero the bias walk; the random streams go on (a new plant replays)."""
-        self.walk[:] = 0.0
-        self._k = -1
-
-    def _advance(self, k: int) -> None:
-        if self._row == NOISE_BLOCK:
-            if self._has_noise:
-                self._noise_rng.standard_normal(out=self._noise)
-                self._noise *= self._std
-            if self._has_walk:
-                self._walk_rng.standard_normal(out=self._steps)
-                self._steps *= self._walk_scale
-            self._row = 0
-        if self._has_walk and k > 0:
-            self.walk += self._step_rows[self._row]
-        self._noise_row = self._noise_rows[self._row]
-        self._row += 1
-        self._k = k
-
-    def apply(self, k: int, y: np.ndarray) -> None:
-        """Turn the true positions in ``y`` into healthy readings, in place, at step k."""
-        if k != self._k:
-            self._advance(k)
-        if self._has_noise:
-            y += self._noise_row
-        if self._has_walk:
-            y += self.walk
-        if self._quant_any:
-            tmp = self._tmp
-            np.divide(y, self._res, out=tmp)
-            np.rint(tmp, out=tmp)
-            tmp *= self._res
-            if self._quant_all:
-                y[:] = tmp
-            else:
-                np.copyto(y, tmp, where=self._quant_mask)
 
 
 class SensorFault:
@@ -199,15 +115,3 @@ class SensorFault:
         if beta:
             lag = round(self.m * beta / self._dt)
             y[self.index] = ring[max(k - lag, self._k0) % size]
-
-
-def build_sensor_faults(
-    specs: Sequence[tuple[FaultSpec, int, np.random.Generator]],
-    dt: float,
-    q_range: np.ndarray,
-) -> list[SensorFault]:
-    """Sensor faults from (spec, joint index, stream) triples."""
-    return [
-        SensorFault(s, j, dt, (float(q_range[j, 0]), float(q_range[j, 1])), rng)
-        for s, j, rng in specs
-    ]

@@ -27,8 +27,8 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
-from anat_mj.nominal import NominalModel
-from anat_mj.stages import Decision, Detector, Observer, ObserverOutput
+from anat_mj.loop.stages import Decision, Detector, Observer, ObserverOutput
+from anat_mj.model.nominal import NominalModel
 
 
 def _nonneg(key: str, value: object) -> float:

@@ -41,7 +41,7 @@ from typing import Any, Literal
 import numpy as np
 
 from anat_mj.fdi.identify import SensorFaultEstimate, identify_sensor_fault
-from anat_mj.stages import Decision
+from anat_mj.loop.stages import Decision
 
 __all__ = ["BankInfo", "Supervisor"]
 

@@ -2,7 +2,7 @@
 
 A calibration file sits next to its scenario (``<scenario>.calibration.json``) and
 maps residual names to thresholds, with its provenance (seeds, duration, target rate)
-and the fingerprint of the scenario it was made for (anat_mj/fingerprint.py).
+and the fingerprint of the scenario it was made for (anat_mj/config/fingerprint.py).
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from anat_mj.config.params import refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.nominal import NominalModel
-from anat_mj.params import refuse_booleans
+from anat_mj.model.nominal import NominalModel
 
 CALIBRATION_VERSION = 1
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from anat_mj.errors import ModelParameterError
 from anat_mj.model.parameters import MAX_TRUNK_MODULES, ModelParameters
-from anat_mj.paths import modules_dir
+from anat_mj.model.paths import modules_dir
 
 #: Name of the ``user`` sensor that makes MuJoCo call ``mjcb_sensor`` (stage pos).
 FAULT_HOOK_SENSOR = "fault_hook"

@@ -22,11 +22,11 @@ from typing import ClassVar
 
 import numpy as np
 
+from anat_mj.config.params import refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.nominal import NominalModel
+from anat_mj.loop.stages import Observer, ObserverOutput
+from anat_mj.model.nominal import NominalModel
 from anat_mj.observers.dynamics import ModelEvaluator
-from anat_mj.params import refuse_booleans
-from anat_mj.stages import Observer, ObserverOutput
 
 try:  # the clip ufunc itself: one call, without np.clip's Python-level dispatch
     from numpy._core.umath import clip as clip_ufunc  # numpy >= 2
@@ -215,7 +215,7 @@ class BankObserver(Observer):
         self, joint: int, scale: float, shift: float, velocity: float | None = None
     ) -> bool:
         """Move the members that read sensor ``joint`` into the new reading
-        coordinates (:meth:`anat_mj.stages.Observer.remap_sensor`); a GOS member that
+        coordinates (:meth:`anat_mj.loop.stages.Observer.remap_sensor`); a GOS member that
         does not read it keeps its own open-loop estimate. Given a ``velocity``, the
         readers' x̂2 takes it and their unknown input of that joint restarts from 0:
         both still carry the transient of the reading's jump, which is not motion."""

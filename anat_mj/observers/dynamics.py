@@ -3,7 +3,7 @@
 The observers' own scratch ``MjData`` of the *nominal* model (never the plant's):
 M(q) is built by ``mj_crb`` and factorised by ``mj_factorM``, so the acceleration
 a = M⁻¹(τ − C q̇ − G − D q̇) is one ``mj_solveM`` and Δτ̂ = M z one ``mj_mulM``. This is
-the same algebra as :meth:`anat_mj.nominal.NominalModel.dynamics` + ``np.linalg.solve``
+the same algebra as :meth:`anat_mj.model.nominal.NominalModel.dynamics` + ``np.linalg.solve``
 (equal to rounding), at a fraction of the per-tick cost.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from anat_mj.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel
 
 
 class ModelEvaluator:

@@ -11,7 +11,7 @@ obeys ṙ = K (τ_f − r): each r_j is a first-order low-pass of the unknown jo
 
 Discrete form (every term from MuJoCo calls on the observer's own MjData of the
 *nominal* model): Cᵀq̇ = Ṁq̇ − C q̇, and β = C q̇ + G + D q̇ is ``mj_rne`` minus
-``qfrc_passive`` (as :meth:`anat_mj.nominal.NominalModel.bias_forces`), so the known
+``qfrc_passive`` (as :meth:`anat_mj.model.nominal.NominalModel.bias_forces`), so the known
 side of the balance over the control period ending at tick k is
 
     w_k = τ_k − β_k + (M_k − M_(k−1)) q̇_k / dt    [N·m]
@@ -37,11 +37,11 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from anat_mj.config.params import refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.nominal import NominalModel
+from anat_mj.loop.stages import Observer, ObserverOutput
+from anat_mj.model.nominal import NominalModel
 from anat_mj.observers.bank import clip_ufunc, per_joint, positive
-from anat_mj.params import refuse_booleans
-from anat_mj.stages import Observer, ObserverOutput
 
 #: Velocity estimates from the encoder: one first-order low-pass of the difference
 #: (y_k − y_(k−1))/dt, or two in cascade (critically damped, second order).
@@ -182,7 +182,7 @@ class MomentumObserver(Observer):
         self, joint: int, scale: float, shift: float, velocity: float | None = None
     ) -> bool:
         """Follow a corrected reading y' = scale·y + shift of ``joint``
-        (:meth:`anat_mj.stages.Observer.remap_sensor`): the last reading and the
+        (:meth:`anat_mj.loop.stages.Observer.remap_sensor`): the last reading and the
         velocity stages move into the new coordinates (or take ``velocity``), and
         M_(k−1), p_(k−1) are recomputed there, so the correction is no jump in q̇, M or
         Δp (a step of the reading would otherwise enter r as K M Δq̇, and ΔM q̇ / dt

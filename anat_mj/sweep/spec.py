@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from anat_mj.config.scenario import read_yaml, resolve_relative_files
+from anat_mj.config.suggest import did_you_mean
 from anat_mj.errors import ScenarioError
-from anat_mj.scenario import read_yaml, resolve_relative_files
-from anat_mj.suggest import did_you_mean
 from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
 
 _TOP_KEYS = {"name", "description", "base", "set", "grid", "zip", "random", "seeds", "seed"}

@@ -12,8 +12,8 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from anat_mj.config.limits import Checks
 from anat_mj.errors import ScenarioError
-from anat_mj.limits import Checks
 from anat_mj.sweep.spec import RunPoint, SweepError, canonical_json
 
 
@@ -40,13 +40,13 @@ def validate_points(
     ``checks`` (limits, stale-calibration policy; None for the defaults) apply to each
     run, with the point's ``changed`` keys: a calibration that differs from the run
     only in keys the sweep sets or sweeps is a warning. The workers re-parse without
-    them (anat_mj.limits.VALIDATED).
+    them (anat_mj.config.limits.VALIDATED).
 
     Raises:
         SweepError: The first bad run, named by its id and swept values, with the
             scenario's own message (key path, what was given and expected).
     """
-    from anat_mj.scenario import parse_scenario
+    from anat_mj.config.scenario import parse_scenario
 
     t0 = time.perf_counter()
     done: set[str] = set()

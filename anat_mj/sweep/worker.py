@@ -124,7 +124,7 @@ def _write_run(task: RunTask, scenario: Any, result: Any, tb: str | None) -> Non
     out = Path(task.runs_dir) / task.run_id
     failed = result is None or result.status != "ok"
     if result is not None:
-        from anat_mj.runner import write_result
+        from anat_mj.loop.runner import write_result
 
         write_result(
             result,
@@ -141,9 +141,9 @@ def _write_run(task: RunTask, scenario: Any, result: Any, tb: str | None) -> Non
 
 def execute(task: RunTask) -> dict[str, Any]:
     """Run one task; return ``{status, error, wall_time, metrics: {...}}``."""
-    from anat_mj.limits import VALIDATED
-    from anat_mj.runner import run_scenario
-    from anat_mj.scenario import parse_scenario
+    from anat_mj.config.limits import VALIDATED
+    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.runner import run_scenario
 
     t0 = time.perf_counter()
     scenario = result = tb = None

@@ -192,7 +192,7 @@ class RunResult:
     def save(self, directory: str | Path, *, record: bool = False) -> Path:
         """Write the run directory (timeseries.parquet, summary.json, and run.rrd when
         ``record``); an existing anat-mj run there is replaced, atomically."""
-        from anat_mj.runner import write_result
+        from anat_mj.loop.runner import write_result
 
         return write_result(
             self._raw,
@@ -215,7 +215,7 @@ class RunResult:
         try:
             get_ipython  # type: ignore[name-defined]  # noqa: B018
         except NameError:
-            from anat_mj.replay import replay
+            from anat_mj.record.replay import replay
 
             if self.run_dir is None or not (self.run_dir / "run.rrd").exists():
                 import tempfile

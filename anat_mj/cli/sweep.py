@@ -1,5 +1,5 @@
-"""``anat-mj sweep`` and ``anat-mj report``: wired into anat_mj.cli by
-:func:`add_parsers`. Also runnable alone: ``python -m anat_mj.sweep.cli sweep ...``.
+"""``anat-mj sweep`` and ``anat-mj report``: wired into anat_mj.cli.main by
+:func:`add_parsers`. Also runnable alone: ``python -m anat_mj.cli.sweep sweep ...``.
 
 Exit codes: 0 done (whatever the runs' statuses), 2 invalid input (nothing ran),
 130 interrupted by Ctrl-C (finished rows kept; ``--resume`` continues).
@@ -70,7 +70,7 @@ def check_out(out: Path, name: str, resume: bool) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Expand, validate every run, execute, and print the summary."""
-    from anat_mj.cli import checks_from, default_out
+    from anat_mj.cli.common import checks_from, default_out
     from anat_mj.sweep.driver import SweepOptions, run_sweep
     from anat_mj.sweep.results import read_results
     from anat_mj.sweep.spec import expand, load_sweep
@@ -206,7 +206,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="expand and validate only; run nothing"
     )
-    from anat_mj.cli import add_check_options
+    from anat_mj.cli.common import add_check_options
 
     add_check_options(sweep)
     sweep.set_defaults(func=cmd_sweep)
@@ -228,7 +228,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except AnatError as exc:
-        from anat_mj.cli import print_error
+        from anat_mj.cli.common import print_error
 
         print_error(exc)
         return 2

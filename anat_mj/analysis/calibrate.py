@@ -6,7 +6,7 @@ the detector's ``startup`` time are pooled, and each residual's threshold is the
 (1 − p) quantile times a margin (:func:`anat_mj.fdi.thresholds.calibrate_thresholds`).
 The result is written next to the scenario as ``<stem>.calibration.json``; the
 scenario then uses it with ``fdi.detector.calibration: <stem>.calibration.json``.
-The file records the scenario's fingerprint (anat_mj/fingerprint.py), so that loading
+The file records the scenario's fingerprint (anat_mj/config/fingerprint.py), so that loading
 it into a scenario it was not made for is refused. Whether the runs asked for can
 resolve the target rate is checked before any of them starts.
 """
@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from anat_mj.config.fingerprint import fingerprint
+from anat_mj.config.limits import VALIDATED, Checks
+from anat_mj.config.scenario import Scenario, parse_scenario, read_yaml
 from anat_mj.errors import ScenarioError, UsageError
-from anat_mj.fingerprint import fingerprint
-from anat_mj.limits import VALIDATED, Checks
-from anat_mj.scenario import Scenario, parse_scenario, read_yaml
 
 __all__ = ["calibrate", "check_resolvable", "fault_free_variant", "pooled_samples"]
 
@@ -62,7 +62,7 @@ def detector_startup(data: dict[str, Any]) -> float:
 
 
 def _residuals(args: tuple[dict[str, Any], str, int]) -> tuple[list[str], np.ndarray]:
-    from anat_mj.runner import run_scenario
+    from anat_mj.loop.runner import run_scenario
 
     data, source, seed = args
     scenario = parse_scenario(data, source, checks=VALIDATED)  # checked before the pool
@@ -131,7 +131,7 @@ def calibrate(
         target_false_alarm_rate: Per-sample exceedance probability p.
         margin: Multiplier (≥ 1) on the quantile.
         jobs: Worker processes (default: all cores).
-        checks: Validation limits (anat_mj.limits.Checks); None for the defaults.
+        checks: Validation limits (anat_mj.config.limits.Checks); None for the defaults.
 
     Returns:
         The calibration file's path.

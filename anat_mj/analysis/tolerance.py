@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from anat_mj.scenario import Scenario
+from anat_mj.config.scenario import Scenario
 
 __all__ = ["tolerance_block", "tolerance_lines"]
 
@@ -28,7 +28,7 @@ def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> d
         ``{joint: {"response": …, "none": …, "fault_free": …}}``, plus ``"onset"``,
         the first onset [s] from which the post-fault RMSE is taken in all three.
     """
-    from anat_mj.runner import run_scenario
+    from anat_mj.loop.runner import run_scenario
 
     joints = sorted({f["joint"] for f in summary["faults"] if f.get("joint")})
     none = _variant(

@@ -2,7 +2,7 @@
 
 Order of a control tick (DESIGN.md): plant → observer → detector → supervisor →
 controller. The plant object stays in this module: stages receive only y, the
-commanded torque, the reference and the nominal model (anat_mj.stages).
+commanded torque, the reference and the nominal model (anat_mj.loop.stages).
 """
 
 from __future__ import annotations
@@ -16,24 +16,25 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from anat_mj.errors import SimulationDivergedError
-from anat_mj.faults.layout import ModelLayout, encoder_arrays
-from anat_mj.fdi.supervisor import BankInfo, Supervisor
-from anat_mj.metrics import run_metrics
-from anat_mj.model import build
-from anat_mj.model_error import apply_model_error
-from anat_mj.nominal import NominalModel
-from anat_mj.plant import EncoderConfig, Plant
-from anat_mj.record.columns import ColumnRecorder
-from anat_mj.record.files import write_run_directory
-from anat_mj.registry import Stages, instantiate_stages
-from anat_mj.scenario import (
+from anat_mj.analysis.metrics import run_metrics
+from anat_mj.config.scenario import (
     Scenario,
     initial_position,
     initial_velocity,
     resolved_faults,
 )
-from anat_mj.stages import ControlInput, Decision, ObserverOutput, ReferenceSample
+from anat_mj.errors import SimulationDivergedError
+from anat_mj.fdi.supervisor import BankInfo, Supervisor
+from anat_mj.loop.registry import Stages, instantiate_stages
+from anat_mj.loop.stages import ControlInput, Decision, ObserverOutput, ReferenceSample
+from anat_mj.model import build
+from anat_mj.model.model_error import apply_model_error
+from anat_mj.model.nominal import NominalModel
+from anat_mj.plant.encoders import EncoderConfig, encoder_arrays
+from anat_mj.plant.layout import ModelLayout
+from anat_mj.plant.plant import Plant
+from anat_mj.record.columns import ColumnRecorder
+from anat_mj.record.files import write_run_directory
 
 #: Cut-off of the velocity filter used when no observer provides q̂̇ [Hz].
 VELOCITY_FILTER_HZ = 20.0

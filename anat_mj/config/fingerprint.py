@@ -33,8 +33,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from anat_mj.config.limits import Checks
 from anat_mj.errors import AnatWarning, ScenarioError, quote
-from anat_mj.limits import Checks
 
 __all__ = [
     "FINGERPRINT_VERSION",

@@ -11,12 +11,18 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from anat_mj.cli.common import (
+    EXIT_DIVERGED,
+    EXIT_INVALID,
+    EXIT_OK,
+    _clip,
+    add_check_options,
+    checks_from,
+    default_out,
+    print_error,
+    progress_bar,
+)
 from anat_mj.errors import AnatError, ScenarioError, UsageError
-from anat_mj.limits import MAX_STEPS, Checks
-
-EXIT_OK = 0
-EXIT_INVALID = 2
-EXIT_DIVERGED = 3
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -40,101 +46,6 @@ def _cmd_model(args: argparse.Namespace) -> int:
         raise UsageError(f"-o {out}: cannot write: {exc.strerror or exc}") from None
     print(f"wrote {out}", file=sys.stderr)
     return EXIT_OK
-
-
-#: A run's progress bar appears once it has taken this long [s]: short runs stay quiet.
-PROGRESS_AFTER = 2.0
-
-
-class ProgressBar:
-    """A one-line progress bar with an ETA on stderr, for a run past
-    :data:`PROGRESS_AFTER` seconds; see :func:`progress_bar` for when there is one."""
-
-    def __init__(self, label: str, stream: Any = None, after: float = PROGRESS_AFTER) -> None:
-        self.label = label
-        self.stream = stream or sys.stderr
-        self.after = after
-        self.start = time.monotonic()
-        self.shown = False
-        self._last = 0.0
-
-    def __call__(self, done: int, total: int) -> None:
-        now = time.monotonic()
-        elapsed = now - self.start
-        # redraw at most 10 times a second: the runner calls every 1000 ticks
-        if elapsed < self.after or (now - self._last < 0.1 and done < total):
-            return
-        self._last = now
-        fraction = min(done / max(total, 1), 1.0)
-        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
-        width = 30
-        filled = int(width * fraction)
-        self.stream.write(
-            f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:3.0f}% "
-            f"{_clock(elapsed)} elapsed, ETA {_clock(eta)} "
-        )
-        self.stream.flush()
-        self.shown = True
-
-    def close(self) -> None:
-        """End the bar's line, if it was drawn."""
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-def _clock(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "--:--"
-    minutes, sec = divmod(int(seconds + 0.5), 60)
-    hours, minutes = divmod(minutes, 60)
-    return f"{hours}:{minutes:02d}:{sec:02d}" if hours else f"{minutes:02d}:{sec:02d}"
-
-
-def progress_bar(label: str) -> ProgressBar | None:
-    """A progress bar when stderr is a terminal; None (nothing written) otherwise."""
-    return ProgressBar(label) if sys.stderr.isatty() else None
-
-
-def checks_from(args: argparse.Namespace) -> Checks:
-    """The validation limits that ``--max-steps`` and ``--allow-stale-calibration`` ask
-    for (see add_check_options)."""
-    max_steps = getattr(args, "max_steps", MAX_STEPS)
-    if max_steps is not None and max_steps < 0:
-        raise UsageError(f"--max-steps: expected an integer >= 0 (0: no limit), got {max_steps}")
-    stale = "warn" if getattr(args, "allow_stale_calibration", False) else "refuse"
-    return Checks(max_steps=max_steps or None, stale_calibration=stale)
-
-
-def add_check_options(parser: argparse.ArgumentParser) -> None:
-    """``--max-steps`` and ``--allow-stale-calibration`` (docs/scenarios.md, Limits)."""
-    parser.add_argument(
-        "--max-steps",
-        type=int,
-        default=MAX_STEPS,
-        metavar="N",
-        help=f"refuse runs of more than N physics steps ({MAX_STEPS:.0e}; 0: no limit)",
-    )
-    parser.add_argument(
-        "--allow-stale-calibration",
-        action="store_true",
-        help="run with a calibration made for another scenario (a warning, not an error)",
-    )
-
-
-def default_out(root: str, name: str, source: str) -> Path:
-    """``<root>/<name>``, the default output folder, for a name that is one plain folder
-    name (not ``../x`` or ``a/b``, which would write outside ``root``).
-
-    Raises:
-        UsageError: Naming ``source`` and its ``name`` key.
-    """
-    if Path(name).name != name or name in (".", "..") or "\\" in name:
-        raise UsageError(
-            f"{source}: name: expected a plain folder name for the default output "
-            f"{root}/<name>, got {name!r}; rename it or pass --out"
-        )
-    return Path(root) / name
 
 
 def _run_out(args: argparse.Namespace, name: str, source: str, seed: int) -> Path:
@@ -161,9 +72,9 @@ def _run_out(args: argparse.Namespace, name: str, source: str, seed: int) -> Pat
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from anat_mj.report import print_run_table
-    from anat_mj.runner import run_to_directory
-    from anat_mj.scenario import load_scenario
+    from anat_mj.analysis.report import print_run_table
+    from anat_mj.config.scenario import load_scenario
+    from anat_mj.loop.runner import run_to_directory
 
     path = Path(args.scenario)
     scenario = load_scenario(path, checks=checks_from(args))
@@ -187,7 +98,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print_run_table(result)
     baseline = scenario.output.baseline if args.baseline is None else args.baseline
     if baseline and result.status == "ok" and scenario.faults:
-        from anat_mj.tolerance import tolerance_block, tolerance_lines
+        from anat_mj.analysis.tolerance import tolerance_block, tolerance_lines
 
         block = tolerance_block(scenario, result.summary, seed)
         print("\n" + "\n".join(tolerance_lines(block)))
@@ -199,7 +110,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     from anat_mj.record.files import SUMMARY, TIMESERIES, read_timeseries
     from anat_mj.record.plot import quick_look
-    from anat_mj.replay import newest_run
+    from anat_mj.record.replay import newest_run
 
     run_dir = newest_run(Path(args.run_dir))
     if not (run_dir / SUMMARY).is_file() or not (run_dir / TIMESERIES).is_file():
@@ -215,13 +126,13 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from anat_mj.replay import replay
+    from anat_mj.record.replay import replay
 
     return replay([Path(p) for p in args.paths], web=args.web, port=args.port)
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from anat_mj.calibrate import calibrate
+    from anat_mj.analysis.calibrate import calibrate
 
     # Checked before any run starts (calibrate_thresholds checks them again at the end).
     if args.runs < 1:
@@ -307,15 +218,15 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--port", type=int, help="web viewer port (default 9090)")
     replay.set_defaults(func=_cmd_replay)
 
-    from anat_mj.sweep.cli import add_parsers as add_sweep_parsers
+    from anat_mj.cli.sweep import add_parsers as add_sweep_parsers
 
     add_sweep_parsers(sub)
 
-    from anat_mj.compare import add_parsers as add_compare_parsers
+    from anat_mj.analysis.compare import add_parsers as add_compare_parsers
 
     add_compare_parsers(sub)
 
-    from anat_mj.thesis_fdi import add_parsers as add_fdi_table_parsers
+    from anat_mj.analysis.thesis_fdi import add_parsers as add_fdi_table_parsers
 
     add_fdi_table_parsers(sub)
     return parser
@@ -332,22 +243,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         except AnatError as exc:
             print_error(exc)
             return EXIT_INVALID
-
-
-#: Longest line of an error message [characters]; a quoted value past it is cut.
-LINE_LIMIT = 1000
-
-
-def _clip(line: str) -> str:
-    if len(line) <= LINE_LIMIT:
-        return line
-    return f"{line[:LINE_LIMIT]}... ({len(line) - LINE_LIMIT} more characters)"
-
-
-def print_error(exc: AnatError) -> None:
-    """``anat-mj: error: <file>: <key>: ...`` on stderr, one such line per problem."""
-    for line in str(exc).splitlines() or [""]:
-        print(f"anat-mj: error: {_clip(line)}", file=sys.stderr)
 
 
 def _show_warning(

@@ -4,7 +4,7 @@ One control tick runs, in this order (DESIGN.md):
 plant → observer → detector → supervisor → controller.
 
 Every stage sees only what a real controller sees: the measured positions ``y``,
-the torque it commanded, the reference and a :class:`~anat_mj.nominal.NominalModel`.
+the torque it commanded, the reference and a :class:`~anat_mj.model.nominal.NominalModel`.
 None of these interfaces carries the plant, its MjData or its true state, which is
 what makes information separation structural: a stage has nothing to reach through.
 
@@ -19,13 +19,11 @@ scenario as ``module:Class`` (see docs/extending.md).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from anat_mj.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel
 
 
 @dataclass
@@ -193,12 +191,3 @@ class Controller(ABC):
     @abstractmethod
     def compute(self, u: ControlInput) -> np.ndarray:
         """(n,) commanded torque [N or N·m]."""
-
-
-def check_params(owner: str, given: Mapping[str, Any], allowed: Sequence[str]) -> None:
-    """Reject unknown tuning keys with a message naming the stage and the key."""
-    unknown = sorted(set(given) - set(allowed))
-    if unknown:
-        from anat_mj.errors import ScenarioError
-
-        raise ScenarioError(f"{owner}: unknown parameter(s) {unknown}; expected {sorted(allowed)}")

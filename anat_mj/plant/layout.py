@@ -1,22 +1,16 @@
 """What the plant needs to know about a model's names and addresses, and the checks
-of faults and encoder settings against the model."""
+of faults against the model."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from anat_mj.errors import ModelParameterError
 from anat_mj.faults.spec import FaultSpec, fault_error, resolved_id
-
-if TYPE_CHECKING:
-    from anat_mj.plant import EncoderConfig
-
-RESOLUTION_PREFIX = "encoder_resolution_"
 
 
 @dataclass(frozen=True)
@@ -132,37 +126,3 @@ def check_faults(specs: Sequence[FaultSpec], layout: ModelLayout) -> tuple[str, 
         if spec.type == "saturation" and not np.isfinite(layout.force_limit[j]):
             raise fault_error(fid, "joint", f"saturation needs a force-limited actuator on {j}")
     return tuple(ids)
-
-
-def encoder_arrays(
-    cfg: EncoderConfig, m: mujoco.MjModel, layout: ModelLayout
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(noise_std, resolution, bias_walk_std), each (n,), from the config and the model."""
-    n = layout.n
-    a0 = layout.sensor_adr0
-    noise = m.sensor_noise[a0 : a0 + n].copy() if cfg.noise_std is None else cfg.noise_std
-    if cfg.resolution is None:
-        res = np.zeros(n)
-        for i, q in enumerate(layout.joint_names):
-            k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, RESOLUTION_PREFIX + q)
-            if k >= 0:
-                res[i] = m.numeric_data[m.numeric_adr[k]]
-    else:
-        res = cfg.resolution
-    out = []
-    for name, value in (
-        ("noise_std", noise),
-        ("resolution", res),
-        ("bias_walk_std", cfg.bias_walk_std),
-    ):
-        arr = (
-            np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
-            if np.ndim(value) == 0
-            else np.asarray(value, dtype=float)
-        )
-        if arr.shape != (n,) or not np.isfinite(arr).all() or (arr < 0).any():
-            raise ModelParameterError(
-                f"EncoderConfig.{name}: expected a scalar or {n} finite values >= 0, got {value!r}"
-            )
-        out.append(arr)
-    return out[0], out[1], out[2]

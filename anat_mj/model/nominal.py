@@ -2,7 +2,7 @@
 
 Observers and controllers get a :class:`NominalModel`, never the plant. It wraps a
 second MjModel (optionally with mismatched parameters, see
-:func:`anat_mj.model_error.apply_model_error`) and its own scratch MjData, and
+:func:`anat_mj.model.model_error.apply_model_error`) and its own scratch MjData, and
 answers the rigid-body questions of eq. 1.17: M(q), and the bias forces
 C(q, q̇)q̇ + G(q) plus the nominal viscous damping.
 """

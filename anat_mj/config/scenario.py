@@ -1,6 +1,6 @@
 """Scenario files: YAML → a validated, frozen :class:`Scenario`.
 
-YAML is read by :func:`anat_mj.yaml_io.read_yaml` (a safe loader that also refuses a
+YAML is read by :func:`anat_mj.config.yaml_io.read_yaml` (a safe loader that also refuses a
 key given twice; re-exported here). Validation happens at this boundary, in two
 passes: the schema (types, ranges, unknown keys, via pydantic), then the checks that
 need the robot (joint names, joint limits, stage parameters, each stage built and reset
@@ -29,14 +29,14 @@ from pydantic import (
     model_validator,
 )
 
+from anat_mj.config.fingerprint import check_calibrations
+from anat_mj.config.limits import Checks, check_run_size
+from anat_mj.config.suggest import did_you_mean, keys_at
+from anat_mj.config.yaml_io import read_yaml
 from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
-from anat_mj.fingerprint import check_calibrations
-from anat_mj.limits import Checks, check_run_size
+from anat_mj.loop.reference import Hold, Reference, check_limits
 from anat_mj.model import CHECKED_IN, Configuration
-from anat_mj.reference import Hold, Reference, check_limits
-from anat_mj.suggest import did_you_mean, keys_at
-from anat_mj.yaml_io import read_yaml
 
 _STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 ScalarOrJoints = float | dict[str, float] | None
@@ -320,7 +320,7 @@ def parse_scenario(
         source: Named in error messages (the file, or a sweep run).
         base_dir: Directory that relative file names in the scenario (a detector's
             calibration) are relative to; None leaves them as given.
-        checks: Run-size limit and stale-calibration policy (anat_mj.limits.Checks);
+        checks: Run-size limit and stale-calibration policy (anat_mj.config.limits.Checks);
             None for the defaults.
     """
     checks = Checks() if checks is None else checks
@@ -342,7 +342,7 @@ def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
     """Files a scenario names (a detector's calibration) are relative to the scenario,
     and a ``module:Class`` stage's module is looked for next to it first."""
     if _names_a_plugin(data):
-        from anat_mj.registry import add_scenario_dir
+        from anat_mj.loop.registry import add_scenario_dir
 
         add_scenario_dir(base)
     fdi = data.get("fdi")
@@ -381,8 +381,8 @@ def _joint_error(source: str, key: str, names: set[str], joints: tuple[str, ...]
 def check_against_robot(scenario: Scenario, source: str) -> None:
     """The checks that need the robot: joints, limits, timing, stages."""
     from anat_mj.model import build
-    from anat_mj.nominal import NominalModel
-    from anat_mj.plant import Plant
+    from anat_mj.model.nominal import NominalModel
+    from anat_mj.plant.plant import Plant
 
     cfg = scenario.robot.configuration()
     model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
@@ -449,7 +449,7 @@ def check_stages(scenario: Scenario, source: str, nominal: Any, q0: np.ndarray) 
     Raises:
         ScenarioError: Naming ``source`` and the stage's key (``fdi.observer``).
     """
-    from anat_mj.registry import instantiate_stages
+    from anat_mj.loop.registry import instantiate_stages
 
     stages = instantiate_stages(scenario, source, nominal)
     key, config = "controller", scenario.controller

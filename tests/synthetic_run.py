@@ -29,10 +29,6 @@ class SyntheticRun:
     scenario_yaml: str
 
 
-def _allocate(names: list[str], rows: int) -> dict[str, np.ndarray]:
-    return {name: np.zeros(rows) for name in names}
-
-
 def simulate_columns(
     model: mujoco.MjModel,
     duration: float,

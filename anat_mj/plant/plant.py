@@ -27,12 +27,13 @@ from anat_mj.errors import (
     SimulationDivergedError,
 )
 from anat_mj.faults.actuator import ActuatorChannel, ActuatorFault
-from anat_mj.faults.callbacks import owned_callbacks
 from anat_mj.faults.component import ComponentFault
-from anat_mj.faults.layout import ModelLayout, check_faults, encoder_arrays
 from anat_mj.faults.profiles import Profile
-from anat_mj.faults.sensor import Encoders, SensorFault
-from anat_mj.faults.spec import FaultSpec, fault_error, resolved_id
+from anat_mj.faults.sensor import SensorFault
+from anat_mj.faults.spec import FaultSpec, fault_error
+from anat_mj.plant.callbacks import owned_callbacks
+from anat_mj.plant.encoders import EncoderConfig, Encoders, encoder_arrays
+from anat_mj.plant.layout import ModelLayout, check_faults
 
 _UNSTABLE = tuple(
     int(w)
@@ -44,28 +45,12 @@ _UNSTABLE = tuple(
     )
 )
 _POS = int(mujoco.mjtStage.mjSTAGE_POS)
+#: Each encoder's MJCF noise and the model's resolution, no bias walk.
+DEFAULT_ENCODER = EncoderConfig()
 
 
 class PlantStateError(AnatError, RuntimeError):
     """step() before reset(), or after a divergence without a new reset()."""
-
-
-@dataclass(frozen=True)
-class EncoderConfig:
-    """The encoder model.
-
-    Attributes:
-        noise_std: White-noise std [m or rad], (n,) or scalar; None: each encoder's MJCF
-            ``noise`` attribute.
-        resolution: Quantization step [m or rad], (n,) or scalar; None: the numerics
-            ``encoder_resolution_q<i>``; 0 disables quantization.
-        bias_walk_std: Random-walk bias intensity [unit/√s] (gz-sensors' dynamic
-            bias): Var b(t) = bias_walk_std²·t.
-    """
-
-    noise_std: np.ndarray | float | None = None
-    resolution: np.ndarray | float | None = None
-    bias_walk_std: np.ndarray | float = 0.0
 
 
 @dataclass
@@ -119,7 +104,7 @@ class Plant:
         self,
         model: mujoco.MjModel,
         faults: Sequence[FaultSpec] = (),
-        encoder: EncoderConfig = EncoderConfig(),
+        encoder: EncoderConfig = DEFAULT_ENCODER,
         rng: np.random.Generator | None = None,
         substeps: int = 1,
     ) -> None:
@@ -350,4 +335,4 @@ def _state_vector(name: str, value: np.ndarray, n: int) -> np.ndarray:
     return arr
 
 
-__all__ = ["EncoderConfig", "Plant", "PlantStateError", "PlantTruth", "resolved_id"]
+__all__ = ["DEFAULT_ENCODER", "Plant", "PlantStateError", "PlantTruth"]
