@@ -173,4 +173,3 @@ def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
 def read_manifest(sweep_dir: Path) -> dict[str, Any]:
     path = sweep_dir / MANIFEST
     return json.loads(path.read_text()) if path.exists() else {}
-
