@@ -31,9 +31,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from anat_mj.config.scenario import parse_scenario, read_yaml, resolved_faults  # noqa: E402
+from anat_mj.config.scenario import parse_scenario, read_yaml  # noqa: E402
+from anat_mj.loop.build import encoder_config, resolved_faults  # noqa: E402
 from anat_mj.loop.registry import instantiate_stages  # noqa: E402
-from anat_mj.loop.runner import _encoder_config, _Loop, run_scenario  # noqa: E402
+from anat_mj.loop.runner import _Loop, run_scenario  # noqa: E402
 from anat_mj.loop.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
 from anat_mj.model.nominal import NominalModel  # noqa: E402
 from anat_mj.plant.plant import Plant  # noqa: E402
@@ -65,7 +66,7 @@ def raw(model: mujoco.MjModel, tau: np.ndarray) -> float:
 
 def plant(scenario, loop: _Loop, tau: np.ndarray) -> float:
     """µs per ``Plant.step``: default encoder noise and the scenario's fault."""
-    enc = _encoder_config(scenario, loop.joints)
+    enc = encoder_config(scenario, loop.joints)
     with Plant(loop.model, resolved_faults(scenario), enc, rng=np.random.default_rng(0)) as p:
         p.reset(loop.model.key("home").qpos.copy())
 

@@ -24,7 +24,12 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
     """Every anat_mj module ``path`` imports, at any depth of the file (a function-level
     import hides a cycle only until that function runs)."""
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    tree = ast.parse(path.read_text())
+    for block in ast.walk(tree):
+        # imports only a type checker follows are never executed
+        if isinstance(block, ast.If) and ast.unparse(block.test) == "TYPE_CHECKING":
+            block.body = []
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:

@@ -14,12 +14,9 @@ Every key and its default: docs/scenarios.md.
 from __future__ import annotations
 
 import copy
-import math
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
-import mujoco
-import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -33,9 +30,9 @@ from anat_mj.config.fingerprint import check_calibrations
 from anat_mj.config.limits import Checks, check_run_size
 from anat_mj.config.suggest import did_you_mean, keys_at
 from anat_mj.config.yaml_io import read_yaml
-from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError, quote
+from anat_mj.errors import ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
-from anat_mj.loop.reference import Hold, Reference, check_limits
+from anat_mj.loop.reference import Hold, Reference
 from anat_mj.model import CHECKED_IN, Configuration
 
 _STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -333,6 +330,8 @@ def parse_scenario(
         raise _format_pydantic(source, err) from None
     _bools_for_numbers(source, data)
     check_run_size(scenario, source, checks)  # before anything sized by the run
+    from anat_mj.loop.build import check_against_robot  # the builder needs the schema
+
     check_against_robot(scenario, source)
     check_calibrations(scenario, source, checks)
     return scenario
@@ -368,158 +367,3 @@ def load_scenario(path: str | Path, checks: Checks | None = None) -> Scenario:
     """Read and validate a scenario file (``checks``: see :func:`parse_scenario`)."""
     path = Path(path)
     return parse_scenario(read_yaml(path), str(path), base_dir=path.parent, checks=checks)
-
-
-def _joint_error(source: str, key: str, names: set[str], joints: tuple[str, ...]) -> None:
-    unknown = sorted(names - set(joints))
-    if unknown:
-        raise ScenarioError(
-            f"{source}: {key}: unknown joint(s) {unknown}; the robot has {list(joints)}"
-        )
-
-
-def check_against_robot(scenario: Scenario, source: str) -> None:
-    """The checks that need the robot: joints, limits, timing, stages."""
-    from anat_mj.model import build
-    from anat_mj.model.nominal import NominalModel
-    from anat_mj.plant.plant import Plant
-
-    cfg = scenario.robot.configuration()
-    model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
-    period = scenario.control_period or scenario.timestep
-    if not math.isclose(scenario.substeps * scenario.timestep, period, rel_tol=1e-9):
-        raise ScenarioError(
-            f"{source}: control_period: expected a whole multiple of timestep "
-            f"{scenario.timestep}, got {period}"
-        )
-    nominal = NominalModel(model, period)
-    joints = nominal.joint_names
-    _joint_error(source, "initial.q", set(scenario.initial.q), joints)
-    _joint_error(source, "initial.qd", set(scenario.initial.qd), joints)
-    for key in ("noise_std", "resolution", "bias_walk_std"):
-        value = getattr(scenario.sensors, key)
-        if isinstance(value, dict):
-            _joint_error(source, f"sensors.{key}", set(value), joints)
-    for key, values in (("q", scenario.initial.q), ("qd", scenario.initial.qd)):
-        for name, value in values.items():
-            if not abs(value) < mujoco.mjMAXVAL:  # MuJoCo's own divergence bound
-                raise ScenarioError(
-                    f"{source}: initial.{key}.{name}: expected |value| < {mujoco.mjMAXVAL:g} "
-                    f"(MuJoCo treats larger states as diverged), got {value!r}"
-                )
-    q0 = initial_position(scenario, model)
-    for i, name in enumerate(joints):
-        lo, hi = nominal.q_range[i]
-        if not lo - 1e-9 <= q0[i] <= hi + 1e-9:
-            raise ScenarioError(
-                f"{source}: initial.q.{name}: {float(q0[i])!r} is outside the joint limits "
-                f"[{lo}, {hi}]"
-            )
-    _joint_error(source, "reference", scenario.reference.joints(), joints)
-    trajectory = scenario.reference.bind(joints, q0)
-    try:
-        check_limits(trajectory, nominal.q_range, joints)
-    except ValueError as exc:
-        raise ScenarioError(f"{source}: reference: {exc}") from None
-    ids = scenario.resolved_fault_ids()
-    for i, fault in enumerate(scenario.faults):
-        if fault.onset >= scenario.duration:
-            raise ScenarioError(
-                f"{source}: faults[{i}].onset: {fault.onset} s is not before the duration "
-                f"{scenario.duration} s"
-            )
-    if len(set(ids)) != len(ids):
-        raise ScenarioError(f"{source}: faults: fault ids must be unique, got {ids}")
-    try:
-        Plant(model, _with_ids(scenario), rng=np.random.default_rng(0))
-    except FaultDefinitionError as exc:
-        index = ids.index(exc.fault_id) if getattr(exc, "fault_id", None) in ids else None
-        where = f"faults[{index}].{exc.field}" if index is not None else "faults"
-        raise ScenarioError(f"{source}: {where}: {exc}") from None
-    check_stages(scenario, source, nominal, q0)
-
-
-def check_stages(scenario: Scenario, source: str, nominal: Any, q0: np.ndarray) -> None:
-    """Build the stages as a run does, and reset each built-in one once: the checks a
-    stage can only make against the robot (a gain per joint) or a file (the detector's
-    calibration against the observer's residual names) then fail here, before anything
-    runs or is written. A user's ``module:Class`` stage is built but not reset: its
-    reset may do anything, and is its run's business.
-
-    Raises:
-        ScenarioError: Naming ``source`` and the stage's key (``fdi.observer``).
-    """
-    from anat_mj.loop.registry import instantiate_stages
-
-    stages = instantiate_stages(scenario, source, nominal)
-    key, config = "controller", scenario.controller
-    try:
-        if _builtin(config):
-            stages.controller.reset(nominal)
-        banks = scenario.fdi.banks() if scenario.fdi is not None else []
-        names: dict[str, str] = {}
-        for cfg, bank in zip(banks, stages.banks, strict=True):
-            if not _builtin(cfg.observer):
-                continue
-            key, config = cfg.observer_key, cfg.observer
-            bank.observer.reset(nominal, q0.copy(), np.zeros(nominal.n))
-            for name in bank.observer.residual_names:
-                if name in names:
-                    raise ScenarioError(
-                        f"residual {name!r} is also a residual of {names[name]}: expected "
-                        "banks with distinct residual names (another observer or scheme)"
-                    )
-                names[name] = cfg.observer_key
-            if _builtin(cfg.detector):
-                key, config = cfg.detector_key, cfg.detector
-                bank.detector.reset(nominal, bank.observer)  # names from the observer
-        key = "controller"
-        check_fhat_source(scenario, stages)
-    except AnatError as exc:
-        raise ScenarioError(f"{source}: {key}: {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{source}: {key}: bad parameters for {config.type!r}: {exc}") from None
-
-
-def check_fhat_source(scenario: Scenario, stages: Any) -> None:
-    """A controller's ``fhat_source`` must name one of the scenario's banks."""
-    source = getattr(stages.controller, "fhat_source", None)
-    if source is None:
-        return
-    types = [cfg.observer.type for cfg in scenario.fdi.banks()] if scenario.fdi else []
-    if source not in types:
-        raise ScenarioError(
-            f"fhat_source: expected the type of one of the fdi banks {types}, got {source!r}"
-        )
-
-
-def _builtin(*configs: StageConfig) -> bool:
-    """Whether every one of these stages is a registry name (not ``module:Class``)."""
-    return not any(":" in c.type for c in configs)
-
-
-def _with_ids(scenario: Scenario) -> list[FaultSpec]:
-    return [
-        f.model_copy(update={"id": fid})
-        for f, fid in zip(scenario.faults, scenario.resolved_fault_ids(), strict=True)
-    ]
-
-
-def resolved_faults(scenario: Scenario) -> list[FaultSpec]:
-    """The scenario's faults with their ids filled in."""
-    return _with_ids(scenario)
-
-
-def initial_position(scenario: Scenario, model: Any) -> np.ndarray:
-    """q(0): the ``home`` keyframe, overridden per joint by ``initial.q``."""
-    q0 = model.key("home").qpos.copy()
-    for name, value in scenario.initial.q.items():
-        q0[model.joint(name).id] = value
-    return q0
-
-
-def initial_velocity(scenario: Scenario, model: Any) -> np.ndarray:
-    qd0 = np.zeros(model.nv)
-    for name, value in scenario.initial.qd.items():
-        qd0[model.joint(name).id] = value
-    return qd0

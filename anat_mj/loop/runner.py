@@ -17,22 +17,14 @@ import mujoco
 import numpy as np
 
 from anat_mj.analysis.metrics import run_metrics
-from anat_mj.config.scenario import (
-    Scenario,
-    initial_position,
-    initial_velocity,
-    resolved_faults,
-)
+from anat_mj.config.scenario import Scenario
 from anat_mj.errors import SimulationDivergedError
 from anat_mj.fdi.supervisor import BankInfo, Supervisor
-from anat_mj.loop.registry import Stages, instantiate_stages
+from anat_mj.loop.build import build_run, initial_position, initial_velocity
+from anat_mj.loop.registry import Stages
 from anat_mj.loop.stages import ControlInput, Decision, ObserverOutput, ReferenceSample
-from anat_mj.model import build
-from anat_mj.model.model_error import apply_model_error
-from anat_mj.model.nominal import NominalModel
 from anat_mj.plant.encoders import EncoderConfig, encoder_arrays
 from anat_mj.plant.layout import ModelLayout
-from anat_mj.plant.plant import Plant
 from anat_mj.record.columns import ColumnRecorder
 from anat_mj.record.files import write_run_directory
 
@@ -76,61 +68,17 @@ class VelocityFilter:
         return self.v
 
 
-def _encoder_config(scenario: Scenario, joints: tuple[str, ...]) -> EncoderConfig:
-    def vector(value: Any) -> Any:
-        if not isinstance(value, dict):
-            return value
-        return np.array([value.get(j, np.nan) for j in joints])
-
-    s = scenario.sensors
-    noise, resolution = vector(s.noise_std), vector(s.resolution)
-    walk = vector(s.bias_walk_std)
-    return EncoderConfig(
-        noise_std=noise,
-        resolution=resolution,
-        bias_walk_std=np.nan_to_num(walk) if isinstance(walk, np.ndarray) else walk,
-    )
-
-
-def _nominal_model(scenario: Scenario, rng: np.random.Generator) -> mujoco.MjModel:
-    cfg = scenario.robot.configuration()
-    model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
-    e = scenario.model_error
-    return apply_model_error(
-        model,
-        mass=e.mass,
-        inertia=e.inertia,
-        damping=e.damping,
-        friction=e.friction,
-        random=e.random,
-        rng=rng,
-    )
-
-
 class _Loop:
     """The per-tick state of one run (kept out of the stages' reach)."""
 
     def __init__(self, scenario: Scenario, seed: int) -> None:
         self.scenario = scenario
-        plant_seed, model_seed = np.random.SeedSequence(seed).spawn(2)
-        cfg = scenario.robot.configuration()
-        self.model = build(cfg.trunk, cfg.prismatic, cfg.wrist)
-        period = scenario.timestep * scenario.substeps
-        self.nominal = NominalModel(
-            _nominal_model(scenario, np.random.default_rng(model_seed)), period
-        )
-        self.joints = self.nominal.joint_names
-        self.faults = resolved_faults(scenario)
-        self.stages: Stages = instantiate_stages(scenario, scenario.name, self.nominal)
+        built = build_run(scenario, seed)
+        self.model, self.nominal, self.plant = built.model, built.nominal, built.plant
+        self.joints, self.faults = built.joints, built.faults
+        self.stages: Stages = built.stages
         self.banks = self.stages.banks
-        encoder = _encoder_config(scenario, self.joints)
-        self.plant = Plant(
-            self.model,
-            self.faults,
-            encoder=encoder,
-            rng=np.random.default_rng(plant_seed),
-            substeps=scenario.substeps,
-        )
+        period, encoder = built.period, built.encoder
         sup = scenario.supervisor
         self.supervisor = Supervisor(
             self.joints,
