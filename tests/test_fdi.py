@@ -19,7 +19,7 @@ from anat_mj.fdi import (
     load_calibration,
     save_calibration,
 )
-from anat_mj.loop.stages import ObserverOutput
+from anat_mj.loop.stages import ObserverOutput, ResidualSpec
 from anat_mj.observers import OBSERVERS
 
 ONSET = 1.0
@@ -40,7 +40,7 @@ def _signature(obs_factory, fault: str, mags, threshold, persistence):
         obs = obs_factory()
         rec = run_observer(obs, run, nom)
         det = ThresholdDetector(threshold=threshold, persistence=persistence, startup=0.3)
-        det.reset(nom, obs)
+        det.reset(nom, rec["spec"])
         first = None
         for k in range(run.t.size):
             out = ObserverOutput(
@@ -142,10 +142,7 @@ def test_actuator_reconstruction_figures(name, kw, measured):
 
 
 def _detector(r=3, threshold=1.0, persistence=0.005, dt=1e-3):
-    class _Obs:
-        residual_names = tuple(f"x.r{k}" for k in range(r))
-        signature = np.eye(r, dtype=bool)
-        isolates = "sensor"
+    spec = ResidualSpec(tuple(f"x.r{k}" for k in range(r)), np.eye(r, dtype=bool), "sensor")
 
     class _Nom:
         n = r
@@ -153,7 +150,7 @@ def _detector(r=3, threshold=1.0, persistence=0.005, dt=1e-3):
 
     _Nom.dt = dt
     det = DETECTORS["threshold"](threshold=threshold, persistence=persistence)
-    det.reset(_Nom(), _Obs())
+    det.reset(_Nom(), spec)
     return det
 
 

@@ -106,3 +106,24 @@ def test_no_file_points_outside_the_repository():
         if p.is_file() and p.suffix in {".py", ".md", ".yaml"} and pattern.search(p.read_text())
     ]
     assert offenders == []
+
+
+def test_residual_spec_validates_and_is_frozen():
+    import dataclasses
+
+    import numpy as np
+    import pytest
+
+    from anat_mj.errors import ScenarioError
+    from anat_mj.loop.stages import ResidualSpec
+
+    spec = ResidualSpec(("a", "b"), np.eye(2), "sensor")
+    assert spec.signature.dtype == bool and not spec.signature.flags.writeable
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        spec.isolates = "actuator"
+    with pytest.raises(ScenarioError, match=r"expected shape \(2, n\).*got \(3, 2\)"):
+        ResidualSpec(("a", "b"), np.eye(3, 2), "sensor")
+    with pytest.raises(ScenarioError, match="expected unique strings"):
+        ResidualSpec(("a", "a"), np.eye(2), "sensor")
+    with pytest.raises(ScenarioError, match="got 'motor'"):
+        ResidualSpec(("a", "b"), np.eye(2), "motor")

@@ -163,10 +163,10 @@ def test_fault_free_residual_stays_under_a_bound_over_seeds():
 
 def test_identity_signature_and_names():
     obs = OBSERVERS["momentum"]()
-    obs.reset(nominal(), np.array([0.9, 0.2, -0.3, 0.4, -0.2]), np.zeros(5))
-    assert obs.residual_names == tuple(f"momentum.tau{j}" for j in range(1, 6))
-    assert obs.signature.dtype == bool and np.array_equal(obs.signature, np.eye(5, dtype=bool))
-    assert obs.isolates == "actuator"
+    spec = obs.reset(nominal(), np.array([0.9, 0.2, -0.3, 0.4, -0.2]), np.zeros(5))
+    assert spec.names == tuple(f"momentum.tau{j}" for j in range(1, 6))
+    assert spec.signature.dtype == bool and np.array_equal(spec.signature, np.eye(5, dtype=bool))
+    assert spec.isolates == "actuator"
 
 
 @pytest.mark.parametrize(

@@ -112,13 +112,12 @@ def test_names_and_signatures():
 
     nom = nominal()
     dos = OBSERVERS["hgo"]()
-    dos.reset(nom, np.full(5, 0.9), np.zeros(5))
-    assert dos.residual_names[2] == "hgo.dos.q3" and dos.isolates == "sensor"
+    dos = dos.reset(nom, np.full(5, 0.9), np.zeros(5))
+    assert dos.names[2] == "hgo.dos.q3" and dos.isolates == "sensor"
     assert np.array_equal(dos.signature, np.eye(5, dtype=bool))
-    gos = OBSERVERS["stw_tosmo"]()
-    gos.reset(nom, np.full(5, 0.9), np.zeros(5))
-    assert gos.residual_names[0] == "stw_tosmo.gos.q1"
+    gos = OBSERVERS["stw_tosmo"]().reset(nom, np.full(5, 0.9), np.zeros(5))
+    assert gos.names[0] == "stw_tosmo.gos.q1"
     assert np.array_equal(gos.signature, ~np.eye(5, dtype=bool))
-    uio = OBSERVERS["stw_uio"]()
-    uio.reset(nom, np.full(5, 0.9), np.zeros(5))
-    assert uio.residual_names[4] == "stw_uio.dos.tau5" and uio.isolates == "actuator"
+    assert not gos.signature.flags.writeable  # frozen: a detector cannot edit the table
+    uio = OBSERVERS["stw_uio"]().reset(nom, np.full(5, 0.9), np.zeros(5))
+    assert uio.names[4] == "stw_uio.dos.tau5" and uio.isolates == "actuator"

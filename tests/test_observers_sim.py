@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -98,17 +99,19 @@ def simulate(
     return Run(t=np.arange(steps) * DT, **out)
 
 
-def run_observer(obs, run: Run, nom: NominalModel | None = None) -> dict[str, np.ndarray]:
-    """Feed a recorded run to an observer; returns (T, ·) qhat, qdhat, fhat, residuals."""
+def run_observer(obs, run: Run, nom: NominalModel | None = None) -> dict[str, Any]:
+    """Feed a recorded run to an observer; returns (T, ·) qhat, qdhat, fhat, residuals,
+    and under ``spec`` the ResidualSpec its reset returned."""
     nom = nom or nominal()
-    obs.reset(nom, run.y[0], run.tau[0])
+    spec = obs.reset(nom, run.y[0], run.tau[0])
     T = run.t.size
     rec = {k: np.zeros((T, nom.n)) for k in ("qhat", "qdhat", "fhat")}
-    rec["residuals"] = np.zeros((T, len(obs.residual_names)))
+    rec["residuals"] = np.zeros((T, spec.size))
     for k in range(T):
         o = obs.update(run.t[k], run.y[k], run.tau[k])
         rec["qhat"][k], rec["qdhat"][k], rec["fhat"][k] = o.qhat, o.qdhat, o.fhat
         rec["residuals"][k] = o.residuals
+    rec["spec"] = spec
     return rec
 
 

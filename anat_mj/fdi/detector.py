@@ -27,7 +27,7 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
-from anat_mj.loop.stages import Decision, Detector, Observer, ObserverOutput
+from anat_mj.loop.stages import Decision, Detector, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 
 
@@ -74,10 +74,10 @@ class ThresholdDetector(Detector):
         self.startup = _nonneg("startup", startup)
         self.identification_tau = _nonneg("identification_tau", identification_tau)
 
-    def reset(self, nominal: NominalModel, observer: Observer) -> None:
-        names = observer.residual_names
+    def reset(self, nominal: NominalModel, residuals: ResidualSpec) -> None:
+        names = residuals.names
         r = len(names)
-        sig = np.asarray(observer.signature, dtype=bool)
+        sig = residuals.signature
         if sig.shape != (r, nominal.n):
             raise ScenarioError(
                 f"fdi: observer signature has shape {sig.shape}; expected ({r}, {nominal.n})"
@@ -87,7 +87,7 @@ class ThresholdDetector(Detector):
         else:
             self.thresholds = resolve_thresholds(self._threshold, names)
         self.signature = sig
-        self.target = observer.isolates
+        self.target = residuals.isolates
         self.joint_names = nominal.joint_names
         self.dt = nominal.dt
         self._need = max(1, math.ceil(self.persistence / self.dt - 1e-9))

@@ -222,8 +222,8 @@ def check_stages(scenario: Scenario, source: str, nominal: NominalModel, q0: np.
             if not _builtin(cfg.observer):
                 continue
             key, config = cfg.observer_key, cfg.observer
-            bank.observer.reset(nominal, q0.copy(), np.zeros(nominal.n))
-            for name in bank.observer.residual_names:
+            spec = bank.observer.reset(nominal, q0.copy(), np.zeros(nominal.n))
+            for name in spec.names:
                 if name in names:
                     raise ScenarioError(
                         f"residual {name!r} is also a residual of {names[name]}: expected "
@@ -232,7 +232,7 @@ def check_stages(scenario: Scenario, source: str, nominal: NominalModel, q0: np.
                 names[name] = cfg.observer_key
             if _builtin(cfg.detector):
                 key, config = cfg.detector_key, cfg.detector
-                bank.detector.reset(nominal, bank.observer)  # names from the observer
+                bank.detector.reset(nominal, spec)
         key = "controller"
         check_fhat_source(scenario, stages)
     except AnatError as exc:

@@ -18,11 +18,17 @@ import numpy as np
 
 from anat_mj.analysis.metrics import run_metrics
 from anat_mj.config.scenario import Scenario
-from anat_mj.errors import SimulationDivergedError
+from anat_mj.errors import ScenarioError, SimulationDivergedError
 from anat_mj.fdi.supervisor import BankInfo, Supervisor
 from anat_mj.loop.build import build_run, initial_position, initial_velocity
 from anat_mj.loop.registry import Stages
-from anat_mj.loop.stages import ControlInput, Decision, ObserverOutput, ReferenceSample
+from anat_mj.loop.stages import (
+    ControlInput,
+    Decision,
+    ObserverOutput,
+    ReferenceSample,
+    ResidualSpec,
+)
 from anat_mj.plant.encoders import EncoderConfig, encoder_arrays
 from anat_mj.plant.layout import ModelLayout
 from anat_mj.record.columns import ColumnRecorder
@@ -106,16 +112,22 @@ class _Loop:
         controller = self.stages.controller
         controller.reset(self.nominal)
         infos, names, self._slices = [], [], []
+        self.specs: list[ResidualSpec] = []
         for bank in self.banks:
-            bank.observer.reset(self.nominal, y, self.zeros)
-            bank.detector.reset(self.nominal, bank.observer)
-            residuals = bank.observer.residual_names
-            self._slices.append(slice(len(names), len(names) + len(residuals)))
-            names.extend(residuals)
-            infos.append(
-                BankInfo(_bank_label(bank), bank.observer.isolates, bank.observer.signature)
-            )
-        self.fhat_bank = _fhat_bank(self.banks, getattr(controller, "fhat_source", None))
+            spec = bank.observer.reset(self.nominal, y, self.zeros)
+            if not isinstance(spec, ResidualSpec):
+                raise ScenarioError(
+                    f"{s.name}: {_bank_label(bank)}: Observer.reset must return a "
+                    f"ResidualSpec (names, signature, isolates), got {type(spec).__name__}"
+                )
+            bank.detector.reset(self.nominal, spec)
+            self.specs.append(spec)
+            self._slices.append(slice(len(names), len(names) + spec.size))
+            names.extend(spec.names)
+            infos.append(BankInfo(_bank_label(bank), spec.isolates, spec.signature))
+        self.fhat_bank = _fhat_bank(
+            self.banks, self.specs, getattr(controller, "fhat_source", None)
+        )
         self.supervisor.reset(infos, self._remap_sensor, _accommodation_text(self))
         self.velocity = VelocityFilter(y, self.period)
         # the per-tick outputs: one slot per bank, or without banks the corrected
@@ -146,11 +158,10 @@ class _Loop:
     def residual_rows(self) -> dict[str, dict[str, Any]]:
         """Each residual's bank target and signature row (the joints it fires for)."""
         rows: dict[str, dict[str, Any]] = {}
-        for bank in self.banks:
-            observer = bank.observer
-            for k, name in enumerate(observer.residual_names):
-                joints = [j for j, on in zip(self.joints, observer.signature[k], strict=True) if on]
-                rows[name] = {"isolates": observer.isolates, "joints": joints}
+        for spec in self.specs:
+            for k, name in enumerate(spec.names):
+                joints = [j for j, on in zip(self.joints, spec.signature[k], strict=True) if on]
+                rows[name] = {"isolates": spec.isolates, "joints": joints}
         return rows
 
     def _remap_sensor(self, joint: int, scale: float, shift: float, velocity: float | None) -> None:
@@ -239,7 +250,7 @@ class _Loop:
         rec.rows = k + 1
 
     def _log_alarms(self, t: float, bank: int, rising: np.ndarray, decision: Decision) -> None:
-        names = self.banks[bank].observer.residual_names
+        names = self.specs[bank].names
         isolated = None
         if decision.isolated is not None:
             isolated = {"target": decision.isolated[0], "joint": decision.isolated[1]}
@@ -276,14 +287,14 @@ def _bank_label(bank: Any) -> str:
     return f"{name}.{scheme}" if scheme else str(name)
 
 
-def _fhat_bank(banks: list[Any], source: str | None) -> int:
+def _fhat_bank(banks: list[Any], specs: list[ResidualSpec], source: str | None) -> int:
     """The index of the bank whose f̂ the controller gets (validated in scenario)."""
     for i, bank in enumerate(banks):
         if source is not None and getattr(bank.observer, "name", None) == source:
             return i
     if source is None:
-        for i, bank in enumerate(banks):
-            if bank.observer.isolates == "actuator":
+        for i, spec in enumerate(specs):
+            if spec.isolates == "actuator":
                 return i
     return 0
 

@@ -19,11 +19,32 @@ scenario as ``module:Class`` (see docs/extending.md).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
+from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel
+
+__all__ = [
+    "ControlInput",
+    "Controller",
+    "Decision",
+    "Detector",
+    "FaultCompensation",
+    "Observer",
+    "ObserverOutput",
+    "ReferenceSample",
+    "ResidualSpec",
+    "Target",
+]
+
+#: What a bank's signature isolates: a faulty encoder or a faulty actuator.
+Target = Literal["sensor", "actuator"]
+#: How a controller receives an isolated actuator fault's estimate (Controller).
+FaultCompensation = Literal["loop", "always", "isolated", "passive"]
+TARGETS: tuple[Target, ...] = ("sensor", "actuator")
 
 
 @dataclass
@@ -35,7 +56,8 @@ class ObserverOutput:
         qdhat: (n,) velocity estimate [m/s or rad/s].
         fhat: (n,) estimated unknown input / actuator fault [N or N·m]; zeros if the
             observer does not reconstruct one.
-        residuals: (r,) non-negative residual values, ordered as ``residual_names``.
+        residuals: (r,) non-negative residual values, ordered as the names of the
+            :class:`ResidualSpec` that ``reset`` returned.
     """
 
     qhat: np.ndarray
@@ -44,25 +66,62 @@ class ObserverOutput:
     residuals: np.ndarray
 
 
+@dataclass(frozen=True)
+class ResidualSpec:
+    """What an observer's residuals are, as :meth:`Observer.reset` returns it.
+
+    Attributes:
+        names: (r,) residual names, unique, e.g. ``("hgo.dos.q1", ...)``; the order of
+            :attr:`ObserverOutput.residuals`.
+        signature: (r, n) bool fault signature table: ``signature[k, j]`` is True when a
+            fault on joint j (its sensor or its actuator, see ``isolates``) fires
+            residual k. Stored as a read-only copy.
+        isolates: What a fired signature column isolates.
+
+    Raises:
+        ScenarioError: A signature that is not (r, n) bool-like, duplicate names, or an
+            unknown target; the message shows what was received.
+    """
+
+    names: tuple[str, ...]
+    signature: np.ndarray = field(repr=False)
+    isolates: Target
+
+    def __post_init__(self) -> None:
+        names = tuple(self.names)
+        if len(set(names)) != len(names) or not all(isinstance(n, str) for n in names):
+            raise ScenarioError(f"ResidualSpec.names: expected unique strings, got {names!r}")
+        sig = np.array(self.signature, dtype=bool, copy=True)
+        if sig.ndim != 2 or sig.shape[0] != len(names):
+            raise ScenarioError(
+                f"ResidualSpec.signature: expected shape ({len(names)}, n), one row per "
+                f"residual, got {sig.shape}"
+            )
+        if self.isolates not in TARGETS:
+            raise ScenarioError(
+                f"ResidualSpec.isolates: expected one of {list(TARGETS)}, got {self.isolates!r}"
+            )
+        sig.flags.writeable = False
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "signature", sig)
+
+    @property
+    def size(self) -> int:
+        """r, the number of residuals."""
+        return len(self.names)
+
+
 class Observer(ABC):
     """Estimates state and unknown inputs from measured positions and commanded torques.
 
     Subclasses take their tuning as keyword arguments in ``__init__`` (validated
-    there) and set ``residual_names`` in :meth:`reset`.
+    there); :meth:`reset` returns what their residuals are (:class:`ResidualSpec`).
     """
 
-    #: Names of the residuals, e.g. ``("hgo.q1", ...)``; set by :meth:`reset`.
-    residual_names: tuple[str, ...] = ()
-    #: Fault signature table: ``signature[k, j]`` is True when a fault on joint j
-    #: (sensor or actuator, see :attr:`isolates`) fires residual k. Shape (r, n);
-    #: set by :meth:`reset`.
-    signature: np.ndarray
-    #: What a fired signature isolates: ``"sensor"`` or ``"actuator"``.
-    isolates: str = "sensor"
-
     @abstractmethod
-    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> None:
-        """Prepare for a run: preallocate, set the initial estimate from ``y0`` (n,)."""
+    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> ResidualSpec:
+        """Prepare for a run: preallocate, set the initial estimate from ``y0`` (n,), and
+        return the residuals' names, signature table and target."""
 
     @abstractmethod
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
@@ -115,7 +174,7 @@ class Decision:
     """
 
     alarms: np.ndarray
-    isolated: tuple[str, str] | None = None
+    isolated: tuple[Target, str] | None = None
     magnitude: float | None = None
     new_isolation: bool = False
 
@@ -127,8 +186,8 @@ class Detector(ABC):
     thresholds: np.ndarray
 
     @abstractmethod
-    def reset(self, nominal: NominalModel, observer: Observer) -> None:
-        """Prepare for a run, from the observer's residual names and signature."""
+    def reset(self, nominal: NominalModel, residuals: ResidualSpec) -> None:
+        """Prepare for a run, from the residuals its observer's reset returned."""
 
     @abstractmethod
     def update(self, t: float, output: ObserverOutput) -> Decision:
@@ -179,7 +238,7 @@ class Controller(ABC):
     #: accommodation), ``"always"`` or ``"isolated"`` (the controller compensates
     #: ``fhat`` itself, on every joint or on marked ones), ``"passive"`` (no FDI
     #: information is used: nothing is compensated).
-    fault_compensation: str = "loop"
+    fault_compensation: FaultCompensation = "loop"
     #: The observer type of the FDI bank whose ``fhat`` this controller receives;
     #: None: the first bank that isolates actuator faults, else the first bank.
     fhat_source: str | None = None

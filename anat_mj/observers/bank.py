@@ -24,7 +24,7 @@ import numpy as np
 
 from anat_mj.config.params import refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.loop.stages import Observer, ObserverOutput
+from anat_mj.loop.stages import Observer, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 from anat_mj.observers.dynamics import ModelEvaluator
 
@@ -133,7 +133,7 @@ class BankObserver(Observer):
             )
         return value
 
-    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> None:
+    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> ResidualSpec:
         n = nominal.n
         self.nominal = nominal
         self.n = n
@@ -191,22 +191,23 @@ class BankObserver(Observer):
         # one output object for the run: its arrays are updated in place every tick
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
         self._reset_law(n)
-        self._set_names(nominal)
+        return self._residual_spec(nominal)
 
     def full(self, a: np.ndarray, lead: int | None = None) -> np.ndarray:
         """``a`` broadcast to a contiguous (B, n) or (lead, B, n) array."""
         shape = (self.B, self.n) if lead is None else (lead, self.B, self.n)
         return np.ascontiguousarray(np.broadcast_to(a, shape))
 
-    def _set_names(self, nominal: NominalModel) -> None:
+    def _residual_spec(self, nominal: NominalModel) -> ResidualSpec:
         tag = "q" if self.residual_kind == "output" else "tau"
         joints = nominal.joint_names
         # DOS names the joint its channel reads; GOS names the sensor observer i omits.
-        self.residual_names = tuple(
+        names = tuple(
             f"{self.name}.{self.scheme}.{tag}{j[1:] if j.startswith('q') else j}" for j in joints
         )
         gos_output = self.scheme == "gos" and self.residual_kind == "output"
-        self.signature = ~np.eye(self.n, dtype=bool) if gos_output else np.eye(self.n, dtype=bool)
+        signature = ~np.eye(self.n, dtype=bool) if gos_output else np.eye(self.n, dtype=bool)
+        return ResidualSpec(names, signature, self.isolates)
 
     def _reset_law(self, n: int) -> None:
         """Per-law preallocation and gains (subclasses)."""

@@ -39,7 +39,7 @@ import numpy as np
 
 from anat_mj.config.params import refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.loop.stages import Observer, ObserverOutput
+from anat_mj.loop.stages import Observer, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 from anat_mj.observers.bank import clip_ufunc, per_joint, positive
 
@@ -104,7 +104,7 @@ class MomentumObserver(Observer):
         self._qdhat0 = None if qdhat0 is None else np.asarray(qdhat0, dtype=float)
 
     # ----------------------------------------------------------------- reset
-    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> None:
+    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> ResidualSpec:
         owner, n, dt = self.name, nominal.n, nominal.dt
         self.nominal, self.n, self.dt = nominal, n, dt
         self.gain = per_joint(owner, "gain", self._gain_given, n)
@@ -159,10 +159,10 @@ class MomentumObserver(Observer):
         self.fhat = self.r  # r is the estimate of τ_f itself
         self.residuals = np.zeros(n)
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
-        self.residual_names = tuple(
+        names = tuple(
             f"{owner}.tau{j[1:] if j.startswith('q') else j}" for j in nominal.joint_names
         )
-        self.signature = np.eye(n, dtype=bool)
+        return ResidualSpec(names, np.eye(n, dtype=bool), self.isolates)
 
     def _evaluate(self, q: np.ndarray, qd: np.ndarray, M: np.ndarray) -> None:
         """M ← M(q) and self._beta ← C q̇ + G + D q̇ at (clip(q), q̇), one kinematics pass."""
