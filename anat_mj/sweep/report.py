@@ -443,7 +443,7 @@ def _plot_confusion(rows: Sequence[dict[str, Any]], path: Path, title: str = "")
             fontsize=9,
             color="white" if share > 0.5 else "black",
         )
-    fig.colorbar(image, ax=ax, label="share of the true fault's runs", shrink=0.9)
+    fig.colorbar(image, ax=ax, label="share of the true fault's runs [0–1]", shrink=0.9)
     ax.set_title(
         f"{title + ': ' if title else ''}isolation confusion matrix\n"
         f"row-normalised, {int(counts.sum())} injected faults in ok runs",
