@@ -10,7 +10,8 @@ rest-to-rest time scaling
 so position, velocity and acceleration are continuous everywhere and the tool stops
 (velocity and acceleration zero) at every waypoint. A constant speed along a polygon
 would need an infinite acceleration at each corner; the quintic law keeps the
-acceleration bounded (peak ``5.77 L_i / T_i^2``) and gives ISO 9283 what it measures:
+acceleration bounded (peak ``10/√3 L_i / T_i² = 5.77 speed² / L_i``: short segments
+accelerate hardest) and gives ISO 9283 what it measures:
 the pose attained where the robot comes to rest. ``speed`` is the *mean* speed along
 each segment, ``T_i = L_i / speed``, so a cycle lasts ``arc length / speed``; the peak
 speed is ``15/8 speed`` at mid-segment.

@@ -54,6 +54,10 @@ class MinkSolver(IkSolver):
         FrameTask orientation cost [1/rad] when an orientation is held.
     posture_cost : float
         PostureTask cost [1/rad].
+    posture_gain : float
+        Rate [1/s] at which the posture error is asked to decay: the PostureTask's gain
+        is ``min(1, posture_gain * dt)`` (mink's default gain 1 would ask for the
+        whole posture error in one solve: joint jumps of the null space).
     damping_cost : float
         DampingTask cost (velocity regularisation).
     lm_damping : float
@@ -81,6 +85,7 @@ class MinkSolver(IkSolver):
         position_cost: float = 1.0,
         orientation_cost: float = 1.0,
         posture_cost: float = 1e-3,
+        posture_gain: float = 1.0,
         damping_cost: float = 1e-4,
         lm_damping: float = 1e-6,
         obstacles: Sequence[str] | None = None,
@@ -107,6 +112,7 @@ class MinkSolver(IkSolver):
             self.model, cost=_nonnegative(posture_cost, "posture_cost")
         )
         self.posture_task.set_target(self.posture)
+        self.posture_gain = _nonnegative(posture_gain, "posture_gain [1/s]")
         self.tasks: list[mink.Task] = [self.frame, self.posture_task]
         if _nonnegative(damping_cost, "damping_cost") > 0.0:
             self.tasks.append(mink.DampingTask(self.model, cost=damping_cost))
@@ -157,6 +163,7 @@ class MinkSolver(IkSolver):
         position_error = float(np.linalg.norm(target.position - position))
         alpha = min(1.0, self.gain * dt)
         self.frame.gain = alpha
+        self.posture_task.gain = min(1.0, self.posture_gain * dt)
         wxyz_xyz = self._target
         wxyz_xyz[4:] = target.position + target.velocity * (dt / alpha)
         orientation_error = 0.0

@@ -42,7 +42,7 @@ class IkStep(NamedTuple):
     ----------
     q : ndarray, shape (nq,)
         Joint reference for the end of the period, ``q + qdot * dt`` within the
-        joint limits [m or rad].
+        joint limits [m or rad]: pass it back as the next solve's ``q``.
     qdot : ndarray, shape (nv,)
         Joint velocity reference [m/s or rad/s]; frozen joints 0 (exactly in
         the pseudo-inverse solver, to the QP's tolerance in mink's) and ``q`` unchanged.
@@ -217,7 +217,8 @@ class IkSolver(ABC):
             Current joint positions [m or rad] (the previous step's ``q``, or an
             estimate; never the plant's state).
         target : PathSample
-            Reference at the time the step ends; its ``orientation`` (or None) says
+            Reference at the time of ``q`` (the start of the period, *not* its end:
+            mixing the two leaves a lag ‖ṗ‖·dt); its ``orientation`` (or None) says
             whether the tool orientation is held.
         dt : float
             Control period of the IK [s].
