@@ -39,7 +39,7 @@ CONVERGED = 1e-4  # [m]
 FROZEN_DRIFT = 1e-9  # [rad]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _model(name: str) -> mujoco.MjModel:
     return build() if name == "anat7" else build(trunk=4, wrist=False)
 
@@ -64,7 +64,7 @@ def test_models_have_the_expected_joints():
 def test_converges_to_reachable_targets_with_frozen_joints_still(kind, model_name, offset, frozen):
     solver = _solver(kind, model_name)
     q0 = BENT[model_name]
-    target = _rest(solver.tool_position(q0) + offset)
+    target = _rest(solver.tool_position(q0) + np.array(offset))
     frozen_set = frozenset(frozen)
     q, qdots = q0.copy(), []
     for _ in range(100):
@@ -107,7 +107,7 @@ def test_joint_limits_hold_and_the_other_joints_take_over(kind):
     solver = SOLVERS[kind](model)
     q0 = BENT["anat7"]
     # bending towards the base would take q4 past -0.82 in the unconstrained solution
-    target = _rest(solver.tool_position(q0) + (-0.06, 0.03, 0.0))
+    target = _rest(solver.tool_position(q0) + np.array([-0.06, 0.03, 0.0]))
     unconstrained = PinvSolver(_model("anat7"))
     q = q0.copy()
     for _ in range(150):
@@ -126,7 +126,7 @@ def test_joint_limits_hold_and_the_other_joints_take_over(kind):
 def test_velocity_limit(kind):
     solver = _solver(kind, "anat7", velocity_limit=0.2)
     q0 = BENT["anat7"]
-    target = _rest(solver.tool_position(q0) + (0.0, 0.05, 0.0))
+    target = _rest(solver.tool_position(q0) + np.array([0.0, 0.05, 0.0]))
     q = q0.copy()
     for _ in range(300):
         step = solver.solve(q, target, DT)
@@ -145,7 +145,7 @@ def test_orientation_hold(kind):
     mujoco.mj_kinematics(model, data)
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, data.site_xmat[model.site("tool").id])
-    target = _rest(solver.tool_position(q0) + (0.02, 0.02, 0.01), orientation=quat)
+    target = _rest(solver.tool_position(q0) + np.array([0.02, 0.02, 0.01]), orientation=quat)
     q = q0.copy()
     for _ in range(150):
         step = solver.solve(q, target, DT)
@@ -156,7 +156,7 @@ def test_orientation_hold(kind):
 
 def _kinematic_run(solver: IkSolver, path: ToolPath, q0: np.ndarray, frozen=frozenset()):
     """Integrate the IK's q (q_{k+1} = step.q); the reference at t_k goes in."""
-    steps = int(round(path.duration / DT)) + 20
+    steps = round(path.duration / DT) + 20
     t = DT * np.arange(steps + 1)
     qs = np.empty((steps + 1, len(q0)))
     qs[0] = q = q0.copy()
@@ -200,7 +200,7 @@ def test_an_obstacle_beside_the_path_keeps_a_positive_clearance(kind):
     q0 = BENT["anat7"]
     blind = SOLVERS[kind](model, obstacles=[])  # the same solver, obstacle not passed
     p0 = blind.tool_position(q0)
-    path = ToolPath([p0, p0 + (0.0, 0.08, 0.0)], speed=0.04, closed=False)
+    path = ToolPath([p0, p0 + np.array([0.0, 0.08, 0.0])], speed=0.04, closed=False)
     _, qs, tool, ref = _kinematic_run(blind, path, q0)
     assert min_obstacle_distance(model, qs) < -0.02  # link3 would pass through it
     aware = SOLVERS[kind](model)
@@ -247,6 +247,6 @@ def test_bad_inputs_are_refused():
         PinvSolver(_model("anat7"), posture=[0.0, 1.0])
     with pytest.raises(TaskDefinitionError, match="gain"):
         MinkSolver(_model("anat7"), gain=-1.0)
-    with pytest.raises(TaskDefinitionError, match="ik.solver"):
+    with pytest.raises(TaskDefinitionError, match=r"ik\.solver"):
         make_solver("jacobian", _model("anat7"))
     assert isinstance(make_solver("mink", _model("anat5")), MinkSolver)

@@ -92,7 +92,7 @@ def test_exact_tracking_attains_every_waypoint():
 def test_completed_uses_the_stated_tolerance():
     path = ToolPath(TRIANGLE, speed=0.04, cycles=2)
     t, tool = _reference_run(path)
-    offset = tool + [0.0, 0.0, 0.004]  # 4 mm off everywhere
+    offset = tool + np.array([0.0, 0.0, 0.004])  # 4 mm off everywhere
     np.testing.assert_allclose(waypoint_errors(t, offset, path), 0.004, atol=1e-12)
     assert completed(t, offset, path)  # default 5 mm
     assert not completed(t, offset, path, tolerance=0.003)
