@@ -171,18 +171,19 @@ def _kinematic_run(solver: IkSolver, path: ToolPath, q0: np.ndarray, frozen=froz
 @pytest.mark.parametrize("model_name", ["anat7", "anat5"])
 @pytest.mark.parametrize("frozen", [(), (2,)])
 def test_tracks_a_small_triangle_in_kinematic_simulation(kind, model_name, frozen):
-    """A 4 cm triangle at 5 cm/s (peak 9.4 cm/s), 3 cycles at 100 Hz: CLIK's lag
-    a·dt/(2 K_p) stays below 0.05 mm (measured: 0.021 mm RMSE, 0.037 mm max)."""
+    """A 4 cm triangle at 5 cm/s (peak 9.4 cm/s), 3 cycles at 100 Hz: below 20 µm
+    (measured 2.4-4.0 µm RMSE, 5.8-6.4 µm max, 10.6 µm with q3 frozen on anat7;
+    without the ½ p̈ dt feed-forward the lag p̈ dt / (2 K_p) alone is 37 µm)."""
     solver = _solver(kind, model_name)
     q0 = BENT[model_name]
     p0 = solver.tool_position(q0)
     path = ToolPath(p0 + np.array([[0, 0, 0], [0.04, 0, 0], [0, 0.04, 0.02]]), 0.05, cycles=3)
     t, qs, tool, ref = _kinematic_run(solver, path, q0, frozenset(frozen))
-    assert tool_rmse(tool, ref) < 3e-5
-    assert tool_max_error(tool, ref) < 5e-5
+    assert tool_rmse(tool, ref) < 5e-6
+    assert tool_max_error(tool, ref) < 2e-5
     assert completed(t, tool, path, tolerance=1e-4)
     stats = iso9283(path.waypoints, attained_positions(t, tool, path))
-    assert stats.ap.max() < 2e-5 and stats.rp.max() < 2e-5
+    assert stats.ap.max() < 1e-5 and stats.rp.max() < 1e-5
     for j in frozen:
         assert np.abs(qs[:, j] - q0[j]).max() <= FROZEN_DRIFT
 

@@ -14,8 +14,8 @@ Tasks and limits, on the solver's own nominal model:
 
 The CLIK law of :mod:`anat_mj.task.ik.solver` maps onto mink's task gain α (the
 fraction of the error removed per solve): with α = min(1, K_p dt) and the target
-``p_ref + ṗ_ref dt / α``, the task asks J v dt = α (p_ref − p) + ṗ_ref dt, that is
-J v = ṗ_ref + K_p (p_ref − p).
+``p_ref + ṗ_ff dt / α``, the task asks J v dt = α (p_ref − p) + ṗ_ff dt, that is
+J v = ṗ_ff + K_p (p_ref − p), with ṗ_ff = ṗ_ref + ½ p̈_ref dt as in the base module.
 """
 
 from __future__ import annotations
@@ -165,7 +165,8 @@ class MinkSolver(IkSolver):
         self.frame.gain = alpha
         self.posture_task.gain = min(1.0, self.posture_gain * dt)
         wxyz_xyz = self._target
-        wxyz_xyz[4:] = target.position + target.velocity * (dt / alpha)
+        feedforward = target.velocity + (0.5 * dt) * target.acceleration
+        wxyz_xyz[4:] = target.position + feedforward * (dt / alpha)
         orientation_error = 0.0
         if target.orientation is None:
             self.frame.set_orientation_cost(0.0)

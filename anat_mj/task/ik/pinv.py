@@ -3,7 +3,7 @@
 .. math::
 
     J^+ = J^T (J J^T + \\lambda^2 I)^{-1}, \\qquad N = I - J^+ J, \\qquad
-    \\dot q = J^+ (\\dot x_{ref} + K_p e) + N \\dot q_0,
+    \\dot q = J^+ (\\dot x_{ff} + K_p e) + N \\dot q_0,
 
 on the *free* joints only: frozen joints are removed from J (reduced Jacobian), keep
 q̇ = 0 exactly and are not in N either, so the others carry the task.
@@ -138,7 +138,7 @@ class PinvSolver(IkSolver):
         mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self.site_id)
         error = target.position - data.site_xpos[self.site_id]
         position_error = float(np.linalg.norm(error))
-        xdot = target.velocity + self.gain * error
+        xdot = target.velocity + (0.5 * dt) * target.acceleration + self.gain * error
         jac = self._jacp
         orientation_error = 0.0
         if target.orientation is not None:

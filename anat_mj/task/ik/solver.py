@@ -3,13 +3,21 @@
 A solver maps the current joint positions and a Cartesian reference sample to the
 joint reference of the next control period (closed-loop inverse kinematics, CLIK):
 
-.. math:: \\dot q_d = J^+ (\\dot p_{ref} + K_p (p_{ref} - p(q))), \\qquad
-          q_d = q + \\dot q_d \\, dt,
+.. math:: \\dot q_d = J^+ (\\dot p_{ff} + K_p (p_{ref} - p(q))), \\qquad
+          q_d = q + \\dot q_d \\, dt, \\qquad
+          \\dot p_{ff} = \\dot p_{ref} + \\tfrac12 \\ddot p_{ref} \\, dt,
 
-with the task's null space used for posture and obstacles. ``q̈_d`` is the finite
-difference of successive ``q̇_d`` (zero on the first solve after :meth:`IkSolver.reset`),
-which is exact for the kinematic reference a computed-torque controller needs and avoids
-J̇; pass the previous step's ``q`` back in (not the noisy measurement) to keep it smooth.
+with the task's null space used for posture and obstacles. ``p_ref`` is sampled at the
+time of ``q``; ṗ_ff is the mean reference velocity over the period to second order,
+which removes the lag ``p̈ dt / (2 K_p)`` that ṗ_ref alone leaves. What remains comes
+from linearising the kinematics over one period and scales with dt (on a 4 cm triangle
+at 5 cm/s and 100 Hz: 6 µm max instead of 37 µm; 12 µm at 50 Hz, 3 µm at 200 Hz).
+
+``q̈_d`` is the backward difference of successive ``q̇_d`` (zero on the first solve after
+:meth:`IkSolver.reset`): first-order accurate, lagging half a period, and free of J̇
+(the alternative J⁺(p̈ − J̇ q̇) needs ``mj_jacDot`` and a second solve). Pass the
+previous step's ``q`` back in (the IK's own state, not the noisy measurement) so the
+difference stays smooth.
 
 Every solver works on its own *nominal* MjModel copy and MjData, never on the plant's.
 """
