@@ -129,7 +129,9 @@ class MinkSolver(IkSolver):
                     self.model,
                     geom_pairs=[(self.clearance.arm.tolist(), self.clearance.obstacles.tolist())],
                     gain=_positive(collision_gain, "collision_gain"),
-                    minimum_distance_from_collisions=collision_min_distance,
+                    minimum_distance_from_collisions=_nonnegative(
+                        collision_min_distance, "collision_min_distance [m]"
+                    ),
                     collision_detection_distance=_positive(
                         collision_detection_distance, "collision_detection_distance [m]"
                     ),
