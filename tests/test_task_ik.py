@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import functools
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -53,8 +54,20 @@ def _rest(position: np.ndarray, orientation: np.ndarray | None = None) -> PathSa
     return PathSample(0.0, np.asarray(position, float), zero, zero, orientation, 0, 0)
 
 
-def test_models_have_the_expected_joints():
-    assert _model("anat7").nq == 7 and _model("anat5").nq == 5
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+
+
+@pytest.mark.parametrize("model_name", ["anat7", "anat5"])
+def test_built_models_are_the_checked_in_files(model_name):
+    built = _model(model_name)
+    checked_in = mujoco.MjModel.from_xml_path(str(MODELS_DIR / f"{model_name}.xml"))
+    assert built.nq == checked_in.nq == len(BENT[model_name])
+    q = BENT[model_name]
+    a, b = mujoco.MjData(built), mujoco.MjData(checked_in)
+    a.qpos[:] = b.qpos[:] = q
+    mujoco.mj_kinematics(built, a)
+    mujoco.mj_kinematics(checked_in, b)
+    np.testing.assert_allclose(a.site("tool").xpos, b.site("tool").xpos, atol=1e-6)
 
 
 @pytest.mark.parametrize("kind", SOLVERS)
@@ -248,6 +261,10 @@ def test_bad_inputs_are_refused():
         PinvSolver(_model("anat7"), posture=[0.0, 1.0])
     with pytest.raises(TaskDefinitionError, match="gain"):
         MinkSolver(_model("anat7"), gain=-1.0)
+    with pytest.raises(TaskDefinitionError, match="velocity_limit"):
+        PinvSolver(_model("anat7"), velocity_limit=[1.0, 2.0])
+    with pytest.raises(TaskDefinitionError, match="velocity_limit"):
+        PinvSolver(_model("anat7"), velocity_limit=0.0)
     with pytest.raises(TaskDefinitionError, match=r"ik\.solver"):
         make_solver("jacobian", _model("anat7"))
     assert isinstance(make_solver("mink", _model("anat5")), MinkSolver)

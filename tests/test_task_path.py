@@ -81,6 +81,11 @@ def test_peak_acceleration_is_that_of_the_quintic_law_on_the_shortest_segment():
     assert peak == pytest.approx(10 / np.sqrt(3) * 0.04**2 / 0.03, rel=1e-4)
 
 
+def test_a_non_finite_time_is_refused():
+    with pytest.raises(TaskDefinitionError, match="finite time"):
+        ToolPath(TRIANGLE, speed=0.04).sample(float("nan"))
+
+
 def test_quintic_law_end_values():
     assert quintic(0.0) == (0.0, 0.0, 0.0)
     s, ds, dds = quintic(1.0)

@@ -243,6 +243,8 @@ class ToolPath:
     def sample(self, t: float) -> PathSample:
         """The reference at time ``t`` [s]; before 0 it rests at the start, after
         ``duration`` at the end (zero velocity and acceleration)."""
+        if not math.isfinite(t):
+            raise TaskDefinitionError(f"t: expected a finite time [s], got {t!r}")
         nseg = len(self._durations)
         k = len(self.waypoints)
         cycle_time = self.cycle_duration

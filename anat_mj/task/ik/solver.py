@@ -158,7 +158,14 @@ class IkSolver(ABC):
         if velocity_limit is None:
             self.velocity_limit = np.full(self.nv, np.inf)
         else:
-            limit = np.broadcast_to(np.asarray(velocity_limit, dtype=float), (self.nv,)).copy()
+            try:
+                limit = np.broadcast_to(np.asarray(velocity_limit, dtype=float), (self.nv,))
+            except (TypeError, ValueError) as exc:
+                raise TaskDefinitionError(
+                    f"velocity_limit: expected a number or {self.nv} numbers, got "
+                    f"{quote(velocity_limit)}"
+                ) from exc
+            limit = limit.copy()
             if not np.all(limit > 0.0):
                 raise TaskDefinitionError(
                     f"velocity_limit: expected values > 0, got {quote(velocity_limit)}"
