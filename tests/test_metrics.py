@@ -33,7 +33,7 @@ def test_detection_isolation_false_alarms_and_rates():
     assert f["isolation_delay"] == pytest.approx(0.5)
     assert f["residuals_fired"] == ["r1"]
     assert m["false_alarms"] == 1
-    assert m["true_detection_rate"] == pytest.approx(175 / 200)
+    assert m["faulty_ticks_in_alarm"] == pytest.approx(175 / 200)
     assert m["false_alarm_rate"] == pytest.approx(10 / 200)
     assert m["tracking_rmse"]["q1"] == pytest.approx(0.1)
     assert m["tracking_max_error"]["q1"] == pytest.approx(0.1)
@@ -51,4 +51,4 @@ def test_wrong_isolation_and_missed_detection():
     assert m["metrics"]["f"]["detection_delay"] is None
     assert m["metrics"]["f"]["isolation_correct"] is False
     assert m["metrics"]["f"]["residuals_fired"] == []
-    assert m["true_detection_rate"] == 0.0
+    assert m["faulty_ticks_in_alarm"] == 0.0

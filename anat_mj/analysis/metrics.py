@@ -178,7 +178,7 @@ def sample_rates(
     active = fault_activity(columns, fault_ids)
     tdr = float(alarm[active].mean()) if active.any() else None
     far = float(alarm[~active].mean()) if (~active).any() else None
-    return {"true_detection_rate": tdr, "false_alarm_rate": far}
+    return {"faulty_ticks_in_alarm": tdr, "false_alarm_rate": far}
 
 
 def _per_joint(joints: Sequence[str], values: np.ndarray) -> dict[str, float]:

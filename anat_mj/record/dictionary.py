@@ -85,7 +85,7 @@ RESULTS: tuple[Entry, ...] = (
         "share of fault-free ticks with some residual in alarm (sample-based, not a count)",
     ),
     Entry(
-        "true_detection_rate",
+        "faulty_ticks_in_alarm",
         "-",
         "share of faulty ticks with some residual in alarm (sample-based; not whether a "
         "fault was detected: that is fault<i>.detected)",
