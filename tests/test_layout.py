@@ -127,3 +127,24 @@ def test_residual_spec_validates_and_is_frozen():
         ResidualSpec(("a", "a"), np.eye(2), "sensor")
     with pytest.raises(ScenarioError, match="got 'motor'"):
         ResidualSpec(("a", "b"), np.eye(2), "motor")
+
+
+def test_stage_parameter_checks_raise_the_one_parameter_error():
+    import pytest
+
+    from anat_mj.config.params import ParameterError
+    from anat_mj.control import CONTROLLERS
+    from anat_mj.fdi import DETECTORS
+    from anat_mj.observers import OBSERVERS
+
+    bad = [
+        lambda: OBSERVERS["hgo"](substeps=0),
+        lambda: OBSERVERS["momentum"](gain=[True, 1.0]),
+        lambda: OBSERVERS["stw_tosmo"](scheme="abc"),
+        lambda: DETECTORS["threshold"](threshold=1.0, persistence=-1.0),
+        lambda: CONTROLLERS["pd"](fhat_source=3),
+        lambda: CONTROLLERS["smc_ftc"](lam=-1.0),
+    ]
+    for make in bad:
+        with pytest.raises(ParameterError, match="expected"):
+            make()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from anat_mj.control.ftc_common import GainLike, broadcast_gain, check_gain
+from anat_mj.config.params import GainLike, broadcast_gain, check_gain
 from anat_mj.loop.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
 

@@ -11,16 +11,17 @@ once the number of joints is known.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
-from anat_mj.config.params import refuse_booleans
-from anat_mj.errors import ScenarioError
+from anat_mj.config.params import (
+    GainLike,
+    ParameterError,
+    broadcast_gain,
+    check_choice,
+    check_gain,
+)
 from anat_mj.loop.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
-
-GainLike = float | Sequence[float]
 
 #: ε̄, the bound of the STW-TOSM estimation error |(Δ + φ) − ẑ_eq| [rad/s² or m/s²],
 #: measured on ch4_ftc_stw_sosm_ftc_free.yaml, seeds 7–9 (docs/control.md): the max over
@@ -33,51 +34,11 @@ GAIN_MARGIN = 1.5
 COMPENSATION_MODES = ("always", "isolated")
 
 
-def check_gain(owner: str, key: str, value: object, *, positive: bool = True) -> GainLike:
-    """Validate a scalar or per-joint gain: finite and > 0 (or >= 0).
-
-    Returns:
-        The value as given (broadcast later by :func:`broadcast_gain`).
-
-    Raises:
-        ScenarioError: Naming ``owner.key`` and what was received.
-    """
-    refuse_booleans(f"{owner}.{key}", value)
-    try:
-        arr = np.atleast_1d(np.asarray(value, dtype=float))
-    except (TypeError, ValueError):
-        arr = None
-    if arr is None or arr.ndim != 1 or arr.size == 0:
-        raise ScenarioError(f"{owner}.{key}: expected a number or a list of numbers, got {value!r}")
-    bad = ~np.isfinite(arr) | ((arr <= 0) if positive else (arr < 0))
-    if bad.any():
-        bound = "> 0" if positive else ">= 0"
-        raise ScenarioError(f"{owner}.{key}: expected finite values {bound}, got {value!r}")
-    return value  # type: ignore[return-value]
-
-
-def broadcast_gain(owner: str, key: str, value: GainLike, n: int) -> np.ndarray:
-    """(n,) float array from a scalar or an n-list; ScenarioError on a wrong length."""
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.size not in (1, n):
-        raise ScenarioError(
-            f"{owner}.{key}: expected a number or {n} numbers (one per joint), got {value!r}"
-        )
-    return np.broadcast_to(arr, (n,)).copy()
-
-
-def check_choice(owner: str, key: str, value: object, allowed: Sequence[str]) -> str:
-    """Validate an enumerated option."""
-    if value not in allowed:
-        raise ScenarioError(f"{owner}.{key}: expected one of {list(allowed)}, got {value!r}")
-    return str(value)
-
-
 def check_fhat_source_name(owner: str, value: object) -> str | None:
     """``fhat_source``: None or an observer type name (checked against the scenario's
     banks at validation)."""
     if value is not None and (not isinstance(value, str) or not value):
-        raise ScenarioError(f"{owner}.fhat_source: expected an observer type name, got {value!r}")
+        raise ParameterError(f"{owner}.fhat_source: expected an observer type name, got {value!r}")
     return value
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from anat_mj.config.params import refuse_booleans
+from anat_mj.config.params import ParameterError, refuse_booleans
 from anat_mj.control.ftc_common import check_fhat_source_name
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.stages import ControlInput, Controller
@@ -20,7 +20,7 @@ def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
         else np.asarray(value, float)
     )
     if gains.shape != (n,) or not np.isfinite(gains).all() or (gains < 0).any():
-        raise ScenarioError(f"{name}: expected a number >= 0 or a list of {n}, got {value!r}")
+        raise ParameterError(f"{name}: expected a number >= 0 or a list of {n}, got {value!r}")
     return gains
 
 

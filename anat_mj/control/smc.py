@@ -10,14 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from anat_mj.control.ftc_common import (
-    EPSILON_BAR,
-    GAIN_MARGIN,
-    GainLike,
-    SlidingSurfaceController,
-    broadcast_gain,
-    check_gain,
-)
+from anat_mj.config.params import GainLike, broadcast_gain, check_gain
+from anat_mj.control.ftc_common import EPSILON_BAR, GAIN_MARGIN, SlidingSurfaceController
 from anat_mj.loop.stages import ControlInput
 
 

@@ -25,18 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
+from anat_mj.config.params import nonnegative
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
 from anat_mj.loop.stages import Decision, Detector, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
-
-
-def _nonneg(key: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-        raise ScenarioError(f"fdi.{key}: expected a number >= 0 [s], got {value!r}")
-    if not math.isfinite(value):
-        raise ScenarioError(f"fdi.{key}: expected a finite number, got {value!r}")
-    return float(value)
 
 
 class ThresholdDetector(Detector):
@@ -70,9 +63,9 @@ class ThresholdDetector(Detector):
             )
         self._threshold = threshold
         self._calibration = calibration
-        self.persistence = _nonneg("persistence", persistence)
-        self.startup = _nonneg("startup", startup)
-        self.identification_tau = _nonneg("identification_tau", identification_tau)
+        self.persistence = nonnegative("fdi", "persistence", persistence, "s")
+        self.startup = nonnegative("fdi", "startup", startup, "s")
+        self.identification_tau = nonnegative("fdi", "identification_tau", identification_tau, "s")
 
     def reset(self, nominal: NominalModel, residuals: ResidualSpec) -> None:
         names = residuals.names

@@ -22,7 +22,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from anat_mj.config.params import refuse_booleans
+from anat_mj.config.params import check_choice as _choice
+from anat_mj.config.params import positive
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.stages import Observer, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
@@ -37,37 +38,6 @@ SCHEMES = ("dos", "gos")
 #: Residual kinds: ``output`` = |y − q̂| (isolates sensors), ``fault`` = |Δτ̂| (actuators).
 RESIDUAL_KINDS = ("output", "fault")
 MODEL_EVALS = ("per_observer", "shared")
-
-
-def _choice(owner: str, key: str, value: object, allowed: Sequence[str]) -> str:
-    if value not in allowed:
-        raise ScenarioError(f"{owner}.{key}: expected one of {list(allowed)}, got {value!r}")
-    return str(value)
-
-
-def positive(owner: str, key: str, value: object, *, integer: bool = False) -> float:
-    """Validate a finite positive scalar (or a positive int) tuning parameter."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-    if ok and integer:
-        ok = float(value).is_integer()
-    if not ok or not np.isfinite(value) or value <= 0:
-        kind = "a positive integer" if integer else "a finite number > 0"
-        raise ScenarioError(f"{owner}.{key}: expected {kind}, got {value!r}")
-    return float(value)
-
-
-def per_joint(owner: str, key: str, value: object, n: int) -> np.ndarray:
-    """A scalar or an (n,) sequence of finite positive values, as an (n,) array."""
-    refuse_booleans(f"{owner}.{key}", value)
-    try:
-        arr = np.atleast_1d(np.asarray(value, dtype=float)) if value is not None else None
-    except (TypeError, ValueError):
-        arr = None
-    if arr is None or arr.ndim != 1 or arr.size not in (1, n):
-        raise ScenarioError(f"{owner}.{key}: expected a number or {n} numbers, got {value!r}")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ScenarioError(f"{owner}.{key}: expected finite values > 0, got {value!r}")
-    return np.broadcast_to(arr, (n,)).copy()
 
 
 class BankObserver(Observer):

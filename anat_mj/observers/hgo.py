@@ -18,8 +18,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from anat_mj.config.params import positive
 from anat_mj.errors import ScenarioError
-from anat_mj.observers.bank import BankObserver, positive
+from anat_mj.observers.bank import BankObserver
 from anat_mj.observers.gains import exp_hgo_gain, hgo_scaled_gains
 
 

@@ -37,11 +37,11 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from anat_mj.config.params import refuse_booleans
+from anat_mj.config.params import per_joint, positive, refuse_booleans
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.stages import Observer, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
-from anat_mj.observers.bank import clip_ufunc, per_joint, positive
+from anat_mj.observers.bank import clip_ufunc
 
 #: Velocity estimates from the encoder: one first-order low-pass of the difference
 #: (y_k − y_(k−1))/dt, or two in cascade (critically damped, second order).

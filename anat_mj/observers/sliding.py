@@ -13,8 +13,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from anat_mj.config.params import per_joint, positive
 from anat_mj.errors import ScenarioError
-from anat_mj.observers.bank import BankObserver, per_joint, positive
+from anat_mj.observers.bank import BankObserver
 
 #: Levant (2003), recursive differentiator of order 2: λ0, λ1, λ2.
 LEVANT_COEFFICIENTS = (1.1, 1.5, 2.0)
