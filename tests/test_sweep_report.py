@@ -112,6 +112,9 @@ def test_magnitude_table_keeps_undetected_runs(rows):
 def test_magnitude_units_follow_the_fault_menu():
     assert magnitude_unit("sensor", "bias", "q3") == "rad"
     assert magnitude_unit("sensor", "bias", "q1") == "m or rad"  # the lift, if the robot has one
+    assert magnitude_unit("sensor", "bias", "q1", "m") == "m"  # fault0.joint_unit says which
+    assert magnitude_unit("actuator", "bias", "q1", "m") == "N"
+    assert magnitude_unit("actuator", "bias", "q1", "rad") == "N·m"  # anat3_planar
     assert magnitude_unit("actuator", "bias", "q3") == "N·m"
     assert magnitude_unit("sensor", "delay", "q2") == "s"
     assert magnitude_unit("component", "payload", None) == "kg"

@@ -100,6 +100,7 @@ RESULTS: tuple[Entry, ...] = (
     Entry("fault<i>.id", "-", "the i-th fault's id"),
     Entry("fault<i>.target", "-", "sensor, actuator or component"),
     Entry("fault<i>.joint", "-", "the joint it acts on (null for a payload)"),
+    Entry("fault<i>.joint_unit", "-", "that joint's position unit: m on a slide, rad on a hinge"),
     Entry("fault<i>.type", "-", "its type (bias, scale, stuck, …)"),
     Entry("fault<i>.magnitude", "type's own", "its magnitude (docs/faults.md)"),
     Entry("fault<i>.onset", "s", "its onset"),

@@ -91,20 +91,23 @@ _MAGNITUDE_UNITS = {
 }
 
 
-def joint_unit(quantity: str, joint: Any) -> str:
-    """``quantity``'s unit on ``joint``. Every joint but q1 is a hinge; q1 is the lift
-    (a slide) on robots that have one and a hinge otherwise, and the results table does
-    not say which, so q1 gets both (``m or rad``)."""
+def joint_unit(quantity: str, joint: Any, position_unit: Any = None) -> str:
+    """``quantity``'s unit on ``joint``. ``position_unit`` is the joint's own (the
+    results' ``fault<i>.joint_unit``: ``m`` on a slide, ``rad`` on a hinge). Without
+    it, every joint but q1 is a hinge, and q1, the lift on robots that have one and a
+    hinge otherwise, gets both (``m or rad``)."""
     slide, hinge = _JOINT_UNITS[quantity]
+    if position_unit in ("m", "rad"):
+        return slide if position_unit == "m" else hinge
     return f"{slide} or {hinge}" if joint == "q1" else hinge
 
 
-def magnitude_unit(target: Any, fault_type: Any, joint: Any) -> str:
+def magnitude_unit(target: Any, fault_type: Any, joint: Any, position_unit: Any = None) -> str:
     """The unit of a fault's magnitude (``unused`` for types that ignore it)."""
     unit = _MAGNITUDE_UNITS.get((target, fault_type))
     if unit is None:
         return "unused"
-    return joint_unit(unit, joint) if unit in _JOINT_UNITS else unit
+    return joint_unit(unit, joint, position_unit) if unit in _JOINT_UNITS else unit
 
 
 def residual_unit(name: str) -> str | None:
@@ -150,7 +153,9 @@ def magnitude_table(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     for x in fault_records(rows):
         row, fid = x["row"], x["fault"]
         target, fault_type = row.get(f"{fid}.target"), row.get(f"{fid}.type")
-        unit = magnitude_unit(target, fault_type, row.get(f"{fid}.joint"))
+        unit = magnitude_unit(
+            target, fault_type, row.get(f"{fid}.joint"), row.get(f"{fid}.joint_unit")
+        )
         cells[(row.get("observer"), target, fault_type, unit, x["magnitude"])].append(x)
     table = []
     for key, xs in sorted(

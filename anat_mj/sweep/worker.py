@@ -110,6 +110,9 @@ def metric_columns(summary: dict[str, Any]) -> dict[str, Any]:
     for i, fault in enumerate(summary.get("faults") or []):
         fid = str(fault.get("id"))
         fields = {"id": fid, **{k: fault.get(k) for k in FAULT_FIELDS if k in fault}}
+        units = summary.get("joint_units") or {}
+        if fault.get("joint") in units:  # m on a lift, rad on a hinge: q1 is either
+            fields["joint_unit"] = units[fault["joint"]]
         per_fault[f"fault{i}"] = {**fields, **(metrics.get(fid) or {})}
     return flatten({**per_fault, **kept})
 
