@@ -56,6 +56,12 @@ class SensorFaultEstimate(NamedTuple):
         jump: The reading's step at the jump, corrected for the motion [m or rad].
         velocity: The reading's slope just before the jump [m/s or rad/s] (the
             joint's velocity, in the reading's coordinates before the fault).
+        velocity_now: The reading's slope at the window's last reading [m/s or rad/s],
+            from the fit after the jump, in the raw reading's coordinates (the
+            joint's velocity now, times g: what the fault's kick of the controller
+            made of it since the jump).
+        position_now: The fit after the jump at the window's last reading [m or
+            rad], raw coordinates (the reading now, without its noise).
     """
 
     kind: SensorFaultKind
@@ -65,6 +71,8 @@ class SensorFaultEstimate(NamedTuple):
     jump_index: int
     jump: float
     velocity: float = 0.0
+    velocity_now: float = 0.0
+    position_now: float = 0.0
 
 
 def _spread(x: np.ndarray) -> float:
@@ -167,6 +175,8 @@ def identify_sensor_fault(
         return SensorFaultEstimate("none", 0.0, 1.0, False, jump_index, jump)
     v_before = float(np.polyval(np.polyder(pre), 0.0))
     v_after = float(np.polyval(np.polyder(post), 0.0))
+    v_now = float(np.polyval(np.polyder(post), post_t[-1]))
+    p_now = float(np.polyval(post, post_t[-1]))
     # bias (y = q + c: the slope is unchanged) or scale (y = g·q: the slope scales by
     # the same g that explains the jump); the slopes decide between the two only when
     # their predictions differ by more than the slopes' resolution
@@ -175,7 +185,10 @@ def identify_sensor_fault(
     ratio = v_after / v_before if abs(v_before) > 0 else 1.0
     resolved = abs(g_scale - 1.0) > _GAIN_SNR_SEP * se_ratio
     if resolved and abs(ratio - g_scale) < abs(ratio - 1.0):
+        v = float(g_scale * v_before)
         return SensorFaultEstimate(
-            "offset", 0.0, float(g_scale), True, jump_index, jump, float(g_scale * v_before)
+            "offset", 0.0, float(g_scale), True, jump_index, jump, v, v_now, p_now
         )
-    return SensorFaultEstimate("offset", jump, 1.0, resolved, jump_index, jump, v_before)
+    return SensorFaultEstimate(
+        "offset", jump, 1.0, resolved, jump_index, jump, v_before, v_now, p_now
+    )

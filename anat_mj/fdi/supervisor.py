@@ -289,12 +289,21 @@ class Supervisor:
         estimate = identify_sensor_fault(window[:, j], self.dt, noise_floor=self.noise_floor[j])
         return estimate, first + estimate.jump_index
 
-    def _set_total(self, j: int, offset: float, gain: float, velocity: float | None = None) -> None:
-        """Make the total correction of j ``y_c = (y − offset)/gain``; ``velocity`` is
-        the joint's velocity identified at the jump (raw units), if known."""
+    def _set_total(
+        self,
+        j: int,
+        offset: float,
+        gain: float,
+        velocity: float | None = None,
+        position: float | None = None,
+    ) -> None:
+        """Make the total correction of j ``y_c = (y − offset)/gain``; ``velocity`` and
+        ``position`` are the joint's velocity and reading now, identified from the
+        readings after the jump (raw units), if known."""
         g_cur, c_cur = self.gain[j], self.offset[j]
         v = None if velocity is None else velocity / gain
-        self._compose(j, (offset - c_cur) / g_cur, gain / g_cur, v)
+        p = None if position is None else (position - offset) / gain
+        self._compose(j, (offset - c_cur) / g_cur, gain / g_cur, v, p)
 
     def _sensor(
         self, t: float, bank: int, key: tuple[str, str], j: int, magnitude: float | None
@@ -352,7 +361,9 @@ class Supervisor:
             )
             return estimate.kind
         self._corrected_at[j] = [*recent, t]
-        self._set_total(j, offset, gain, velocity=estimate.velocity)
+        self._set_total(
+            j, offset, gain, velocity=estimate.velocity_now, position=estimate.position_now
+        )
         self._regime[j] = jump_tick
         # the new guard judges the composed correction; an earlier one of this sensor
         # would take the fault's change (what this correction answers) for a failure
@@ -400,13 +411,28 @@ class Supervisor:
                 **info,
             )
 
-    def _compose(self, j: int, offset: float, gain: float, velocity: float | None = None) -> None:
+    def _compose(
+        self,
+        j: int,
+        offset: float,
+        gain: float,
+        velocity: float | None = None,
+        position: float | None = None,
+    ) -> None:
         """Apply a further correction y_c' = (y_c − offset)/gain on top of the current
         one, and move the banks' states into the new coordinates (``velocity``: the
-        joint's velocity in them, when known better than the banks' transient)."""
+        joint's velocity in them, when known better than the banks' transient;
+        ``position``: the corrected reading now, which the banks' position state of j
+        then takes, ``x1 ← 0·x1 + position``: right after a jump an observer has
+        absorbed only part of it, and shifting its lagging state would leave that
+        lag as a reversed jump in its innovation, whose transient winds up its
+        velocity estimate and kicks the controller's damping)."""
         self.offset[j] += self.gain[j] * offset
         self.gain[j] *= gain
-        self._remap(j, 1.0 / gain, -offset / gain, velocity)
+        if position is None:
+            self._remap(j, 1.0 / gain, -offset / gain, velocity)
+        else:
+            self._remap(j, 0.0, position, velocity)
         done = abs(self.offset[j]) < _OFFSET_TOL and abs(self.gain[j] - 1.0) < _GAIN_TOL
         if done:
             self.offset[j], self.gain[j] = 0.0, 1.0
