@@ -11,10 +11,19 @@ ratios, and the supervisor's first response.
 
 ``--random N --rng K`` draws N variants instead (fault type, joint, onset in [2, 8] s,
 magnitude: bias ±[0.01, 0.08] rad, scale ±[0.05, 0.4]; a seed in [0, 1000)) from
-``numpy.random.default_rng(K)`` and ends with the counts of responses worse than
-none (by more than 5 %) and worse than 1.5× fault-free:
+``numpy.random.default_rng(K)``:
 
     python benchmarks/sensor_tolerance.py --random 30 --rng 0
+
+Both end with the counts. A response worse than none by more than 5 % is counted in
+one of two categories: **none beats fault-free** (the faulty run without a response
+tracks better than the fault-free one, e.g. a scale > 0 raising the PD's loop gain,
+and the response is within 5 % of fault-free: it restored the designed loop) or
+**real** (the response itself is off: the excess is not explained by the baseline).
+Responses worse than 1.5× fault-free are counted too. The "identified" column is the
+supervisor's final correction of the faulty sensor (``bias``, ``scale``, ``refused``,
+``-`` when nothing was corrected), with ``?`` where bias and scale were not told apart
+and ``→`` where a refinement switched the first identification.
 """
 
 from __future__ import annotations
@@ -48,7 +57,7 @@ def row(
     if onset is not None:
         base["faults"][0]["onset"] = onset
     onset = base["faults"][0]["onset"]
-    rmse, first = {}, "-"
+    rmse, found = {}, "-"
     for mode in ("free", "none", "auto"):
         data = copy.deepcopy(base)
         if mode == "free":
@@ -56,23 +65,69 @@ def row(
         data["supervisor"] = {"response": "auto" if mode == "auto" else "none"}
         result = run_scenario(parse_scenario(data, mode, base_dir=EXAMPLES), seed=seed)
         rmse[mode] = post_rmse(result, joint, onset)
-        if mode == "auto" and result.summary["responses"]:
-            first = result.summary["responses"][0]["action"]
+        if mode == "auto":
+            found = identified(result.summary["responses"], joint)
     text = (
         f"| {kind} | {joint} | {magnitude:g} | {rmse['free']:.4f} | {rmse['none']:.4f} | "
         f"{rmse['auto']:.4f} | {rmse['auto'] / rmse['free']:.2f} | "
-        f"{rmse['auto'] / rmse['none']:.2f} | {first} |"
+        f"{rmse['auto'] / rmse['none']:.2f} | {found} | {category(rmse)} |"
     )
     return text, rmse
 
 
+def identified(events: list[dict], joint: str) -> str:
+    """The supervisor's corrections of ``joint``'s sensor, in short."""
+    kinds = []
+    for event in events:
+        action = event["action"]
+        if event["joint"] != joint or event["target"] != "sensor":
+            continue
+        if action.startswith("reading of") or action.startswith("refined:"):
+            kind = "scale" if " as a scale" in action else "bias"
+            if " as a mix" in action:
+                kind = "mix " + action.split("scale weight ")[1][:4]
+            kinds.append(kind + ("?" if "not told apart" in action else ""))
+        elif "ambiguous" in action and "refused" in action:
+            kinds.append("refused?")
+        elif action.startswith("guard: response undone"):
+            kinds.append("undone")
+    return "→".join(kinds) if kinds else "-"
+
+
+def category(rmse: dict[str, float]) -> str:
+    """``ok``, ``none beats fault-free`` or ``real`` (see the module's docstring), and
+    ``>1.5×`` where the response is worse than 1.5× fault-free."""
+    auto, none, free = rmse["auto"], rmse["none"], rmse["free"]
+    tags = []
+    if auto > 1.05 * none:
+        tags.append("none beats fault-free" if none < free and auto <= 1.05 * free else "real")
+    if auto > 1.5 * free:
+        tags.append(">1.5×")
+    return ", ".join(tags) if tags else "ok"
+
+
+def counts(rows: list[dict[str, float]]) -> str:
+    cats = [category(r) for r in rows]
+    worse = sum("real" in c or "none beats" in c for c in cats)
+    baseline = sum("none beats" in c for c in cats)
+    real = sum("real" in c for c in cats)
+    over = sum(">1.5×" in c for c in cats)
+    strict = sum(r["auto"] > r["none"] for r in rows)
+    return (
+        f"\n{len(rows)} variants: worse than none by > 5 %: {worse} "
+        f"({baseline} none beats fault-free, {real} real); worse than 1.5× fault-free: "
+        f"{over}; worse than none at all: {strict}"
+    )
+
+
 def random_variants(n: int, rng_seed: int) -> None:
     rng = np.random.default_rng(rng_seed)
-    worse_none = worse_free = 0
+    rows = []
     print(
-        "| fault | joint | m | onset [s] | seed | fault-free | none | response | first response |"
+        "| fault | joint | m | onset [s] | seed | fault-free | none | response "
+        "| response / fault-free | response / none | identified | category |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for _ in range(n):
         kind = str(rng.choice(["bias", "scale"]))
         joint = str(rng.choice(JOINTS))
@@ -82,12 +137,9 @@ def random_variants(n: int, rng_seed: int) -> None:
         seed = int(rng.integers(0, 1000))
         text, rmse = row(kind, joint, magnitude, seed, onset)
         cells = text.split(" | ")
-        print(" | ".join([*cells[:3], f"{onset:g}", str(seed), *cells[3:6], cells[-1]]))
-        worse_none += rmse["auto"] > 1.05 * rmse["none"]
-        worse_free += rmse["auto"] > 1.5 * rmse["free"]
-    print(
-        f"\nworse than none by > 5 %: {worse_none} of {n}; worse than 1.5× fault-free: {worse_free}"
-    )
+        print(" | ".join([*cells[:3], f"{onset:g}", str(seed), *cells[3:]]), flush=True)
+        rows.append(rmse)
+    print(counts(rows))
 
 
 def main() -> None:
@@ -102,13 +154,17 @@ def main() -> None:
         return
     print(
         "| fault | joint | m | fault-free | none | response | response / fault-free "
-        "| response / none | first response |"
+        "| response / none | identified | category |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    rows = []
     for kind in args.types:
         for joint in JOINTS:
             for magnitude in MAGNITUDES[kind]:
-                print(row(kind, joint, magnitude, args.seed)[0], flush=True)
+                text, rmse = row(kind, joint, magnitude, args.seed)
+                print(text, flush=True)
+                rows.append(rmse)
+    print(counts(rows))
 
 
 if __name__ == "__main__":

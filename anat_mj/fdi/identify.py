@@ -15,7 +15,9 @@ after the largest one-tick jump of a window, and compares the two fits at the ju
   ``y = g·q + c`` of the continuous truth, with either g = 1 (a bias: c is the jump)
   or c = 0 (a scale: g is the ratio of the values at the jump). The ratio of the two
   slopes decides, when the joint moved fast enough for the two hypotheses' ratios
-  (1 and g) to be told apart; otherwise the fault is taken as a bias;
+  (1 and g) to be told apart (by 3 standard errors); otherwise the two are weighed by
+  their likelihoods given the slopes, and the estimate is the correction between
+  them that minimises the expected squared error (``p_scale``: the scale's weight);
 - ``frozen`` (stuck, constant): the reading stops changing, noise included (its last
   five readings are exactly equal);
 - ``erratic`` (noise, garbage): the reading's scatter about its fit grows tenfold.
@@ -40,6 +42,9 @@ _FIT_TICKS = 60
 #: Bias and scale are told apart when their predicted slope ratios differ by this
 #: many standard errors of the measured ratio.
 _GAIN_SNR_SEP = 3.0
+#: Gains a scale fault is taken to have at most (−50 % to +100 %, as the supervisor's
+#: plausible range): a jump that only an implausible scale explains is a bias.
+_SCALE_RANGE = (0.5, 2.0)
 
 
 class SensorFaultEstimate(NamedTuple):
@@ -49,9 +54,15 @@ class SensorFaultEstimate(NamedTuple):
         kind: ``"offset"``, ``"frozen"``, ``"erratic"``, or ``"none"`` (no jump
             stands out of the noise: nothing to identify).
         offset: c of ``y = g·q + c`` [m or rad] (``offset`` only; else 0).
-        gain: g of ``y = g·q + c`` [-] (1 unless resolved).
-        gain_resolved: Whether the slopes could tell a bias from a scale; when not,
-            the estimate is a bias (g = 1).
+        gain: g of ``y = g·q + c`` [-]. A bias has g = 1, a scale c = 0; where the
+            slopes do not tell them apart, ``g = 1 + p_scale·(g_s − 1)`` and
+            ``c = (1 − p_scale)·jump`` (g_s the scale that explains the jump): both
+            leave the reading continuous at the jump, and the error left is
+            ``(1 − p_scale)·(g_s − 1)·(q − q_jump)`` if it was a scale,
+            ``p_scale·(g_s − 1)·(q_jump − q)`` if a bias (over g).
+        gain_resolved: Whether the slopes could tell a bias from a scale (their
+            predictions differ by more than 3 standard errors): then the closer one
+            is taken (bias, or a scale when one of −50 % to +100 % explains the jump).
         jump_index: Index in the window of the first reading after the jump.
         jump: The reading's step at the jump, corrected for the motion [m or rad].
         velocity: The reading's slope just before the jump [m/s or rad/s] (the
@@ -62,6 +73,9 @@ class SensorFaultEstimate(NamedTuple):
             made of it since the jump).
         position_now: The fit after the jump at the window's last reading [m or
             rad], raw coordinates (the reading now, without its noise).
+        p_scale: Probability of the scale against the bias given the two slopes and
+            their standard errors, equal priors (0 where no plausible scale explains
+            the jump).
     """
 
     kind: SensorFaultKind
@@ -73,6 +87,7 @@ class SensorFaultEstimate(NamedTuple):
     velocity: float = 0.0
     velocity_now: float = 0.0
     position_now: float = 0.0
+    p_scale: float = 0.0
 
 
 def _spread(x: np.ndarray) -> float:
@@ -178,17 +193,35 @@ def identify_sensor_fault(
     v_now = float(np.polyval(np.polyder(post), post_t[-1]))
     p_now = float(np.polyval(post, post_t[-1]))
     # bias (y = q + c: the slope is unchanged) or scale (y = g·q: the slope scales by
-    # the same g that explains the jump); the slopes decide between the two only when
-    # their predictions differ by more than the slopes' resolution
-    se_ratio = float(np.hypot(pre_se, post_se)) / max(abs(v_before), 1e-12)
+    # the same g that explains the jump): each predicts the slope after the jump from
+    # the one before, and the slopes' standard errors weigh the two (equal priors)
     g_scale = p_after / p_before if abs(p_before) > 10 * floor else 1.0
-    ratio = v_after / v_before if abs(v_before) > 0 else 1.0
+    plausible = _SCALE_RANGE[0] <= g_scale <= _SCALE_RANGE[1] and g_scale != 1.0
+    se_bias = float(np.hypot(post_se, pre_se))
+    se_scale = float(np.hypot(post_se, g_scale * pre_se))
+    llr = (
+        0.5 * ((v_after - v_before) / se_bias) ** 2
+        - 0.5 * ((v_after - g_scale * v_before) / se_scale) ** 2
+    )
+    llr += np.log(se_bias / se_scale)
+    p_scale = float(1.0 / (1.0 + np.exp(-np.clip(llr, -50.0, 50.0)))) if plausible else 0.0
+    se_ratio = se_bias / max(abs(v_before), 1e-12)
     resolved = abs(g_scale - 1.0) > _GAIN_SNR_SEP * se_ratio
-    if resolved and abs(ratio - g_scale) < abs(ratio - 1.0):
-        v = float(g_scale * v_before)
-        return SensorFaultEstimate(
-            "offset", 0.0, float(g_scale), True, jump_index, jump, v, v_now, p_now
-        )
+    if resolved:  # the slopes tell the two apart: the closer prediction is the fault
+        lam = float(plausible and abs(v_after - g_scale * v_before) < abs(v_after - v_before))
+    else:  # they do not: the correction that minimises the expected squared error
+        lam = p_scale
+    gain = 1.0 + lam * (g_scale - 1.0)
+    offset = (1.0 - lam) * jump
     return SensorFaultEstimate(
-        "offset", jump, 1.0, resolved, jump_index, jump, v_before, v_now, p_now
+        "offset",
+        float(offset),
+        float(gain),
+        resolved,
+        jump_index,
+        jump,
+        float(gain * v_before),
+        v_now,
+        p_now,
+        p_scale,
     )

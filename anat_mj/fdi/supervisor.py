@@ -369,8 +369,14 @@ class Supervisor:
         # would take the fault's change (what this correction answers) for a failure
         self._guards = [g for g in self._guards if g.key != key]
         self._guards.append(_Guard(key, j, t + self.guard_time, bank))
-        kind = "scale" if estimate.gain != 1.0 else "bias"
-        told = "" if estimate.gain_resolved else " (bias and scale not told apart: taken as bias)"
+        if estimate.gain == 1.0:
+            kind = "bias"
+        elif estimate.offset == 0.0:
+            kind = "scale"
+        else:
+            lam = 1.0 - estimate.offset / estimate.jump
+            kind = f"mix of bias and scale (scale weight {lam:.2f})"
+        told = "" if estimate.gain_resolved else " (bias and scale not told apart)"
         self._event(
             t,
             key,
