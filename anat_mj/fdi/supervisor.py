@@ -7,10 +7,13 @@ plant. Each response depends on what was isolated and identified
 
 - **Sensor, offset-like** (bias, scale, the first step of a drift): the reading is
   corrected, ``y_c = (y − c)/g``, with (c, g) identified from the reading's jump at
-  isolation (:mod:`anat_mj.fdi.identify`). Every bank's state is moved into the corrected
-  coordinates (:meth:`Observer.remap_sensor`), so the correction itself is no new
-  jump. A later isolation of the same sensor (the fault grows, changes or ends)
-  re-identifies from the corrected readings and composes the corrections.
+  isolation (:mod:`anat_mj.fdi.identify`; where bias and scale cannot be told apart,
+  the mix of the two with the least expected squared error). Every bank's state of
+  the joint takes the corrected reading and velocity identified *now*
+  (:meth:`Observer.remap_sensor` with factor 0), so neither the correction nor what
+  the observers had not absorbed of the jump is a new jump in their innovation. A
+  later isolation of the same sensor (the fault grows, changes or ends) re-identifies
+  from the corrected readings and composes the corrections.
 - **Sensor, frozen or erratic** (stuck, constant, garbage, lost): no drift-free
   estimate exists for a joint whose only position information is its own encoder;
   by default the response is refused and logged (``stuck: refuse``); ``stuck:
