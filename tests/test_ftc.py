@@ -68,9 +68,10 @@ class RecordingSTW(STWSOSMFTC):
 
 
 def test_isolated_sensor_bias_is_corrected_in_the_control_law():
-    """The supervisor corrects the q3 reading by the identified bias (docs/
-    fault-tolerance.md): the controller's feedback is y − b̂, which is the true q3 to
-    within the encoder noise, and that is what the control law's error is made of."""
+    """The supervisor corrects the q3 reading by the identified fault (docs/
+    fault-tolerance.md): the controller's feedback is (y − ĉ)/ĝ, the true q3 to within
+    the noise and what the weighing of bias and scale leaves, and that is what the
+    control law's error is made of."""
     SEEN.clear()
     doc = {
         "name": "reconfigure_q3",
@@ -115,9 +116,14 @@ def test_isolated_sensor_bias_is_corrected_in_the_control_law():
     assert ok3.all()  # corrected, not substituted
     y3, q3, qref3 = (np.asarray(c[f"{k}.q3"]) for k in ("y", "q", "qref"))
     k = np.searchsorted(t, times[after])
-    correction = y3[k] - fb3[after]
-    assert np.allclose(correction, correction[0]) and abs(correction[0] - 0.05) < 1e-3
-    assert np.max(np.abs(fb3[after] - q3[k])) < 2e-3  # the 0.05 bias is not in it
+    # the feedback is the reading under the logged correction, (y − c)/g; q3 is slow
+    # at the onset (near its turning point), so bias and scale are weighed (c < 0.05,
+    # g > 1), and what the weighing leaves is |g − 1|/g · |q3 − q3(onset)| at most
+    offset, gain = events[0]["offset"], events[0]["gain"]
+    assert np.allclose(fb3[after], (y3[k] - offset) / gain, atol=1e-9)
+    assert abs(offset + (gain - 1.0) * q3[np.searchsorted(t, 1.5)] - 0.05) < 2e-3
+    left = abs(gain - 1.0) / gain * np.max(np.abs(q3[k] - q3[np.searchsorted(t, 1.5)]))
+    assert np.max(np.abs(fb3[after] - q3[k])) < left + 2e-3  # the 0.05 bias is not in it
     assert np.allclose(e3[after], fb3[after] - qref3[k])
 
 
