@@ -7,10 +7,13 @@ plant. Each response depends on what was isolated and identified
 
 - **Sensor, offset-like** (bias, scale, the first step of a drift): the reading is
   corrected, ``y_c = (y − c)/g``, with (c, g) identified from the reading's jump at
-  isolation (:mod:`anat_mj.fdi.identify`). Every bank's state is moved into the corrected
-  coordinates (:meth:`Observer.remap_sensor`), so the correction itself is no new
-  jump. A later isolation of the same sensor (the fault grows, changes or ends)
-  re-identifies from the corrected readings and composes the corrections.
+  isolation (:mod:`anat_mj.fdi.identify`; where bias and scale cannot be told apart,
+  the mix of the two with the least expected squared error). Every bank's state of
+  the joint takes the corrected reading and velocity identified *now*
+  (:meth:`Observer.remap_sensor` with factor 0), so neither the correction nor what
+  the observers had not absorbed of the jump is a new jump in their innovation. A
+  later isolation of the same sensor (the fault grows, changes or ends) re-identifies
+  from the corrected readings and composes the corrections.
 - **Sensor, frozen or erratic** (stuck, constant, garbage, lost): no drift-free
   estimate exists for a joint whose only position information is its own encoder;
   by default the response is refused and logged (``stuck: refuse``); ``stuck:
@@ -289,12 +292,21 @@ class Supervisor:
         estimate = identify_sensor_fault(window[:, j], self.dt, noise_floor=self.noise_floor[j])
         return estimate, first + estimate.jump_index
 
-    def _set_total(self, j: int, offset: float, gain: float, velocity: float | None = None) -> None:
-        """Make the total correction of j ``y_c = (y − offset)/gain``; ``velocity`` is
-        the joint's velocity identified at the jump (raw units), if known."""
+    def _set_total(
+        self,
+        j: int,
+        offset: float,
+        gain: float,
+        velocity: float | None = None,
+        position: float | None = None,
+    ) -> None:
+        """Make the total correction of j ``y_c = (y − offset)/gain``; ``velocity`` and
+        ``position`` are the joint's velocity and reading now, identified from the
+        readings after the jump (raw units), if known."""
         g_cur, c_cur = self.gain[j], self.offset[j]
         v = None if velocity is None else velocity / gain
-        self._compose(j, (offset - c_cur) / g_cur, gain / g_cur, v)
+        p = None if position is None else (position - offset) / gain
+        self._compose(j, (offset - c_cur) / g_cur, gain / g_cur, v, p)
 
     def _sensor(
         self, t: float, bank: int, key: tuple[str, str], j: int, magnitude: float | None
@@ -352,14 +364,22 @@ class Supervisor:
             )
             return estimate.kind
         self._corrected_at[j] = [*recent, t]
-        self._set_total(j, offset, gain, velocity=estimate.velocity)
+        self._set_total(
+            j, offset, gain, velocity=estimate.velocity_now, position=estimate.position_now
+        )
         self._regime[j] = jump_tick
         # the new guard judges the composed correction; an earlier one of this sensor
         # would take the fault's change (what this correction answers) for a failure
         self._guards = [g for g in self._guards if g.key != key]
         self._guards.append(_Guard(key, j, t + self.guard_time, bank))
-        kind = "scale" if estimate.gain != 1.0 else "bias"
-        told = "" if estimate.gain_resolved else " (bias and scale not told apart: taken as bias)"
+        if estimate.gain == 1.0:
+            kind = "bias"
+        elif estimate.offset == 0.0:
+            kind = "scale"
+        else:
+            lam = 1.0 - estimate.offset / estimate.jump
+            kind = f"mix of bias and scale (scale weight {lam:.2f})"
+        told = "" if estimate.gain_resolved else " (bias and scale not told apart)"
         self._event(
             t,
             key,
@@ -400,13 +420,28 @@ class Supervisor:
                 **info,
             )
 
-    def _compose(self, j: int, offset: float, gain: float, velocity: float | None = None) -> None:
+    def _compose(
+        self,
+        j: int,
+        offset: float,
+        gain: float,
+        velocity: float | None = None,
+        position: float | None = None,
+    ) -> None:
         """Apply a further correction y_c' = (y_c − offset)/gain on top of the current
         one, and move the banks' states into the new coordinates (``velocity``: the
-        joint's velocity in them, when known better than the banks' transient)."""
+        joint's velocity in them, when known better than the banks' transient;
+        ``position``: the corrected reading now, which the banks' position state of j
+        then takes, ``x1 ← 0·x1 + position``: right after a jump an observer has
+        absorbed only part of it, and shifting its lagging state would leave that
+        lag as a reversed jump in its innovation, whose transient winds up its
+        velocity estimate and kicks the controller's damping)."""
         self.offset[j] += self.gain[j] * offset
         self.gain[j] *= gain
-        self._remap(j, 1.0 / gain, -offset / gain, velocity)
+        if position is None:
+            self._remap(j, 1.0 / gain, -offset / gain, velocity)
+        else:
+            self._remap(j, 0.0, position, velocity)
         done = abs(self.offset[j]) < _OFFSET_TOL and abs(self.gain[j] - 1.0) < _GAIN_TOL
         if done:
             self.offset[j], self.gain[j] = 0.0, 1.0
