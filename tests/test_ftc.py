@@ -102,7 +102,7 @@ def test_isolated_sensor_bias_is_corrected_in_the_control_law():
     }
     res = run_scenario(parse_scenario(doc))
     assert res.status == "ok"
-    events = [e for e in res.events if e["target"] == "sensor"]
+    events = [e for e in res.events if e["action"].startswith("reading of")]
     assert events and events[0]["joint"] == "q3", res.events
     t_iso = events[0]["time"]
     assert 1.5 <= t_iso < 1.6  # within the detector's isolation delay
@@ -125,6 +125,11 @@ def test_isolated_sensor_bias_is_corrected_in_the_control_law():
     left = abs(gain - 1.0) / gain * np.max(np.abs(q3[k] - q3[np.searchsorted(t, 1.5)]))
     assert np.max(np.abs(fb3[after] - q3[k])) < left + 2e-3  # the 0.05 bias is not in it
     assert np.allclose(e3[after], fb3[after] - qref3[k])
+    # from the jump to the correction the loop holds the feedback at its prediction:
+    # the controller never sees the 0.05 jump (docs/fault-tolerance.md, feedback hold)
+    held = (times >= 1.5) & ~after
+    kh = np.searchsorted(t, times[held])
+    assert held.sum() >= 5 and np.max(np.abs(fb3[held] - q3[kh])) < 2e-3
 
 
 def test_actuator_bias_is_accommodated_once_the_observer_has_converged():

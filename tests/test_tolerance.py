@@ -13,11 +13,18 @@ import numpy as np
 import pytest
 
 from anat_mj.analysis.metrics import fault_metrics
-from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.config.scenario import load_scenario, parse_scenario, read_yaml
 from anat_mj.fdi.identify import identify_sensor_fault
 from anat_mj.loop.runner import run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
+
+
+def _first_response(summary: dict) -> dict:
+    """The supervisor's first response to an isolation (the feedback hold's events,
+    which come earlier, aside)."""
+    skip = ("feedback", "identification deferred")
+    return next(e for e in summary["responses"] if not e["action"].startswith(skip))
 
 
 def _example(**fault) -> dict:
@@ -47,17 +54,7 @@ def _post_rmse(result, joint: str, onset: float) -> float:
     ("joint", "kind", "magnitude"),
     [
         ("q4", "bias", 0.03),
-        pytest.param(
-            "q5",
-            "bias",
-            -0.04,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="known weak spot (docs/fault-tolerance.md): q5 slow at the onset, the "
-                "PD's kick bends the readings after the jump, the slopes favour a scale "
-                "(weight 0.99) and the corrected run is 2.4× fault-free, 1.29× none",
-            ),
-        ),
+        ("q5", "bias", -0.04),  # slow at the onset: told apart once the feedback is held
         ("q4", "scale", 0.3),
     ],
 )
@@ -77,7 +74,7 @@ def test_sensor_correction_against_no_response_and_fault_free(joint, kind, magni
     assert rmse["auto"] <= 1.5 * rmse["free"], rmse
     if kind == "bias":
         assert rmse["auto"] <= rmse["none"], rmse
-    first = auto.summary["responses"][0]
+    first = _first_response(auto.summary)
     assert first["joint"] == joint and first["identified"] == "offset"
     if "not told apart" in first["action"]:
         q0 = float(np.interp(onset, auto.columns["t"], auto.columns[f"q.{joint}"]))
@@ -110,20 +107,24 @@ def test_a_corrected_bias_leaves_no_damping_kick():
     ("joint", "magnitude", "onset", "seed"),
     [("q5", 0.2304, 6.848, 285), ("q4", -0.1277, 4.783, 640)],
 )
-def test_an_ambiguous_scale_on_a_slow_joint_is_weighed_not_taken_as_a_bias(
+def test_an_ambiguous_scale_on_a_slow_joint_is_told_apart_after_deferral(
     joint, magnitude, onset, seed
 ):
     """Two scale faults of the random variants (``--random 30 --rng 5``, not tuned
     on) whose joint was too slow at the onset for the slopes to tell bias from scale
-    by 3 standard errors. Taken as a bias (before) the corrected run was 2.29× and
-    1.35× fault-free, 1.94× and 1.03× none; weighed by the slopes' likelihoods it is
-    not worse than none and within 1.5× fault-free, both measured here."""
+    by 3 standard errors at isolation. Taken as a bias (two versions ago) the corrected
+    run was 2.29× and 1.35× fault-free, 1.94× and 1.03× none. With the feedback held
+    across the jump, the identification waits for more readings (deferred) and then
+    tells the scale apart: the gain is the fault's within 1 %, the run not worse than
+    none and within 1.5× fault-free, all measured here."""
     data = _example(joint=joint, type="scale", magnitude=magnitude, onset=onset, id="f")
     auto, none = _run(data, seed=seed), _run(data, "none", seed=seed)
     free = _run(data, faults=False, seed=seed)
-    first = auto.summary["responses"][0]
-    assert "not told apart" in first["action"] and first["gain"] != 1.0, first
-    assert (first["gain"] - 1.0) * magnitude > 0  # towards the scale
+    actions = [e["action"] for e in auto.summary["responses"]]
+    assert any(a.startswith("identification deferred") for a in actions), actions
+    first = _first_response(auto.summary)
+    assert "corrected as a scale" in first["action"], first
+    assert abs(first["gain"] - (1.0 + magnitude)) < 0.01 * (1.0 + magnitude), first
     rmse = {
         k: _post_rmse(r, joint, onset) for k, r in (("auto", auto), ("none", none), ("free", free))
     }
@@ -179,7 +180,7 @@ def test_stuck_sensor_response_is_refused_and_logged():
     data = _example(type="stuck", magnitude=None, id="f")
     data["faults"][0].pop("magnitude")
     auto = _run(data, seed=2)
-    response = auto.summary["responses"][0]
+    response = _first_response(auto.summary)
     assert response["identified"] == "frozen" and "refused" in response["action"]
     assert auto.summary["metrics"]["f"]["isolation_correct"]
     assert bool(np.all(auto.columns["qhat.q3"] == auto.columns["y.q3"]))  # nothing switched
@@ -444,7 +445,8 @@ def test_two_sensor_banks_isolating_one_jump_on_the_same_tick():
     r = run_scenario(parse_scenario(data, "two", base_dir=thesis, checks=VALIDATED), seed=0)
     first = [i for i in r.summary["isolations"] if i["time"] == r.summary["isolations"][0]["time"]]
     assert {i["bank"] for i in first} == {"hgo.dos", "hgo_exp.dos"}
-    actions = [e["action"] for e in r.summary["responses"]]
+    skip = ("feedback", "identification deferred")
+    actions = [e["action"] for e in r.summary["responses"] if not e["action"].startswith(skip)]
     assert actions[0].startswith("reading of q4 corrected") and "corrected already" in actions[1]
 
 
@@ -463,3 +465,17 @@ def test_a_second_fault_on_a_corrected_sensor_is_corrected_and_kept():
     c = r.columns
     after = c["t"] >= 6.0
     assert np.max(np.abs(c["qhat.q3"][after] - c["q.q3"][after])) < 2e-3
+
+
+def test_the_feedback_hold_fires_only_at_a_sensor_jump():
+    """The hold's band (10·√6·σ of the reading's second difference, plus 1e4 rad/s²·dt²)
+    is never crossed by noise and motion alone: fault-free runs of the example on five
+    seeds hold nothing, and the mixed example holds q3 at its bias and nothing at the
+    q4 actuator fault, whose accelerations are the largest measured."""
+    data = _example()
+    for seed in range(5):
+        free = _run(data, faults=False, seed=seed)
+        assert not [e for e in free.summary["responses"] if e["action"].startswith("feedback")]
+    mixed = run_scenario(load_scenario(EXAMPLES / "mixed_faults.yaml"))
+    held = [e for e in mixed.summary["responses"] if e["action"].startswith("feedback held")]
+    assert [(e["joint"], e["time"]) for e in held] == [("q3", 3.0)]

@@ -61,6 +61,9 @@ _MAX_CORRECTIONS = 3
 #: Fewest readings an identification window needs (3 on each side of a jump, and a
 #: margin).
 _MIN_READINGS = 12
+#: Readings after a jump that an ambiguous identification may wait for while the
+#: joint's feedback is held (as many as identify_sensor_fault fits after a jump).
+DEFER_TICKS = 60
 #: Corrections smaller than these are "no correction" (the fault has ended).
 _OFFSET_TOL, _GAIN_TOL = 1e-6, 1e-6
 
@@ -146,6 +149,14 @@ class Supervisor:
         self._err = np.zeros(n)
         self._tracking = 0  # actuator guards running
         self._refused: set[tuple[str, str]] = set()
+        #: (n,) bool, True where the supervisor gave up on a sensor's response (undone
+        #: or refused after repeated corrections): its raw reading is believed.
+        self.raw_believed = np.zeros(n, bool)
+        #: (n,) bool, joints whose controller feedback the loop holds across a reading's
+        #: jump (:class:`~anat_mj.fdi.jump_hold.JumpHold` binds its array here): while
+        #: one is held, an ambiguous identification can wait for more readings.
+        self.held = np.zeros(n, bool)
+        self._deferred: dict[int, tuple[int, tuple[str, str], float | None, int]] = {}
         self._pending: list[tuple[float, tuple[str, str], int, float | None]] = []
         self._guards: list[_Guard] = []
         self._last_sensor: dict[int, float] = {}
@@ -210,6 +221,8 @@ class Supervisor:
         for b, decision in enumerate(decisions):
             if decision is not None and decision.new_isolation and decision.isolated:
                 self._isolated(t, b, decision)
+        if self._deferred:
+            self._due_identifications(t)
         if self._pending:
             self._due_actuators(t)
         if self._guards:
@@ -308,10 +321,28 @@ class Supervisor:
         p = None if position is None else (position - offset) / gain
         self._compose(j, (offset - c_cur) / g_cur, gain / g_cur, v, p)
 
+    def _due_identifications(self, t: float) -> None:
+        """Re-identify the deferred sensors; correct one once its slopes tell bias from
+        scale, once it has :data:`DEFER_TICKS` readings after its jump, or once its
+        feedback is no longer held."""
+        for j, (bank, key, magnitude, jump_tick) in list(self._deferred.items()):
+            start = max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
+            estimate, _ = self._identify(j, start)
+            ripe = self._k - jump_tick >= DEFER_TICKS or not self.held[j]
+            if ripe or estimate.gain_resolved or estimate.kind != "offset":
+                del self._deferred[j]
+                self._sensor(t, bank, key, j, magnitude, final=True)
+
     def _sensor(
-        self, t: float, bank: int, key: tuple[str, str], j: int, magnitude: float | None
+        self,
+        t: float,
+        bank: int,
+        key: tuple[str, str],
+        j: int,
+        magnitude: float | None,
+        final: bool = False,
     ) -> str:
-        """Identify and correct (or refuse); returns the identified kind."""
+        """Identify and correct (or refuse, or defer); returns the identified kind."""
         if key in self._refused:
             self._event(t, key, bank, "none: this response was undone by the guard before")
             return "refused"
@@ -333,6 +364,25 @@ class Supervisor:
         if estimate.kind in ("frozen", "erratic"):
             self._replacement(t, bank, key, j, estimate, info)
             return estimate.kind
+        if (
+            not final
+            and not estimate.gain_resolved
+            and self.response == "auto"
+            and self.held[j]
+            and self._k - jump_tick < DEFER_TICKS
+        ):
+            # the controller does not see the jump while it is held: waiting costs
+            # nothing, and more readings after the jump may tell bias from scale
+            self._deferred[j] = (bank, key, magnitude, jump_tick)
+            self._event(
+                t,
+                key,
+                bank,
+                "identification deferred: bias and scale not told apart yet; the "
+                f"feedback stays held for up to {DEFER_TICKS * self.dt:g} s after the jump",
+                **info,
+            )
+            return estimate.kind
         # the fit relates the readings after the jump to those before, which were
         # under the correction then in force (y = g0·q + c0): compose the two
         c0, g0 = self.offset[j], self.gain[j]
@@ -350,7 +400,7 @@ class Supervisor:
         recent = [c for c in self._corrected_at.get(j, []) if t - c < self.guard_time]
         if len(recent) >= _MAX_CORRECTIONS - 1:
             # the fault changes faster than identification follows: stop chasing it
-            self._refused.add(key)
+            self._refuse(key)
             if self.corrected[j]:
                 self._compose(j, -self.offset[j] / self.gain[j], 1.0 / self.gain[j])
             self._guards = [g for g in self._guards if g.key != key]
@@ -504,8 +554,13 @@ class Supervisor:
                 self._undo(t, g)
         self._guards = keep
 
+    def _refuse(self, key: tuple[str, str]) -> None:
+        self._refused.add(key)
+        if key[0] == "sensor":
+            self.raw_believed[self.index[key[1]]] = True
+
     def _undo(self, t: float, g: _Guard) -> None:
-        self._refused.add(g.key)
+        self._refuse(g.key)
         j = g.joint
         if g.key[0] == "sensor":
             if self.corrected[j]:

@@ -19,6 +19,7 @@ import numpy as np
 from anat_mj.analysis.metrics import run_metrics
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError, SimulationDivergedError
+from anat_mj.fdi.jump_hold import JumpHold
 from anat_mj.fdi.supervisor import BankInfo, Supervisor
 from anat_mj.loop.build import build_run, initial_position, initial_velocity
 from anat_mj.loop.registry import Stages
@@ -129,6 +130,14 @@ class _Loop:
             self.banks, self.specs, getattr(controller, "fhat_source", None)
         )
         self.supervisor.reset(infos, self._remap_sensor, _accommodation_text(self))
+        sensor_bank = any(spec.isolates == "sensor" for spec in self.specs)
+        self.hold = (
+            JumpHold(self.joints, self.period, self.supervisor.noise_floor)
+            if sensor_bank and self.supervisor.response == "auto"
+            else None
+        )
+        if self.hold is not None:
+            self.supervisor.held = self.hold.held  # one array: the supervisor reads the holds
         self.velocity = VelocityFilter(y, self.period)
         # the per-tick outputs: one slot per bank, or without banks the corrected
         # reading and the filtered velocity (arrays updated in place)
@@ -197,8 +206,21 @@ class _Loop:
                 sup.apply(y, self.y_corrected)
                 np.copyto(self.q_feedback, self.y_corrected, where=sup.sensor_ok)
         fhat = outs[self.fhat_bank].fhat
+        qd = primary.qdhat
+        if self.hold is not None:
+            correction = (sup.offset, sup.gain)
+            qd = self.hold.update(
+                t,
+                self.y_corrected,
+                self.q_feedback,
+                qd,
+                sup.sensor_ok,
+                correction,
+                sup.events,
+                sup.raw_believed,
+            )
         u = self.control_input  # one object for the run: the per-tick path allocates nothing
-        u.t, u.qd, u.fhat = t, primary.qdhat, fhat
+        u.t, u.qd, u.fhat = t, qd, fhat
         tau = self.stages.controller.compute(u)
         if self._loop_compensates and sup.any_accommodation:
             np.multiply(fhat, sup.accommodate, out=self._comp)

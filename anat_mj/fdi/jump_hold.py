@@ -1,0 +1,203 @@
+"""Holding the controller's feedback of a joint whose reading jumps.
+
+A bias or scale fault makes an encoder's reading jump by more than the joint can move in
+one control period. The banks need a few tens of readings to isolate it, and meanwhile
+the controller would act on the jump: the PD's proportional and damping terms kick the
+joint, and the kick outlasts the correction (docs/fault-tolerance.md). A real drive's
+plausibility check does what this class does: when the corrected reading leaves the
+band around its prediction (last feedback + velocity·dt) by more than the encoder
+noise can explain, the controller keeps the predicted position of that joint and the
+last velocity of *every* joint, while the banks still see the raw jump and isolate it.
+Every joint's velocity, because the banks' velocity estimates of all joints come from
+observers that read the jumping sensor through the coupled dynamics: holding only the
+jumping joint's velocity left the others' damping terms to kick the arm, and the
+coupling bent the jumping joint's trajectory enough to pass a bias for a scale
+(q5, −0.04 rad at 4.2 s, seed 5: 0.054 rad post-fault RMSE, against 0.022 fault-free
+and 0.022 with every velocity held). The test is on the
+reading's second difference, y_k − 2y_{k−1} + y_{k−2} = q̈·dt² + noise, so it needs no
+velocity estimate (an observer's lags in the transients of an actuator fault). The hold ends
+when the supervisor's correction of that sensor changes (the corrected reading takes
+over), when the reading comes back into the band (a lone spike), or after ``hold_time``
+(the reading is then believed, as without a response).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ACCELERATION_BOUND", "JUMP_SIGMAS", "JumpHold"]
+
+#: The band's half-width in encoder noise std: a reading's second difference has std
+#: √6·σ, so noise alone leaves a 10·√6·σ band with probability ~1e-23 per tick.
+JUMP_SIGMAS = 10.0
+#: The joint accelerations the band allows for [rad/s² or m/s²]: the largest true
+#: |q̈| measured on the example and thesis scenarios is 8.1e3 (q4 of
+#: scenarios/examples/mixed_faults.yaml under its actuator fault, |Δ²q| = 8.1e-3 rad at
+#: 1 kHz); the others stay under 0.5e3.
+ACCELERATION_BOUND = 1.0e4
+
+
+class JumpHold:
+    """Per-joint hold of position and velocity feedback across a reading's jump.
+
+    Parameters
+    ----------
+    joint_names : sequence of str
+        Joint names, in model order (for the event log).
+    dt : float
+        Control period [s].
+    noise_floor : ndarray, shape (n,)
+        Encoder noise std [m or rad] (the datasheet figure the supervisor knows).
+    hold_time : float
+        Longest hold [s]; after it the reading is believed again.
+    """
+
+    def __init__(
+        self,
+        joint_names: tuple[str, ...],
+        dt: float,
+        noise_floor: np.ndarray,
+        hold_time: float = 0.1,
+    ) -> None:
+        n = len(joint_names)
+        self.joint_names = joint_names
+        self.dt = dt
+        self.hold_time = hold_time
+        self.band = JUMP_SIGMAS * math.sqrt(6.0) * np.asarray(noise_floor, float)
+        self.band += ACCELERATION_BOUND * dt * dt
+        self.held = np.zeros(n, bool)
+        self.any_held = False
+        self._since = np.zeros(n)
+        self._q = np.zeros(n)  # the feedback the controller got last tick
+        self._qd = np.zeros(n)
+        self._pred = np.zeros(n)
+        self._dev = np.zeros(n)
+        self._out = np.zeros(n)  # the velocity feedback while a hold is on
+        self._correction = np.zeros((2, n))
+        self._y1 = np.zeros(n)  # the corrected readings one and two ticks ago
+        self._y2 = np.zeros(n)
+        self._ticks = 0
+
+    def update(
+        self,
+        t: float,
+        y: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+        sensor_ok: np.ndarray,
+        correction: tuple[np.ndarray, np.ndarray],
+        events: list[dict[str, Any]],
+        raw_believed: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Hold jumping joints' feedback; ``q`` is edited in place.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        y : ndarray, shape (n,)
+            The corrected readings [m or rad] (the supervisor's correction applied).
+        q : ndarray, shape (n,)
+            Position feedback [m or rad]; held joints are overwritten with their
+            prediction.
+        qd : ndarray, shape (n,)
+            Velocity feedback [m/s or rad/s] (not edited).
+        sensor_ok : ndarray of bool, shape (n,)
+            Joints fed by their (corrected) reading; only these are held.
+        raw_believed : ndarray of bool, shape (n,), optional
+            Joints whose sensor response the supervisor gave up on: never held (their
+            reading is believed, as without a response).
+        correction : (offset, gain) arrays, shape (n,) each
+            The supervisor's sensor corrections in force.
+        events : list
+            The supervisor's event log; a hold's start and end are appended.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The velocity feedback to use: ``qd``, or, while any joint is held, the
+            velocities of the tick before the first jump.
+        """
+        if self._ticks < 2:
+            self._ticks += 1
+            self._correction[0], self._correction[1] = correction
+            self._shift(y)
+            self._remember(q, qd)
+            return qd
+        np.multiply(self._y1, -2.0, out=self._dev)  # y − 2·y1 + y2
+        self._dev += y
+        self._dev += self._y2
+        np.abs(self._dev, out=self._dev)
+        jumped = self._dev > self.band
+        self._shift(y)
+        if jumped.any() or self.any_held:
+            may_hold = sensor_ok if raw_believed is None else sensor_ok & ~raw_believed
+            self._step(t, y, jumped, may_hold, correction, events)
+        if not self.any_held:
+            self._remember(q, qd)
+            return qd
+        # every joint's velocity: the banks' estimates of all joints read the jump
+        np.copyto(self._out, self._qd)
+        np.copyto(q, self._pred, where=self.held)
+        self._remember(q, self._out)
+        return self._out
+
+    def _shift(self, y: np.ndarray) -> None:
+        self._y2, self._y1 = self._y1, self._y2  # swap buffers, then overwrite the newer
+        np.copyto(self._y1, y)
+
+    def _step(
+        self,
+        t: float,
+        y: np.ndarray,
+        jumped: np.ndarray,
+        sensor_ok: np.ndarray,
+        correction: tuple[np.ndarray, np.ndarray],
+        events: list[dict[str, Any]],
+    ) -> None:
+        offset, gain = correction
+        recorrected = (offset != self._correction[0]) | (gain != self._correction[1])
+        self._correction[0], self._correction[1] = offset, gain
+        # the held joints' prediction: the last feedback, moved on by its velocity
+        np.multiply(self._qd, self.dt, out=self._pred)
+        self._pred += self._q
+        for j in range(len(self.held)):
+            if recorrected[j]:  # new reading coordinates: no second difference across them
+                self._y2[j] = self._y1[j]
+            if self.held[j]:
+                reason = None
+                if recorrected[j]:
+                    reason = "the sensor's correction took over"
+                elif not sensor_ok[j]:
+                    reason = "the sensor is substituted, or its reading believed"
+                elif abs(y[j] - self._pred[j]) <= self.band[j]:
+                    reason = "the reading came back to its prediction"
+                elif t - self._since[j] >= self.hold_time - 1e-12:
+                    reason = f"no correction within {self.hold_time:g} s: the reading is believed"
+                if reason is not None:
+                    self.held[j] = False
+                    events.append(_event(t, self.joint_names[j], f"feedback released: {reason}"))
+            elif jumped[j] and sensor_ok[j] and not recorrected[j]:
+                self.held[j] = True
+                self._since[j] = t
+                jump = float(y[j] - self._pred[j])
+                events.append(
+                    _event(
+                        t,
+                        self.joint_names[j],
+                        "feedback held at its prediction: the reading jumped "
+                        f"{jump:+.4g} in one period (band ±{self.band[j]:.2g})",
+                    )
+                )
+        self.any_held = bool(self.held.any())
+
+    def _remember(self, q: np.ndarray, qd: np.ndarray) -> None:
+        np.copyto(self._q, q)
+        np.copyto(self._qd, qd)
+
+
+def _event(t: float, joint: str, action: str) -> dict[str, Any]:
+    return {"time": t, "target": "sensor", "joint": joint, "bank": None, "action": action}
