@@ -36,9 +36,10 @@ def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> d
     )
     free = _variant(scenario, faults=[])
     onset = min(f["onset"] for f in summary["faults"])
+    free_run = run_scenario(free, seed=seed)
     baselines = {
         "none": run_scenario(none, seed=seed).summary,
-        "fault_free": _post_fault(run_scenario(free, seed=seed), onset),
+        "fault_free": _post_fault(free_run, onset),
     }
     block: dict[str, Any] = {"onset": onset}
     for joint in joints:
@@ -48,7 +49,23 @@ def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> d
             "none": (baselines["none"].get("tracking_rmse_post_fault") or {}).get(joint),
             "fault_free": baselines["fault_free"].get(joint),
         }
+    if summary.get("task") is not None:  # a tool_path run: the tool's error too [m]
+        block["tool"] = {
+            "response": summary["task"]["tool_rmse_post_fault"],
+            "none": baselines["none"]["task"]["tool_rmse_post_fault"],
+            "fault_free": _tool_post_fault(free_run, onset),
+        }
     return block
+
+
+def _tool_post_fault(result: Any, onset: float) -> float:
+    """The fault-free run's tool RMSE [m] from ``onset`` on (a ``tool_path`` run)."""
+    import numpy as np
+
+    c = result.columns
+    keep = np.asarray(c["t"]) >= onset
+    error = np.stack([c[f"tool.{a}"][keep] - c[f"tool_ref.{a}"][keep] for a in "xyz"], axis=1)
+    return float(np.sqrt(np.mean(np.sum(error**2, axis=1))))
 
 
 def _post_fault(result: Any, onset: float) -> dict[str, float]:
@@ -66,7 +83,7 @@ def _post_fault(result: Any, onset: float) -> dict[str, float]:
 def tolerance_lines(block: dict[str, Any]) -> list[str]:
     """The CLI's lines for a tolerance block."""
     lines = [
-        f"post-fault tracking RMSE from {block['onset']:.4g} s [m or rad]:",
+        f"post-fault tracking RMSE from {block['onset']:.4g} s [m or rad; tool: m]:",
         f"  {'joint':<8}{'response':>12}{'none':>12}{'fault-free':>12}",
     ]
     for joint, row in block.items():

@@ -7,6 +7,7 @@ out and writing its default are the same), every section the residuals depend on
 
 - ``robot`` (as its module configuration), ``timestep``, ``control_period``,
   ``initial``, ``reference``, ``sensors``, ``model_error``, ``controller``;
+- ``ik`` and ``scene`` when the reference is a ``tool_path`` (they set the motion);
 - ``fdi`` whatever its shape (one observer or a list of banks): every observer with its
   parameters, and every detector's ``type`` and ``startup`` (samples before it are
   not pooled), without the keys that do not move a threshold: ``calibration``,
@@ -110,6 +111,10 @@ def fingerprint_inputs(scenario: Any) -> dict[str, Any]:
     for key in _SECTIONS:
         inputs[key] = dumped.get(key)
     inputs["fdi"] = _strip_detectors(dumped.get("fdi"))
+    if (dumped.get("reference") or {}).get("type") == "tool_path":
+        # the IK and the obstacles shape a task-space run's motion (only there, so
+        # joint-space calibrations keep their fingerprints)
+        inputs["ik"], inputs["scene"] = dumped.get("ik"), dumped.get("scene")
     return _plain(inputs)
 
 

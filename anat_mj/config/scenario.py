@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import copy
 from pathlib import Path
-from typing import Any, Literal, NamedTuple
+from typing import Annotated, Any, Literal, NamedTuple
 
 from pydantic import (
     BaseModel,
@@ -201,6 +201,77 @@ class SupervisorConfig(BaseModel):
         return "none" if not self.reconfigure else self.response
 
 
+class IkConfig(BaseModel):
+    """``ik``: the differential IK that solves a ``tool_path`` reference inside the loop
+    (anat_mj/task/ik/, docs/task.md). ``rate`` [Hz] must divide the control rate;
+    ``gain`` is the CLIK gain K_p [1/s] (``gain / rate <= 1``); ``posture`` [m or rad]
+    per joint is what the redundancy is drawn to (the initial pose elsewhere);
+    ``avoid_obstacles: false`` lets the IK ignore ``scene.obstacles`` (they stay in the
+    plant); ``options`` go to the solver's constructor (its keyword arguments)."""
+
+    model_config = _STRICT
+    solver: Literal["pinv", "mink"] = "pinv"
+    rate: float = Field(100.0, gt=0)
+    gain: float = Field(50.0, gt=0)
+    posture: dict[str, float] = Field(default_factory=dict)
+    avoid_obstacles: bool = True
+    options: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _stable_gain(self) -> IkConfig:
+        if self.gain / self.rate > 1.0:
+            raise ValueError(
+                f"gain: expected gain / rate <= 1 (the CLIK error would overshoot), got "
+                f"gain {self.gain} with rate {self.rate}"
+            )
+        return self
+
+
+class SphereConfig(BaseModel):
+    """A sphere obstacle: ``center`` [m] in the world frame, ``radius`` [m]."""
+
+    model_config = _STRICT
+    type: Literal["sphere"] = "sphere"
+    center: list[float] = Field(min_length=3, max_length=3)
+    radius: float = Field(gt=0)
+    name: str | None = None
+
+
+class BoxConfig(BaseModel):
+    """A box obstacle: ``center`` [m], ``half_sizes`` [m] along its axes, ``quat``
+    (w, x, y, z; axis-aligned when left out), all in the world frame."""
+
+    model_config = _STRICT
+    type: Literal["box"] = "box"
+    center: list[float] = Field(min_length=3, max_length=3)
+    half_sizes: list[float] = Field(min_length=3, max_length=3)
+    quat: list[float] | None = Field(None, min_length=4, max_length=4)
+    name: str | None = None
+
+
+ObstacleConfig = Annotated[SphereConfig | BoxConfig, Field(discriminator="type")]
+
+
+class SceneConfig(BaseModel):
+    """``scene``: static obstacles, added as collision geoms to the plant's model and the
+    nominal model (anat_mj/task/obstacles.py)."""
+
+    model_config = _STRICT
+    obstacles: list[ObstacleConfig] = Field(default_factory=list)
+
+    def built(self) -> list[Any]:
+        """The obstacles as :mod:`anat_mj.task.obstacles` values (validated there)."""
+        from anat_mj.task.obstacles import Box, Sphere
+
+        out: list[Any] = []
+        for o in self.obstacles:
+            if isinstance(o, SphereConfig):
+                out.append(Sphere(center=o.center, radius=o.radius, name=o.name))
+            else:
+                out.append(Box(center=o.center, half_sizes=o.half_sizes, quat=o.quat, name=o.name))
+        return out
+
+
 class Output(BaseModel):
     model_config = _STRICT
     rerun: bool = True
@@ -229,6 +300,8 @@ class Scenario(BaseModel):
     fdi: FdiConfig | None = None
     controller: ControllerConfig = Field(default_factory=ControllerConfig)
     supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
+    ik: IkConfig = Field(default_factory=IkConfig)
+    scene: SceneConfig = Field(default_factory=SceneConfig)
     output: Output = Field(default_factory=Output)
 
     @property
@@ -279,6 +352,9 @@ _UNION_TAGS = {
     "sine",
     "multisine",
     "quintic",
+    "tool_path",
+    "sphere",
+    "box",
     "StageConfig",
     "list[StageConfig]",
     "DetectorConfig",

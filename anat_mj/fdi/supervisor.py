@@ -58,6 +58,20 @@ _MAX_CORRECTIONS = 3
 #: Fewest readings an identification window needs (3 on each side of a jump, and a
 #: margin).
 _MIN_READINGS = 12
+#: Delivered/commanded torque gain below which an actuator is taken as totally failed
+#: (floating or stuck), the least command variation (std) [N or N·m] the fit needs, and
+#: the fit's window [s] (Supervisor._total_failure).
+TOTAL_GAIN = 0.35
+TOTAL_EXCITATION = 0.02
+TOTAL_EXCITATION_SHARE = 0.25
+TOTAL_WINDOW = 0.3
+#: Delay of the total-failure test after the actuator decision [s].
+TOTAL_DELAY = 0.1
+#: Growth of the joint's tracking error over TOTAL_GROWTH_SPAN [s] that says the loop
+#: cannot hold it, and the error's least size (times the encoder noise).
+TOTAL_ERROR_GROWTH = 1.6
+TOTAL_GROWTH_SPAN = 0.1
+TOTAL_ERROR_FLOOR = 20.0
 #: Corrections smaller than these are "no correction" (the fault has ended).
 _OFFSET_TOL, _GAIN_TOL = 1e-6, 1e-6
 
@@ -149,6 +163,11 @@ class Supervisor:
         self._regime: dict[int, int] = {}  # joint → absolute tick of its last corrected jump
         self._corrected_at: dict[int, list[float]] = {}  # joint → times of its corrections
         self.banks: list[BankInfo] = []
+        #: Joints braked after a total failure; ``brake_requests`` the ones the loop has
+        #: still to pass to the plant (it empties the list). See :meth:`enable_brakes`.
+        self.braked = np.zeros(n, bool)
+        self.brake_requests: list[int] = []
+        self.brakes = False
         self._remap: Callable[[int, float, float, float | None], None] = lambda *a: None
 
     def reset(
@@ -211,6 +230,8 @@ class Supervisor:
             self._due_actuators(t)
         if self._guards:
             self._check_guards(t, decisions)
+        if self.brakes and self._watch:
+            self._watch_total(t)
 
     # ------------------------------------------------------------- decisions
     def _event(self, t: float, key: tuple[str, str], bank: int, action: str, **extra: Any) -> None:
@@ -416,11 +437,36 @@ class Supervisor:
 
     # -------------------------------------------------------------- actuator
     def _actuator(
-        self, t: float, bank: int, key: tuple[str, str], j: int, magnitude: float | None
+        self,
+        t: float,
+        bank: int,
+        key: tuple[str, str],
+        j: int,
+        magnitude: float | None,
+        tested: bool = False,
+        info: dict[str, Any] | None = None,
     ) -> None:
-        info = {"magnitude": magnitude}
+        if info is None:
+            info = {"magnitude": magnitude}
+        if self.brakes and not self.braked[j] and not tested and not self.accommodate[j]:
+            # is the actuator still responding? Tested once f̂ and the loop have settled
+            # (during the transient the loop's own reaction mimics a dead actuator)
+            if j not in self._watch:
+                self._watch[j] = (t + TOTAL_DELAY, key, bank, magnitude)
+                self._event(
+                    t,
+                    key,
+                    bank,
+                    f"pending: is the {key[1]} actuator still responding? (tested in "
+                    f"{TOTAL_DELAY:g} s, before any compensation)",
+                    **info,
+                )
+            return
         if self.response == "none":
             self._event(t, key, bank, "none (response: none)", **info)
+            return
+        if self.braked[j]:
+            self._event(t, key, bank, f"none: {key[1]} is braked already", **info)
             return
         if key in self._refused:
             self._event(t, key, bank, "none: this response was undone by the guard before")
@@ -434,6 +480,118 @@ class Supervisor:
         self._track[j] = 0.0  # warms up over the guard's first half (time constant T/4)
         self._tracking += 1
         self._event(t, key, bank, self._accommodation.format(joint=key[1]), **info)
+
+    # ------------------------------------------------------------ total failure
+    def enable_brakes(self, lag: float | np.ndarray = 0.1) -> None:
+        """Answer a total actuator failure with the joint's holding brake (task-space
+        runs, where the IK re-solves the task without the joint; docs/task.md). The
+        loop must then call :meth:`observe_actuation` every tick.
+
+        Args:
+            lag: Time constant [s] of the f̂ source's response to a fault, scalar or per
+                joint (1/K for the momentum observer of gain K): the command is put
+                through the same first-order lag before it is compared with f̂.
+        """
+        n = len(self.joint_names)
+        self.brakes = True
+        self._act = np.zeros((self._H, 3, n))
+        self._act_k = 0
+        self._lagged = np.zeros(n)
+        lag = np.broadcast_to(np.asarray(lag, float), (n,))
+        self._lag_gain = 1.0 - np.exp(-self.dt / lag)
+        #: joint → (deadline, key, bank, magnitude) of an actuator isolation whose
+        #: total-failure test goes on (it needs f̂ to have settled)
+        self._watch: dict[int, tuple[float, tuple[str, str], int, float | None]] = {}
+
+    def observe_actuation(
+        self, tau_cmd: np.ndarray, fhat: np.ndarray, q_ref: np.ndarray, q_feedback: np.ndarray
+    ) -> None:
+        """Keep one tick's commanded torque (the one applied over the last step), the f̂
+        estimate [N or N·m] and the tracking error q_ref − q_feedback [m or rad], all on
+        the controller's side: the evidence :meth:`_total_failure` reads."""
+        lagged = self._lagged
+        lagged += self._lag_gain * (tau_cmd - lagged)
+        slot = self._act[self._act_k % self._H]
+        slot[0] = lagged
+        np.add(lagged, fhat, out=slot[1])
+        np.subtract(q_ref, q_feedback, out=slot[2])
+        self._act_k += 1
+
+    def _total_failure(self, j: int, magnitude: float | None) -> tuple[bool, float, float]:
+        """Whether the actuator of joint ``j`` no longer responds to its command.
+
+        Two signs, both needed (docs/task.md, "Total failure"):
+
+        - **The loop cannot hold the joint.** A working actuator, biased or weakened,
+          lets the controller bound the tracking error (it settles at about the fault
+          over the loop's stiffness); on a floating or stuck one the error keeps
+          growing: |e(t)| ≥ ``TOTAL_ERROR_GROWTH`` · |e(t − ``TOTAL_GROWTH_SPAN``)|,
+          with |e(t)| above ``TOTAL_ERROR_FLOOR`` times the encoder noise.
+        - **The delivered torque does not follow the command.** Over the last
+          ``TOTAL_WINDOW`` seconds the delivered torque, estimated as τ̃_cmd + f̂
+          (τ̃_cmd: the command through the f̂ source's lag), is fitted as a·τ̃_cmd + b:
+          a ≈ the effectiveness for a working actuator (1, or 1 − m for a loss m), a ≈ 0
+          for a floating (τ = 0) or stuck (τ = τ_s) one. Needs a < ``TOTAL_GAIN`` with
+          the command varying by at least ``TOTAL_EXCITATION`` (std) and
+          ``TOTAL_EXCITATION_SHARE`` of the isolated ``magnitude``.
+
+        Returns:
+            (total, a, command std [N or N·m]).
+        """
+        m = min(self._act_k, self._H, max(2, round(TOTAL_WINDOW / self.dt)))
+        rows = np.arange(self._act_k - m, self._act_k) % self._H
+        cmd = self._act[rows, 0, j]
+        delivered = self._act[rows, 1, j]
+        spread = float(np.std(cmd))
+        floor = TOTAL_EXCITATION_SHARE * abs(magnitude) if magnitude is not None else 0.0
+        if spread < max(TOTAL_EXCITATION, floor):
+            return False, math.nan, spread
+        a = float(np.cov(delivered, cmd)[0, 1] / np.var(cmd, ddof=1))
+        span = min(round(TOTAL_GROWTH_SPAN / self.dt), m - 1)
+        now = abs(self._act[rows[-1], 2, j])
+        before = abs(self._act[rows[-1 - span], 2, j])
+        growing = now > TOTAL_ERROR_FLOOR * self.noise_floor[j] and now >= (
+            TOTAL_ERROR_GROWTH * before
+        )
+        return bool(growing and a < TOTAL_GAIN), a, spread
+
+    def _watch_total(self, t: float) -> None:
+        """Test the watched actuators whose test is due; brake one found totally failed
+        (after undoing any f̂ compensation, useless on a dead actuator), give a partial
+        one the usual response."""
+        for j, (due, key, bank, magnitude) in list(self._watch.items()):
+            if t + 1e-12 < due:
+                continue
+            del self._watch[j]
+            total, gain, spread = self._total_failure(j, magnitude)
+            info: dict[str, Any] = {"magnitude": magnitude}
+            info.update(identified="total" if total else "partial", actuation_gain=gain)
+            info["command_std"] = spread
+            if self.response == "none":
+                self._event(t, key, bank, "none (response: none)", **info)
+                continue
+            if not total:  # a partial fault: the usual response
+                self._actuator(t, bank, key, j, magnitude, tested=True, info=info)
+                continue
+            if self.accommodate[j]:
+                self.accommodate[j] = False
+                self._n_accommodated -= 1
+                self._guards = [g for g in self._guards if g.key != key]
+                self._tracking = sum(g.key[0] == "actuator" for g in self._guards)
+            self._brake(t, bank, key, j, info)
+
+    def _brake(self, t: float, bank: int, key: tuple[str, str], j: int, info: dict) -> None:
+        self.braked[j] = True
+        self.brake_requests.append(j)
+        self._event(
+            t,
+            key,
+            bank,
+            f"total failure of the {key[1]} actuator (delivered/commanded torque gain "
+            f"{info['actuation_gain']:.3g}): {key[1]} braked and frozen in the IK, the "
+            "other joints carry the task",
+            **info,
+        )
 
     # ----------------------------------------------------------------- guard
     def _check_guards(self, t: float, decisions: Sequence[Decision | None]) -> None:

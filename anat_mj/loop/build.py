@@ -32,11 +32,15 @@ __all__ = [
     "BuiltRun",
     "build_plant",
     "build_run",
+    "build_task",
     "check_against_robot",
+    "check_task",
     "encoder_config",
     "initial_position",
     "initial_velocity",
+    "is_task_space",
     "nominal_model",
+    "obstacle_names",
     "resolved_faults",
     "true_model",
 ]
@@ -69,9 +73,41 @@ class BuiltRun:
 
 
 def true_model(scenario: Scenario) -> mujoco.MjModel:
-    """The robot the scenario names, assembled from its modules."""
+    """The robot the scenario names, assembled from its modules, with the scene's
+    obstacles as collision geoms (``obstacle_<name>``; anat_mj/task/obstacles.py)."""
     cfg = scenario.robot.configuration()
-    return build(cfg.trunk, cfg.prismatic, cfg.wrist)
+    if not scenario.scene.obstacles:
+        return build(cfg.trunk, cfg.prismatic, cfg.wrist)
+    from anat_mj.model.assemble import build_spec
+    from anat_mj.task.obstacles import add_to_spec
+
+    spec = build_spec(cfg.trunk, cfg.prismatic, cfg.wrist)
+    add_to_spec(spec, scenario.scene.built())
+    return spec.compile()
+
+
+def obstacle_names(scenario: Scenario) -> tuple[str, ...]:
+    """The obstacle geoms' names in the models :func:`true_model` builds."""
+    if not scenario.scene.obstacles:
+        return ()
+    from anat_mj.task.obstacles import geom_names
+
+    return geom_names(scenario.scene.built())
+
+
+def is_task_space(scenario: Scenario) -> bool:
+    """Whether the reference is a ``tool_path`` (solved by the IK in the loop)."""
+    return scenario.reference.type == "tool_path"
+
+
+def build_task(scenario: Scenario, nominal: NominalModel, q0: np.ndarray) -> Any:
+    """The IK-solved trajectory of a ``tool_path`` scenario
+    (:class:`anat_mj.loop.task_reference.TaskTrajectory`), on the nominal model; the
+    IK keeps clear of the scene's obstacles unless ``ik.avoid_obstacles`` is false."""
+    from anat_mj.loop.task_reference import task_trajectory
+
+    names = obstacle_names(scenario) if scenario.ik.avoid_obstacles else ()
+    return task_trajectory(scenario, nominal, q0, names)
 
 
 def build_plant(
@@ -178,11 +214,19 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
                 f"[{lo}, {hi}]"
             )
     _joint_error(source, "reference", scenario.reference.joints(), joints)
-    trajectory = scenario.reference.bind(joints, q0)
-    try:
-        check_limits(trajectory, nominal.q_range, joints)
-    except ValueError as exc:
-        raise ScenarioError(f"{source}: reference: {exc}") from None
+    if is_task_space(scenario):
+        check_task(scenario, source, nominal, q0)
+    elif "ik" in scenario.model_fields_set:
+        raise ScenarioError(
+            f"{source}: ik: expected only with reference.type tool_path (the IK solves a "
+            f"tool path), got reference.type {scenario.reference.type!r}"
+        )
+    else:
+        trajectory = scenario.reference.bind(joints, q0)
+        try:
+            check_limits(trajectory, nominal.q_range, joints)
+        except ValueError as exc:
+            raise ScenarioError(f"{source}: reference: {exc}") from None
     ids = scenario.resolved_fault_ids()
     for i, fault in enumerate(scenario.faults):
         if fault.onset >= scenario.duration:
@@ -199,6 +243,51 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
         where = f"faults[{index}].{exc.field}" if index is not None else "faults"
         raise ScenarioError(f"{source}: {where}: {exc}") from None
     check_stages(scenario, source, nominal, q0)
+
+
+def check_task(scenario: Scenario, source: str, nominal: NominalModel, q0: np.ndarray) -> None:
+    """The ``tool_path`` reference, ``ik`` and ``scene`` against the robot: the path's
+    values, the IK rate against the control rate, the posture's joints, the solver's
+    options (it is built once), and one solve at t = 0.
+
+    Raises:
+        ScenarioError: Naming ``source`` and the key (``reference.waypoints``,
+            ``ik.rate``, ``ik.options``, ``scene.obstacles``).
+    """
+    from anat_mj.task.errors import TaskDefinitionError
+
+    period = scenario.timestep * scenario.substeps
+    ticks = 1.0 / (scenario.ik.rate * period)
+    if abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks) or round(ticks) < 1:
+        raise ScenarioError(
+            f"{source}: ik.rate: expected a rate that divides the control rate "
+            f"{1.0 / period:g} Hz (a whole number of control ticks per solve), got "
+            f"{scenario.ik.rate:g} Hz"
+        )
+    _joint_error(source, "ik.posture", set(scenario.ik.posture), nominal.joint_names)
+    try:
+        obstacle_names(scenario)
+    except TaskDefinitionError as exc:
+        raise ScenarioError(f"{source}: scene.obstacles: {exc}") from None
+    from anat_mj.loop.task_reference import tool_path
+
+    try:
+        tool_path(scenario)
+    except TaskDefinitionError as exc:
+        raise ScenarioError(f"{source}: reference: {exc}") from None
+    try:
+        task = build_task(scenario, nominal, q0)
+    except TaskDefinitionError as exc:
+        raise ScenarioError(f"{source}: ik: {exc}") from None
+    except TypeError as exc:
+        raise ScenarioError(
+            f"{source}: ik.options: expected keyword arguments of the {scenario.ik.solver!r} "
+            f"solver (anat_mj/task/ik/), got {sorted(scenario.ik.options)}: {exc}"
+        ) from None
+    from anat_mj.loop.stages import ReferenceSample
+
+    n = nominal.n
+    task.sample(0.0, ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n)))
 
 
 def check_stages(scenario: Scenario, source: str, nominal: NominalModel, q0: np.ndarray) -> None:

@@ -246,7 +246,31 @@ class Quintic(_Reference):
         return _Quintic(q0, vector(self.q, q0), self.start, self.duration)
 
 
-Reference = Annotated[Hold | Step | Sine | MultiSine | Quintic, Field(discriminator="type")]
+class ToolPathReference(_Reference):
+    """A task-space reference: the ``tool`` site through ``waypoints`` (world frame,
+    [m]) at mean speed ``speed`` [m/s], ``cycles`` times (a closed polygon), holding
+    ``orientation`` (unit quaternion w, x, y, z) when given. It holds the initial pose
+    until ``start`` [s]. The scenario's ``ik`` block solves it into joint references
+    inside the loop (:mod:`anat_mj.loop.task_reference`); :meth:`bind` alone cannot."""
+
+    type: Literal["tool_path"] = "tool_path"
+    waypoints: list[Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(min_length=2)
+    speed: float = Field(gt=0)
+    cycles: int = Field(1, ge=1)
+    orientation: Annotated[list[float], Field(min_length=4, max_length=4)] | None = None
+    closed: bool = True
+    start: float = Field(0.0, ge=0)
+
+    def joints(self) -> set[str]:
+        return set()
+
+    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
+        raise ValueError("a tool_path reference is solved by the IK (ik block), not bound")
+
+
+Reference = Annotated[
+    Hold | Step | Sine | MultiSine | Quintic | ToolPathReference, Field(discriminator="type")
+]
 
 
 def check_limits(ref: Trajectory, q_range: np.ndarray, joint_names: tuple[str, ...]) -> None:

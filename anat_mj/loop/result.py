@@ -74,6 +74,7 @@ class Summary:
         tracking_rmse_post_fault: Per joint, from the first onset on [m or rad].
         response: The supervisor's mode, ``auto`` or ``none``.
         responses: The supervisor's event log, in order.
+        task: The task-space figures of a ``tool_path`` run (docs/task.md), else None.
     """
 
     scenario: str
@@ -90,6 +91,7 @@ class Summary:
     tracking_rmse_post_fault: Mapping[str, float] | None
     response: str
     responses: tuple[Mapping[str, Any], ...]
+    task: Mapping[str, Any] | None = None
     _raw: Mapping[str, Any] = field(repr=False, compare=False, default_factory=dict)
 
     @classmethod
@@ -128,6 +130,7 @@ class Summary:
             tracking_rmse_post_fault=data.get("tracking_rmse_post_fault"),
             response=str(data.get("response", "auto")),
             responses=tuple(data.get("responses", ())),
+            task=data.get("task"),
             _raw=dict(data),
         )
 

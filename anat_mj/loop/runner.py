@@ -20,7 +20,14 @@ from anat_mj.analysis.metrics import run_metrics
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError, SimulationDivergedError
 from anat_mj.fdi.supervisor import BankInfo, Supervisor
-from anat_mj.loop.build import build_run, initial_position, initial_velocity
+from anat_mj.loop.build import (
+    build_run,
+    build_task,
+    initial_position,
+    initial_velocity,
+    is_task_space,
+    obstacle_names,
+)
 from anat_mj.loop.registry import Stages
 from anat_mj.loop.stages import (
     ControlInput,
@@ -108,7 +115,19 @@ class _Loop:
         s = self.scenario
         q0, qd0 = initial_position(s, self.model), initial_velocity(s, self.model)
         y = self.plant.reset(q0, qd0).copy()
-        self.trajectory = s.reference.bind(self.joints, q0)
+        self.task = None
+        if is_task_space(s):
+            # the IK starts from the controller's estimate (the first reading), and a
+            # total actuator failure is answered by the brake (docs/task.md)
+            self.task = build_task(s, self.nominal, y)
+            self.trajectory = self.task
+            self._tool_site = self.model.site("tool").id
+            self._tool = np.zeros((s.steps, 3))
+            self._obstacle_geoms = {self.model.geom(g).id for g in obstacle_names(s)}
+            self.obstacle_contact_ticks = 0
+            self.brake_log: list[dict[str, Any]] = []
+        else:
+            self.trajectory = s.reference.bind(self.joints, q0)
         controller = self.stages.controller
         controller.reset(self.nominal)
         infos, names, self._slices = [], [], []
@@ -129,6 +148,8 @@ class _Loop:
             self.banks, self.specs, getattr(controller, "fhat_source", None)
         )
         self.supervisor.reset(infos, self._remap_sensor, _accommodation_text(self))
+        if self.task is not None:
+            self.supervisor.enable_brakes(_fhat_lag(self.banks, self.fhat_bank))
         self.velocity = VelocityFilter(y, self.period)
         # the per-tick outputs: one slot per bank, or without banks the corrected
         # reading and the filtered velocity (arrays updated in place)
@@ -190,12 +211,16 @@ class _Loop:
         self.trajectory.sample(t, self.ref)
         np.copyto(self.q_feedback, primary.qhat)
         np.copyto(self.q_feedback, self.y_corrected, where=sup.sensor_ok)
+        if sup.brakes:
+            sup.observe_actuation(self.tau, outs[self.fhat_bank].fhat, self.ref.q, self.q_feedback)
         if decisions:
             corrections = sup.corrections
             sup.update(t, decisions, self.ref.q, self.q_feedback)
             if sup.corrections != corrections:  # a correction changed at this tick
                 sup.apply(y, self.y_corrected)
                 np.copyto(self.q_feedback, self.y_corrected, where=sup.sensor_ok)
+            if sup.brake_requests:
+                self._brake(t)
         fhat = outs[self.fhat_bank].fhat
         u = self.control_input  # one object for the run: the per-tick path allocates nothing
         u.t, u.qd, u.fhat = t, primary.qdhat, fhat
@@ -208,6 +233,23 @@ class _Loop:
         np.minimum(tau, limit, out=self.tau)
         np.maximum(self.tau, -limit, out=self.tau)
         self._record(k, t, y, primary, outs, decisions)
+
+    def _brake(self, t: float) -> None:
+        """Pass the supervisor's brake commands to the plant, and freeze each braked
+        joint in the IK at its position feedback (what the controller knows of it)."""
+        for j in self.supervisor.brake_requests:
+            held = self.plant.brake(j)
+            if self.task is not None:
+                self.task.freeze(j, float(self.q_feedback[j]))
+            self.brake_log.append(
+                {
+                    "time": t,
+                    "joint": self.joints[j],
+                    "held": held,
+                    "feedback": float(self.q_feedback[j]),
+                }
+            )
+        self.supervisor.brake_requests.clear()
 
     def _record(
         self,
@@ -229,6 +271,14 @@ class _Loop:
         block["tau_cmd"][k] = self.tau
         block["fhat"][k] = outs[self.fhat_bank].fhat
         rec.fault[k] = truth.beta
+        if self.task is not None:
+            data = self.plant.data
+            self._tool[k] = data.site_xpos[self._tool_site]
+            if self._obstacle_geoms and data.ncon:
+                geoms = self._obstacle_geoms
+                con = data.contact
+                if any(g in geoms for g in (*con.geom1, *con.geom2)):
+                    self.obstacle_contact_ticks += 1
         for b, decision in enumerate(decisions):
             if decision is None:
                 continue
@@ -299,6 +349,15 @@ def _fhat_bank(banks: list[Any], specs: list[ResidualSpec], source: str | None) 
     return 0
 
 
+def _fhat_lag(banks: list[Any], index: int) -> float | np.ndarray:
+    """Time constant [s] of the f̂ source's response to a fault: 1/K of an observer
+    with a residual gain K [1/s] (the momentum observer's), else 0.1 s."""
+    gain = getattr(banks[index].observer, "gain", None) if banks else None
+    if gain is None:
+        return 0.1
+    return 1.0 / np.asarray(gain, float)
+
+
 def _accommodation_text(loop: _Loop) -> str:
     """What accommodating an actuator fault does with this controller ({joint})."""
     controller = loop.stages.controller
@@ -344,6 +403,8 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = No
                 progress(k, steps)
     wall = time.perf_counter() - wall0
     columns = loop.recorder.columns()
+    if loop.task is not None:
+        _task_columns(loop, columns)
     summary = _summary(loop, seed, status, diverged_at, message, columns, wall)
     return RunResult(
         status=status,
@@ -388,6 +449,15 @@ def _summary(
         "responses": loop.supervisor.events,
         "response": s.supervisor.effective_response,
     }
+    if loop.task is not None:
+        summary["task"] = _task_summary(loop, columns)
+        summary["brakes"] = loop.brake_log
+        task = loop.task
+        summary["ik_timing"] = {
+            "solves": task.solves,
+            "mean_solve_time": task.solve_time / task.solves if task.solves else None,
+            "share_of_loop": task.solve_time / wall if wall > 0 else None,
+        }
     summary.update(
         run_metrics(
             columns,
@@ -399,6 +469,74 @@ def _summary(
         )
     )
     return summary
+
+
+def _task_columns(loop: _Loop, columns: dict[str, np.ndarray]) -> None:
+    """``tool.x/y/z`` (the true tool site, from the plant) and ``tool_ref.x/y/z`` (the
+    path's position at each tick), appended to the columns."""
+    task, rows = loop.task, loop.recorder.rows
+    assert task is not None
+    ref = np.array([task.path_sample(float(t)).position for t in columns["t"]]).reshape(-1, 3)
+    for i, axis in enumerate("xyz"):
+        columns[f"tool.{axis}"] = loop._tool[:rows, i].copy()
+    for i, axis in enumerate("xyz"):
+        columns[f"tool_ref.{axis}"] = ref[:, i].copy()
+
+
+def _task_summary(loop: _Loop, columns: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The summary's ``task`` block (units in anat_mj/record/dictionary.py)."""
+    from anat_mj.task import metrics
+
+    task = loop.task
+    assert task is not None
+    t = columns["t"]
+    tool = np.stack([columns[f"tool.{a}"] for a in "xyz"], axis=1)
+    ref = np.stack([columns[f"tool_ref.{a}"] for a in "xyz"], axis=1)
+    onsets = [f.onset for f in loop.faults]
+    onset = min(onsets) if onsets else None
+    path = task.path
+    t_path = t - task.start
+    on_path = t_path >= 0
+    out: dict[str, Any] = {
+        "solver": loop.scenario.ik.solver,
+        "ik_rate": loop.scenario.ik.rate,
+        "tool_rmse": metrics.tool_rmse(tool[on_path], ref[on_path]) if on_path.any() else None,
+        "tool_max_error": metrics.tool_max_error(tool[on_path], ref[on_path])
+        if on_path.any()
+        else None,
+        "tool_rmse_post_fault": _finite(metrics.tool_rmse_post_fault(t, tool, ref, onset)),
+        "completion_tolerance": metrics.DEFAULT_COMPLETION_TOLERANCE,
+        "completed": False,
+        "iso_ap": None,
+        "iso_rp": None,
+        "iso_cycles": path.cycles,
+        "braked": [b["joint"] for b in loop.brake_log],
+        "min_obstacle_distance": None,
+        "obstacle_contact_ticks": loop.obstacle_contact_ticks,
+        "obstacle_contact": loop.obstacle_contact_ticks > 0,
+    }
+    if on_path.any():
+        out["completed"] = metrics.completed(t_path[on_path], tool[on_path], path)
+        attained = metrics.attained_positions(t_path[on_path], tool[on_path], path)
+        stats = metrics.iso9283(path.waypoints, attained)
+        out["iso_ap"] = [_finite(v) for v in stats.ap]
+        out["iso_rp"] = [_finite(v) for v in stats.rp]
+        out["iso_ap_max"] = (
+            _finite(float(np.nanmax(stats.ap))) if np.isfinite(stats.ap).any() else None
+        )
+        out["iso_rp_max"] = (
+            _finite(float(np.nanmax(stats.rp))) if np.isfinite(stats.rp).any() else None
+        )
+    names = obstacle_names(loop.scenario)
+    if names:
+        q = np.stack([columns[f"q.{j}"] for j in loop.joints], axis=1)
+        out["min_obstacle_distance"] = metrics.min_obstacle_distance(loop.model, q, names)
+    return out
+
+
+def _finite(value: float) -> float | None:
+    """JSON has no NaN: None for a figure that does not exist."""
+    return float(value) if math.isfinite(value) else None
 
 
 def run_to_directory(

@@ -132,6 +132,8 @@ class Plant:
         self.truth.beta = np.zeros(len(self._specs))
         self._stack: ExitStack | None = None
         self._ready = False
+        #: joint index → its (range, limited, solref) before the brake engaged
+        self._braked: dict[int, tuple[np.ndarray, int, np.ndarray]] = {}
 
     def _build_faults(self, streams: Sequence[np.random.Generator]) -> None:
         m, d, layout = self._m, self._d, self._layout
@@ -224,6 +226,7 @@ class Plant:
         qd0 = np.zeros(n) if qd0 is None else _state_vector("qd0", qd0, n)
         for c in self._components:
             c.restore()
+        self._release_brakes()
         mujoco.mj_resetData(m, d)  # also zeroes qacc_warmstart: runs replay bit for bit
         d.qpos[:] = q0
         d.qvel[:] = qd0
@@ -262,6 +265,41 @@ class Plant:
             self._check()
         self._update_truth()
         return self._y.copy()
+
+    def brake(self, joint: int) -> float:
+        """Engage the holding brake of ``joint`` (0-based) at its present position, on the
+        supervisor's command (through the runner, the plant's only holder).
+
+        The brake is modelled like the ``locked`` fault (docs/faults.md): the joint's
+        limits collapse onto its position, with a stiff ``solref`` of two timesteps, so
+        MuJoCo's constraint solver holds it and the rest of the arm feels the reaction.
+        It is an ideal holding brake: no holding-torque limit, engaged within the
+        step. Released by :meth:`reset`.
+
+        Returns:
+            The position it holds [m or rad] (truth side: the runner logs it).
+        """
+        m, j = self._m, int(joint)
+        q = float(self._d.qpos[m.jnt_qposadr[j]])
+        if j not in self._braked:
+            self._braked[j] = (m.jnt_range[j].copy(), int(m.jnt_limited[j]), m.jnt_solref[j].copy())
+        m.jnt_range[j] = (q, q)
+        m.jnt_limited[j] = 1
+        m.jnt_solref[j] = (2.0 * m.opt.timestep, 1.0)
+        return q
+
+    @property
+    def braked(self) -> tuple[int, ...]:
+        """The joints whose brake is engaged (0-based)."""
+        return tuple(sorted(self._braked))
+
+    def _release_brakes(self) -> None:
+        m = self._m
+        for j, (rng, limited, solref) in self._braked.items():
+            m.jnt_range[j] = rng
+            m.jnt_limited[j] = limited
+            m.jnt_solref[j] = solref
+        self._braked = {}
 
     def _not_ready(self) -> None:
         if self._stack is None:

@@ -62,6 +62,17 @@ TIMESERIES: tuple[Entry, ...] = (
     Entry("threshold.<residual>", "residual's own", "the detector's threshold in force"),
     Entry("alarm.<residual>", "-", "true while the residual is in alarm (after persistence)"),
     Entry("fault.<fault>", "-", "the fault's profile β(t) in [0, 1] (0: not active)"),
+    Entry(
+        "tool.<axis3>",
+        "m",
+        "true position of the tool site, world frame (tool_path runs; ground truth)",
+    ),
+    Entry(
+        "tool_ref.<axis3>",
+        "m",
+        "the tool path's position at the tick, world frame (tool_path runs; before "
+        "reference.start the approach to the first waypoint)",
+    ),
 )
 
 _PER_JOINT = "per joint, after output.settling_time"
@@ -111,6 +122,36 @@ RESULTS: tuple[Entry, ...] = (
     Entry("fault<i>.isolation_correct", "-", "whether that isolation names this fault"),
     Entry("fault<i>.isolation_delay", "s", "isolation − onset (null if not isolated)"),
     Entry("fault<i>.residuals_fired", "-", "residuals in alarm while it was on (list)"),
+    # the summary's task block (tool_path runs; docs/task.md)
+    Entry("task.solver", "-", "ik.solver of the run (pinv or mink)"),
+    Entry("task.ik_rate", "Hz", "ik.rate: IK solves per second"),
+    Entry("task.tool_rmse", "m", "RMSE of ‖tool − tool_ref‖ from reference.start on"),
+    Entry("task.tool_max_error", "m", "max ‖tool − tool_ref‖ from reference.start on"),
+    Entry("task.tool_rmse_post_fault", "m", "RMSE of ‖tool − tool_ref‖ from the first onset"),
+    Entry(
+        "task.completion_tolerance",
+        "m",
+        "the distance within which every waypoint visit must come for completed",
+    ),
+    Entry(
+        "task.completed",
+        "-",
+        "the tool came within completion_tolerance of every waypoint in every cycle",
+    ),
+    Entry("task.iso_ap", "m", "ISO 9283 pose accuracy AP per waypoint, over the cycles (list)"),
+    Entry("task.iso_rp", "m", "ISO 9283 pose repeatability RP per waypoint (list)"),
+    Entry("task.iso_ap_max", "m", "the largest AP over the waypoints"),
+    Entry("task.iso_rp_max", "m", "the largest RP over the waypoints"),
+    Entry("task.iso_cycles", "-", "cycles the ISO figures are taken over (tool_path cycles)"),
+    Entry("task.braked", "-", "joints the supervisor braked, in order (list)"),
+    Entry(
+        "task.min_obstacle_distance",
+        "m",
+        "smallest signed arm-obstacle distance over the run (negative: penetration; "
+        "null without obstacles)",
+    ),
+    Entry("task.obstacle_contact_ticks", "-", "ticks with a contact between arm and obstacle"),
+    Entry("task.obstacle_contact", "-", "whether the arm touched an obstacle at all"),
 )
 
 _PLACEHOLDER = re.compile(r"<(\w+)>")
@@ -120,6 +161,7 @@ _GROUPS = {
     "fault": r"[\w.\-]+",
     "i": r"\d+",
     "axis": r".+",
+    "axis3": r"[xyz]",
 }
 
 

@@ -31,6 +31,8 @@ SKIPPED_KEYS = frozenset(
         "responses",
         "response",
         "residual_signatures",
+        "brakes",
+        "ik_timing",
         "wall_time",
         "realtime_factor",
         "robot",
