@@ -130,3 +130,35 @@ def _bad(tmp_path: Path, change, expected: str) -> None:
 )
 def test_bad_task_keys_name_the_file_and_key(tmp_path, change, expected):
     _bad(tmp_path, change, expected)
+
+
+def test_recording_shows_path_trace_obstacle_and_brake(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from anat_mj.record.rerun_events import BRAKED_RGBA
+
+    r = _run("triangle_float_q3", duration=17.5)
+    rrd = r.save(tmp_path / "run", record=True) / "run.rrd"
+    chunks: dict[str, list] = {}
+    for chunk in RrdReader(rrd).stream().to_chunks():
+        chunks.setdefault(chunk.entity_path, []).append(chunk)
+    for path in ("/world/task/reference", "/world/task/trace", "/world/task/tool"):
+        assert path in chunks, path
+    text = [
+        row
+        for c in chunks["/events/brakes"]
+        for row in c.to_record_batch().column("TextLog:text").to_pylist()
+    ]
+    assert "brake on q3" in text[0][0]
+    colours = [
+        row
+        for c in chunks["/world/base/link1/link2/link3/visual/link3_plate_top"]
+        if not c.is_static
+        for row in c.to_record_batch().column("Boxes3D:colors").to_pylist()
+    ]
+    packed = int.from_bytes(bytes(BRAKED_RGBA.tolist()), "big")
+    assert packed in {v for row in colours for v in row}
+    obstacle = _run("triangle_obstacle", duration=2.1)
+    rrd = obstacle.save(tmp_path / "obstacle", record=True) / "run.rrd"
+    paths = {c.entity_path for c in RrdReader(rrd).stream().to_chunks()}
+    assert "/world/group1/obstacle_post" in paths

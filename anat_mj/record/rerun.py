@@ -12,7 +12,10 @@ tick. Entity paths (see docs/rerun.md):
 - ``faults/<fault>``: profile β of faults attached to no joint;
 - ``events/{faults,alarms,decisions}``: TextLog;
 - ``scenario/yaml``, ``scenario/faults``, ``run/summary``: TextDocument (static);
-- ``world/...``: the arm, one entity per MJCF body (rerun_geometry);
+- ``world/...``: the arm, one entity per MJCF body (rerun_geometry), and the scene's
+  obstacles (``world/group1/obstacle_*``);
+- ``world/task/...`` and ``events/brakes``: a ``tool_path`` run's path, tool trace and
+  brakes (rerun_task);
 - recording properties ``run`` and ``metrics``.
 
 Piecewise-constant series (thresholds, abrupt fault profiles) are sent at their change
@@ -33,6 +36,7 @@ import rerun as rr
 from anat_mj.errors import AnatError
 from anat_mj.record import rerun_events as ev
 from anat_mj.record import rerun_geometry as geo
+from anat_mj.record import rerun_task
 from anat_mj.record.rerun_blueprint import default_blueprint
 
 APPLICATION_ID = "anat-mj"
@@ -228,8 +232,9 @@ def log_arm(rec, model: mujoco.MjModel, t, columns, summary, body_rate_hz: float
     q = {j: v for j, v in q.items() if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) >= 0}
     geo.log_body_transforms(model, rec, t, q, _pose_rows(t, body_rate_hz))
     faults, detections = summary.get("faults") or [], summary.get("detections") or []
-    states = ev.module_states(model, t, columns, faults, detections)
+    states = ev.module_states(model, t, columns, faults, detections, summary.get("brakes"))
     ev.log_module_colours(rec, t, geoms, states)
+    rerun_task.log_task(rec, t, columns, summary, _pose_rows(t, body_rate_hz))
 
 
 def log_run(

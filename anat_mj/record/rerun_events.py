@@ -15,9 +15,10 @@ import rerun as rr
 
 from anat_mj.record.rerun_geometry import GeomEntity
 
-#: Module colours [RGBA, 0-255]: fault active, fault isolated on this joint.
+#: Module colours [RGBA, 0-255]: fault active, fault isolated on this joint, joint braked.
 ACTIVE_RGBA = np.array([255, 140, 0, 255], dtype=np.uint8)
 ISOLATED_RGBA = np.array([220, 20, 60, 255], dtype=np.uint8)
+BRAKED_RGBA = np.array([110, 40, 160, 255], dtype=np.uint8)
 
 
 def edges(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,8 +120,10 @@ def module_states(
     columns: Mapping[str, np.ndarray],
     faults: Sequence[Mapping[str, Any]],
     detections: Sequence[Mapping[str, Any]],
+    brakes: Sequence[Mapping[str, Any]] | None = None,
 ) -> dict[int, np.ndarray]:
-    """Per body whose joint is faulty or isolated: 0 normal, 1 fault active, 2 isolated."""
+    """Per body whose joint is faulty, isolated or braked: 0 normal, 1 fault active,
+    2 isolated, 3 braked (from the brake's time on; ``brakes``: the summary's)."""
     states: dict[int, np.ndarray] = {}
 
     def body_of(joint: str | None) -> int | None:
@@ -138,6 +141,11 @@ def module_states(
         if b is not None:
             s = states.setdefault(b, np.zeros(len(t), dtype=np.int8))
             s[t >= float(d["time"])] = 2
+    for brake in brakes or []:
+        b = body_of(brake.get("joint"))
+        if b is not None:
+            s = states.setdefault(b, np.zeros(len(t), dtype=np.int8))
+            s[t >= float(brake["time"])] = 3
     return states
 
 
@@ -156,7 +164,7 @@ def log_module_colours(
             rows, palette_rows = np.array([0]), geom.rgba[None]
         else:
             rows = change_rows(state)
-            palette = np.stack([geom.rgba, ACTIVE_RGBA, ISOLATED_RGBA])
+            palette = np.stack([geom.rgba, ACTIVE_RGBA, ISOLATED_RGBA, BRAKED_RGBA])
             palette_rows = palette[state[rows]]
         rr.send_columns(
             geom.path,
