@@ -517,7 +517,7 @@ class Supervisor:
         np.subtract(q_ref, q_feedback, out=slot[2])
         self._act_k += 1
 
-    def _total_failure(self, j: int, magnitude: float | None) -> tuple[bool, float, float]:
+    def _total_failure(self, j: int, magnitude: float | None) -> tuple[bool, float, float, float]:
         """Whether the actuator of joint ``j`` no longer responds to its command.
 
         Two signs, both needed (docs/task.md, "Total failure"):
@@ -536,24 +536,23 @@ class Supervisor:
           ``TOTAL_EXCITATION_SHARE`` of the isolated ``magnitude``.
 
         Returns:
-            (total, a, command std [N or N·m]).
+            (total, a, command std [N or N·m], error growth |e(t)| / |e(t − span)|).
         """
         m = min(self._act_k, self._H, max(2, round(TOTAL_WINDOW / self.dt)))
         rows = np.arange(self._act_k - m, self._act_k) % self._H
         cmd = self._act[rows, 0, j]
         delivered = self._act[rows, 1, j]
-        spread = float(np.std(cmd))
-        floor = TOTAL_EXCITATION_SHARE * abs(magnitude) if magnitude is not None else 0.0
-        if spread < max(TOTAL_EXCITATION, floor):
-            return False, math.nan, spread
-        a = float(np.cov(delivered, cmd)[0, 1] / np.var(cmd, ddof=1))
         span = min(round(TOTAL_GROWTH_SPAN / self.dt), m - 1)
         now = abs(self._act[rows[-1], 2, j])
         before = abs(self._act[rows[-1 - span], 2, j])
-        growing = now > TOTAL_ERROR_FLOOR * self.noise_floor[j] and now >= (
-            TOTAL_ERROR_GROWTH * before
-        )
-        return bool(growing and a < TOTAL_GAIN), a, spread
+        growth = float(now / before) if before > 0 else math.inf
+        growing = now > TOTAL_ERROR_FLOOR * self.noise_floor[j] and growth >= TOTAL_ERROR_GROWTH
+        spread = float(np.std(cmd))
+        floor = TOTAL_EXCITATION_SHARE * abs(magnitude) if magnitude is not None else 0.0
+        if spread < max(TOTAL_EXCITATION, floor):
+            return False, math.nan, spread, growth
+        a = float(np.cov(delivered, cmd)[0, 1] / np.var(cmd, ddof=1))
+        return bool(growing and a < TOTAL_GAIN), a, spread, growth
 
     def _watch_total(self, t: float) -> None:
         """Test the watched actuators whose test is due; brake one found totally failed
@@ -563,10 +562,10 @@ class Supervisor:
             if t + 1e-12 < due:
                 continue
             del self._watch[j]
-            total, gain, spread = self._total_failure(j, magnitude)
+            total, gain, spread, growth = self._total_failure(j, magnitude)
             info: dict[str, Any] = {"magnitude": magnitude}
             info.update(identified="total" if total else "partial", actuation_gain=gain)
-            info["command_std"] = spread
+            info.update(command_std=spread, error_growth=growth)
             if self.response == "none":
                 self._event(t, key, bank, "none (response: none)", **info)
                 continue
