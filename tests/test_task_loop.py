@@ -63,6 +63,15 @@ def test_the_braked_joint_does_not_move_and_the_task_goes_on():
     assert np.ptp(none.columns["q.q3"][after]) > 0.1  # the floating joint wanders
 
 
+def test_an_unreachable_task_is_reported():
+    # q2 braked near 0.65 rad: the triangle leaves the reachable set (docs/task.md)
+    r = _run("triangle_float_q2", {"faults[0].onset": 15.0, "duration": 22.0})
+    assert r.summary.task["braked"] == ["q2"]
+    assert not r.summary.task["reachable"] and r.summary.task["ik_max_error"] > 5e-3
+    ok = _run("triangle_float_q2", duration=22.0)
+    assert ok.summary.task["reachable"] and ok.summary.task["ik_max_error"] < 1e-3
+
+
 @pytest.mark.parametrize(
     ("fault", "braked"),
     [

@@ -485,6 +485,7 @@ def _task_columns(loop: _Loop, columns: dict[str, np.ndarray]) -> None:
 
 def _task_summary(loop: _Loop, columns: dict[str, np.ndarray]) -> dict[str, Any]:
     """The summary's ``task`` block (units in anat_mj/record/dictionary.py)."""
+    from anat_mj.loop.task_reference import REACHABLE_TOLERANCE
     from anat_mj.task import metrics
 
     task = loop.task
@@ -509,7 +510,11 @@ def _task_summary(loop: _Loop, columns: dict[str, np.ndarray]) -> dict[str, Any]
         "completed": False,
         "iso_ap": None,
         "iso_rp": None,
+        "iso_ap_max": None,
+        "iso_rp_max": None,
         "iso_cycles": path.cycles,
+        "ik_max_error": task.max_position_error,
+        "reachable": task.max_position_error <= REACHABLE_TOLERANCE,
         "braked": [b["joint"] for b in loop.brake_log],
         "min_obstacle_distance": None,
         "obstacle_contact_ticks": loop.obstacle_contact_ticks,

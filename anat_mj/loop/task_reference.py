@@ -29,7 +29,12 @@ if TYPE_CHECKING:
     from anat_mj.config.scenario import Scenario
     from anat_mj.model.nominal import NominalModel
 
-__all__ = ["TaskTrajectory", "task_trajectory", "tool_path"]
+__all__ = ["REACHABLE_TOLERANCE", "RECONVERGE", "TaskTrajectory", "task_trajectory", "tool_path"]
+
+#: Time the IK is given to re-converge after a joint is frozen [s].
+RECONVERGE = 0.5
+#: The IK's kinematic error [m] above which the path is reported unreachable.
+REACHABLE_TOLERANCE = 1e-3
 
 
 def tool_path(scenario: Scenario) -> ToolPath:
@@ -79,6 +84,10 @@ class TaskTrajectory(Trajectory):
         self.solves = 0
         self.solve_time = 0.0  # wall-clock seconds spent in solve (benchmarks)
         self.last_position_error = 0.0
+        #: The IK's own (kinematic, nominal-model) tool error ‖p_ref − p(q_ik)‖ [m], its
+        #: largest on the path, leaving out RECONVERGE seconds after each freeze.
+        self.max_position_error = 0.0
+        self._settled_from = start
         self._p0 = solver.tool_position(self.q_ik)
         self._next = 0.0
 
@@ -90,6 +99,7 @@ class TaskTrajectory(Trajectory):
         self.q_seg[joint] = position
         self.qdot[joint] = 0.0
         self.qddot[joint] = 0.0
+        self._settled_from = max(self._settled_from, self._next + RECONVERGE)
 
     def path_sample(self, t: float) -> PathSample:
         """The tool reference at loop time ``t`` [s]: the path from ``start`` on; before
@@ -125,6 +135,8 @@ class TaskTrajectory(Trajectory):
         self.solve_time += time.perf_counter() - wall
         self.solves += 1
         self.last_position_error = step.position_error
+        if t >= self._settled_from:
+            self.max_position_error = max(self.max_position_error, step.position_error)
         self.q_seg[:] = self.q_ik
         self.qdot[:] = step.qdot
         self.qddot[:] = step.qddot

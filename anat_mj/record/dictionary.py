@@ -145,6 +145,18 @@ RESULTS: tuple[Entry, ...] = (
     Entry("task.iso_cycles", "-", "cycles the ISO figures are taken over (tool_path cycles)"),
     Entry("task.braked", "-", "joints the supervisor braked, in order (list)"),
     Entry(
+        "task.ik_max_error",
+        "m",
+        "the IK's own kinematic tool error on the nominal model, its largest from "
+        "reference.start on, leaving out 0.5 s after each brake",
+    ),
+    Entry(
+        "task.reachable",
+        "-",
+        "ik_max_error <= 1 mm: the path stayed reachable with the joints left (false: "
+        "not reachable, e.g. with a braked joint)",
+    ),
+    Entry(
         "task.min_obstacle_distance",
         "m",
         "smallest signed arm-obstacle distance over the run (negative: penetration; "
