@@ -2,6 +2,7 @@
 scenario's default noise and model mismatch (seed 0), printed as Markdown.
 
     python benchmarks/task_tables.py [--jobs 2] [--only failures,trunk6,obstacle,solvers,rule]
+    python benchmarks/task_tables.py --only variants   # seeds, onsets, partial faults
 
 - ``failures``: the anat7 triangle fault-free, and with each of q2-q4 stuck and floating,
   with the redundancy response (auto) and with ``response: none``;
@@ -10,7 +11,9 @@ scenario's default noise and model mismatch (seed 0), printed as Markdown.
 - ``solvers``: pinv and mink on the same runs (tool error and cost per solve); the mink
   runs use the pinv-calibrated thresholds (the fingerprint names ``ik.solver``: the
   calibration is allowed stale there, and the same residual distribution is assumed);
-- ``rule``: the total-failure rule's verdict on total and partial actuator faults.
+- ``rule``: the total-failure rule's verdict on total and partial actuator faults;
+- ``variants`` (not in the default set): the failures on seeds 1-3, at other onsets,
+  and other partial faults.
 """
 
 from __future__ import annotations
@@ -123,6 +126,33 @@ def rule() -> list[tuple[str, str, dict[str, Any], bool]]:
     return jobs
 
 
+def variants() -> list[tuple[str, str, dict[str, Any], bool]]:
+    """Not tuned on: other seeds, other onsets (q3, q4: reachable from anywhere), other
+    partial faults."""
+    jobs = []
+    for seed in (1, 2, 3):
+        for kind in ("float", "stuck"):
+            for j in ("q2", "q3", "q4"):
+                jobs.append((f"triangle_{kind}_{j}", f"seed {seed}", {"seed": seed}, False))
+    for onset in (13.0, 15.0, 18.5, 21.1):
+        for kind in ("float", "stuck"):
+            for j in ("q3", "q4"):
+                over = {"faults[0].onset": onset}
+                jobs.append((f"triangle_{kind}_{j}", f"onset {onset} s", over, False))
+    partial = (
+        {"type": "bias", "magnitude": 0.5},
+        {"type": "bias", "magnitude": -0.3},
+        {"type": "loss_of_effectiveness", "magnitude": 0.6},
+    )
+    for seed in (1, 2):
+        for j in ("q2", "q3", "q4"):
+            for fault in partial:
+                spec = {"id": "f", "target": "actuator", "joint": j, "onset": 16.7, **fault}
+                label = f"{j} {fault['type']} {fault['magnitude']}, seed {seed}"
+                jobs.append(("triangle_float_q3", label, {"seed": seed, "faults": [spec]}, False))
+    return jobs
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2)
@@ -134,13 +164,24 @@ def main() -> None:
         "obstacle": obstacle,
         "solvers": solvers,
         "rule": rule,
+        "variants": variants,
     }
     for key in args.only.split(","):
         jobs = tables[key]()
         with ProcessPoolExecutor(args.jobs) as pool:
             results = list(pool.map(_job, jobs))
         print(f"\n### {key}\n")
-        if key in ("failures", "trunk6"):
+        if key == "variants":
+            print("| scenario | variant | braked | RMSE post-fault [mm] | completed | reachable |")
+            print("|---|---|---|---|---|---|")
+            for name, label, s in results:
+                t = s["task"]
+                print(
+                    f"| {name} | {label} | {', '.join(t['braked']) or '–'} | "
+                    f"{mm(t['tool_rmse_post_fault'])} | {'yes' if t['completed'] else 'no'} | "
+                    f"{'yes' if t['reachable'] else 'no'} |"
+                )
+        elif key in ("failures", "trunk6"):
             print(HEADER)
             for name, label, s in results:
                 print(task_row(name, label, s))
@@ -171,13 +212,14 @@ def main() -> None:
                 )
         else:
             print(
-                "| fault (onset 16.7 s) | identified | error growth over 0.1 s | a (delivered/"
-                "commanded) | braked | tool RMSE post-fault [mm] |\n|---|---|---|---|---|---|"
+                "| fault (onset 16.7 s) | last verdict | its error growth over 0.1 s | a "
+                "(delivered/commanded) | braked | tool RMSE post-fault [mm] |\n"
+                "|---|---|---|---|---|---|"
             )
             for _, label, s in results:
                 j = label.split()[0]
                 tested = [e for e in s["responses"] if e["joint"] == j and "identified" in e]
-                first = tested[0] if tested else {}
+                first = tested[-1] if tested else {}  # the last verdict (tests repeat)
                 a = first.get("actuation_gain")
                 a_text = "–" if a is None or a != a else f"{a:.2f}"
                 g = first.get("error_growth")

@@ -452,7 +452,7 @@ class Supervisor:
             # is the actuator still responding? Tested once f̂ and the loop have settled
             # (during the transient the loop's own reaction mimics a dead actuator)
             if j not in self._watch:
-                self._watch[j] = (t + TOTAL_DELAY, key, bank, magnitude)
+                self._watch[j] = (t + TOTAL_DELAY, key, bank, magnitude, t + self.guard_time)
                 self._event(
                     t,
                     key,
@@ -499,9 +499,10 @@ class Supervisor:
         self._lagged = np.zeros(n)
         lag = np.broadcast_to(np.asarray(lag, float), (n,))
         self._lag_gain = 1.0 - np.exp(-self.dt / lag)
-        #: joint → (deadline, key, bank, magnitude) of an actuator isolation whose
-        #: total-failure test goes on (it needs f̂ to have settled)
-        self._watch: dict[int, tuple[float, tuple[str, str], int, float | None]] = {}
+        #: joint → (next test, key, bank, magnitude, last test) of an actuator isolation
+        #: whose total-failure test goes on (every TOTAL_DELAY until guard_time)
+        self._watch: dict[int, tuple[float, tuple[str, str], int, float | None, float]] = {}
+        self._verdict: dict[int, str] = {}  # joint → the last verdict logged
 
     def observe_actuation(
         self, tau_cmd: np.ndarray, fhat: np.ndarray, q_ref: np.ndarray, q_feedback: np.ndarray
@@ -525,8 +526,10 @@ class Supervisor:
         - **The loop cannot hold the joint.** A working actuator, biased or weakened,
           lets the controller bound the tracking error (it settles at about the fault
           over the loop's stiffness); on a floating or stuck one the error keeps
-          growing: |e(t)| ≥ ``TOTAL_ERROR_GROWTH`` · |e(t − ``TOTAL_GROWTH_SPAN``)|,
-          with |e(t)| above ``TOTAL_ERROR_FLOOR`` times the encoder noise.
+          growing: its RMS over the last half ``TOTAL_GROWTH_SPAN`` is at least
+          ``TOTAL_ERROR_GROWTH`` times its RMS over the same width
+          ``TOTAL_GROWTH_SPAN`` earlier, and above ``TOTAL_ERROR_FLOOR`` times the
+          encoder noise.
         - **The delivered torque does not follow the command.** Over the last
           ``TOTAL_WINDOW`` seconds the delivered torque, estimated as τ̃_cmd + f̂
           (τ̃_cmd: the command through the f̂ source's lag), is fitted as a·τ̃_cmd + b:
@@ -542,10 +545,12 @@ class Supervisor:
         rows = np.arange(self._act_k - m, self._act_k) % self._H
         cmd = self._act[rows, 0, j]
         delivered = self._act[rows, 1, j]
-        span = min(round(TOTAL_GROWTH_SPAN / self.dt), m - 1)
-        now = abs(self._act[rows[-1], 2, j])
-        before = abs(self._act[rows[-1 - span], 2, j])
-        growth = float(now / before) if before > 0 else math.inf
+        span = min(round(TOTAL_GROWTH_SPAN / self.dt), m // 2)
+        width = max(1, span // 2)
+        error = self._act[rows, 2, j]
+        now = float(np.sqrt(np.mean(error[-width:] ** 2)))
+        before = float(np.sqrt(np.mean(error[-span - width : -span] ** 2)))
+        growth = now / before if before > 0 else math.inf
         growing = now > TOTAL_ERROR_FLOOR * self.noise_floor[j] and growth >= TOTAL_ERROR_GROWTH
         spread = float(np.std(cmd))
         floor = TOTAL_EXCITATION_SHARE * abs(magnitude) if magnitude is not None else 0.0
@@ -555,16 +560,27 @@ class Supervisor:
         return bool(growing and a < TOTAL_GAIN), a, spread, growth
 
     def _watch_total(self, t: float) -> None:
-        """Test the watched actuators whose test is due; brake one found totally failed
-        (after undoing any f̂ compensation, useless on a dead actuator), give a partial
-        one the usual response."""
-        for j, (due, key, bank, magnitude) in list(self._watch.items()):
+        """Test the watched actuators whose test is due: brake one found totally failed
+        (after undoing any f̂ compensation, useless on a dead actuator); after the first
+        test a partial one gets the usual response, and the test is repeated every
+        ``TOTAL_DELAY`` until ``guard_time`` after the actuator decision (a stuck
+        actuator's error may grow only later, as the torque the task needs moves away
+        from the one it is stuck at)."""
+        for j, (due, key, bank, magnitude, last) in list(self._watch.items()):
             if t + 1e-12 < due:
                 continue
-            del self._watch[j]
             total, gain, spread, growth = self._total_failure(j, magnitude)
+            if total or t + TOTAL_DELAY > last + 1e-12:
+                del self._watch[j]
+            else:
+                self._watch[j] = (t + TOTAL_DELAY, key, bank, magnitude, last)
+            verdict = "total" if total else "partial"
+            first = j not in self._verdict
+            if not first and verdict == self._verdict[j]:
+                continue  # the same verdict again: nothing to do or log
+            self._verdict[j] = verdict
             info: dict[str, Any] = {"magnitude": magnitude}
-            info.update(identified="total" if total else "partial", actuation_gain=gain)
+            info.update(identified=verdict, actuation_gain=gain)
             info.update(command_std=spread, error_growth=growth)
             if self.response == "none":
                 self._event(t, key, bank, "none (response: none)", **info)

@@ -33,8 +33,9 @@ __all__ = ["REACHABLE_TOLERANCE", "RECONVERGE", "TaskTrajectory", "task_trajecto
 
 #: Time the IK is given to re-converge after a joint is frozen [s].
 RECONVERGE = 0.5
-#: The IK's kinematic error [m] above which the path is reported unreachable.
-REACHABLE_TOLERANCE = 1e-3
+#: The IK's kinematic error [m] above which the path is reported unreachable: the
+#: completion tolerance (a path the IK cannot follow within it cannot be completed).
+REACHABLE_TOLERANCE = 5e-3
 
 
 def tool_path(scenario: Scenario) -> ToolPath:

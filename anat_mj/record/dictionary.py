@@ -153,8 +153,8 @@ RESULTS: tuple[Entry, ...] = (
     Entry(
         "task.reachable",
         "-",
-        "ik_max_error <= 1 mm: the path stayed reachable with the joints left (false: "
-        "not reachable, e.g. with a braked joint)",
+        "ik_max_error <= 5 mm (the completion tolerance): the path stayed reachable "
+        "with the joints left (false: not reachable, e.g. with a braked joint)",
     ),
     Entry(
         "task.min_obstacle_distance",
