@@ -42,6 +42,32 @@ def run_table(summary: dict[str, Any], run_dir: Any = None) -> str:
                 f"{fault['id']:<34}{fault['onset']:>7.3g}s{_fmt(m['detected']):>10}"
                 f"{_fmt(m['detection_delay'], ' s'):>10}  {iso_text}"
             )
+    task = summary.get("task")
+    if task is not None:  # a tool_path run (docs/task.md); lengths in mm
+        mm = {
+            k: 1e3 * v if isinstance(v, float) else None
+            for k, v in task.items()
+            if not isinstance(v, bool)
+        }
+        lines.append("")
+        lines.append(
+            f"task       tool RMSE {_fmt(mm['tool_rmse'], ' mm')}, max "
+            f"{_fmt(mm['tool_max_error'], ' mm')}, post-fault "
+            f"{_fmt(mm['tool_rmse_post_fault'], ' mm')}; completed "
+            f"{_fmt(task['completed'])} (within {_fmt(mm['completion_tolerance'], ' mm')}), "
+            f"reachable {_fmt(task['reachable'])}"
+        )
+        lines.append(
+            f"           ISO 9283 over {task['iso_cycles']} cycles: AP max "
+            f"{_fmt(mm['iso_ap_max'], ' mm')}, RP max {_fmt(mm['iso_rp_max'], ' mm')}; "
+            f"braked {', '.join(task['braked']) or '-'}"
+        )
+        if task.get("min_obstacle_distance") is not None:
+            lines.append(
+                f"           obstacles: min distance {_fmt(mm['min_obstacle_distance'], ' mm')}, "
+                f"contact {_fmt(task['obstacle_contact'])} "
+                f"({task['obstacle_contact_ticks']} ticks)"
+            )
     responses = [r for r in summary.get("responses", []) if not r["action"].startswith("none")]
     if responses:
         lines.append("")
