@@ -86,8 +86,7 @@ def stages(scenario, loop: _Loop, cols: dict) -> dict[str, float]:
     nominal = NominalModel(loop.nominal.model, loop.period)
     st = instantiate_stages(scenario, scenario.name, nominal)
     obs, det, ctl = st.observer, st.detector, st.controller
-    obs.reset(nominal, y[0], tau[0])
-    det.reset(nominal, obs)
+    det.reset(nominal, obs.reset(nominal, y[0], tau[0]))
     ctl.reset(nominal)
     outs: list[ObserverOutput] = []
 
@@ -177,8 +176,7 @@ def fdi_stack(scenario, loop: _Loop, cols: dict) -> float:
     nominal = NominalModel(loop.nominal.model, loop.period)
     banks = instantiate_stages(scenario, scenario.name, nominal).banks
     for b in banks:
-        b.observer.reset(nominal, y[0], tau[0])
-        b.detector.reset(nominal, b.observer)
+        b.detector.reset(nominal, b.observer.reset(nominal, y[0], tau[0]))
 
     def go() -> None:
         for k in range(len(t)):
