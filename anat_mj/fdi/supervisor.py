@@ -44,6 +44,7 @@ from typing import Any, Literal
 import numpy as np
 
 from anat_mj.fdi.identify import SensorFaultEstimate, identify_sensor_fault
+from anat_mj.fdi.total_failure import TOTAL_DELAY, ActuationMonitor
 from anat_mj.loop.stages import Decision
 
 __all__ = ["BankInfo", "Supervisor"]
@@ -64,20 +65,6 @@ _MIN_READINGS = 12
 #: Readings after a jump that an ambiguous identification may wait for while the
 #: joint's feedback is held (as many as identify_sensor_fault fits after a jump).
 DEFER_TICKS = 60
-#: Delivered/commanded torque gain below which an actuator is taken as totally failed
-#: (floating or stuck), the least command variation (std) [N or N·m] the fit needs, and
-#: the fit's window [s] (Supervisor._total_failure).
-TOTAL_GAIN = 0.35
-TOTAL_EXCITATION = 0.02
-TOTAL_EXCITATION_SHARE = 0.25
-TOTAL_WINDOW = 0.3
-#: Delay of the total-failure test after the actuator decision [s].
-TOTAL_DELAY = 0.1
-#: Growth of the joint's tracking error over TOTAL_GROWTH_SPAN [s] that says the loop
-#: cannot hold it, and the error's least size (times the encoder noise).
-TOTAL_ERROR_GROWTH = 1.6
-TOTAL_GROWTH_SPAN = 0.1
-TOTAL_ERROR_FLOOR = 20.0
 #: Corrections smaller than these are "no correction" (the fault has ended).
 _OFFSET_TOL, _GAIN_TOL = 1e-6, 1e-6
 
@@ -577,13 +564,8 @@ class Supervisor:
                 joint (1/K for the momentum observer of gain K): the command is put
                 through the same first-order lag before it is compared with f̂.
         """
-        n = len(self.joint_names)
         self.brakes = True
-        self._act = np.zeros((self._H, 3, n))
-        self._act_k = 0
-        self._lagged = np.zeros(n)
-        lag = np.broadcast_to(np.asarray(lag, float), (n,))
-        self._lag_gain = 1.0 - np.exp(-self.dt / lag)
+        self._monitor = ActuationMonitor(len(self.joint_names), self.dt, self.noise_floor, lag)
         #: joint → (next test, key, bank, magnitude, last test) of an actuator isolation
         #: whose total-failure test goes on (every TOTAL_DELAY until guard_time)
         self._watch: dict[int, tuple[float, tuple[str, str], int, float | None, float]] = {}
@@ -594,55 +576,9 @@ class Supervisor:
     ) -> None:
         """Keep one tick's commanded torque (the one applied over the last step), the f̂
         estimate [N or N·m] and the tracking error q_ref − q_feedback [m or rad], all on
-        the controller's side: the evidence :meth:`_total_failure` reads."""
-        lagged = self._lagged
-        lagged += self._lag_gain * (tau_cmd - lagged)
-        slot = self._act[self._act_k % self._H]
-        slot[0] = lagged
-        np.add(lagged, fhat, out=slot[1])
-        np.subtract(q_ref, q_feedback, out=slot[2])
-        self._act_k += 1
-
-    def _total_failure(self, j: int, magnitude: float | None) -> tuple[bool, float, float, float]:
-        """Whether the actuator of joint ``j`` no longer responds to its command.
-
-        Two signs, both needed (docs/task.md, "Total failure"):
-
-        - **The loop cannot hold the joint.** A working actuator, biased or weakened,
-          lets the controller bound the tracking error (it settles at about the fault
-          over the loop's stiffness); on a floating or stuck one the error keeps
-          growing: its RMS over the last half ``TOTAL_GROWTH_SPAN`` is at least
-          ``TOTAL_ERROR_GROWTH`` times its RMS over the same width
-          ``TOTAL_GROWTH_SPAN`` earlier, and above ``TOTAL_ERROR_FLOOR`` times the
-          encoder noise.
-        - **The delivered torque does not follow the command.** Over the last
-          ``TOTAL_WINDOW`` seconds the delivered torque, estimated as τ̃_cmd + f̂
-          (τ̃_cmd: the command through the f̂ source's lag), is fitted as a·τ̃_cmd + b:
-          a ≈ the effectiveness for a working actuator (1, or 1 − m for a loss m), a ≈ 0
-          for a floating (τ = 0) or stuck (τ = τ_s) one. Needs a < ``TOTAL_GAIN`` with
-          the command varying by at least ``TOTAL_EXCITATION`` (std) and
-          ``TOTAL_EXCITATION_SHARE`` of the isolated ``magnitude``.
-
-        Returns:
-            (total, a, command std [N or N·m], error growth |e(t)| / |e(t − span)|).
-        """
-        m = min(self._act_k, self._H, max(2, round(TOTAL_WINDOW / self.dt)))
-        rows = np.arange(self._act_k - m, self._act_k) % self._H
-        cmd = self._act[rows, 0, j]
-        delivered = self._act[rows, 1, j]
-        span = min(round(TOTAL_GROWTH_SPAN / self.dt), m // 2)
-        width = max(1, span // 2)
-        error = self._act[rows, 2, j]
-        now = float(np.sqrt(np.mean(error[-width:] ** 2)))
-        before = float(np.sqrt(np.mean(error[-span - width : -span] ** 2)))
-        growth = now / before if before > 0 else math.inf
-        growing = now > TOTAL_ERROR_FLOOR * self.noise_floor[j] and growth >= TOTAL_ERROR_GROWTH
-        spread = float(np.std(cmd))
-        floor = TOTAL_EXCITATION_SHARE * abs(magnitude) if magnitude is not None else 0.0
-        if spread < max(TOTAL_EXCITATION, floor):
-            return False, math.nan, spread, growth
-        a = float(np.cov(delivered, cmd)[0, 1] / np.var(cmd, ddof=1))
-        return bool(growing and a < TOTAL_GAIN), a, spread, growth
+        the controller's side: the evidence the total-failure test reads
+        (:class:`~anat_mj.fdi.total_failure.ActuationMonitor`)."""
+        self._monitor.observe(tau_cmd, fhat, q_ref, q_feedback)
 
     def _watch_total(self, t: float) -> None:
         """Test the watched actuators whose test is due: brake one found totally failed
@@ -654,7 +590,7 @@ class Supervisor:
         for j, (due, key, bank, magnitude, last) in list(self._watch.items()):
             if t + 1e-12 < due:
                 continue
-            total, gain, spread, growth = self._total_failure(j, magnitude)
+            total, gain, spread, growth = self._monitor.test(j, magnitude)
             if total or t + TOTAL_DELAY > last + 1e-12:
                 del self._watch[j]
             else:
