@@ -75,6 +75,7 @@ class JumpHold:
         self._qd = np.zeros(n)
         self._pred = np.zeros(n)
         self._dev = np.zeros(n)
+        self._jumped = np.zeros(n, bool)
         self._out = np.zeros(n)  # the velocity feedback while a hold is on
         self._correction = np.zeros((2, n))
         self._y1 = np.zeros(n)  # the corrected readings one and two ticks ago
@@ -131,7 +132,7 @@ class JumpHold:
         self._dev += y
         self._dev += self._y2
         np.abs(self._dev, out=self._dev)
-        jumped = self._dev > self.band
+        jumped = np.greater(self._dev, self.band, out=self._jumped)
         self._shift(y)
         if jumped.any() or self.any_held:
             may_hold = sensor_ok if raw_believed is None else sensor_ok & ~raw_believed

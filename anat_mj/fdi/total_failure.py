@@ -72,6 +72,7 @@ class ActuationMonitor:
         self._hist = np.zeros((self._H, 3, n))
         self._k = 0
         self._lagged = np.zeros(n)
+        self._step = np.zeros(n)
         lag = np.broadcast_to(np.asarray(lag, float), (n,))
         self._lag_gain = 1.0 - np.exp(-dt / lag)
 
@@ -81,7 +82,9 @@ class ActuationMonitor:
         """Keep one tick: the command applied over the last step and f̂ [N or N·m], and
         the tracking error q_ref − q_feedback [m or rad]."""
         lagged = self._lagged
-        lagged += self._lag_gain * (tau_cmd - lagged)
+        np.subtract(tau_cmd, lagged, out=self._step)  # no temporaries per tick
+        self._step *= self._lag_gain
+        lagged += self._step
         slot = self._hist[self._k % self._H]
         slot[0] = lagged
         np.add(lagged, fhat, out=slot[1])

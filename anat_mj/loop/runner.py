@@ -156,6 +156,7 @@ class _Loop:
             else None
         )
         if self.hold is not None:
+            self._correction = (self.supervisor.offset, self.supervisor.gain)  # edited in place
             self.supervisor.held = self.hold.held  # one array: the supervisor reads the holds
         if self.task is not None:
             self.supervisor.enable_brakes(_fhat_lag(self.banks, self.fhat_bank))
@@ -233,14 +234,13 @@ class _Loop:
         fhat = outs[self.fhat_bank].fhat
         qd = primary.qdhat
         if self.hold is not None:
-            correction = (sup.offset, sup.gain)
             qd = self.hold.update(
                 t,
                 self.y_corrected,
                 self.q_feedback,
                 qd,
                 sup.sensor_ok,
-                correction,
+                self._correction,
                 sup.events,
                 sup.raw_believed,
             )

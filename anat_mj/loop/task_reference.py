@@ -16,6 +16,7 @@ Before ``start`` [s] the tool approaches the first waypoint from its initial pos
 from __future__ import annotations
 
 import math
+import time
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -129,8 +130,6 @@ class TaskTrajectory(Trajectory):
         return out
 
     def _solve(self, t: float) -> None:
-        import time
-
         wall = time.perf_counter()
         step = self.solver.solve(self.q_ik, self.path_sample(t), self.dt_ik, self.frozen)
         self.solve_time += time.perf_counter() - wall
