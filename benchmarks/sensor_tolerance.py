@@ -8,6 +8,8 @@ ratios, and the supervisor's first response.
 
     python benchmarks/sensor_tolerance.py --seed 2
     python benchmarks/sensor_tolerance.py --seed 11 --types scale
+    python benchmarks/sensor_tolerance.py --seed 2 \
+        --scenario scenarios/tolerance/sensor_bias_computed_torque.yaml
 
 ``--random N --rng K`` draws N variants instead (fault type, joint, onset in [2, 8] s,
 magnitude: bias ±[0.01, 0.08] rad, scale ±[0.05, 0.4]; a seed in [0, 1000)) from
@@ -37,7 +39,8 @@ import numpy as np
 from anat_mj.config.scenario import parse_scenario, read_yaml
 from anat_mj.loop.runner import run_scenario
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+DEFAULT_SCENARIO = SCENARIOS / "examples" / "sensor_bias.yaml"
 MAGNITUDES = {"bias": (0.02, 0.05), "scale": (0.1, 0.3)}
 JOINTS = ("q2", "q3", "q4", "q5")
 
@@ -49,9 +52,14 @@ def post_rmse(result, joint: str, onset: float) -> float:
 
 
 def row(
-    kind: str, joint: str, magnitude: float, seed: int, onset: float | None = None
+    kind: str,
+    joint: str,
+    magnitude: float,
+    seed: int,
+    onset: float | None = None,
+    scenario: Path = DEFAULT_SCENARIO,
 ) -> tuple[str, dict[str, float]]:
-    base = read_yaml(EXAMPLES / "sensor_bias.yaml")
+    base = read_yaml(scenario)
     base["output"] = {"rerun": False}
     base["faults"][0].update(type=kind, joint=joint, magnitude=magnitude, id="f")
     if onset is not None:
@@ -63,7 +71,7 @@ def row(
         if mode == "free":
             data["faults"] = []
         data["supervisor"] = {"response": "auto" if mode == "auto" else "none"}
-        result = run_scenario(parse_scenario(data, mode, base_dir=EXAMPLES), seed=seed)
+        result = run_scenario(parse_scenario(data, mode, base_dir=scenario.parent), seed=seed)
         rmse[mode] = post_rmse(result, joint, onset)
         if mode == "auto":
             found = identified(result.summary["responses"], joint)
@@ -120,7 +128,7 @@ def counts(rows: list[dict[str, float]]) -> str:
     )
 
 
-def random_variants(n: int, rng_seed: int) -> None:
+def random_variants(n: int, rng_seed: int, scenario: Path) -> None:
     rng = np.random.default_rng(rng_seed)
     rows = []
     print(
@@ -135,7 +143,7 @@ def random_variants(n: int, rng_seed: int) -> None:
         span = (0.01, 0.08) if kind == "bias" else (0.05, 0.4)
         magnitude = round(float(rng.uniform(*span) * rng.choice([-1, 1])), 4)
         seed = int(rng.integers(0, 1000))
-        text, rmse = row(kind, joint, magnitude, seed, onset)
+        text, rmse = row(kind, joint, magnitude, seed, onset, scenario)
         cells = text.split(" | ")
         print(" | ".join([*cells[:3], f"{onset:g}", str(seed), *cells[3:]]), flush=True)
         rows.append(rmse)
@@ -146,11 +154,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=2)
     parser.add_argument("--types", nargs="+", choices=sorted(MAGNITUDES), default=["bias", "scale"])
+    parser.add_argument("--onset", type=float, help="fault onset [s] (default: the scenario's)")
     parser.add_argument("--random", type=int, help="draw this many variants instead")
     parser.add_argument("--rng", type=int, default=0, help="seed of the variant draw")
+    parser.add_argument(
+        "--scenario",
+        type=Path,
+        default=DEFAULT_SCENARIO,
+        help="the scenario whose fault is replaced (default: the README's example, PD)",
+    )
     args = parser.parse_args()
     if args.random:
-        random_variants(args.random, args.rng)
+        random_variants(args.random, args.rng, args.scenario)
         return
     print(
         "| fault | joint | m | fault-free | none | response | response / fault-free "
@@ -161,7 +176,7 @@ def main() -> None:
     for kind in args.types:
         for joint in JOINTS:
             for magnitude in MAGNITUDES[kind]:
-                text, rmse = row(kind, joint, magnitude, args.seed)
+                text, rmse = row(kind, joint, magnitude, args.seed, args.onset, args.scenario)
                 print(text, flush=True)
                 rows.append(rmse)
     print(counts(rows))

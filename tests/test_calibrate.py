@@ -88,12 +88,13 @@ def test_checked_in_example_calibrations_equal_their_recipe(tmp_path, name):
 
 
 def test_committed_calibrations_fit_every_scenario_that_names_them():
-    """Each example and thesis scenario loads its calibration with no stale refusal
+    """Each example, thesis, task and tolerance scenario loads its calibration with no stale refusal
     and no warning: the files carry the fingerprint of the scenario that uses them."""
     import warnings
 
     root = Path(__file__).resolve().parent.parent / "scenarios"
-    paths = sorted([*root.glob("examples/*.yaml"), *root.glob("thesis/*.yaml")])
+    folders = ("examples", "thesis", "task", "tolerance")
+    paths = sorted(p for folder in folders for p in root.glob(f"{folder}/*.yaml"))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         named = [p for p in paths if load_scenario(p).fdi is not None]

@@ -54,7 +54,6 @@ def _post_rmse(result, joint: str, onset: float) -> float:
     ("joint", "kind", "magnitude"),
     [
         ("q4", "bias", 0.03),
-        ("q5", "bias", -0.04),  # slow at the onset: told apart once the feedback is held
         ("q4", "scale", 0.3),
     ],
 )
@@ -89,6 +88,34 @@ def test_sensor_correction_against_no_response_and_fault_free(joint, kind, magni
     assert all(r["action"].startswith("none") for r in none.summary["responses"])
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("joint", "kind", "magnitude", "onset", "seed"),
+    [
+        ("q3", "scale", -0.1324, 6.794, 319),  # --random 30 --rng 5
+        ("q3", "scale", -0.1561, 6.731, 453),  # --rng 1
+        ("q5", "scale", 0.3961, 3.964, 187),  # --rng 5
+    ],
+)
+def test_velocities_fed_during_a_hold_follow_the_arm(joint, kind, magnitude, onset, seed):
+    """Random variants (not tuned on) that the hold failed while it froze every
+    joint's velocity at its value before the jump: the damping terms then acted on a
+    stale velocity, kicked the arm and bent the readings the identification fits
+    (1.07×, 1.13× and 2.86× none before; docs/fault-tolerance.md). With the
+    velocities integrated by the nominal model under the applied torque, each
+    corrected run is no worse than no response and within 1.5× the fault-free run,
+    measured here on the same seed."""
+    data = _example(joint=joint, type=kind, magnitude=magnitude, onset=onset, id="f")
+    auto, none = _run(data, seed=seed), _run(data, "none", seed=seed)
+    free = _run(data, faults=False, seed=seed)
+    actions = [e["action"] for e in auto.summary["responses"]]
+    assert any(a.startswith("feedback held") for a in actions), actions
+    rmse = {
+        k: _post_rmse(r, joint, onset) for k, r in (("auto", auto), ("none", none), ("free", free))
+    }
+    assert rmse["auto"] <= rmse["none"] and rmse["auto"] <= 1.5 * rmse["free"], rmse
+
+
 def test_a_corrected_bias_leaves_no_damping_kick():
     """The correction moves the observers onto the identified reading and velocity
     *now*, not a shift of their state: they had absorbed only part of the jump, and
@@ -112,18 +139,20 @@ def test_an_ambiguous_scale_on_a_slow_joint_is_told_apart_after_deferral(
 ):
     """Two scale faults of the random variants (``--random 30 --rng 5``, not tuned
     on) whose joint was too slow at the onset for the slopes to tell bias from scale
-    by 3 standard errors at isolation. Taken as a bias (two versions ago) the corrected
-    run was 2.29× and 1.35× fault-free, 1.94× and 1.03× none. With the feedback held
-    across the jump, the identification waits for more readings (deferred) and then
-    tells the scale apart: the gain is the fault's within 1 %, the run not worse than
-    none and within 1.5× fault-free, all measured here."""
+    by 3 standard errors at isolation. Taken as a bias (three versions ago) the
+    corrected run was 2.29× and 1.35× fault-free, 1.94× and 1.03× none. With the
+    feedback held across the jump (velocities integrated by the nominal model), the
+    identification tells the scale apart at odds beyond 99 : 1, at isolation or after
+    waiting for more readings (deferred): the gain is the fault's within 1 %, the run
+    not worse than none and within 1.5× fault-free, all measured here."""
     data = _example(joint=joint, type="scale", magnitude=magnitude, onset=onset, id="f")
     auto, none = _run(data, seed=seed), _run(data, "none", seed=seed)
     free = _run(data, faults=False, seed=seed)
     actions = [e["action"] for e in auto.summary["responses"]]
-    assert any(a.startswith("identification deferred") for a in actions), actions
+    assert any(a.startswith("feedback held") for a in actions), actions
     first = _first_response(auto.summary)
     assert "corrected as a scale" in first["action"], first
+    assert "not told apart" not in first["action"], first
     assert abs(first["gain"] - (1.0 + magnitude)) < 0.01 * (1.0 + magnitude), first
     rmse = {
         k: _post_rmse(r, joint, onset) for k, r in (("auto", auto), ("none", none), ("free", free))

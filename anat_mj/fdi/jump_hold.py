@@ -7,13 +7,15 @@ joint, and the kick outlasts the correction (docs/fault-tolerance.md). A real dr
 plausibility check does what this class does: when the corrected reading leaves the
 band around its prediction (last feedback + velocity·dt) by more than the encoder
 noise can explain, the controller keeps the predicted position of that joint and the
-last velocity of *every* joint, while the banks still see the raw jump and isolate it.
+velocity of *every* joint, while the banks still see the raw jump and isolate it.
 Every joint's velocity, because the banks' velocity estimates of all joints come from
-observers that read the jumping sensor through the coupled dynamics: holding only the
-jumping joint's velocity left the others' damping terms to kick the arm, and the
-coupling bent the jumping joint's trajectory enough to pass a bias for a scale
-(q5, −0.04 rad at 4.2 s, seed 5: 0.054 rad post-fault RMSE, against 0.022 fault-free
-and 0.022 with every velocity held). The test is on the
+observers that read the jumping sensor through the coupled dynamics. The velocities fed
+during the hold start from those of the tick before the jump and are moved on by the
+nominal model's forward dynamics under the torque applied: frozen at their value
+before the jump (the first version), they went stale within milliseconds, the damping
+terms kicked the arm as the jump would have, and the kick bent the readings the
+identification fits (150 random variants: 8 responses worse than none, against 3 with
+the velocities integrated; docs/fault-tolerance.md). The test is on the
 reading's second difference, y_k − 2y_{k−1} + y_{k−2} = q̈·dt² + noise, so it needs no
 velocity estimate (an observer's lags in the transients of an actuator fault). The hold ends
 when the supervisor's correction of that sensor changes (the corrected reading takes
@@ -24,9 +26,12 @@ over), when the reading comes back into the band (a lone spike), or after ``hold
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from anat_mj.model.nominal import NominalModel
 
 __all__ = ["ACCELERATION_BOUND", "JUMP_SIGMAS", "JumpHold"]
 
@@ -53,6 +58,14 @@ class JumpHold:
         Encoder noise std [m or rad] (the datasheet figure the supervisor knows).
     hold_time : float
         Longest hold [s]; after it the reading is believed again.
+    nominal : NominalModel, optional
+        The controller's model. With it, the velocities fed during a hold are
+        integrated from the tick before the jump with its forward dynamics under the
+        torque applied (``torque``), so that they follow the arm; without it they are
+        held constant.
+    torque : ndarray, shape (n,), optional
+        The loop's applied-torque array [N or N·m] (read, never written: the torque of
+        the last control period when :meth:`update` runs). Required with ``nominal``.
     """
 
     def __init__(
@@ -61,8 +74,13 @@ class JumpHold:
         dt: float,
         noise_floor: np.ndarray,
         hold_time: float = 0.1,
+        nominal: NominalModel | None = None,
+        torque: np.ndarray | None = None,
     ) -> None:
         n = len(joint_names)
+        if (nominal is None) != (torque is None):
+            raise ValueError("JumpHold: nominal and torque go together")
+        self.nominal, self.torque = nominal, torque
         self.joint_names = joint_names
         self.dt = dt
         self.hold_time = hold_time
@@ -120,7 +138,8 @@ class JumpHold:
         -------
         ndarray, shape (n,)
             The velocity feedback to use: ``qd``, or, while any joint is held, the
-            velocities of the tick before the first jump.
+            velocities of the tick before the first jump, moved on by the nominal
+            model's acceleration under the applied torque (held, without a model).
         """
         if self._ticks < 2:
             self._ticks += 1
@@ -140,8 +159,12 @@ class JumpHold:
         if not self.any_held:
             self._remember(q, qd)
             return qd
-        # every joint's velocity: the banks' estimates of all joints read the jump
+        # every joint's velocity: the banks' estimates of all joints read the jump; a
+        # velocity frozen at its value before the jump is stale within milliseconds,
+        # and a damping term acting on it kicks the arm as the jump would have
         np.copyto(self._out, self._qd)
+        if self.nominal is not None:
+            self._out += self.dt * self.nominal.forward_acceleration(q, self._qd, self.torque)
         np.copyto(q, self._pred, where=self.held)
         self._remember(q, self._out)
         return self._out

@@ -151,7 +151,13 @@ class _Loop:
         self.supervisor.reset(infos, self._remap_sensor, _accommodation_text(self))
         sensor_bank = any(spec.isolates == "sensor" for spec in self.specs)
         self.hold = (
-            JumpHold(self.joints, self.period, self.supervisor.noise_floor)
+            JumpHold(
+                self.joints,
+                self.period,
+                self.supervisor.noise_floor,
+                nominal=self.nominal,
+                torque=self.tau,
+            )
             if sensor_bank and self.supervisor.response == "auto"
             else None
         )
