@@ -111,6 +111,9 @@ class _Loop:
         self.q_feedback = np.zeros(n)
         self.y_corrected = np.zeros(n)
         self._comp = np.zeros(n)
+        self.status: str = "ok"
+        self.diverged_at: float | None = None
+        self.message: str | None = None
 
     def start(self) -> np.ndarray:
         s = self.scenario
@@ -262,6 +265,33 @@ class _Loop:
         np.maximum(self.tau, -limit, out=self.tau)
         self._record(k, t, y, primary, outs, decisions)
 
+    def step(self, k: int) -> np.ndarray | None:
+        """Apply tick k's torque over one period: the next readings, or None once the
+        plant diverged (the run's status and message are then set)."""
+        try:
+            y = self.plant.step(self.tau)
+        except SimulationDivergedError as exc:
+            self.status, self.message = "diverged", str(exc)
+            self.diverged_at = getattr(exc, "time", None) or self.plant.time
+            self.recorder.joint["tau_act"][k] = np.nan
+            return None
+        self.recorder.joint["tau_act"][k] = self.plant.truth.tau_act
+        return y
+
+    def finish(self, seed: int, wall: float) -> RunResult:
+        """The run's result from what was recorded (after the last :meth:`step`)."""
+        columns = self.recorder.columns()
+        if self.task is not None:
+            _task_columns(self, columns)
+        summary = _summary(self, seed, self.status, self.diverged_at, self.message, columns, wall)
+        return RunResult(
+            status=self.status,
+            columns=columns,
+            summary=summary,
+            model=self.model,
+            events=self.supervisor.events,
+        )
+
     def _brake(self, t: float) -> None:
         """Pass the supervisor's brake commands to the plant, and freeze each braked
         joint in the IK at its position feedback (what the controller knows of it)."""
@@ -411,36 +441,18 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = No
     """
     seed = scenario.seed if seed is None else seed
     loop = _Loop(scenario, seed)
-    status, diverged_at, message = "ok", None, None
     steps = scenario.steps
     wall0 = time.perf_counter()
     with loop.plant:
-        y = loop.start()
+        y: np.ndarray | None = loop.start()
         for k in range(steps):
-            t = k * loop.period
-            loop.tick(k, t, y)
-            try:
-                y = loop.plant.step(loop.tau)
-            except SimulationDivergedError as exc:
-                status, message = "diverged", str(exc)
-                diverged_at = getattr(exc, "time", None) or loop.plant.time
-                loop.recorder.joint["tau_act"][k] = np.nan
+            loop.tick(k, k * loop.period, y)
+            y = loop.step(k)
+            if y is None:
                 break
-            loop.recorder.joint["tau_act"][k] = loop.plant.truth.tau_act
             if progress is not None and k % 1000 == 0:
                 progress(k, steps)
-    wall = time.perf_counter() - wall0
-    columns = loop.recorder.columns()
-    if loop.task is not None:
-        _task_columns(loop, columns)
-    summary = _summary(loop, seed, status, diverged_at, message, columns, wall)
-    return RunResult(
-        status=status,
-        columns=columns,
-        summary=summary,
-        model=loop.model,
-        events=loop.supervisor.events,
-    )
+    return loop.finish(seed, time.perf_counter() - wall0)
 
 
 def _summary(

@@ -6,6 +6,10 @@ Design (kept thin so an engine plugin can replace it):
 - One live owner per process. :func:`owned_callbacks` installs three dispatchers for
   one model and refuses a second live plant with :class:`CallbackOwnershipError`;
   plants used one after the other are fine.
+- A batch of plants stepped in lockstep (``anat_mj.loop.batch``) makes the batch the
+  one owner: inside :func:`batch_callbacks`, each plant's :func:`owned_callbacks`
+  registers its handlers for its own model (every plant holds a private copy), and
+  the batch's dispatchers hand each call to the plant whose model it is.
 - Dispatch by model identity: MuJoCo passes the same Python ``MjModel`` object the
   plant stepped, so a call for any other model (the controller's nominal model runs
   ``mj_forward``, and it has the ``fault_hook`` user sensor too) is handed to whatever
@@ -23,10 +27,12 @@ import mujoco
 
 from anat_mj.errors import CallbackOwnershipError
 
+__all__ = ["batch_callbacks", "installed", "live_owner", "owned_callbacks"]
+
 SensorHandler = Callable[[mujoco.MjData, int], None]
 ActHandler = Callable[[mujoco.MjData, int], float]
 
-_live: dict[str, Any] = {"owner": None}
+_live: dict[str, Any] = {"owner": None, "batch": None}
 
 
 def live_owner() -> str | None:
@@ -63,6 +69,17 @@ def owned_callbacks(
     Raises:
         CallbackOwnershipError: Another owner is live.
     """
+    batch = _live["batch"]
+    if batch is not None:
+        key = id(model)
+        if key in batch:
+            raise CallbackOwnershipError(f"{owner}: its model is registered in the batch already")
+        batch[key] = (model, sensor, act_gain, act_bias)
+        try:
+            yield
+        finally:
+            del batch[key]
+        return
     if _live["owner"] is not None:
         raise CallbackOwnershipError(
             f"{owner}: MuJoCo's callbacks are process-global and already owned by "
@@ -99,3 +116,60 @@ def owned_callbacks(
         mujoco.set_mjcb_act_gain(prev_gain)
         mujoco.set_mjcb_act_bias(prev_bias)
         _live["owner"] = None
+
+
+@contextmanager
+def batch_callbacks(owner: str) -> Iterator[None]:
+    """Own the callbacks for a batch of plants while the block runs.
+
+    Inside the block, each plant's :func:`owned_callbacks` registers its handlers for
+    its own model instead of refusing; the dispatchers find the handlers by the model
+    MuJoCo passes (its identity), so a fault of one world never acts in another. A
+    call for an unregistered model (a controller's nominal model) goes to whatever
+    was installed before, as with one plant.
+
+    Args:
+        owner: Who owns them, for the refusal message (``run_batch(4 worlds)``).
+
+    Raises:
+        CallbackOwnershipError: Another owner is live.
+    """
+    if _live["owner"] is not None:
+        raise CallbackOwnershipError(
+            f"{owner}: MuJoCo's callbacks are process-global and already owned by "
+            f"{_live['owner']}; leave that plant's with-block before entering another"
+        )
+    prev = installed()
+    prev_sensor, prev_gain, prev_bias = prev["sensor"], prev["act_gain"], prev["act_bias"]
+    handlers: dict[int, tuple[mujoco.MjModel, SensorHandler, ActHandler, ActHandler]] = {}
+
+    def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
+        entry = handlers.get(id(m))
+        if entry is not None and entry[0] is m:
+            entry[1](d, stage)
+        elif prev_sensor is not None:
+            prev_sensor(m, d, stage)
+
+    def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+        entry = handlers.get(id(m))
+        if entry is not None and entry[0] is m:
+            return entry[2](d, i)
+        return prev_gain(m, d, i) if prev_gain is not None else 0.0
+
+    def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+        entry = handlers.get(id(m))
+        if entry is not None and entry[0] is m:
+            return entry[3](d, i)
+        return prev_bias(m, d, i) if prev_bias is not None else 0.0
+
+    _live["owner"], _live["batch"] = owner, handlers
+    try:
+        mujoco.set_mjcb_sensor(_sensor)
+        mujoco.set_mjcb_act_gain(_gain)
+        mujoco.set_mjcb_act_bias(_bias)
+        yield
+    finally:
+        mujoco.set_mjcb_sensor(prev_sensor)
+        mujoco.set_mjcb_act_gain(prev_gain)
+        mujoco.set_mjcb_act_bias(prev_bias)
+        _live["owner"], _live["batch"] = None, None

@@ -1,0 +1,128 @@
+"""Runs stepped in lockstep (anat_mj.loop.batch): world for world, the results of
+run_scenario, bit for bit; faults act in their own world only; a diverging world drops
+out without touching the others; the callbacks are owned by the batch and released."""
+
+from __future__ import annotations
+
+import copy
+import re
+
+import mujoco
+import numpy as np
+import pytest
+import stage_spies  # noqa: F401  (the NaN controller's module, importable by name)
+from conftest import REPO
+
+from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.errors import CallbackOwnershipError, ScenarioError
+from anat_mj.loop.batch import run_batch
+from anat_mj.loop.runner import run_scenario
+from anat_mj.plant.callbacks import batch_callbacks, installed, live_owner
+
+EXAMPLES = REPO / "scenarios" / "examples"
+THESIS = REPO / "scenarios" / "thesis"
+#: Summary keys that are wall-clock figures, not results.
+CLOCK_KEYS = ("wall_time", "realtime_factor")
+
+
+def _scenario(path, duration: float, onset: float | None = None, **changes):
+    data = read_yaml(path)
+    data["duration"] = duration
+    data["output"] = {"rerun": False}
+    if onset is not None:
+        for fault in data["faults"]:
+            fault["onset"] = onset
+    data.update(changes)
+    return parse_scenario(copy.deepcopy(data), path.name, base_dir=path.parent)
+
+
+def _mixed():
+    """Different robots' configurations, stages, faults, gains and durations."""
+    return [
+        _scenario(EXAMPLES / "sensor_bias.yaml", 2.5, onset=1.5),  # GOS, PD, the hold
+        _scenario(THESIS / "ch4_ftc_stw_sosm_ftc_q3.yaml", 2.0, onset=1.2),  # actuator
+        _scenario(EXAMPLES / "mixed_faults.yaml", 6.5),  # two banks, two faults
+        _scenario(EXAMPLES / "fault_free.yaml", 1.5),
+    ]
+
+
+def _comparable(summary: dict) -> dict:
+    """The summary without its clock figures, and with the plant's object address
+    taken out of a divergence message (it names the Plant instance)."""
+    out = {k: v for k, v in summary.items() if k not in CLOCK_KEYS}
+    if out.get("error"):
+        out["error"] = re.sub(r" @ 0x[0-9a-f]+", "", out["error"])
+    return out
+
+
+def _assert_same(batch, solo) -> None:
+    assert batch.status == solo.status
+    assert batch.columns.keys() == solo.columns.keys()
+    for name, column in solo.columns.items():
+        np.testing.assert_array_equal(batch.columns[name], column, err_msg=name)
+    assert _comparable(batch.summary) == _comparable(solo.summary)
+    assert batch.events == solo.events
+
+
+def test_a_mixed_batch_equals_its_runs_one_by_one():
+    """Four worlds with different faults (sensor, actuator, both, none), banks,
+    controllers, seeds and durations: every column, the summary and the event log of
+    each world are those of run_scenario on the same scenario and seed. The worlds'
+    faults therefore act in their own world only (a fault-free world beside three
+    faulty ones is fault-free, to the bit)."""
+    scenarios = _mixed()
+    seeds = [2, 7, 11, 3]
+    batch = run_batch(scenarios, seeds)
+    assert [r.summary["seed"] for r in batch] == seeds
+    assert batch[0].summary["detections"] and batch[1].summary["detections"]
+    assert not batch[3].summary["detections"]
+    for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
+        _assert_same(result, run_scenario(scenario, seed))
+    assert live_owner() is None and all(v is None for v in installed().values())
+
+
+def test_a_world_that_diverges_drops_out_and_the_others_are_unchanged():
+    """A world whose controller returns NaN diverges at 0.1–0.2 s, as it does alone;
+    the two worlds beside it run to their end and equal their solo runs."""
+    unstable = _scenario(
+        EXAMPLES / "fault_free.yaml", 1.0, controller={"type": "stage_spies:NanController"}
+    )
+    others = [
+        _scenario(EXAMPLES / "sensor_bias.yaml", 1.5, onset=1.0),
+        _scenario(EXAMPLES / "fault_free.yaml", 1.2),
+    ]
+    batch = run_batch([others[0], unstable, others[1]], [5, 5, 6])
+    assert batch[1].status == "diverged"
+    assert 0.1 <= batch[1].summary["diverged_at"] < 0.2
+    _assert_same(batch[1], run_scenario(unstable, 5))
+    _assert_same(batch[0], run_scenario(others[0], 5))
+    _assert_same(batch[2], run_scenario(others[1], 6))
+    assert batch[0].summary["steps"] == 1500 and batch[2].summary["steps"] == 1200
+
+
+def test_lockstep_needs_one_control_period_and_one_seed_per_world():
+    a = _scenario(EXAMPLES / "fault_free.yaml", 0.2)
+    b = _scenario(EXAMPLES / "fault_free.yaml", 0.2, timestep=0.002)
+    with pytest.raises(ScenarioError, match="one control period"):
+        run_batch([a, b])
+    with pytest.raises(ScenarioError, match="one seed per scenario"):
+        run_batch([a, a], [1])
+    with pytest.raises(ScenarioError, match="at least one scenario"):
+        run_batch([])
+
+
+def test_the_batch_owns_the_callbacks_and_refuses_a_plant_outside_it():
+    """Inside the batch, plants register with it; another owner is refused while it is
+    live, and the previous callbacks are back after it."""
+    from test_fault_helpers import CLEAN, anat5
+
+    from anat_mj.plant import Plant
+
+    with batch_callbacks("test batch"):
+        assert live_owner() == "test batch"
+        with Plant(anat5(), [], CLEAN), Plant(anat5(), [], CLEAN):
+            assert mujoco.get_mjcb_act_gain() is not None  # two live plants, one owner
+        refused = pytest.raises(CallbackOwnershipError, match="already owned by test batch")
+        with refused, batch_callbacks("another"):
+            pass
+    assert live_owner() is None and all(v is None for v in installed().values())
