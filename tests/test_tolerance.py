@@ -116,6 +116,36 @@ def test_velocities_fed_during_a_hold_follow_the_arm(joint, kind, magnitude, ons
     assert rmse["auto"] <= rmse["none"] and rmse["auto"] <= 1.5 * rmse["free"], rmse
 
 
+@pytest.mark.slow
+def test_a_scale_under_computed_torque_is_not_read_as_a_bias():
+    """Computed torque (scenarios/tolerance/), scale +0.3 on q4 at 5.6 s, seed 11.
+    When "told apart" meant two predicted slopes 3 standard errors apart, judged by
+    the closer, this scale was read as a bias with full confidence (1.44× none, 45×
+    fault-free: computed torque's wandering velocity moved the fitted slope). Told apart
+    at odds beyond 99 : 1, it is identified as the scale within 1 %, and the run is no
+    worse than none and within 1.5× fault-free, measured here."""
+    path = EXAMPLES.parent / "tolerance" / "sensor_bias_computed_torque.yaml"
+    data = read_yaml(path)
+    data["faults"][0].update(joint="q4", type="scale", magnitude=0.3, onset=5.6, id="f")
+    data["output"] = {"rerun": False}
+
+    def run(mode: str, faults: bool = True):
+        d = copy.deepcopy(data)
+        d["supervisor"] = {"response": mode}
+        if not faults:
+            d["faults"] = []
+        return run_scenario(parse_scenario(d, "ct", base_dir=path.parent), seed=11)
+
+    auto, none, free = run("auto"), run("none"), run("auto", faults=False)
+    first = _first_response(auto.summary)
+    assert "corrected as a scale" in first["action"], first
+    assert abs(first["gain"] - 1.3) < 0.013, first
+    rmse = {
+        k: _post_rmse(r, "q4", 5.6) for k, r in (("auto", auto), ("none", none), ("free", free))
+    }
+    assert rmse["auto"] <= rmse["none"] and rmse["auto"] <= 1.5 * rmse["free"], rmse
+
+
 def test_a_corrected_bias_leaves_no_damping_kick():
     """The correction moves the observers onto the identified reading and velocity
     *now*, not a shift of their state: they had absorbed only part of the jump, and
