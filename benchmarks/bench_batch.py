@@ -5,8 +5,8 @@ one by one, both against raw ``mj_step`` on the same model, in one run.
 
 The worlds are the heaviest thesis loop, ``scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml``
 (STW-TOSM bank, detector, supervisor, STW-SOSM-FTC), with seeds 0…W−1 and the fault at
-half the duration. Issue 16's targets: per world-step ≤ 5× raw, sweep throughput ≥ 3×
-``--batch 1``. Today every stage still runs per world inside the batch, so the batch
+half the duration. Issue 16's targets: per world-step ≤ 5× raw, throughput ≥ 3× the runs one by
+one. Today every stage still runs per world inside the batch, so the batch
 costs what the runs cost one by one; the figure is the baseline that vectorised stages
 will be measured against.
 """

@@ -164,9 +164,7 @@ def test_a_corrected_bias_leaves_no_damping_kick():
     ("joint", "magnitude", "onset", "seed"),
     [("q5", 0.2304, 6.848, 285), ("q4", -0.1277, 4.783, 640)],
 )
-def test_an_ambiguous_scale_on_a_slow_joint_is_told_apart_after_deferral(
-    joint, magnitude, onset, seed
-):
+def test_an_ambiguous_scale_on_a_slow_joint_is_told_apart(joint, magnitude, onset, seed):
     """Two scale faults of the random variants (``--random 30 --rng 5``, not tuned
     on) whose joint was too slow at the onset for the slopes to tell bias from scale
     by 3 standard errors at isolation. Taken as a bias (three versions ago) the
@@ -538,3 +536,59 @@ def test_the_feedback_hold_fires_only_at_a_sensor_jump():
     mixed = run_scenario(load_scenario(EXAMPLES / "mixed_faults.yaml"))
     held = [e for e in mixed.summary["responses"] if e["action"].startswith("feedback held")]
     assert [(e["joint"], e["time"]) for e in held] == [("q3", 3.0)]
+
+
+def test_a_slope_that_fits_neither_hypothesis_is_not_told_apart():
+    """A bias of +0.03 at a turning point whose slope also changes by 0.3 rad/s at
+    the jump (a kick): neither bias (slope unchanged) nor scale (slope × g) predicts
+    the slope after it, so decisive odds between the two would only say which misses
+    less. The identification leaves it unresolved (weighed, and deferred by the
+    supervisor while the feedback is held) instead of committing to one."""
+    rng = np.random.default_rng(4)
+    t = np.arange(150) * 1e-3
+    onset = 0.09
+    q = 0.3 + 0.3 * np.clip(t - onset, 0.0, None)  # at rest, then a kick of 0.3 rad/s
+    y = q + 1e-4 * rng.standard_normal(t.size) + 0.03 * (t >= onset)
+    est = identify_sensor_fault(y, 1e-3, noise_floor=1e-4)
+    assert est.kind == "offset" and abs(est.jump - 0.03) < 2e-3, est
+    assert not est.gain_resolved, est
+
+
+def test_the_fed_velocities_during_a_hold_follow_the_nominal_model():
+    """While a joint is held, the velocity fed to the controller is the last one moved
+    on by one explicit Euler step of the nominal model's forward dynamics, from last
+    tick's feedback under the last period's torque; a braked joint is fed 0. Without
+    a model the velocity is held constant; a model without a torque is refused."""
+    from anat_mj.fdi.jump_hold import JumpHold
+    from anat_mj.loop.build import nominal_model
+
+    scenario = load_scenario(EXAMPLES / "sensor_bias.yaml")
+    nominal = nominal_model(scenario, np.random.default_rng(0))
+    n, dt = nominal.n, 1e-3
+    names = tuple(f"q{j + 1}" for j in range(n))
+    with pytest.raises(ValueError, match="go together"):
+        JumpHold(names, dt, np.full(n, 1e-4), nominal=nominal)
+    tau, braked = np.array([150.0, 0.4, -0.2, 0.1, 0.05]), np.zeros(n, bool)
+    braked[4] = True
+    hold = JumpHold(names, dt, np.full(n, 1e-4), nominal=nominal, torque=tau, braked=braked)
+    frozen = JumpHold(names, dt, np.full(n, 1e-4))
+    ok, none = np.ones(n, bool), (np.zeros(n), np.ones(n))
+    v = np.array([0.0, 0.1, -0.05, 0.02, 0.03])
+    q_prev = np.array([0.5, 0.2, -0.1, 0.05, 0.0])
+    for h in (hold, frozen):
+        for k in range(3):  # three readings on a straight line: nothing held
+            q = q_prev + v * dt * (k - 2)
+            out = h.update(k * dt, q.copy(), q.copy(), v.copy(), ok, none, [])
+        np.testing.assert_array_equal(out, v)
+    y = q_prev + v * dt
+    y[2] += 0.05  # q3's reading jumps
+    events: list = []
+    fed = hold.update(3 * dt, y.copy(), y.copy(), v + 1.0, ok, none, events)
+    assert hold.held[2] and events and events[0]["action"].startswith("feedback held")
+    want = v + dt * nominal.forward_acceleration(q_prev, v, tau)
+    want[4] = 0.0
+    np.testing.assert_allclose(fed, want, rtol=1e-12, atol=1e-15)
+    assert abs(fed[2] - v[2]) > 0.0  # it moves: not the frozen velocity
+    np.testing.assert_array_equal(
+        frozen.update(3 * dt, y.copy(), y.copy(), v + 1.0, ok, none, []), v
+    )

@@ -15,8 +15,9 @@ after the largest one-tick jump of a window, and compares the two fits at the ju
   ``y = g·q + c`` of the continuous truth, with either g = 1 (a bias: c is the jump)
   or c = 0 (a scale: g is the ratio of the values at the jump). Each predicts the slope
   after the jump from the one before (1 or g times it); the slopes' standard errors
-  give the odds of one against the other, and beyond 99 : 1 the likelier one is the
-  fault; otherwise the estimate is the correction between them that minimises the
+  give the odds of one against the other, and where the predictions are 3 standard
+  errors apart, the odds beyond 99 : 1 and the likelier one fits the measured slope, it
+  is the fault; otherwise the estimate is the correction between them that minimises the
   expected squared error (``p_scale``: the scale's weight);
 - ``frozen`` (stuck, constant): the reading stops changing, noise included (its last
   five readings are exactly equal);
@@ -40,8 +41,11 @@ _ERRATIC_RATIO = 10.0
 #: Readings fitted on each side of the jump, at most.
 _FIT_TICKS = 60
 #: Bias and scale are told apart when the odds of one against the other exceed
-#: 99 : 1 (|log odds| > ln 99).
+#: 99 : 1 (|log odds| > ln 99) ...
 _RESOLVED_LOG_ODDS = float(np.log(99.0))
+#: ... their predicted slopes differ by this many standard errors, and the likelier
+#: one is within as many of the measured slope.
+_GAIN_SNR_SEP = 3.0
 #: Gains a scale fault is taken to have at most (−50 % to +100 %, as the supervisor's
 #: plausible range): a jump that only an implausible scale explains is a bias.
 _SCALE_RANGE = (0.5, 2.0)
@@ -60,9 +64,10 @@ class SensorFaultEstimate(NamedTuple):
             leave the reading continuous at the jump, and the error left is
             ``(1 − p_scale)·(g_s − 1)·(q − q_jump)`` if it was a scale,
             ``p_scale·(g_s − 1)·(q_jump − q)`` if a bias (over g).
-        gain_resolved: Whether the slopes tell a bias from a scale (odds beyond
-            99 : 1, or no scale of −50 % to +100 % explains the jump): then the
-            likelier one is taken.
+        gain_resolved: Whether the slopes tell a bias from a scale (their predictions
+            3 standard errors apart, odds beyond 99 : 1 and the likelier within 3
+            standard errors of the measured slope; or no scale of −50 % to +100 %
+            explains the jump): then the likelier one is taken.
         jump_index: Index in the window of the first reading after the jump.
         jump: The reading's step at the jump, corrected for the motion [m or rad].
         velocity: The reading's slope just before the jump [m/s or rad/s] (the
@@ -205,9 +210,15 @@ def identify_sensor_fault(
     )
     llr += np.log(se_bias / se_scale)
     p_scale = float(1.0 / (1.0 + np.exp(-np.clip(llr, -50.0, 50.0)))) if plausible else 0.0
-    # told apart only when the odds are decisive: two predictions 3 standard errors
-    # apart, judged by which is closer, are wrong 7 % of the time
-    resolved = not plausible or abs(llr) > _RESOLVED_LOG_ODDS
+    # told apart only when the predictions are apart, the odds decisive and the
+    # likelier one fits: two predictions 3 standard errors apart, judged by which is
+    # closer, are wrong 7 % of the time; decisive odds between two hypotheses that
+    # both miss the slope only say which misses less
+    apart = abs(g_scale - 1.0) * abs(v_before) > _GAIN_SNR_SEP * se_bias
+    winner_se = se_scale if llr > 0 else se_bias
+    winner_miss = v_after - (g_scale * v_before if llr > 0 else v_before)
+    fits = abs(winner_miss) <= _GAIN_SNR_SEP * winner_se
+    resolved = not plausible or (apart and fits and abs(llr) > _RESOLVED_LOG_ODDS)
     # resolved: the likelier one; not yet: the least expected squared error
     lam = float(p_scale > 0.5) if resolved else p_scale
     gain = 1.0 + lam * (g_scale - 1.0)

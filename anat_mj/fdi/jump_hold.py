@@ -66,6 +66,8 @@ class JumpHold:
     torque : ndarray, shape (n,), optional
         The loop's applied-torque array [N or N·m] (read, never written: the torque of
         the last control period when :meth:`update` runs). Required with ``nominal``.
+    braked : ndarray of bool, shape (n,), optional
+        The supervisor's braked joints (read, never written): their fed velocity is 0.
     """
 
     def __init__(
@@ -76,11 +78,12 @@ class JumpHold:
         hold_time: float = 0.1,
         nominal: NominalModel | None = None,
         torque: np.ndarray | None = None,
+        braked: np.ndarray | None = None,
     ) -> None:
         n = len(joint_names)
         if (nominal is None) != (torque is None):
             raise ValueError("JumpHold: nominal and torque go together")
-        self.nominal, self.torque = nominal, torque
+        self.nominal, self.torque, self.braked = nominal, torque, braked
         self.joint_names = joint_names
         self.dt = dt
         self.hold_time = hold_time
@@ -164,7 +167,11 @@ class JumpHold:
         # and a damping term acting on it kicks the arm as the jump would have
         np.copyto(self._out, self._qd)
         if self.nominal is not None:
-            self._out += self.dt * self.nominal.forward_acceleration(q, self._qd, self.torque)
+            # explicit Euler from last tick's feedback (held joints at their prediction
+            # there, not at the jumped reading) under the last period's torque
+            self._out += self.dt * self.nominal.forward_acceleration(self._q, self._qd, self.torque)
+            if self.braked is not None:
+                self._out[self.braked] = 0.0  # a braked joint does not move
         np.copyto(q, self._pred, where=self.held)
         self._remember(q, self._out)
         return self._out

@@ -96,11 +96,9 @@ def run_batch(
         longest = max(steps)
         k = 0
         while live:
-            period = loops[live[0]].period
-            t = k * period
             for w in live:
                 t0 = clock()
-                loops[w].tick(k, t, readings[w])
+                loops[w].tick(k, k * loops[w].period, readings[w])  # its solo run's t
                 walls[w] += clock() - t0
             still = []
             for w in live:

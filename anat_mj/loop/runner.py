@@ -160,6 +160,7 @@ class _Loop:
                 self.supervisor.noise_floor,
                 nominal=self.nominal,
                 torque=self.tau,
+                braked=self.supervisor.braked,
             )
             if sensor_bank and self.supervisor.response == "auto"
             else None

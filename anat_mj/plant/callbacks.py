@@ -168,6 +168,11 @@ def batch_callbacks(owner: str) -> Iterator[None]:
         mujoco.set_mjcb_act_gain(_gain)
         mujoco.set_mjcb_act_bias(_bias)
         yield
+        if handlers:  # a plant entered in the block outlives it: it would lose its faults
+            raise CallbackOwnershipError(
+                f"{owner}: {len(handlers)} plant(s) still registered when the batch ended; "
+                "leave every plant's with-block inside the batch's"
+            )
     finally:
         mujoco.set_mjcb_sensor(prev_sensor)
         mujoco.set_mjcb_act_gain(prev_gain)
