@@ -5,7 +5,6 @@ out without touching the others; the callbacks are owned by the batch and releas
 from __future__ import annotations
 
 import copy
-import re
 
 import mujoco
 import numpy as np
@@ -47,12 +46,9 @@ def _mixed():
 
 
 def _comparable(summary: dict) -> dict:
-    """The summary without its clock figures, and with the plant's object address
-    taken out of a divergence message (it names the Plant instance)."""
-    out = {k: v for k, v in summary.items() if k not in CLOCK_KEYS}
-    if out.get("error"):
-        out["error"] = re.sub(r" @ 0x[0-9a-f]+", "", out["error"])
-    return out
+    """The summary without its clock figures (a divergence message included: it
+    names the robot, not the Plant object, so it is the same in every process)."""
+    return {k: v for k, v in summary.items() if k not in CLOCK_KEYS}
 
 
 def _assert_same(batch, solo) -> None:

@@ -315,7 +315,7 @@ class Plant:
         if w[_UNSTABLE[0]] or w[_UNSTABLE[1]] or w[_UNSTABLE[2]] or w[_UNSTABLE[3]]:
             self._ready = False
             err = SimulationDivergedError(
-                f"{self._name()}: the simulation diverged at t = {self._d.time:.6f} s "
+                f"Plant({self._layout.name}): the simulation diverged at t = {self._d.time:.6f} s "
                 f"(MuJoCo warnings BADQPOS/BADQVEL/BADQACC/BADCTRL = "
                 f"{[int(w[i]) for i in _UNSTABLE]})"
             )
