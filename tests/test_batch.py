@@ -9,7 +9,6 @@ import copy
 import mujoco
 import numpy as np
 import pytest
-import stage_spies  # noqa: F401  (the NaN controller's module, importable by name)
 from conftest import REPO
 
 from anat_mj.config.scenario import parse_scenario, read_yaml

@@ -33,8 +33,8 @@ from anat_mj.plant.callbacks import batch_callbacks
 __all__ = ["run_batch"]
 
 
-def _check_lockstep(scenarios: Sequence[Scenario]) -> float:
-    """The batch's control period [s]; every world must share it."""
+def _check_lockstep(scenarios: Sequence[Scenario]) -> None:
+    """Every world must share one control period [s]."""
     if not scenarios:
         raise ScenarioError("run_batch: expected at least one scenario, got none")
     periods = {round(s.timestep * s.substeps, 12) for s in scenarios}
@@ -43,7 +43,6 @@ def _check_lockstep(scenarios: Sequence[Scenario]) -> float:
         raise ScenarioError(
             f"run_batch: worlds stepped in lockstep need one control period, got {names}"
         )
-    return periods.pop()
 
 
 def run_batch(

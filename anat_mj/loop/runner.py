@@ -284,7 +284,7 @@ class _Loop:
         columns = self.recorder.columns()
         if self.task is not None:
             _task_columns(self, columns)
-        summary = _summary(self, seed, self.status, self.diverged_at, self.message, columns, wall)
+        summary = _summary(self, seed, columns, wall)
         return RunResult(
             status=self.status,
             columns=columns,
@@ -456,16 +456,9 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = No
     return loop.finish(seed, time.perf_counter() - wall0)
 
 
-def _summary(
-    loop: _Loop,
-    seed: int,
-    status: str,
-    diverged_at: float | None,
-    message: str | None,
-    columns: dict[str, np.ndarray],
-    wall: float,
-) -> dict[str, Any]:
+def _summary(loop: _Loop, seed: int, columns: dict[str, np.ndarray], wall: float) -> dict[str, Any]:
     s = loop.scenario
+    status, diverged_at, message = loop.status, loop.diverged_at, loop.message
     rows = loop.recorder.rows
     sim_time = rows * loop.period
     summary: dict[str, Any] = {

@@ -50,6 +50,35 @@ def installed() -> dict[str, Any]:
 
 
 @contextmanager
+def _owning(
+    owner: str, dispatchers: Callable[[Any, Any, Any], tuple[Any, Any, Any]]
+) -> Iterator[None]:
+    """Install ``dispatchers(prev_sensor, prev_gain, prev_bias)`` (the three hooks, each
+    handed what was installed before, for the models it does not serve) while the block
+    runs, as the one live owner; restore the previous hooks on exit."""
+    if _live["owner"] is not None:
+        raise CallbackOwnershipError(
+            f"{owner}: MuJoCo's callbacks are process-global and already owned by "
+            f"{_live['owner']}; leave that plant's with-block before entering another "
+            "(or run plants in separate processes)"
+        )
+    prev = installed()
+    prev_sensor, prev_gain, prev_bias = prev["sensor"], prev["act_gain"], prev["act_bias"]
+    sensor, gain, bias = dispatchers(prev_sensor, prev_gain, prev_bias)
+    _live["owner"] = owner
+    try:
+        mujoco.set_mjcb_sensor(sensor)
+        mujoco.set_mjcb_act_gain(gain)
+        mujoco.set_mjcb_act_bias(bias)
+        yield
+    finally:
+        mujoco.set_mjcb_sensor(prev_sensor)
+        mujoco.set_mjcb_act_gain(prev_gain)
+        mujoco.set_mjcb_act_bias(prev_bias)
+        _live["owner"] = None
+
+
+@contextmanager
 def owned_callbacks(
     owner: str,
     model: mujoco.MjModel,
@@ -57,7 +86,8 @@ def owned_callbacks(
     act_gain: ActHandler,
     act_bias: ActHandler,
 ) -> Iterator[None]:
-    """Install the dispatchers for ``model`` while the block runs.
+    """Install the dispatchers for ``model`` while the block runs (inside
+    :func:`batch_callbacks`: register them with the batch).
 
     Args:
         owner: Who owns them, for the refusal message (``Plant(anat_t4_nowrist)``).
@@ -71,51 +101,37 @@ def owned_callbacks(
     """
     batch = _live["batch"]
     if batch is not None:
-        key = id(model)
+        key = id(model)  # the plant keeps its model alive while it is registered
         if key in batch:
             raise CallbackOwnershipError(f"{owner}: its model is registered in the batch already")
-        batch[key] = (model, sensor, act_gain, act_bias)
+        batch[key] = (sensor, act_gain, act_bias)
         try:
             yield
         finally:
             del batch[key]
         return
-    if _live["owner"] is not None:
-        raise CallbackOwnershipError(
-            f"{owner}: MuJoCo's callbacks are process-global and already owned by "
-            f"{_live['owner']}; leave that plant's with-block before entering another "
-            "(or run plants in separate processes)"
-        )
-    prev = installed()
-    prev_sensor, prev_gain, prev_bias = prev["sensor"], prev["act_gain"], prev["act_bias"]
 
-    def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
-        if m is model:
-            sensor(d, stage)
-        elif prev_sensor is not None:
-            prev_sensor(m, d, stage)
+    def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
+        def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
+            if m is model:
+                sensor(d, stage)
+            elif prev_sensor is not None:
+                prev_sensor(m, d, stage)
 
-    def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-        if m is model:
-            return act_gain(d, i)
-        return prev_gain(m, d, i) if prev_gain is not None else 0.0
+        def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+            if m is model:
+                return act_gain(d, i)
+            return prev_gain(m, d, i) if prev_gain is not None else 0.0
 
-    def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-        if m is model:
-            return act_bias(d, i)
-        return prev_bias(m, d, i) if prev_bias is not None else 0.0
+        def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+            if m is model:
+                return act_bias(d, i)
+            return prev_bias(m, d, i) if prev_bias is not None else 0.0
 
-    _live["owner"] = owner
-    try:
-        mujoco.set_mjcb_sensor(_sensor)
-        mujoco.set_mjcb_act_gain(_gain)
-        mujoco.set_mjcb_act_bias(_bias)
+        return _sensor, _gain, _bias
+
+    with _owning(owner, dispatchers):
         yield
-    finally:
-        mujoco.set_mjcb_sensor(prev_sensor)
-        mujoco.set_mjcb_act_gain(prev_gain)
-        mujoco.set_mjcb_act_bias(prev_bias)
-        _live["owner"] = None
 
 
 @contextmanager
@@ -132,49 +148,41 @@ def batch_callbacks(owner: str) -> Iterator[None]:
         owner: Who owns them, for the refusal message (``run_batch(4 worlds)``).
 
     Raises:
-        CallbackOwnershipError: Another owner is live.
+        CallbackOwnershipError: Another owner is live, or a plant entered in the block
+            is still registered when it ends.
     """
-    if _live["owner"] is not None:
-        raise CallbackOwnershipError(
-            f"{owner}: MuJoCo's callbacks are process-global and already owned by "
-            f"{_live['owner']}; leave that plant's with-block before entering another"
-        )
-    prev = installed()
-    prev_sensor, prev_gain, prev_bias = prev["sensor"], prev["act_gain"], prev["act_bias"]
-    handlers: dict[int, tuple[mujoco.MjModel, SensorHandler, ActHandler, ActHandler]] = {}
+    handlers: dict[int, tuple[SensorHandler, ActHandler, ActHandler]] = {}
 
-    def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
-        entry = handlers.get(id(m))
-        if entry is not None and entry[0] is m:
-            entry[1](d, stage)
-        elif prev_sensor is not None:
-            prev_sensor(m, d, stage)
+    def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
+        def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
+            entry = handlers.get(id(m))
+            if entry is not None:
+                entry[0](d, stage)
+            elif prev_sensor is not None:
+                prev_sensor(m, d, stage)
 
-    def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-        entry = handlers.get(id(m))
-        if entry is not None and entry[0] is m:
-            return entry[2](d, i)
-        return prev_gain(m, d, i) if prev_gain is not None else 0.0
+        def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+            entry = handlers.get(id(m))
+            if entry is not None:
+                return entry[1](d, i)
+            return prev_gain(m, d, i) if prev_gain is not None else 0.0
 
-    def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-        entry = handlers.get(id(m))
-        if entry is not None and entry[0] is m:
-            return entry[3](d, i)
-        return prev_bias(m, d, i) if prev_bias is not None else 0.0
+        def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+            entry = handlers.get(id(m))
+            if entry is not None:
+                return entry[2](d, i)
+            return prev_bias(m, d, i) if prev_bias is not None else 0.0
 
-    _live["owner"], _live["batch"] = owner, handlers
-    try:
-        mujoco.set_mjcb_sensor(_sensor)
-        mujoco.set_mjcb_act_gain(_gain)
-        mujoco.set_mjcb_act_bias(_bias)
-        yield
+        return _sensor, _gain, _bias
+
+    with _owning(owner, dispatchers):
+        _live["batch"] = handlers
+        try:
+            yield
+        finally:
+            _live["batch"] = None
         if handlers:  # a plant entered in the block outlives it: it would lose its faults
             raise CallbackOwnershipError(
                 f"{owner}: {len(handlers)} plant(s) still registered when the batch ended; "
                 "leave every plant's with-block inside the batch's"
             )
-    finally:
-        mujoco.set_mjcb_sensor(prev_sensor)
-        mujoco.set_mjcb_act_gain(prev_gain)
-        mujoco.set_mjcb_act_bias(prev_bias)
-        _live["owner"], _live["batch"] = None, None
