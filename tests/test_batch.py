@@ -121,3 +121,87 @@ def test_the_batch_owns_the_callbacks_and_refuses_a_plant_outside_it():
         with refused, batch_callbacks("another"):
             pass
     assert live_owner() is None and all(v is None for v in installed().values())
+
+
+def _ftc(name: str, duration: float = 2.5, onset: float = 1.6, magnitude=None, **controller):
+    """A chapter-4 FTC scenario, shortened, with its fault or controller changed."""
+    data = read_yaml(THESIS / f"{name}.yaml")
+    data["duration"] = duration
+    data["output"] = {"rerun": False}
+    for fault in data.get("faults", []):
+        fault["onset"] = onset
+        if magnitude is not None:
+            fault["magnitude"] = magnitude
+    data["controller"].update(controller)
+    return parse_scenario(copy.deepcopy(data), f"{name}.yaml", base_dir=THESIS)
+
+
+def _stacking(scenarios, seeds):
+    """Which worlds the batch stacks: bank groups, detector groups, controller groups."""
+    from contextlib import ExitStack
+
+    from anat_mj.loop.batch import _StackedStages
+    from anat_mj.loop.runner import _Loop
+
+    loops = [_Loop(s, seed) for s, seed in zip(scenarios, seeds, strict=True)]
+    with batch_callbacks("stacking"), ExitStack() as stack:
+        for loop in loops:
+            stack.enter_context(loop.plant)
+        for loop in loops:
+            loop.start()
+        stages = _StackedStages(loops)
+        return (
+            [w for w, _ in stages.banks],
+            [w for w, _, _ in stages.detectors],
+            sorted(w for w, _ in stages.controllers),
+        )
+
+
+def test_stacked_stages_give_each_world_its_run_one_by_one():
+    """Chapter-4 FTC worlds whose STW-TOSM banks, threshold detectors and sliding-mode
+    controllers are advanced as stacks over the world axis (anat_mj.loop.stacked):
+    different faults (a q1 fault that saturates the lift, a wrist fault of 15 N·m),
+    onsets, gains, compensation modes (always, isolated with the momentum bank's f̂,
+    which switches u_c on and off), anti-windup on and off, beside a PD world and a
+    GOS sensor world. Every column, summary and event log equals run_scenario's."""
+    scenarios = [
+        _ftc("ch4_ftc_stw_sosm_ftc_q3"),
+        _ftc("ch4_ftc_stw_sosm_ftc_q3", magnitude=-4.0, onset=1.3, lam=8.0),
+        _ftc("ch4_ftc_stw_sosm_ftc_q1", magnitude=250.0),
+        _ftc("ch4_ftc_stw_sosm_ftc_q5", magnitude=15.0),
+        _ftc("ch4_ftc_stw_sosm_ftc_free", anti_windup=False),
+        _ftc("ch4_ftc_stw_sosm_ftc_momentum_isolated_q2"),
+        _ftc("ch4_ftc_stw_sosm_ftc_momentum_isolated_q4", magnitude=6.0),
+        _ftc("ch4_ftc_smc_ftc_q4"),
+        _ftc("ch4_ftc_smc_ftc_q1", magnitude=150.0, nu=3.0),
+        _ftc("ch4_ftc_pd_q2"),
+        _scenario(THESIS / "ch4_gos_sensor_q3.yaml", 2.5, onset=1.6),
+    ]
+    seeds = list(range(len(scenarios)))
+    banks, detectors, controllers = _stacking(scenarios, seeds)
+    assert banks == [[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]]  # the ten DOS STW-TOSM banks
+    assert detectors == banks
+    assert controllers == [[0, 1, 2, 3], [5, 6], [7, 8]]  # anti-windup off: alone
+    batch = run_batch(scenarios, seeds)
+    assert any(r.summary["isolations"] for r in batch[5:7])  # u_c switched on
+    for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
+        _assert_same(result, run_scenario(scenario, seed))
+
+
+def test_a_world_that_diverges_inside_a_stack_leaves_the_stack_unchanged():
+    """A diverging world whose GOS bank is stacked with two others: it drops out of
+    the stack (its state zeroed) and the others equal their solo runs."""
+    fdi = {  # fixed thresholds: the example's calibration is for its PD
+        "observer": {"type": "stw_tosmo", "scheme": "gos"},
+        "detector": {"type": "threshold", "threshold": 0.01, "startup": 0.5},
+    }
+    nan = {"type": "stage_spies:NanController"}
+    unstable = _scenario(EXAMPLES / "sensor_bias.yaml", 1.0, onset=0.8, fdi=fdi, controller=nan)
+    good = _scenario(EXAMPLES / "sensor_bias.yaml", 1.6, onset=1.1, fdi=fdi)
+    scenarios, seeds = [good, unstable, good], [4, 4, 9]
+    assert _stacking(scenarios, seeds)[0] == [[0, 1, 2]]
+    batch = run_batch(scenarios, seeds)
+    assert batch[1].status == "diverged"
+    _assert_same(batch[1], run_scenario(unstable, 4))
+    _assert_same(batch[0], run_scenario(good, 4))
+    _assert_same(batch[2], run_scenario(good, 9))

@@ -11,6 +11,8 @@ once the number of joints is known.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from anat_mj.config.params import (
@@ -88,18 +90,41 @@ class SlidingSurfaceController(Controller):
         self.dt = nominal.dt
         self.limit = nominal.torque_limit.copy()
         self.lam = broadcast_gain(self.name, "lam", self._lam, n)
-        self.e = np.zeros(n)
-        self.edot = np.zeros(n)
-        self.s = np.zeros(n)
-        self._acc = np.zeros(n)
-        self._us = np.zeros(n)  # u_s / (−M): the switching law in acceleration units
-        self.tau = np.zeros(n)
-        self.u_c = np.zeros(n)
-        self._accommodated = np.zeros(n, bool)
+        self._state: dict[str, np.ndarray] | None = None
+        self._bind({key: arr[0] for key, arr in self.state_arrays(1).items()})
         self._reset_law(n)
 
+    #: The per-tick arrays (attribute name → dtype); ``_us`` is u_s / (−M), the
+    #: switching law in acceleration units. Laws add theirs.
+    state_fields: ClassVar[dict[str, type]] = {
+        "e": float,
+        "edot": float,
+        "s": float,
+        "_acc": float,
+        "_us": float,
+        "tau": float,
+        "u_c": float,
+        "_accommodated": bool,
+    }
+    #: Per-joint gains, stacked over the worlds of a batch (anat_mj.loop.stacked).
+    stacked_gains: ClassVar[tuple[str, ...]] = ("lam", "limit")
+
+    def state_arrays(self, worlds: int) -> dict[str, np.ndarray]:
+        """Zeroed (worlds, n) per-tick arrays, one per :attr:`state_fields`."""
+        return {k: np.zeros((worlds, self.n), dtype) for k, dtype in self.state_fields.items()}
+
+    def _bind(self, state: dict[str, np.ndarray]) -> None:
+        """Hold the per-tick arrays in ``state`` (the current values are copied in): a
+        batch binds each world's controller to its row of one stacked state."""
+        if self._state is not None:
+            for key, arr in state.items():
+                np.copyto(arr, self._state[key])
+        self._state = state
+        for key, arr in state.items():
+            setattr(self, key, arr)
+
     def _reset_law(self, n: int) -> None:
-        """Per-law preallocation (subclasses)."""
+        """Per-law gains (subclasses)."""
 
     def _surface(self, u: ControlInput) -> None:
         ref = u.reference

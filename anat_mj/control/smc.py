@@ -8,6 +8,8 @@ dominate the whole unknown input Δ + φ.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from anat_mj.config.params import GainLike, broadcast_gain, check_gain
@@ -43,7 +45,12 @@ class SMCFTC(SlidingSurfaceController):
 
     def _reset_law(self, n: int) -> None:
         self.nu = broadcast_gain(self.name, "nu", self._nu, n)
-        self._sign = np.zeros(n)
+
+    state_fields: ClassVar[dict[str, type]] = {
+        **SlidingSurfaceController.state_fields,
+        "_sign": float,
+    }
+    stacked_gains: ClassVar[tuple[str, ...]] = (*SlidingSurfaceController.stacked_gains, "nu")
 
     def _switching(self, u: ControlInput) -> np.ndarray:
         np.sign(self.s, out=self._sign)

@@ -17,6 +17,8 @@ z2 stays bounded during saturation.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from anat_mj.config.params import GainLike, broadcast_gain, check_gain
@@ -117,12 +119,17 @@ class STWSOSMFTC(SlidingSurfaceController):
             self.k2 = broadcast_gain(self.name, "k2", self._k2, n)
         check_eq432(self.name, self.k1, self.k2, eps)
         self.epsilon_bar = eps
-        self.z2 = np.zeros(n)
-        self._sign = np.zeros(n)
-        self._root = np.zeros(n)
-        self._dz = np.zeros(n)
-        self._push = np.zeros(n, bool)
-        self._dtau = np.zeros(n)
+
+    state_fields: ClassVar[dict[str, type]] = {
+        **SlidingSurfaceController.state_fields,
+        "z2": float,
+        "_sign": float,
+        "_root": float,
+        "_dz": float,
+        "_push": bool,
+        "_dtau": float,
+    }
+    stacked_gains: ClassVar[tuple[str, ...]] = (*SlidingSurfaceController.stacked_gains, "k1", "k2")
 
     def _switching(self, u: ControlInput) -> np.ndarray:
         np.sign(self.s, out=self._sign)

@@ -28,6 +28,16 @@ import numpy as np
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.runner import RunResult, _Loop
+from anat_mj.loop.stacked import (
+    StackedBank,
+    StackedDetectors,
+    StackedSliding,
+    controller_stack_key,
+    stackable_banks,
+    stackable_controllers,
+    stackable_detectors,
+)
+from anat_mj.loop.stages import ControlInput
 from anat_mj.plant.callbacks import batch_callbacks
 
 __all__ = ["run_batch"]
@@ -43,6 +53,97 @@ def _check_lockstep(scenarios: Sequence[Scenario]) -> None:
         raise ScenarioError(
             f"run_batch: worlds stepped in lockstep need one control period, got {names}"
         )
+
+
+class _StackedStages:
+    """The batch's observers and detectors: stacked where the worlds' stages allow it
+    (anat_mj.loop.stacked), per world otherwise. Worlds are grouped per bank position
+    by the bank's :meth:`stack_key`; a group of one runs per world."""
+
+    def __init__(self, loops: list[_Loop]) -> None:
+        self.loops = loops
+        self.banks: list[tuple[list[int], StackedBank]] = []
+        self.detectors: list[tuple[list[int], int, StackedDetectors]] = []
+        self.stacked: set[tuple[int, int]] = set()  # (world, bank) advanced in a stack
+        positions = max(len(loop.banks) for loop in loops)
+        for b in range(positions):
+            groups: dict[tuple, list[int]] = {}
+            for w, loop in enumerate(loops):
+                if b < len(loop.banks) and stackable_banks([loop.banks[b].observer] * 2):
+                    groups.setdefault(loop.banks[b].observer.stack_key(), []).append(w)
+            for worlds in groups.values():
+                observers = [loops[w].banks[b].observer for w in worlds]
+                if not stackable_banks(observers):
+                    continue
+                self.banks.append((worlds, StackedBank(observers)))
+                self.stacked.update((w, b) for w in worlds)
+                detectors = [loops[w].banks[b].detector for w in worlds]
+                if stackable_detectors(detectors):
+                    self.detectors.append((worlds, b, StackedDetectors(detectors)))
+        self._detected = {(w, b) for worlds, b, _ in self.detectors for w in worlds}
+        self.controllers: list[tuple[list[int], StackedSliding]] = []
+        kinds: dict[tuple, list[int]] = {}
+        for w, loop in enumerate(loops):
+            key = controller_stack_key(loop.stages.controller)
+            if key is not None:
+                kinds.setdefault(key, []).append(w)
+        for worlds in kinds.values():
+            controllers = [loops[w].stages.controller for w in worlds]
+            if stackable_controllers(controllers):
+                self.controllers.append((worlds, StackedSliding(controllers)))
+        self._dead: set[int] = set()
+
+    def observe(self, k: int, live: list[int], readings: list[np.ndarray]) -> None:
+        """Tick k's corrected readings, observer outputs and decisions of every live
+        world, left in each loop's ``_outs`` and ``_decisions``."""
+        loops = self.loops
+        for w in live:
+            loop = loops[w]
+            loop.supervisor.correct(readings[w], loop.y_corrected)
+        for worlds, bank in self.banks:
+            bank.update([loops[w].y_corrected for w in worlds], [loops[w].tau for w in worlds])
+        for w in live:
+            loop = loops[w]
+            t = k * loop.period
+            if not loop.banks:
+                loop.velocity.update(loop.y_corrected)
+                continue
+            for b, entry in enumerate(loop.banks):
+                if (w, b) in self.stacked:
+                    loop._outs[b] = entry.observer._output
+                else:
+                    loop._outs[b] = entry.observer.update(t, loop.y_corrected, loop.tau)
+                if (w, b) not in self._detected:
+                    loop._decisions[b] = entry.detector.update(t, loop._outs[b])
+        for worlds, b, detectors in self.detectors:
+            t = k * loops[worlds[0]].period
+            outs = [loops[w]._outs[b] for w in worlds]
+            active = [w not in self._dead for w in worlds]
+            for w, decision in zip(worlds, detectors.update(t, outs, active), strict=True):
+                if decision is not None:
+                    loops[w]._decisions[b] = decision
+
+    def control(self, live: list[int], inputs: dict[int, ControlInput]) -> dict[int, np.ndarray]:
+        """Each live world's controller torque for its input (stacked where allowed)."""
+        torques: dict[int, np.ndarray] = {}
+        for worlds, controllers in self.controllers:
+            controllers.compute([inputs.get(w) for w in worlds])
+            for w, c in zip(worlds, controllers.controllers, strict=True):
+                if w in inputs:
+                    torques[w] = c.tau
+        for w in live:
+            if w not in torques:
+                torques[w] = self.loops[w].stages.controller.compute(inputs[w])
+        return torques
+
+    def drop(self, worlds: set[int]) -> None:
+        """Worlds that ended: their stacked state is zeroed (a fixed point of every
+        law), so the stack goes on without them."""
+        self._dead |= worlds
+        for members, bank in self.banks:
+            for i, w in enumerate(members):
+                if w in worlds:
+                    bank.freeze(i)
 
 
 def run_batch(
@@ -91,14 +192,29 @@ def run_batch(
         for loop in loops:
             stack.enter_context(loop.plant)
         readings = [loop.start() for loop in loops]
+        stages = _StackedStages(loops)
         live = [w for w in range(len(loops)) if steps[w] > 0]
         longest = max(steps)
         k = 0
         while live:
+            t0 = clock()
+            stages.observe(k, live, readings)  # every world's observers and detectors
+            shared = clock() - t0
+            inputs: dict[int, ControlInput] = {}
             for w in live:
                 t0 = clock()
-                loops[w].tick(k, k * loops[w].period, readings[w])  # its solo run's t
+                loop = loops[w]
+                inputs[w] = loop.decide(k * loop.period, readings[w], loop._outs, loop._decisions)
                 walls[w] += clock() - t0
+            t0 = clock()
+            torques = stages.control(live, inputs)
+            shared += clock() - t0
+            for w in live:
+                t0 = clock()
+                loop = loops[w]
+                t = k * loop.period
+                loop.actuate(k, t, readings[w], torques[w], loop._outs, loop._decisions)
+                walls[w] += clock() - t0 + shared / len(live)
             still = []
             for w in live:
                 t0 = clock()
@@ -107,6 +223,8 @@ def run_batch(
                 if y is not None and k + 1 < steps[w]:
                     readings[w] = y
                     still.append(w)
+            if len(still) < len(live):
+                stages.drop(set(live) - set(still))
             live = still
             k += 1
             if progress is not None and k % 1000 == 0:

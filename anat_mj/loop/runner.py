@@ -226,6 +226,30 @@ class _Loop:
 
     def tick(self, k: int, t: float, y: np.ndarray) -> None:
         outs, decisions = self.observe(t, y)
+        self.act(k, t, y, outs, decisions)
+
+    def act(
+        self,
+        k: int,
+        t: float,
+        y: np.ndarray,
+        outs: list[ObserverOutput],
+        decisions: list[Decision | None],
+    ) -> None:
+        """The tick after the observers and detectors (a batch observes every world
+        first): :meth:`decide`, the controller, :meth:`actuate`."""
+        u = self.decide(t, y, outs, decisions)
+        self.actuate(k, t, y, self.stages.controller.compute(u), outs, decisions)
+
+    def decide(
+        self,
+        t: float,
+        y: np.ndarray,
+        outs: list[ObserverOutput],
+        decisions: list[Decision | None],
+    ) -> ControlInput:
+        """Reference, position feedback, the supervisor and the hold: the controller's
+        input at t [s] (one object for the run, updated in place)."""
         primary = outs[0]
         sup = self.supervisor
         self.trajectory.sample(t, self.ref)
@@ -256,7 +280,21 @@ class _Loop:
             )
         u = self.control_input  # one object for the run: the per-tick path allocates nothing
         u.t, u.qd, u.fhat = t, qd, fhat
-        tau = self.stages.controller.compute(u)
+        return u
+
+    def actuate(
+        self,
+        k: int,
+        t: float,
+        y: np.ndarray,
+        tau: np.ndarray,
+        outs: list[ObserverOutput],
+        decisions: list[Decision | None],
+    ) -> None:
+        """The controller's torque through the loop's compensation and the torque
+        limits into :attr:`tau` (applied by :meth:`step`), and tick k's record."""
+        sup = self.supervisor
+        fhat = outs[self.fhat_bank].fhat
         if self._loop_compensates and sup.any_accommodation:
             np.multiply(fhat, sup.accommodate, out=self._comp)
             np.subtract(tau, self._comp, out=self.tau)
@@ -264,7 +302,7 @@ class _Loop:
         limit = self.nominal.torque_limit
         np.minimum(tau, limit, out=self.tau)
         np.maximum(self.tau, -limit, out=self.tau)
-        self._record(k, t, y, primary, outs, decisions)
+        self._record(k, t, y, outs[0], outs, decisions)
 
     def step(self, k: int) -> np.ndarray | None:
         """Apply tick k's torque over one period: the next readings, or None once the

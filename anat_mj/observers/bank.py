@@ -29,6 +29,8 @@ from anat_mj.loop.stages import Observer, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 from anat_mj.observers.dynamics import ModelEvaluator
 
+__all__ = ["BankObserver", "world_state"]
+
 try:  # the clip ufunc itself: one call, without np.clip's Python-level dispatch
     from numpy._core.umath import clip as clip_ufunc  # numpy >= 2
 except ImportError:  # pragma: no cover - numpy 1.26
@@ -38,6 +40,12 @@ SCHEMES = ("dos", "gos")
 #: Residual kinds: ``output`` = |y − q̂| (isolates sensors), ``fault`` = |Δτ̂| (actuators).
 RESIDUAL_KINDS = ("output", "fault")
 MODEL_EVALS = ("per_observer", "shared")
+
+
+def world_state(state: dict[str, np.ndarray], w: int) -> dict[str, np.ndarray]:
+    """World ``w``'s views of :meth:`BankObserver.state_arrays`."""
+    lead = ("X", "D", "fused")
+    return {key: arr[:, w] if key in lead else arr[w] for key, arr in state.items()}
 
 
 class BankObserver(Observer):
@@ -116,26 +124,19 @@ class BankObserver(Observer):
         y0 = np.asarray(y0, dtype=float)
         q0 = self._initial("qhat0", self._qhat0, y0.copy())
         qd0 = self._initial("qdhat0", self._qdhat0, np.zeros(n))
-        # x̂1, x̂2 and the unknown input z [accel units; 0 if none] are views of one
-        # (3, B, n) state so that a law's Euler step is one multiply and one add on the
-        # stacked increments self._D (per-call overhead dominates at these sizes)
-        self._X = np.zeros((3, B, n))
-        self._X[0] = q0
-        self._X[1] = qd0
-        self.x1, self.x2, self.z = self._X[0], self._X[1], self._X[2]
-        self._X12 = self._X[:2]
-        self._X23 = self._X[1:]
-        self._D = np.zeros((3, B, n))
-        self.e = np.zeros((B, n))
-        self._abs_e = np.zeros((B, n))
         # one model evaluation per tick (DOS, or GOS "shared"): MuJoCo's own factorised
         # solve, acc (1, n) broadcast over the bank; else one per member, numpy-batched
         self._single = B == 1 or self.model_eval == "shared"
         self._eval = ModelEvaluator(nominal) if self._single else None
-        self.acc = np.zeros((1 if self._single else B, n))
         self._cfg = np.zeros((1 if self._single else B, n))
         self._M = np.zeros((B, n, n))
         self._rhs = np.zeros((B, n))
+        self._state: dict[str, np.ndarray] | None = None
+        self._bind(world_state(self.state_arrays(1), 0))
+        self.x1[:] = q0
+        self.x2[:] = qd0
+        self.qhat[:] = q0
+        self.qdhat[:] = qd0
         self._lo = nominal.q_range[:, 0].copy()
         self._hi = nominal.q_range[:, 1].copy()
         self._own = (np.arange(B), np.arange(B))  # GOS: member i's own (unread) joint i
@@ -149,19 +150,68 @@ class BankObserver(Observer):
         self._clip_lo = self.full(np.stack([self._lo, self._vmin])[:, None, :], 2)
         self._clip_hi = self.full(np.stack([self._hi, self._vmax])[:, None, :], 2)
         self._w2 = self.full(self._w, 2)  # the fusion weights for (x̂2, z) at once
-        # GOS: x̂1_j^(j), the diagonal of x̂1, as a strided view (no fancy indexing)
-        self._x1_own = self.x1.reshape(-1)[:: n + 1] if B > 1 else self.x1[0]
-        self.qhat = q0.copy()
-        # fused (q̂̇, ẑ) as one (2, n) block: one weighted sum per tick for both
-        self._fused = np.zeros((2, n))
-        self._fused[0] = qd0
-        self.qdhat = self._fused[0]
-        self.fhat = np.zeros(n)
-        self.residuals = np.zeros(n)
-        # one output object for the run: its arrays are updated in place every tick
-        self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
         self._reset_law(n)
         return self._residual_spec(nominal)
+
+    def state_arrays(self, worlds: int) -> dict[str, np.ndarray]:
+        """Zeroed per-tick state of ``worlds`` copies of this bank, the world axis after
+        the stacking axis of ``X``, ``D`` (3, W, B, n) and ``fused`` (2, W, n), first in
+        the others: ``e``, ``abs_e`` (W, B, n), ``acc`` (W, 1 or B, n), ``qhat``,
+        ``fhat``, ``residuals`` (W, n). One world is :func:`world_state`'s views."""
+        B, n = self.B, self.n
+        return {
+            "X": np.zeros((3, worlds, B, n)),
+            "D": np.zeros((3, worlds, B, n)),
+            "e": np.zeros((worlds, B, n)),
+            "abs_e": np.zeros((worlds, B, n)),
+            "acc": np.zeros((worlds, 1 if self._single else B, n)),
+            "fused": np.zeros((2, worlds, n)),
+            "qhat": np.zeros((worlds, n)),
+            "fhat": np.zeros((worlds, n)),
+            "residuals": np.zeros((worlds, n)),
+        }
+
+    def _bind(self, state: dict[str, np.ndarray]) -> None:
+        """Hold the per-tick state in ``state``'s arrays (the current values are copied
+        in) and rebuild every view of it: the batch (anat_mj.loop.stacked) binds each
+        world's bank to its slice of one stacked state and advances all at once."""
+        if self._state is not None:
+            for key, arr in state.items():
+                np.copyto(arr, self._state[key])
+        self._state = state
+        X = self._X = state["X"]
+        self.x1, self.x2, self.z = X[0], X[1], X[2]
+        self._X12, self._X23 = X[:2], X[1:]
+        self._D = state["D"]
+        self.e, self._abs_e, self.acc = state["e"], state["abs_e"], state["acc"]
+        self._fused = state["fused"]  # fused (q̂̇, ẑ): one weighted sum per tick for both
+        self.qdhat = self._fused[0]
+        self.qhat, self.fhat, self.residuals = state["qhat"], state["fhat"], state["residuals"]
+        # GOS: x̂1_j^(j), the diagonal of x̂1, as a strided view (no fancy indexing)
+        n = self.x1.shape[-1]
+        self._x1_own = self.x1.reshape(-1)[:: n + 1] if self.x1.ndim == 2 and self.B > 1 else None
+        # one output object for the run: its arrays are updated in place every tick
+        self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
+        self._law_views()
+
+    def _law_views(self) -> None:
+        """Rebuild the law's views of the state and increments (subclasses)."""
+
+    def stack_key(self) -> tuple:
+        """What banks must share to be advanced as one stack (anat_mj.loop.stacked)."""
+        return (
+            type(self),
+            self.scheme,
+            self.residual_kind,
+            self.substeps,
+            self.model_eval,
+            self.B,
+            self.n,
+            self.h,
+        )
+
+    #: Per-joint gain arrays of the law and their member axis, stacked over worlds.
+    stacked_gains: ClassVar[dict[str, int]] = {"_clip_lo": 1, "_clip_hi": 1}
 
     def full(self, a: np.ndarray, lead: int | None = None) -> np.ndarray:
         """``a`` broadcast to a contiguous (B, n) or (lead, B, n) array."""

@@ -80,8 +80,13 @@ class HighGainObserver(BankObserver):
     def _reset_law(self, n: int) -> None:
         _check_euler(self.name, self.gains, self.h)
         self._k1, self._k2 = float(self.gains[0]), float(self.gains[1])
+
+    def _law_views(self) -> None:
         self._tmp, self._de = self._D[0], self._D[1]  # increments of (x̂1, x̂2): views
         self._D01 = self._D[:2]
+
+    def stack_key(self) -> tuple:
+        return (*super().stack_key(), self._k1, self._k2)  # scalar gains: shared
 
     def _integrate(self, y: np.ndarray) -> None:
         e, tmp, de = self.e, self._tmp, self._de

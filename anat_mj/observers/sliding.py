@@ -10,6 +10,7 @@ The unknown input z (acceleration units) gives Δτ̂ = M(y) z.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 
@@ -105,11 +106,20 @@ class SuperTwistingUIO(_SlidingBase):
         f = self._f_plus()
         self.alpha = 1.1 * f
         self.lam = 1.5 * np.sqrt(f)
-        self._s = np.zeros_like(self.x1)
         # increments of (x̂1, x̂2, z̄) stacked in self._D, scaled by (h, h, h/p) at once
         h = np.full(n, self.h)
         self._H = self.full(np.stack([h, h, np.full(n, self.h / self.filter_tau)])[:, None], 3)
         self._lam, self._alpha = self.full(self.lam), self.full(self.alpha)  # no broadcast
+
+    stacked_gains: ClassVar[dict[str, int]] = {
+        **_SlidingBase.stacked_gains,
+        "_H": 1,
+        "_lam": 0,
+        "_alpha": 0,
+    }
+
+    def _law_views(self) -> None:
+        self._s = np.zeros_like(self.x1)
         self._tmp, self._acc_v, self._v = self._D  # views, made once
 
     def _integrate(self, y: np.ndarray) -> None:
@@ -187,6 +197,15 @@ class SuperTwistingTOSMO(_SlidingBase):
         h = np.full(n, self.h)
         self._H = self.full(np.stack([h, h, self.alpha0 * self.h])[:, None], 3)
         self._alpha1, self._alpha2 = self.full(self.alpha1), self.full(self.alpha2)
+
+    stacked_gains: ClassVar[dict[str, int]] = {
+        **_SlidingBase.stacked_gains,
+        "_H": 1,
+        "_alpha1": 0,
+        "_alpha2": 0,
+    }
+
+    def _law_views(self) -> None:
         self._sig, self._tmp, self._s = self._D  # views, made once
         self._D01 = self._D[:2]
 
