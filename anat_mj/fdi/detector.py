@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -84,15 +85,8 @@ class ThresholdDetector(Detector):
         self.joint_names = nominal.joint_names
         self.dt = nominal.dt
         self._need = max(1, math.ceil(self.persistence / self.dt - 1e-9))
-        self._count = np.zeros(r, dtype=np.int64)
-        self._above = np.zeros(r, dtype=bool)
-        self.alarms = np.zeros(r, dtype=bool)
-        self.fired = np.zeros(r, dtype=bool)
-        self._peak = np.zeros(r)
-        self._run_peak = np.zeros(r)
-        self._running = np.zeros(r, dtype=bool)  # scratch: no per-tick allocation
-        self._below = np.zeros(r, dtype=bool)
-        self._tmp = np.zeros(r)
+        self._state: dict[str, np.ndarray] | None = None
+        self._bind({key: arr[0] for key, arr in self.state_arrays(1).items()})
         # True while every counter, alarm, run peak, fired flag and peak is zero: a tick
         # with every residual at or below its threshold then changes nothing
         self._quiet = True
@@ -107,6 +101,35 @@ class ThresholdDetector(Detector):
         self._episode_isolated = False
         self._new = False
         self._ema_gain = 1.0 if self.identification_tau == 0 else self.dt / self.identification_tau
+
+    #: The per-tick arrays, one value per residual (``_running``, ``_below`` and
+    #: ``_tmp`` are scratch: no per-tick allocation).
+    state_fields: ClassVar[dict[str, type]] = {
+        "_count": np.int64,
+        "_above": bool,
+        "alarms": bool,
+        "fired": bool,
+        "_peak": float,
+        "_run_peak": float,
+        "_running": bool,
+        "_below": bool,
+        "_tmp": float,
+    }
+
+    def state_arrays(self, worlds: int) -> dict[str, np.ndarray]:
+        """Zeroed (worlds, r) per-tick arrays, one per :attr:`state_fields`."""
+        r = self.thresholds.shape[0]
+        return {k: np.zeros((worlds, r), dtype) for k, dtype in self.state_fields.items()}
+
+    def _bind(self, state: dict[str, np.ndarray]) -> None:
+        """Hold the per-tick arrays in ``state`` (the current values are copied in): a
+        batch binds each world's detector to its row of one stacked state."""
+        if self._state is not None:
+            for key, arr in state.items():
+                np.copyto(arr, self._state[key])
+        self._state = state
+        for key, arr in state.items():
+            setattr(self, key, arr)
         # the decision of a tick that changes nothing, handed out again (no allocation)
         self._idle = Decision(self.alarms, None, None)
 
