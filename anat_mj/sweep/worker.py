@@ -1,13 +1,18 @@
-"""What a worker process does for one run: validate, run, flatten, maybe write.
+"""What a worker process does for one run, or one lockstep batch of runs: validate,
+run, flatten, maybe write.
 
-The function :func:`execute` is the unit both executors ship to their workers. It
-never raises for a failure of the run itself: an exception becomes a row with
-status ``error`` (its traceback kept in the run directory when one is written).
+A unit of work is a :class:`RunTask` (one run, :func:`execute`) or a
+:class:`BatchTask` (several compatible runs stepped in lockstep by
+:func:`anat_mj.loop.batch.run_batch`, :func:`execute_batch`); :func:`run_unit` is the
+function both executors ship to their workers, one row per run either way. Neither
+raises for a failure of a run itself: an exception becomes a row with status
+``error`` (its traceback kept in the run directory when one is written).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 import time
 import traceback
 from dataclasses import dataclass
@@ -54,6 +59,22 @@ MAPPING_KEYS = frozenset(
 )
 KEEP_CHOICES = ("none", "failed", "all")
 
+__all__ = [
+    "FAULT_FIELDS",
+    "KEEP_CHOICES",
+    "MAPPING_KEYS",
+    "SKIPPED_KEYS",
+    "BatchTask",
+    "RunTask",
+    "Unit",
+    "execute",
+    "execute_batch",
+    "flatten",
+    "metric_columns",
+    "run_unit",
+    "unit_tasks",
+]
+
 
 @dataclass(frozen=True)
 class RunTask:
@@ -76,6 +97,44 @@ class RunTask:
     keep: str = "none"
     rerun: str = "none"
     attempt: int = 1
+
+
+@dataclass(frozen=True)
+class BatchTask:
+    """Several runs shipped to one worker as one unit and stepped in lockstep.
+
+    The driver groups only compatible runs (:func:`anat_mj.sweep.driver.structure_key`:
+    one control period, one robot); every task is on its first attempt, since a
+    crashed or timed-out batch is retried run by run as single tasks.
+
+    Attributes:
+        tasks: The runs, in point order (at least one).
+    """
+
+    tasks: tuple[RunTask, ...]
+
+    def __post_init__(self) -> None:
+        if not self.tasks:
+            raise ValueError("BatchTask: expected at least one task, got none")
+
+    @property
+    def attempt(self) -> int:
+        """The attempt of its tasks (1: batches are never retried as batches)."""
+        return max(t.attempt for t in self.tasks)
+
+    @property
+    def run_id(self) -> str:
+        """The first run's id followed by the batch size, for keys and messages."""
+        return f"{self.tasks[0].run_id}+{len(self.tasks) - 1}"
+
+
+#: What an executor accepts: one run, or one batch of runs.
+Unit = RunTask | BatchTask
+
+
+def unit_tasks(unit: Unit) -> tuple[RunTask, ...]:
+    """The runs of a unit of work, in order (a single task: itself)."""
+    return unit.tasks if isinstance(unit, BatchTask) else (unit,)
 
 
 def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
@@ -144,6 +203,28 @@ def _write_run(task: RunTask, scenario: Any, result: Any, tb: str | None) -> Non
         (out / "error.txt").write_text(tb)
 
 
+def _result_row(result: Any) -> dict[str, Any]:
+    return {
+        "status": result.status,
+        "error": result.summary.get("error"),
+        "metrics": metric_columns(result.summary),
+    }
+
+
+def _error_row(exc: BaseException) -> dict[str, Any]:
+    return {"status": "error", "error": f"{type(exc).__name__}: {exc}", "metrics": {}}
+
+
+def _keep(task: RunTask, row: dict[str, Any], scenario: Any, result: Any, tb: str | None) -> None:
+    """Write the run directory if ``task.keep`` wants it; a failure to write goes into
+    the row's ``error`` rather than up."""
+    if _wanted(task.keep, row["status"] != "ok"):
+        try:
+            _write_run(task, scenario, result, tb)
+        except Exception as exc:
+            row["error"] = f"{row['error'] or ''} (run directory not written: {exc})".strip()
+
+
 def execute(task: RunTask) -> dict[str, Any]:
     """Run one task; return ``{status, error, wall_time, metrics: {...}}``."""
     from anat_mj.config.limits import VALIDATED
@@ -156,18 +237,91 @@ def execute(task: RunTask) -> dict[str, Any]:
         # validate_points checked limits and calibrations before any run started
         scenario = parse_scenario(task.scenario, task.label, checks=VALIDATED)
         result = run_scenario(scenario)
-        row = {
-            "status": result.status,
-            "error": result.summary.get("error"),
-            "metrics": metric_columns(result.summary),
-        }
+        row = _result_row(result)
     except Exception as exc:  # a bug in a stage must not take the sweep down
         tb = traceback.format_exc()
-        row = {"status": "error", "error": f"{type(exc).__name__}: {exc}", "metrics": {}}
+        row = _error_row(exc)
     row["wall_time"] = time.perf_counter() - t0
-    if _wanted(task.keep, row["status"] != "ok"):
-        try:
-            _write_run(task, scenario, result, tb)
-        except Exception as exc:
-            row["error"] = f"{row['error'] or ''} (run directory not written: {exc})".strip()
+    _keep(task, row, scenario, result, tb)
     return row
+
+
+def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
+    """Run a batch in lockstep; return one row per task, in order, each as
+    :func:`execute` returns it for that task alone.
+
+    Each scenario is parsed as :func:`execute` parses it; one that fails becomes its
+    own ``error`` row and the others still run. The parsed ones go to
+    :func:`anat_mj.loop.batch.run_batch`, whose results equal ``run_scenario``'s bit
+    for bit, so the rows' status, error and metrics are those of :func:`execute`. A
+    row's ``wall_time`` is that run's share: its own parsing and flattening, plus the
+    batch's elapsed time split in proportion to the time its world spent in its own
+    ticks and steps (the run directory's writing is left out, as in :func:`execute`).
+    Should ``run_batch`` itself raise (a bug in a stage, or in the batch), every
+    parsed task is run again alone with :func:`execute`, so each run still gets its
+    own row and its own traceback.
+
+    Parameters
+    ----------
+    batch : BatchTask
+        Compatible runs (one control period).
+
+    Returns
+    -------
+    list of dict
+        ``{status, error, wall_time, metrics}`` per task, in the batch's order.
+    """
+    from anat_mj.config.limits import VALIDATED
+    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.batch import run_batch
+
+    rows: list[dict[str, Any] | None] = [None] * len(batch.tasks)
+    parsed: list[tuple[int, Any, float]] = []  # (position, scenario, parse seconds)
+    for i, task in enumerate(batch.tasks):
+        t0 = time.perf_counter()
+        try:
+            scenario = parse_scenario(task.scenario, task.label, checks=VALIDATED)
+        except Exception as exc:
+            row = _error_row(exc)
+            row["wall_time"] = time.perf_counter() - t0
+            _keep(task, row, None, None, traceback.format_exc())
+            rows[i] = row
+            continue
+        parsed.append((i, scenario, time.perf_counter() - t0))
+    if parsed:
+        t0 = time.perf_counter()
+        try:
+            results = run_batch([scenario for _, scenario, _ in parsed])
+        except Exception:  # a stage bug: each run alone, with its own traceback
+            print(
+                f"anat-mj sweep: run_batch failed for batch {batch.run_id}; running its "
+                f"{len(parsed)} runs one by one:\n{traceback.format_exc()}",
+                file=sys.stderr,
+            )
+            for i, _, _ in parsed:
+                rows[i] = execute(batch.tasks[i])
+            return rows  # type: ignore[return-value]
+        elapsed = time.perf_counter() - t0
+        shares = [float(r.summary.get("wall_time") or 0.0) for r in results]
+        total = sum(shares)
+        for (i, scenario, parse_s), result, share in zip(parsed, results, shares, strict=True):
+            t1 = time.perf_counter()
+            task, tb = batch.tasks[i], None
+            try:
+                row = _result_row(result)
+            except Exception as exc:
+                tb = traceback.format_exc()
+                row = _error_row(exc)
+            portion = share / total if total > 0 else 1.0 / len(parsed)
+            row["wall_time"] = parse_s + elapsed * portion + (time.perf_counter() - t1)
+            _keep(task, row, scenario, result, tb)
+            rows[i] = row
+    return rows  # type: ignore[return-value]
+
+
+def run_unit(unit: Unit) -> list[dict[str, Any]]:
+    """One row per run of ``unit``: :func:`execute` for a :class:`RunTask`,
+    :func:`execute_batch` for a :class:`BatchTask` (what the executors' workers call)."""
+    if isinstance(unit, BatchTask):
+        return execute_batch(unit)
+    return [execute(unit)]
