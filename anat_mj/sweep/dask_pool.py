@@ -9,7 +9,8 @@ retry-once rule applies exactly as for the local pool; on an external cluster th
 cluster's setting applies first, then the driver retries once more.
 
 Timeouts. A Dask task cannot be stopped once running; a run past its timeout is
-recorded as ``timeout`` and its future cancelled, but its worker thread runs on.
+recorded as ``timeout`` and its future cancelled, but its worker thread runs on. A
+batch (``--batch``) is one Dask task whose limit is the timeout times its runs.
 """
 
 from __future__ import annotations
@@ -18,8 +19,10 @@ import logging
 import time
 from typing import Any
 
-from anat_mj.sweep.executors import ExecutorError, Outcome
-from anat_mj.sweep.worker import RunTask, execute
+from anat_mj.sweep.executors import ExecutorError, Outcome, _outcomes, _timed_out, unit_timeout
+from anat_mj.sweep.worker import Unit, run_unit, unit_tasks
+
+__all__ = ["DaskPool"]
 
 
 def _import_distributed() -> Any:
@@ -33,12 +36,13 @@ def _import_distributed() -> Any:
 
 
 class DaskPool:
-    """Runs tasks on a Dask cluster.
+    """Runs units (one run, or one batch of runs) on a Dask cluster, one task each.
 
     Args:
         address: ``local:N`` (start a LocalCluster of N workers) or a scheduler address.
         timeout: Seconds per run, counted from submission (the driver keeps no more
-            runs in flight than the cluster has threads); None for no limit.
+            units in flight than the cluster has threads; a batch's limit is this
+            times its runs); None for no limit.
     """
 
     def __init__(self, address: str, timeout: float | None = None) -> None:
@@ -66,7 +70,7 @@ class DaskPool:
                 raise ExecutorError(f"--scheduler {address}: cannot connect: {exc}") from None
         threads = sum(self._client.nthreads().values())
         self.capacity = max(1, threads)
-        self._futures: dict[Any, tuple[RunTask, float]] = {}
+        self._futures: dict[Any, tuple[Unit, float]] = {}
 
     @staticmethod
     def _local_workers(address: str) -> int:
@@ -79,24 +83,27 @@ class DaskPool:
             raise ExecutorError(f"--scheduler {address}: expected local:N with N >= 1")
         return int(count)
 
-    def submit(self, task: RunTask) -> None:
-        key = f"anat-mj-run-{task.run_id}-{task.attempt}"
-        future = self._client.submit(execute, task, key=key, pure=False, retries=0)
-        self._futures[future] = (task, time.monotonic())
+    def submit(self, unit: Unit) -> None:
+        kind = "run" if len(unit_tasks(unit)) == 1 else "batch"
+        key = f"anat-mj-{kind}-{unit.run_id}-{unit.attempt}"
+        future = self._client.submit(run_unit, unit, key=key, pure=False, retries=0)
+        self._futures[future] = (unit, time.monotonic())
 
-    def _outcome(self, future: Any, task: RunTask) -> Outcome:
+    def _outcome(self, future: Any, unit: Unit) -> list[Outcome]:
+        tasks = unit_tasks(unit)
         if future.status == "finished":
-            return Outcome(task, "done", row=future.result())
+            rows = future.result()
+            return [Outcome(t, "done", row=r) for t, r in zip(tasks, rows, strict=True)]
         exc = future.exception()
         if isinstance(exc, self._distributed.KilledWorker):
-            return Outcome(task, "crashed", error=f"worker lost: {exc}")
+            return _outcomes(unit, "crashed", f"worker lost: {exc}")
         row = {
             "status": "error",
             "error": f"{type(exc).__name__}: {exc}",
             "metrics": {},
             "wall_time": None,
         }
-        return Outcome(task, "done", row=row)
+        return [Outcome(t, "done", row=dict(row)) for t in tasks]
 
     def poll(self, timeout: float) -> list[Outcome]:
         if not self._futures:
@@ -108,14 +115,15 @@ class DaskPool:
             )
         except TimeoutError:
             done = set()
-        out = [self._outcome(f, self._futures.pop(f)[0]) for f in done]
+        out = [o for f in done for o in self._outcome(f, self._futures.pop(f)[0])]
         if self.timeout is not None:
             now = time.monotonic()
-            for future, (task, since) in list(self._futures.items()):
-                if now - since >= self.timeout:
+            for future, (unit, since) in list(self._futures.items()):
+                limit = unit_timeout(self.timeout, unit)
+                if limit is not None and now - since >= limit:
                     future.cancel()
                     del self._futures[future]
-                    out.append(Outcome(task, "timeout", error=f"timed out after {self.timeout} s"))
+                    out.extend(_outcomes(unit, "timeout", _timed_out(limit, unit)))
         return out
 
     def close(self) -> None:

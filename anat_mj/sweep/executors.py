@@ -1,10 +1,17 @@
 """Executors: where runs execute. One driver (anat_mj.sweep.driver) talks to both
-through the same three calls: ``submit(task)``, ``poll(timeout) -> [Outcome]`` and
-``close()``/``abort()``; ``capacity`` says how many runs to keep in flight.
+through the same three calls: ``submit(unit)``, ``poll(timeout) -> [Outcome]`` and
+``close()``/``abort()``; ``capacity`` says how many units to keep in flight.
+
+A unit is a :class:`~anat_mj.sweep.worker.RunTask` (one run) or a
+:class:`~anat_mj.sweep.worker.BatchTask` (``--batch``: several runs in lockstep in one
+worker); either way ``poll`` returns one :class:`Outcome` per run, all of a unit's
+together. A unit's time limit is ``timeout`` times its number of runs. A batch that
+crashes or times out gives each of its runs that outcome; the driver then retries them
+one by one, so a crash is attributed to exactly one run on the retry.
 
 :class:`LocalPool` keeps ``-j`` worker processes of its own (spawned, never forked:
-MuJoCo and tqdm's thread do not survive a fork well). Each worker runs one task at a
-time, so a death is attributed to exactly the run it was running, and a run past its
+MuJoCo and tqdm's thread do not survive a fork well). Each worker runs one unit at a
+time, so a death is attributed to exactly the unit it was running, and a unit past its
 timeout is ended by killing its worker; a fresh worker replaces either.
 ``concurrent.futures.ProcessPoolExecutor`` can do neither: a dead worker breaks the
 whole pool and fails every future in flight, and a running future cannot be stopped.
@@ -24,7 +31,17 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
 from anat_mj.errors import AnatError
-from anat_mj.sweep.worker import RunTask, execute
+from anat_mj.sweep.worker import RunTask, Unit, run_unit, unit_tasks
+
+__all__ = [
+    "START_GRACE",
+    "Executor",
+    "ExecutorError",
+    "LocalPool",
+    "Outcome",
+    "default_jobs",
+    "unit_timeout",
+]
 
 #: Extra seconds a worker may take to start before its first task's clock runs.
 START_GRACE = 60.0
@@ -36,12 +53,12 @@ class ExecutorError(AnatError, RuntimeError):
 
 @dataclass
 class Outcome:
-    """What became of a submitted task.
+    """What became of one submitted run (a batch gives one Outcome per run).
 
     Attributes:
-        task: The task as submitted.
+        task: The run's task as submitted (inside its batch, for a batch).
         kind: ``done`` (``row`` holds the worker's result), ``crashed`` (the worker
-            died or was lost) or ``timeout``.
+            died or was lost, during the run or during its batch) or ``timeout``.
         row: The worker's result for ``done``.
         error: What happened, for ``crashed`` and ``timeout``.
     """
@@ -53,9 +70,11 @@ class Outcome:
 
 
 class Executor(Protocol):
+    """Where units of work run; ``capacity`` units at a time."""
+
     capacity: int
 
-    def submit(self, task: RunTask) -> None: ...
+    def submit(self, unit: Unit) -> None: ...
     def poll(self, timeout: float) -> list[Outcome]: ...
     def close(self) -> None: ...
     def abort(self) -> None: ...
@@ -71,7 +90,21 @@ def _worker_main(conn: Connection) -> None:
         if task is None:
             return
         conn.send(("start", task.run_id))
-        conn.send(("done", execute(task)))
+        conn.send(("done", run_unit(task)))
+
+
+def unit_timeout(timeout: float | None, unit: Unit) -> float | None:
+    """A unit's time limit [s]: ``timeout`` per run, times its runs (None: none)."""
+    return None if timeout is None else timeout * len(unit_tasks(unit))
+
+
+def _outcomes(unit: Unit, kind: str, error: str) -> list[Outcome]:
+    return [Outcome(t, kind, error=error) for t in unit_tasks(unit)]
+
+
+def _timed_out(limit: float | None, unit: Unit) -> str:
+    n = len(unit_tasks(unit))
+    return f"timed out after {limit} s" + (f" (a batch of {n} runs)" if n > 1 else "")
 
 
 def _death(exitcode: int | None) -> str:
@@ -87,7 +120,7 @@ def _death(exitcode: int | None) -> str:
 class _Worker:
     process: Any
     conn: Connection
-    task: RunTask | None = None
+    task: Unit | None = None
     since: float = 0.0
     started: float | None = None
     served: int = 0
@@ -95,11 +128,12 @@ class _Worker:
 
 
 class LocalPool:
-    """``jobs`` spawned worker processes, one task each at a time.
+    """``jobs`` spawned worker processes, one unit (a run or a batch) each at a time.
 
     Args:
-        jobs: Worker processes (and runs in flight).
-        timeout: Seconds a run may take once started; None for no limit.
+        jobs: Worker processes (and units in flight).
+        timeout: Seconds a run may take once started (a batch: times its runs);
+            None for no limit.
         tasks_per_worker: Replace a worker after this many runs (0: never); 1
             gives every run a fresh process, at the cost of a start-up per run.
     """
@@ -123,7 +157,7 @@ class LocalPool:
         self._workers.append(worker)
         return worker
 
-    def submit(self, task: RunTask) -> None:
+    def submit(self, task: Unit) -> None:
         idle = next((w for w in self._workers if w.task is None), None)
         if idle is None:
             if len(self._workers) >= self.capacity:
@@ -146,9 +180,10 @@ class LocalPool:
         worker.conn.close()
 
     def _deadline(self, w: _Worker) -> float | None:
-        if self.timeout is None:
+        limit = unit_timeout(self.timeout, w.task) if w.task is not None else None
+        if limit is None:
             return None
-        return (w.started or w.since + START_GRACE) + self.timeout
+        return (w.started or w.since + START_GRACE) + limit
 
     def _receive(self, w: _Worker, out: list[Outcome]) -> None:
         while w.task is not None and w.conn.poll():
@@ -159,8 +194,9 @@ class LocalPool:
             if kind == "start":
                 w.started = time.monotonic()
                 continue
-            out.append(Outcome(w.task, "done", row=payload))
-            w.task, w.served = None, w.served + 1
+            tasks = unit_tasks(w.task)
+            out.extend(Outcome(t, "done", row=r) for t, r in zip(tasks, payload, strict=True))
+            w.task, w.served = None, w.served + len(tasks)
             if self.tasks_per_worker and w.served >= self.tasks_per_worker:
                 self._retire(w)
 
@@ -179,10 +215,11 @@ class LocalPool:
             if w.task is None:
                 continue
             if not w.process.is_alive():
-                out.append(Outcome(w.task, "crashed", error=_death(w.process.exitcode)))
+                out.extend(_outcomes(w.task, "crashed", _death(w.process.exitcode)))
                 self._retire(w, kill=True)
             elif (d := self._deadline(w)) is not None and time.monotonic() >= d:
-                out.append(Outcome(w.task, "timeout", error=f"timed out after {self.timeout} s"))
+                limit = unit_timeout(self.timeout, w.task)
+                out.extend(_outcomes(w.task, "timeout", _timed_out(limit, w.task)))
                 self._retire(w, kill=True)
         return out
 
