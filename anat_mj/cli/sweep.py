@@ -16,6 +16,10 @@ from pathlib import Path
 from anat_mj.errors import AnatError
 from anat_mj.sweep.spec import SweepError
 
+#: --batch's default (anat_mj.sweep.driver.DEFAULT_BATCH, kept here so building the
+#: parser imports no more than it did).
+DEFAULT_BATCH = 1
+
 EXIT_INTERRUPTED = 130
 _LEVELS = ("none", "failed", "all")
 
@@ -96,7 +100,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     options = SweepOptions(
         out=out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
         retry_failed=args.retry_failed, timeout=args.timeout, keep_runs=keep,
-        rerun=args.rerun, progress=False if args.no_progress else None,
+        rerun=args.rerun, progress=False if args.no_progress else None, batch=args.batch,
     )  # fmt: skip
     report = run_sweep(sweep, points, options)
     rows = read_results(out)
@@ -186,6 +190,19 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         default=3600.0,
         metavar="S",
         help="seconds per run before it is stopped (default 3600)",
+    )
+    sweep.add_argument(
+        "--batch",
+        type=_positive_int,
+        default=DEFAULT_BATCH,
+        metavar="N",
+        help=(
+            "step up to N compatible runs (one control period, one robot) in lockstep "
+            "in one worker; a batch's timeout is --timeout times its runs, and a "
+            "crashed or timed-out batch is retried run by run (default 1, each run "
+            "alone: a batch is not faster yet, see benchmarks/bench_batch.py; the "
+            "default will rise once stages vectorised over the world axis make it so)"
+        ),
     )
     sweep.add_argument(
         "--keep-runs",

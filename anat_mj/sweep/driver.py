@@ -1,5 +1,6 @@
-"""The sweep driver: keeps the executor busy, retries crashed runs once, journals
-every finished row, shows progress, and stops cleanly on Ctrl-C.
+"""The sweep driver: groups runs into lockstep batches (``--batch``), keeps the
+executor busy, retries crashed runs once, journals every finished row, shows
+progress, and stops cleanly on Ctrl-C.
 
 The same loop serves the local pool and Dask (anat_mj.sweep.executors).
 """
@@ -7,9 +8,11 @@ The same loop serves the local pool and Dask (anat_mj.sweep.executors).
 from __future__ import annotations
 
 import contextlib
+import json
 import sys
 import time
 from collections import deque
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,10 +20,28 @@ from typing import Any
 from anat_mj.sweep.executors import Executor, LocalPool, Outcome, default_jobs
 from anat_mj.sweep.results import ResultsStore, read_journal, write_manifest
 from anat_mj.sweep.spec import RunPoint, Sweep, SweepError
-from anat_mj.sweep.worker import RunTask
+from anat_mj.sweep.worker import BatchTask, RunTask, Unit, unit_tasks
+
+__all__ = [
+    "DEFAULT_BATCH",
+    "MAX_ATTEMPTS",
+    "SweepOptions",
+    "SweepReport",
+    "base_row",
+    "control_period",
+    "group_batches",
+    "make_executor",
+    "observer_label",
+    "run_sweep",
+    "structure_key",
+]
 
 #: Attempts per run when its worker crashes (the first try and one retry).
 MAX_ATTEMPTS = 2
+#: Runs per lockstep batch unless --batch says otherwise. 1 (each run alone) until
+#: stages vectorised over the world axis make a batch faster than its runs one by
+#: one; today it costs the same (``python benchmarks/bench_batch.py``).
+DEFAULT_BATCH = 1
 
 
 @dataclass
@@ -39,6 +60,8 @@ class SweepOptions:
         progress: Show a progress bar (None: when stderr is a terminal).
         flush_every: Seconds between rewrites of results.parquet.
         tasks_per_worker: Replace a local worker after this many runs (0: never).
+        batch: At most this many compatible runs (:func:`structure_key`) stepped in
+            lockstep in one worker, as one unit of work; 1 runs each run alone.
     """
 
     out: Path
@@ -52,6 +75,11 @@ class SweepOptions:
     progress: bool | None = None
     flush_every: float = 10.0
     tasks_per_worker: int = 0
+    batch: int = DEFAULT_BATCH
+
+    def __post_init__(self) -> None:
+        if isinstance(self.batch, bool) or not isinstance(self.batch, int) or self.batch < 1:
+            raise SweepError(f"--batch: expected an integer >= 1, got {self.batch!r}")
 
 
 @dataclass
@@ -176,6 +204,85 @@ class _Progress:
         self.bar.close()
 
 
+def _default(field: str) -> Any:
+    from anat_mj.config.scenario import Scenario
+
+    info = Scenario.model_fields[field]
+    return info.default_factory() if info.default_factory is not None else info.default
+
+
+def control_period(scenario: dict[str, Any]) -> float:
+    """The control period [s] of a resolved scenario mapping: ``timestep`` times
+    ``substeps``, as :class:`~anat_mj.config.scenario.Scenario` computes them, with the
+    schema's defaults for keys the mapping leaves out (rounded to 1e-12 s, as
+    :func:`~anat_mj.loop.batch.run_batch` compares them)."""
+    from types import SimpleNamespace
+
+    from anat_mj.config.scenario import Scenario
+
+    timestep = scenario.get("timestep")
+    timestep = _default("timestep") if timestep is None else float(timestep)
+    period = scenario.get("control_period", _default("control_period"))
+    view = SimpleNamespace(timestep=timestep, control_period=period)
+    substeps = Scenario.substeps.fget(view)  # the schema's own rule, not a copy
+    return round(timestep * substeps, 12)
+
+
+def structure_key(scenario: dict[str, Any]) -> Hashable:
+    """Which runs may share a lockstep batch: those with equal keys.
+
+    Today ``(control period, robot)``: :func:`~anat_mj.loop.batch.run_batch` needs one
+    control period (:func:`control_period`), and one robot (the ``robot`` mapping,
+    the schema's default robot when it is left out) keeps a batch's worlds the same
+    model, which stages vectorised over the world axis will rely on. Those stages may
+    tighten the key (the same stage types, the same fault types, ...); anything the
+    key leaves out may differ within a batch (faults, gains, seeds, references,
+    noise, durations).
+
+    Parameters
+    ----------
+    scenario : dict
+        A resolved, validated scenario mapping (``RunPoint.scenario``).
+
+    Returns
+    -------
+    Hashable
+        Equal for runs that may be stepped together.
+    """
+    robot = scenario.get("robot")
+    if robot is None:
+        robot = _default("robot").model_dump(exclude_unset=True)
+    return control_period(scenario), json.dumps(robot, sort_keys=True, default=str)
+
+
+def group_batches(points: Sequence[RunPoint], size: int) -> list[list[RunPoint]]:
+    """Points in batches of at most ``size`` with one :func:`structure_key` each.
+
+    Points keep their order within a batch, and batches are ordered by their first
+    point; a point joins the open batch of its key (so interleaved keys still fill
+    their batches), which is emitted when full. ``size`` 1 gives one point per batch,
+    in order.
+
+    Raises
+    ------
+    SweepError
+        ``size`` below 1.
+    """
+    if size < 1:
+        raise SweepError(f"--batch: expected an integer >= 1, got {size!r}")
+    batches: list[list[RunPoint]] = []
+    open_by_key: dict[Hashable, list[RunPoint]] = {}
+    for point in points:
+        key = structure_key(point.scenario)
+        group = open_by_key.setdefault(key, [])
+        if not group:
+            batches.append(group)  # placed by its first point
+        group.append(point)
+        if len(group) >= size:
+            del open_by_key[key]
+    return batches
+
+
 def run_sweep(
     sweep: Sweep, points: list[RunPoint], options: SweepOptions, executor: Executor | None = None
 ) -> SweepReport:
@@ -200,20 +307,34 @@ def run_sweep(
     todo = [p for p in points if p.run_id not in done]
     report = SweepReport(total=len(points), skipped=len(points) - len(todo))
     by_id = {p.run_id: p for p in todo}
-    queue = deque(_task(p, sweep, options) for p in todo)
+    queue: deque[Unit] = deque(_unit(b, sweep, options) for b in group_batches(todo, options.batch))
     progress = _Progress(len(points), report.skipped, options.progress)
     executor = executor or (make_executor(options) if todo else None)
     in_flight = 0
+    # run id -> [its unit's runs still to come back, that unit's size]: capacity
+    # counts units, while outcomes come one per run
+    pending: dict[str, list[int]] = {}
     try:
         while queue or in_flight:
             while queue and in_flight < executor.capacity:
-                executor.submit(queue.popleft())
+                unit = queue.popleft()
+                tasks = unit_tasks(unit)
+                left = [len(tasks), len(tasks)]
+                pending.update((t.run_id, left) for t in tasks)
+                executor.submit(unit)
                 in_flight += 1
+            retries: list[RunTask] = []
             for outcome in executor.poll(0.5):
-                in_flight -= 1
                 task = outcome.task
-                if outcome.kind == "crashed" and task.attempt < MAX_ATTEMPTS:
-                    queue.appendleft(_retry(task))
+                left = pending.pop(task.run_id)
+                left[0] -= 1
+                if left[0] == 0:
+                    in_flight -= 1
+                batched = left[1] > 1
+                if (outcome.kind == "crashed" and task.attempt < MAX_ATTEMPTS) or (
+                    batched and outcome.kind in ("crashed", "timeout")
+                ):  # a batch's runs are retried alone: a crash then names one run
+                    retries.append(_retry(task))
                     report.retried += 1
                     continue
                 row = _row(by_id[task.run_id], outcome)
@@ -221,6 +342,7 @@ def run_sweep(
                 progress.update(row["status"])
                 report.ok += row["status"] == "ok"
                 report.failed += row["status"] != "ok"
+            queue.extendleft(reversed(retries))  # next, in their order
     except KeyboardInterrupt:
         report.interrupted = True
         if executor is not None:
@@ -244,6 +366,11 @@ def _task(point: RunPoint, sweep: Sweep, options: SweepOptions) -> RunTask:
         keep=options.keep_runs,
         rerun=options.rerun,
     )
+
+
+def _unit(batch: list[RunPoint], sweep: Sweep, options: SweepOptions) -> Unit:
+    tasks = tuple(_task(p, sweep, options) for p in batch)
+    return tasks[0] if len(tasks) == 1 else BatchTask(tasks)
 
 
 def _retry(task: RunTask) -> RunTask:
