@@ -4,7 +4,8 @@ CrashController kills its own worker process with SIGKILL when its run starts, o
 per ``crash_tag`` (a marker file in $ANAT_SWEEP_CRASH_DIR remembers the first
 attempt), or on every attempt when ``crash_always`` is true. SleepyController sleeps
 in reset(), for the timeout test. Both crash/sleep only in reset(), which runs in the
-worker, never during validation in the driver.
+worker, never during validation in the driver. RaisingController raises in compute()
+(a stage bug mid-run), for the batch's fall-back to runs one by one.
 """
 
 from __future__ import annotations
@@ -41,3 +42,17 @@ class SleepyController(PDController):
     def reset(self, nominal: NominalModel) -> None:
         time.sleep(self.sleep)
         super().reset(nominal)
+
+
+class RaisingController(PDController):
+    """A PD that raises once its run reaches ``raise_at`` seconds (a stage bug in the
+    middle of a run; never during validation, which computes no command)."""
+
+    def __init__(self, raise_at: float = 0.1, **kw):
+        super().__init__(**kw)
+        self.raise_at = raise_at
+
+    def compute(self, u):
+        if u.t >= self.raise_at:
+            raise RuntimeError(f"RaisingController: a stage bug at t = {u.t:.3f} s")
+        return super().compute(u)
