@@ -160,6 +160,7 @@ def sweep(
     jobs: int | None = None,
     scheduler: str | None = None,
     resume: bool = False,
+    batch: int = 1,
 ) -> SweepResult:
     """Expand, validate and run a sweep file (``anat-mj sweep``'s engine).
 
@@ -175,6 +176,9 @@ def sweep(
         A Dask scheduler address, or ``local:N``.
     resume : bool
         Skip runs already in ``out``.
+    batch : int
+        At most this many compatible runs stepped in lockstep in one worker
+        (``--batch``, docs/sweeps.md); 1 runs each alone.
 
     Returns
     -------
@@ -189,6 +193,6 @@ def sweep(
     points, _ = expand(spec)
     validate_points(points, spec.source)
     options = SweepOptions(
-        out=target, jobs=jobs, scheduler=scheduler, resume=resume, progress=False
+        out=target, jobs=jobs, scheduler=scheduler, resume=resume, progress=False, batch=batch
     )
     return SweepResult(target, run_sweep(spec, points, options))

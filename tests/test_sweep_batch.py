@@ -347,6 +347,32 @@ def test_a_timed_out_batch_is_retried_run_by_run(tmp_path):
     assert report.retried == 3
 
 
+def test_ctrl_c_then_resume_with_batches(tmp_path):
+    """Interrupted after its first batch, the sweep keeps those rows; --resume runs
+    only the rest, in batches again, and the table is complete and in point order."""
+    from test_sweep_exec import InterruptAfter
+
+    sweep, points = make(
+        {
+            "name": "resume",
+            "base": str(EXAMPLES / "sensor_bias.yaml"),
+            "set": {**SHORT, "duration": 0.4, "faults[0].onset": 0.3},
+            "grid": {"faults[0].joint": ["q2", "q3"], "seed": [1, 2, 3]},
+        }
+    )
+    out = tmp_path / "out"
+    report = run_sweep(sweep, points, options(out, batch=4), executor=InterruptAfter(1, 1))
+    assert report.interrupted
+    first = table(out)
+    assert [r["run_id"] for r in first] == [p.run_id for p in points[:4]]
+    report = run_sweep(sweep, points, options(out, batch=4, resume=True))
+    assert report.skipped == 4 and report.ok == 2
+    rows = table(out)
+    assert [r["run_id"] for r in rows] == [p.run_id for p in points]
+    assert all(r["status"] == "ok" and r["attempts"] == 1 for r in rows)
+    assert len(read_journal(out / "results.jsonl")) == len(points)
+
+
 def test_batch_below_1_is_refused_naming_the_flag(tmp_path, capsys):
     sweep_file = tmp_path / "s.yaml"
     sweep_file.write_text(
