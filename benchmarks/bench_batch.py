@@ -1,14 +1,15 @@
 """Lockstep batches (issue 16): per world-step cost of ``run_batch`` against the same runs
 one by one, both against raw ``mj_step`` on the same model, in one run.
 
-    python benchmarks/bench_batch.py [--worlds 16] [--duration 5.0]
+    python benchmarks/bench_batch.py [--worlds 16] [--duration 5.0] [--repeats 3]
 
 The worlds are the heaviest thesis loop, ``scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml``
 (STW-TOSM bank, detector, supervisor, STW-SOSM-FTC), with seeds 0…W−1 and the fault at
 half the duration. Issue 16's targets: per world-step ≤ 5× raw, throughput ≥ 3× the runs one by
-one. Today every stage still runs per world inside the batch, so the batch
-costs what the runs cost one by one; the figure is the baseline that vectorised stages
-will be measured against.
+one. The batch stacks the worlds' STW-TOSM banks, detectors and STW-SOSM-FTC controllers
+(anat_mj.loop.stacked); the plant steps and the nominal-model evaluations stay per world.
+The rounds are interleaved and the best of each kept: this host's speed drifts by
+tens of percent within minutes.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worlds", type=int, default=16)
     parser.add_argument("--duration", type=float, default=5.0)
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (best kept)")
     args = parser.parse_args()
     data = read_yaml(SCENARIO)
     data["duration"] = args.duration
@@ -54,23 +56,29 @@ def main() -> None:
     world_steps = args.worlds * scenario.steps
 
     run_scenario(scenario, 0)  # imports, compilation and caches out of the timing
-    t0 = time.perf_counter()
-    solo = [run_scenario(scenario, seed) for seed in seeds]
-    one_by_one = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    batch = run_batch([scenario] * args.worlds, seeds)
-    lockstep = time.perf_counter() - t0
-    raw = raw_step_us(solo[0].model)
-    for a, b in zip(solo, batch, strict=True):
-        assert np.array_equal(a.columns["q.q3"], b.columns["q.q3"])  # the same runs
-
-    per_solo = one_by_one / world_steps * 1e6
-    per_batch = lockstep / world_steps * 1e6
-    print(f"{args.worlds} worlds × {scenario.steps} steps of {SCENARIO.name}")
-    print(f"raw mj_step:            {raw:7.2f} µs")
-    print(f"one by one, per step:   {per_solo:7.2f} µs  ({per_solo / raw:5.2f}× raw)")
-    print(f"lockstep, per world-step: {per_batch:5.2f} µs  ({per_batch / raw:5.2f}× raw)")
-    print(f"throughput, lockstep / one by one: {one_by_one / lockstep:.2f}×  (target ≥ 3)")
+    raws, solos, batches = [], [], []
+    for _ in range(args.repeats):  # interleaved: a noisy host slows both alike
+        t0 = time.perf_counter()
+        solo = [run_scenario(scenario, seed) for seed in seeds]
+        solos.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        batch = run_batch([scenario] * args.worlds, seeds)
+        batches.append(time.perf_counter() - t0)
+        raws.append(raw_step_us(solo[0].model))
+        for a, b in zip(solo, batch, strict=True):
+            assert np.array_equal(a.columns["q.q3"], b.columns["q.q3"])  # the same runs
+    raw = min(raws)
+    per_solo = min(solos) / world_steps * 1e6
+    per_batch = min(batches) / world_steps * 1e6
+    print(
+        f"{args.worlds} worlds × {scenario.steps} steps of {SCENARIO.name}, best of {args.repeats}"
+    )
+    print(f"raw mj_step:              {raw:7.2f} µs")
+    print(f"one by one, per step:     {per_solo:7.2f} µs  ({per_solo / raw:5.2f}× raw)")
+    print(
+        f"lockstep, per world-step: {per_batch:7.2f} µs  ({per_batch / raw:5.2f}× raw, target ≤ 5)"
+    )
+    print(f"throughput, lockstep / one by one: {per_solo / per_batch:.2f}×  (target ≥ 3)")
 
 
 if __name__ == "__main__":

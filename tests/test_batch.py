@@ -181,7 +181,7 @@ def test_stacked_stages_give_each_world_its_run_one_by_one():
     banks, detectors, controllers = _stacking(scenarios, seeds)
     assert banks == [[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]]  # the ten DOS STW-TOSM banks
     assert detectors == banks
-    assert controllers == [[0, 1, 2, 3], [5, 6], [7, 8]]  # anti-windup off: alone
+    assert controllers == [[0, 1, 2, 3], [5, 6], [7, 8], [9, 10]]  # anti-windup off: alone
     batch = run_batch(scenarios, seeds)
     assert any(r.summary["isolations"] for r in batch[5:7])  # u_c switched on
     for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
@@ -205,3 +205,31 @@ def test_a_world_that_diverges_inside_a_stack_leaves_the_stack_unchanged():
     _assert_same(batch[1], run_scenario(unstable, 4))
     _assert_same(batch[0], run_scenario(good, 4))
     _assert_same(batch[2], run_scenario(good, 9))
+
+
+def test_stacked_gos_banks_and_pd_follow_each_worlds_sensor_responses():
+    """The README example's GOS bank and PD stacked over six worlds with different
+    sensor faults: each world's supervisor holds, identifies, corrects (remapping its
+    bank's slice of the stack) or refuses on its own, and every world equals its run
+    one by one."""
+    faults = [("q2", "bias", 0.05), ("q3", "scale", 0.3), ("q4", "stuck", None)]
+    faults += [("q5", "bias", -0.03), ("q3", "constant", 0.1), ("q4", "scale", -0.2)]
+    scenarios = []
+    for joint, kind, magnitude in faults:
+        data = read_yaml(EXAMPLES / "sensor_bias.yaml")
+        data.update(duration=2.6, output={"rerun": False})
+        fault = data["faults"][0]
+        fault.update(joint=joint, type=kind, onset=2.0)
+        fault.pop("magnitude", None)
+        if magnitude is not None:
+            fault["magnitude"] = magnitude
+        scenarios.append(parse_scenario(data, "sensor_bias.yaml", base_dir=EXAMPLES))
+    seeds = list(range(len(scenarios)))
+    banks, _, controllers = _stacking(scenarios, seeds)
+    assert banks == [list(range(6))] and controllers == [list(range(6))]
+    batch = run_batch(scenarios, seeds)
+    texts = [" ".join(e["action"] for e in r.events) for r in batch]
+    assert "corrected as a bias" in texts[0] and "corrected as a scale" in texts[1]
+    assert "response refused" in texts[2]
+    for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
+        _assert_same(result, run_scenario(scenario, seed))

@@ -63,8 +63,15 @@ class PDController(Controller):
         self.kp = gain_vector("kp", self._kp_given, nominal.n)
         self.kd = gain_vector("kd", self._kd_given, nominal.n)
         self._zero = np.zeros(nominal.n)
-        self._tau = np.zeros(nominal.n)
-        self._error = np.zeros(nominal.n)
+        self.bind(np.zeros(nominal.n), np.zeros(nominal.n))
+
+    def bind(self, tau: np.ndarray, error: np.ndarray) -> None:
+        """Hold the torque and the error in ``tau`` and ``error`` (n,) (the current
+        values are copied in): a batch binds each world's PD to its rows of one stack."""
+        if hasattr(self, "_tau"):
+            np.copyto(tau, self._tau)
+            np.copyto(error, self._error)
+        self._tau, self._error = tau, error
 
     def compute(self, u: ControlInput) -> np.ndarray:
         ref, tau, e = u.reference, self._tau, self._error  # in place: runs every tick

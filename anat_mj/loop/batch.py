@@ -31,11 +31,13 @@ from anat_mj.loop.runner import RunResult, _Loop
 from anat_mj.loop.stacked import (
     StackedBank,
     StackedDetectors,
+    StackedPD,
     StackedSliding,
     controller_stack_key,
     stackable_banks,
     stackable_controllers,
     stackable_detectors,
+    stacked_controllers,
 )
 from anat_mj.loop.stages import ControlInput
 from anat_mj.plant.callbacks import batch_callbacks
@@ -81,7 +83,7 @@ class _StackedStages:
                 if stackable_detectors(detectors):
                     self.detectors.append((worlds, b, StackedDetectors(detectors)))
         self._detected = {(w, b) for worlds, b, _ in self.detectors for w in worlds}
-        self.controllers: list[tuple[list[int], StackedSliding]] = []
+        self.controllers: list[tuple[list[int], StackedSliding | StackedPD]] = []
         kinds: dict[tuple, list[int]] = {}
         for w, loop in enumerate(loops):
             key = controller_stack_key(loop.stages.controller)
@@ -90,7 +92,7 @@ class _StackedStages:
         for worlds in kinds.values():
             controllers = [loops[w].stages.controller for w in worlds]
             if stackable_controllers(controllers):
-                self.controllers.append((worlds, StackedSliding(controllers)))
+                self.controllers.append((worlds, stacked_controllers(controllers)))
         self._dead: set[int] = set()
 
     def observe(self, k: int, live: list[int], readings: list[np.ndarray]) -> None:
@@ -128,9 +130,9 @@ class _StackedStages:
         torques: dict[int, np.ndarray] = {}
         for worlds, controllers in self.controllers:
             controllers.compute([inputs.get(w) for w in worlds])
-            for w, c in zip(worlds, controllers.controllers, strict=True):
+            for i, w in enumerate(worlds):
                 if w in inputs:
-                    torques[w] = c.tau
+                    torques[w] = controllers.torque(i)
         for w in live:
             if w not in torques:
                 torques[w] = self.loops[w].stages.controller.compute(inputs[w])

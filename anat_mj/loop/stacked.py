@@ -12,6 +12,7 @@ object keeps views of its slice, and one call advances every world:
   per world.
 - :class:`StackedSliding`: the sliding-mode controllers (``smc``, ``smc_ftc``,
   ``stw_sosm``, ``stw_sosm_ftc``).
+- :class:`StackedPD`: the PD controllers.
 - :class:`StackedDetectors`: the threshold detectors. The common tick, every residual
   at or below its threshold in a quiet detector, is one comparison over (W, r); a
   world with anything to do runs its own detector's update.
@@ -29,6 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from anat_mj.control.ftc_common import SlidingSurfaceController
+from anat_mj.control.pd import PDController
 from anat_mj.control.stw_sosm import STWSOSMFTC
 from anat_mj.fdi.detector import ThresholdDetector
 from anat_mj.loop.stages import ControlInput, Decision
@@ -37,6 +39,7 @@ from anat_mj.observers.bank import BankObserver, clip_ufunc, world_state
 __all__ = [
     "StackedBank",
     "StackedDetectors",
+    "StackedPD",
     "StackedSliding",
     "controller_stack_key",
     "stackable_banks",
@@ -228,11 +231,14 @@ class StackedDetectors:
 
 
 def controller_stack_key(controller: object) -> tuple | None:
-    """What controllers must share to run as one :class:`StackedSliding` (None: not
-    stackable): the sliding-mode family (``smc``, ``smc_ftc``, ``stw_sosm``,
-    ``stw_sosm_ftc``) with the base's ``compute``; one class, compensation mode,
-    joint count, control period and anti-windup setting. Gains may differ."""
+    """What controllers must share to run as one :class:`StackedSliding` or
+    :class:`StackedPD` (None: not stackable): the sliding-mode family (``smc``,
+    ``smc_ftc``, ``stw_sosm``, ``stw_sosm_ftc``) with the base's ``compute``, one
+    class, compensation mode, joint count, control period and anti-windup setting; or
+    ``pd`` with one gravity-compensation setting. Gains may differ."""
     c = controller
+    if type(c) is PDController:
+        return (PDController, c.gravity_compensation, c.kp.shape)
     if not isinstance(c, SlidingSurfaceController):
         return None
     if type(c).compute is not SlidingSurfaceController.compute:
@@ -283,6 +289,10 @@ class StackedSliding:
         self._change = np.zeros((W, n), bool)
         self._any = np.zeros(W, bool)
         self._hold = np.zeros(W, bool)
+
+    def torque(self, i: int) -> np.ndarray:
+        """The i-th world's torque of the last :meth:`compute` [N or N·m]."""
+        return self.controllers[i].tau
 
     def compute(self, inputs: Sequence[ControlInput | None]) -> None:
         """Every active world's torque into its controller's ``tau`` (a view of the
@@ -363,3 +373,53 @@ class StackedSliding:
             if u is None:
                 hold[w] = True
         np.add(st.z2, dz, out=st.z2, where=~hold[:, None])
+
+
+def stacked_controllers(controllers: Sequence[object]) -> StackedSliding | StackedPD:
+    """The stack of one controller per world (:func:`stackable_controllers`)."""
+    if type(controllers[0]) is PDController:
+        return StackedPD(controllers)  # type: ignore[arg-type]
+    return StackedSliding(controllers)  # type: ignore[arg-type]
+
+
+class StackedPD:
+    """W worlds' PD controllers (eq. 3.36) in one pass; the gravity term G(q) of each
+    world's own nominal model stays per world.
+
+    Args:
+        controllers: One reset :class:`PDController` per world.
+    """
+
+    def __init__(self, controllers: Sequence[PDController]) -> None:
+        self.controllers = list(controllers)
+        W, n = len(self.controllers), self.controllers[0].kp.shape[0]
+        self.tau, self.error = np.zeros((W, n)), np.zeros((W, n))
+        for w, c in enumerate(self.controllers):
+            c.bind(self.tau[w], self.error[w])
+        self.kp = np.stack([c.kp for c in self.controllers])
+        self.kd = np.stack([c.kd for c in self.controllers])
+        self.gravity = self.controllers[0].gravity_compensation
+        self.q, self.qd = np.zeros((W, n)), np.zeros((W, n))
+        self.rq, self.rqd = np.zeros((W, n)), np.zeros((W, n))
+
+    def torque(self, i: int) -> np.ndarray:
+        """The i-th world's torque of the last :meth:`compute` [N or N·m]."""
+        return self.tau[i]
+
+    def compute(self, inputs: Sequence[ControlInput | None]) -> None:
+        """Every active world's torque into its controller's torque array (a view of
+        the stack), as ``controller.compute(u)`` gives it."""
+        for w, u in enumerate(inputs):
+            if u is not None:
+                self.q[w], self.qd[w] = u.q, u.qd
+                self.rq[w], self.rqd[w] = u.reference.q, u.reference.qd
+        tau, e = self.tau, self.error
+        np.subtract(self.rq, self.q, out=e)
+        np.multiply(self.kp, e, out=tau)
+        np.subtract(self.rqd, self.qd, out=e)
+        e *= self.kd
+        tau += e
+        if self.gravity:
+            for w, (c, u) in enumerate(zip(self.controllers, inputs, strict=True)):
+                if u is not None:
+                    tau[w] += c.nominal.bias_forces(self.q[w], c._zero)
