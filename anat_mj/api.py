@@ -160,7 +160,7 @@ def sweep(
     jobs: int | None = None,
     scheduler: str | None = None,
     resume: bool = False,
-    batch: int = 1,
+    batch: int | None = None,
 ) -> SweepResult:
     """Expand, validate and run a sweep file (``anat-mj sweep``'s engine).
 
@@ -176,15 +176,15 @@ def sweep(
         A Dask scheduler address, or ``local:N``.
     resume : bool
         Skip runs already in ``out``.
-    batch : int
+    batch : int, optional
         At most this many compatible runs stepped in lockstep in one worker
-        (``--batch``, docs/sweeps.md); 1 runs each alone.
+        (``--batch``, docs/sweeps.md; default that of the CLI); 1 runs each alone.
 
     Returns
     -------
     SweepResult
     """
-    from anat_mj.sweep.driver import SweepOptions, run_sweep
+    from anat_mj.sweep.driver import DEFAULT_BATCH, SweepOptions, run_sweep
     from anat_mj.sweep.spec import expand, load_sweep
     from anat_mj.sweep.validate import validate_points
 
@@ -193,6 +193,11 @@ def sweep(
     points, _ = expand(spec)
     validate_points(points, spec.source)
     options = SweepOptions(
-        out=target, jobs=jobs, scheduler=scheduler, resume=resume, progress=False, batch=batch
+        out=target,
+        jobs=jobs,
+        scheduler=scheduler,
+        resume=resume,
+        progress=False,
+        batch=DEFAULT_BATCH if batch is None else batch,
     )
     return SweepResult(target, run_sweep(spec, points, options))

@@ -3,6 +3,13 @@ up-front validation speed (with and without the build cache).
 
     .venv/bin/python benchmarks/bench_sweep.py [--duration 40.0] [--validate 250]
 
+With ``--lockstep`` it measures issue 16's figures instead: ``--runs`` (64) runs of the
+ch4 FTC scenario (``scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml``, seeds varied) at
+-j 1 with ``--batch 1`` and with ``--batch N``, the per world-step cost of each against
+raw ``mj_step`` measured in the same process, and -j 2 against -j 1 with batches:
+
+    .venv/bin/python benchmarks/bench_sweep.py --lockstep [--runs 64] [--batch 16] [--duration 5]
+
 Target: -j 2 at least 1.8x the throughput of -j 1 (issue 8). Each measurement
 includes starting the worker processes, as a real sweep does. The default run length
 is the thesis scenarios' 40 s.
@@ -103,11 +110,77 @@ def validation(n: int) -> tuple[float, float]:
     return 1e3 * stats.seconds / stats.distinct, 1e3 * uncached
 
 
+FTC = REPO / "scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml"
+
+
+def _ftc_sweep(duration: float, runs: int):
+    from anat_mj.sweep.spec import expand, parse_sweep
+
+    data = {
+        "base": str(FTC),
+        "set": {"duration": duration, "faults[0].onset": duration / 2, "output.rerun": False},
+        "seeds": runs,
+    }
+    sweep = parse_sweep(data, "bench_lockstep.yaml", REPO)
+    return sweep, expand(sweep)[0]
+
+
+def _raw_step_us(steps: int = 20_000) -> float:
+    import mujoco
+
+    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.loop.build import build_run
+
+    built = build_run(parse_scenario(read_yaml(FTC), FTC.name, base_dir=FTC.parent), 0)
+    model = built.plant.model
+    data = mujoco.MjData(model)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def lockstep(runs: int, batch: int, duration: float) -> None:
+    """Issue 16's figures: --batch 1 against --batch N at -j 1, and -j 2 against -j 1."""
+    from anat_mj.sweep.driver import SweepOptions, run_sweep
+
+    sweep, points = _ftc_sweep(duration, runs)
+    steps = round(duration / 0.001)
+
+    def wall(jobs: int, size: int) -> float:
+        with tempfile.TemporaryDirectory() as tmp:
+            options = SweepOptions(out=Path(tmp), jobs=jobs, progress=False, batch=size)
+            t0 = time.perf_counter()
+            report = run_sweep(sweep, points, options)
+            elapsed = time.perf_counter() - t0
+        assert report.ok == len(points), report
+        return elapsed
+
+    one, batched, two = wall(1, 1), wall(1, batch), wall(2, batch)
+    raw = _raw_step_us()
+    per_one = one / (runs * steps) * 1e6
+    per_batch = batched / (runs * steps) * 1e6
+    print(f"{runs} runs of {FTC.name}, {duration} s each; raw mj_step {raw:.2f} µs")
+    print(f"-j 1 --batch 1:  {per_one:7.2f} µs per run-step   ({per_one / raw:5.2f}× raw)")
+    print(
+        f"-j 1 --batch {batch}: {per_batch:7.2f} µs per world-step ({per_batch / raw:5.2f}× raw, "
+        f"target ≤ 5); throughput {one / batched:.2f}× --batch 1 (target ≥ 3)"
+    )
+    print(f"-j 2 --batch {batch}: {batched / two:.2f}× -j 1 --batch {batch} (target ≥ 1.8)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=40.0, help="simulated s per run")
+    parser.add_argument("--duration", type=float, default=None, help="simulated s per run")
     parser.add_argument("--validate", type=int, default=250, help="random draws to validate")
+    parser.add_argument("--lockstep", action="store_true", help="issue 16's batch figures")
+    parser.add_argument("--runs", type=int, default=64, help="runs of the --lockstep sweep")
+    parser.add_argument("--batch", type=int, default=16, help="--batch of the --lockstep sweep")
     args = parser.parse_args()
+    if args.lockstep:
+        lockstep(args.runs, args.batch, args.duration or 5.0)
+        return
+    args.duration = args.duration or 40.0
     one = throughput(1, args.duration)
     two = throughput(2, args.duration)
     ceiling = machine_ceiling(args.duration)

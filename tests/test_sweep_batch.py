@@ -156,11 +156,11 @@ def test_thesis_like_sweep_batch_4_equals_batch_1(tmp_path):
 
 def test_mixed_sweep_batch_4_equals_batch_1_kept_runs_included(tmp_path):
     sweep, points = mixed()
-    assert len({structure_key(p.scenario) for p in points}) == 1  # one batch of 4, one of 1
+    assert len({structure_key(p.scenario) for p in points}) == 1  # one structure
     batched = Recording()
     run_sweep(sweep, points, options(tmp_path / "b1", batch=1, keep_runs="all"))
     run_sweep(sweep, points, options(tmp_path / "b4", batch=4, keep_runs="all"), batched)
-    assert batched.sizes == [4, 1]
+    assert batched.sizes == [3, 2]  # --batch 4, lowered so that both workers get a batch
     assert_same_sweep(tmp_path / "b1", tmp_path / "b4", points)
     assert_same_runs(tmp_path / "b1", tmp_path / "b4", points)
     rows = table(tmp_path / "b4")
@@ -340,7 +340,7 @@ def test_a_timed_out_batch_is_retried_run_by_run(tmp_path):
             "zip": {"controller.sleep": [0.0, 30.0, 0.0], "seed": [1, 2, 3]},
         }
     )
-    report = run_sweep(sweep, points, options(tmp_path / "out", batch=3, timeout=1.5))
+    report = run_sweep(sweep, points, options(tmp_path / "out", batch=3, timeout=1.5, jobs=1))
     rows = table(tmp_path / "out")
     assert [(r["status"], r["attempts"]) for r in rows] == [("ok", 2), ("timeout", 2), ("ok", 2)]
     assert rows[1]["error"] == "timed out after 1.5 s"
@@ -393,7 +393,7 @@ def test_cli_batch_default_is_the_drivers_and_is_passed_on(tmp_path, monkeypatch
     from anat_mj.cli import sweep as cli
     from anat_mj.sweep import driver
 
-    assert cli.DEFAULT_BATCH == driver.DEFAULT_BATCH == SweepOptions(out=tmp_path).batch == 1
+    assert cli.DEFAULT_BATCH == driver.DEFAULT_BATCH == SweepOptions(out=tmp_path).batch == 8
     seen = []
     monkeypatch.setattr(
         driver, "run_sweep", lambda s, p, o: seen.append(o.batch) or driver.SweepReport(0, 0)
@@ -402,7 +402,17 @@ def test_cli_batch_default_is_the_drivers_and_is_passed_on(tmp_path, monkeypatch
     sweep_file.write_text(
         json.dumps({"base": str(EXAMPLES / "fault_free.yaml"), "set": {"duration": 0.1}})
     )
-    for extra, expected in (([], 1), (["--batch", "8"], 8)):
+    for extra, expected in (([], 8), (["--batch", "1"], 1)):
         out = tmp_path / f"out{expected}"
         assert main(["sweep", str(sweep_file), "--out", str(out), "--no-progress", *extra]) == 0
         assert seen[-1] == expected
+
+
+def test_the_batch_size_leaves_no_worker_idle():
+    """--batch is lowered so that the runs still make one batch per worker."""
+    from anat_mj.sweep.driver import batch_size
+
+    assert batch_size(8, 64, 2) == 8
+    assert batch_size(8, 5, 2) == 3
+    assert batch_size(8, 1, 4) == 1
+    assert batch_size(1, 100, 1) == 1

@@ -46,6 +46,9 @@ def comparable(rows: list[dict]) -> list[dict]:
 
 
 def options(out: Path, **kw) -> SweepOptions:
+    # the per-run path (crash attribution, timeouts, Ctrl-C counts); batches of
+    # several runs are tests/test_sweep_batch.py's
+    kw.setdefault("batch", 1)
     return SweepOptions(out=out, progress=False, **kw)
 
 

@@ -18,7 +18,7 @@ from anat_mj.sweep.spec import SweepError
 
 #: --batch's default (anat_mj.sweep.driver.DEFAULT_BATCH, kept here so building the
 #: parser imports no more than it did).
-DEFAULT_BATCH = 1
+DEFAULT_BATCH = 8
 
 EXIT_INTERRUPTED = 130
 _LEVELS = ("none", "failed", "all")
@@ -199,9 +199,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help=(
             "step up to N compatible runs (one control period, one robot) in lockstep "
             "in one worker; a batch's timeout is --timeout times its runs, and a "
-            "crashed or timed-out batch is retried run by run (default 1, each run "
-            "alone: a batch is not faster yet, see benchmarks/bench_batch.py; the "
-            "default will rise once stages vectorised over the world axis make it so)"
+            "crashed or timed-out batch is retried run by run; --batch 1 runs each "
+            "alone. Default 8, lowered so that every worker gets a batch; the results "
+            "are the same whatever N (docs/sweeps.md)"
         ),
     )
     sweep.add_argument(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import sys
 import time
 from collections import deque
@@ -28,6 +29,7 @@ __all__ = [
     "SweepOptions",
     "SweepReport",
     "base_row",
+    "batch_size",
     "control_period",
     "group_batches",
     "make_executor",
@@ -38,10 +40,11 @@ __all__ = [
 
 #: Attempts per run when its worker crashes (the first try and one retry).
 MAX_ATTEMPTS = 2
-#: Runs per lockstep batch unless --batch says otherwise. 1 (each run alone) until
-#: stages vectorised over the world axis make a batch faster than its runs one by
-#: one; today it costs the same (``python benchmarks/bench_batch.py``).
-DEFAULT_BATCH = 1
+#: Runs per lockstep batch unless --batch says otherwise: the stacked stages make a
+#: batch of 8–16 ch4 FTC runs 1.2–1.5× faster than its runs one by one, with the same
+#: results bit for bit (docs/sweeps.md); 8 keeps a batch's recorders within a few
+#: hundred MB on 40 s runs.
+DEFAULT_BATCH = 8
 
 
 @dataclass
@@ -255,6 +258,12 @@ def structure_key(scenario: dict[str, Any]) -> Hashable:
     return control_period(scenario), json.dumps(robot, sort_keys=True, default=str)
 
 
+def batch_size(batch: int, runs: int, workers: int) -> int:
+    """The batch size used: ``--batch``, lowered so that ``runs`` still make at least
+    one batch per worker (a small sweep is not one batch on one worker)."""
+    return max(1, min(batch, math.ceil(runs / max(1, workers))))
+
+
 def group_batches(points: Sequence[RunPoint], size: int) -> list[list[RunPoint]]:
     """Points in batches of at most ``size`` with one :func:`structure_key` each.
 
@@ -307,9 +316,10 @@ def run_sweep(
     todo = [p for p in points if p.run_id not in done]
     report = SweepReport(total=len(points), skipped=len(points) - len(todo))
     by_id = {p.run_id: p for p in todo}
-    queue: deque[Unit] = deque(_unit(b, sweep, options) for b in group_batches(todo, options.batch))
-    progress = _Progress(len(points), report.skipped, options.progress)
     executor = executor or (make_executor(options) if todo else None)
+    size = batch_size(options.batch, len(todo), executor.capacity if executor else 1)
+    queue: deque[Unit] = deque(_unit(b, sweep, options) for b in group_batches(todo, size))
+    progress = _Progress(len(points), report.skipped, options.progress)
     in_flight = 0
     # run id -> [its unit's runs still to come back, that unit's size]: capacity
     # counts units, while outcomes come one per run
