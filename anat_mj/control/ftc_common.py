@@ -22,6 +22,7 @@ from anat_mj.config.params import (
     check_choice,
     check_gain,
 )
+from anat_mj.loop.stacking import StackableState
 from anat_mj.loop.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
 
@@ -44,7 +45,7 @@ def check_fhat_source_name(owner: str, value: object) -> str | None:
     return value
 
 
-class SlidingSurfaceController(Controller):
+class SlidingSurfaceController(StackableState, Controller):
     """Base of the sliding-mode controllers: surface, u_eq and u_c.
 
     Per tick, with M = M(q), h = C(q, q̂̇)q̂̇ + G(q) + D q̂̇ of the nominal model at the
@@ -90,8 +91,7 @@ class SlidingSurfaceController(Controller):
         self.dt = nominal.dt
         self.limit = nominal.torque_limit.copy()
         self.lam = broadcast_gain(self.name, "lam", self._lam, n)
-        self._state: dict[str, np.ndarray] | None = None
-        self._bind({key: arr[0] for key, arr in self.state_arrays(1).items()})
+        self._fresh_state()
         self._reset_law(n)
 
     #: The per-tick arrays (attribute name → dtype); ``_us`` is u_s / (−M), the
@@ -109,19 +109,8 @@ class SlidingSurfaceController(Controller):
     #: Per-joint gains, stacked over the worlds of a batch (anat_mj.loop.stacked).
     stacked_gains: ClassVar[tuple[str, ...]] = ("lam", "limit")
 
-    def state_arrays(self, worlds: int) -> dict[str, np.ndarray]:
-        """Zeroed (worlds, n) per-tick arrays, one per :attr:`state_fields`."""
-        return {k: np.zeros((worlds, self.n), dtype) for k, dtype in self.state_fields.items()}
-
-    def _bind(self, state: dict[str, np.ndarray]) -> None:
-        """Hold the per-tick arrays in ``state`` (the current values are copied in): a
-        batch binds each world's controller to its row of one stacked state."""
-        if self._state is not None:
-            for key, arr in state.items():
-                np.copyto(arr, self._state[key])
-        self._state = state
-        for key, arr in state.items():
-            setattr(self, key, arr)
+    def _state_size(self) -> int:
+        return self.n
 
     def _reset_law(self, n: int) -> None:
         """Per-law gains (subclasses)."""

@@ -29,11 +29,12 @@ import numpy as np
 from anat_mj.config.params import nonnegative
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
+from anat_mj.loop.stacking import StackableState
 from anat_mj.loop.stages import Decision, Detector, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 
 
-class ThresholdDetector(Detector):
+class ThresholdDetector(StackableState, Detector):
     """Fixed or calibrated thresholds with persistence and signature-table isolation.
 
     Args:
@@ -85,8 +86,7 @@ class ThresholdDetector(Detector):
         self.joint_names = nominal.joint_names
         self.dt = nominal.dt
         self._need = max(1, math.ceil(self.persistence / self.dt - 1e-9))
-        self._state: dict[str, np.ndarray] | None = None
-        self._bind({key: arr[0] for key, arr in self.state_arrays(1).items()})
+        self._fresh_state()
         # True while every counter, alarm, run peak, fired flag and peak is zero: a tick
         # with every residual at or below its threshold then changes nothing
         self._quiet = True
@@ -116,20 +116,10 @@ class ThresholdDetector(Detector):
         "_tmp": float,
     }
 
-    def state_arrays(self, worlds: int) -> dict[str, np.ndarray]:
-        """Zeroed (worlds, r) per-tick arrays, one per :attr:`state_fields`."""
-        r = self.thresholds.shape[0]
-        return {k: np.zeros((worlds, r), dtype) for k, dtype in self.state_fields.items()}
+    def _state_size(self) -> int:
+        return self.thresholds.shape[0]
 
-    def _bind(self, state: dict[str, np.ndarray]) -> None:
-        """Hold the per-tick arrays in ``state`` (the current values are copied in): a
-        batch binds each world's detector to its row of one stacked state."""
-        if self._state is not None:
-            for key, arr in state.items():
-                np.copyto(arr, self._state[key])
-        self._state = state
-        for key, arr in state.items():
-            setattr(self, key, arr)
+    def _bound(self) -> None:
         # the decision of a tick that changes nothing, handed out again (no allocation)
         self._idle = Decision(self.alarms, None, None)
 

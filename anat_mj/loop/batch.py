@@ -10,11 +10,12 @@ whose model it is, so faults stay inside MuJoCo's callbacks and act in their own
 world only. A world that diverges, or reaches the end of its own duration, drops out;
 the others go on unchanged.
 
-Every stage still runs per world, so a batch returns, world for world, the results
-that :func:`run_scenario` returns for the same scenario and seed, bit for bit
-(``tests/test_batch.py``); it is the frame in which stages vectorised over a world
-axis (issue 16) replace the per-world calls, and it is not faster yet
-(``benchmarks/bench_batch.py``).
+Where the worlds' observer banks, threshold detectors and controllers are of one kind
+(anat_mj.loop.stacked), their state is stacked over a world axis and one call advances
+them all; each world's objects keep views of their slice, and the rest runs per world.
+The arithmetic is the same, so a batch returns, world for world, the results that
+:func:`run_scenario` returns for the same scenario and seed, bit for bit
+(``tests/test_batch.py``); ``benchmarks/bench_batch.py`` measures the speed.
 """
 
 from __future__ import annotations
