@@ -41,10 +41,10 @@ __all__ = [
 #: Attempts per run when its worker crashes (the first try and one retry).
 MAX_ATTEMPTS = 2
 #: Runs per lockstep batch unless --batch says otherwise: the stacked stages make a
-#: batch of 8–16 ch4 FTC runs 1.2–1.5× faster than its runs one by one, with the same
-#: results bit for bit (docs/sweeps.md); 8 keeps a batch's recorders within a few
-#: hundred MB on 40 s runs.
-DEFAULT_BATCH = 8
+#: batch of 16 ch4 FTC runs about 1.3× faster than its runs one by one (4 or 8: 1.17×),
+#: with the same results bit for bit (docs/sweeps.md); 16 ch4 FTC worlds of 40 s
+#: record about 270 MB of columns in a worker.
+DEFAULT_BATCH = 16
 
 
 @dataclass
