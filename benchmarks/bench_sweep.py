@@ -156,8 +156,14 @@ def lockstep(runs: int, batch: int, duration: float) -> None:
         assert report.ok == len(points), report
         return elapsed
 
-    one, batched, two = wall(1, 1), wall(1, batch), wall(2, batch)
-    raw = _raw_step_us()
+    raws = [_raw_step_us()]  # raw mj_step between the sweeps, the best kept: the
+    one = wall(1, 1)  # host's speed drifts within minutes
+    raws.append(_raw_step_us())
+    batched = wall(1, batch)
+    raws.append(_raw_step_us())
+    two = wall(2, batch)
+    raws.append(_raw_step_us())
+    raw = min(raws)
     per_one = one / (runs * steps) * 1e6
     per_batch = batched / (runs * steps) * 1e6
     print(f"{runs} runs of {FTC.name}, {duration} s each; raw mj_step {raw:.2f} µs")
