@@ -1,0 +1,112 @@
+"""The observer banks of a batch's worlds as one stack (anat_mj.loop.stacked)."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+
+import numpy as np
+
+from anat_mj.observers.bank import BankObserver, clip_ufunc, world_state
+
+__all__ = ["StackedBank", "stackable_banks"]
+
+
+def stackable_banks(observers: Sequence[object]) -> bool:
+    """Whether one bank per world can be advanced as one :class:`StackedBank`."""
+    if len(observers) < 2 or not all(isinstance(o, BankObserver) for o in observers):
+        return False
+    key = observers[0].stack_key()  # type: ignore[attr-defined]
+    return all(o.stack_key() == key for o in observers[1:])  # type: ignore[attr-defined]
+
+
+class StackedBank:
+    """W worlds' banks of one kind, advanced in one update.
+
+    Args:
+        banks: One reset :class:`BankObserver` per world (:func:`stackable_banks`).
+            Their state moves into the stack; each keeps views of its slice.
+    """
+
+    def __init__(self, banks: Sequence[BankObserver]) -> None:
+        self.banks = list(banks)
+        first = self.banks[0]
+        W, B = len(self.banks), first.B
+        self.W, self.B, self.n = W, B, first.n
+        state = first.state_arrays(W)
+        for w, bank in enumerate(self.banks):
+            bank._bind(world_state(state, w))
+        # a stand-in of the law over the whole stack: its methods run on (W, B, n)
+        self.stack = stack = copy.copy(first)
+        stack._state = None
+        stack._bind(state)
+        for name, axis in type(first).stacked_gains.items():
+            setattr(stack, name, np.stack([getattr(b, name) for b in self.banks], axis=axis))
+        self.Y = np.zeros((W, 1, self.n))  # the readings, broadcast over each world's bank
+        self.tau = np.zeros((W, self.n))
+        self._x1_own = stack.x1.reshape(W, -1)[:, :: self.n + 1] if B > 1 else None
+        self._wtmp2 = np.zeros((2, W, B, self.n))
+        self._w2 = first._w2[:, None]  # (2, 1, B, n): the fusion weights, every world
+        self.active = [True] * W
+
+    def freeze(self, w: int) -> None:
+        """World w has ended: its state is zeroed and no longer advanced per world (the
+        stacked arithmetic on its zeros stays finite)."""
+        self.active[w] = False
+        stack = self.stack
+        for arr in (stack._X, stack._D, stack._fused):
+            arr[:, w] = 0.0
+        for arr in (stack.e, stack._abs_e, stack.acc, self.Y, self.tau):
+            arr[w] = 0.0
+
+    def update(self, readings: Sequence[np.ndarray], torques: Sequence[np.ndarray]) -> None:
+        """Advance every world by one control period; each bank's output (its
+        ``_output``, views of the stack) then holds the world's estimates.
+
+        Args:
+            readings: W (n,) corrected readings [m or rad].
+            torques: W (n,) commanded torques of the last period [N or N·m].
+        """
+        Y, stack, banks, active = self.Y, self.stack, self.banks, self.active
+        for w, (y, tau) in enumerate(zip(readings, torques, strict=True)):
+            if active[w]:
+                Y[w, 0] = y
+                self.tau[w] = tau
+        stack._innovation(Y)
+        if self.B == 1:
+            np.copyto(stack.residuals, stack._abs_e[:, 0])
+        else:
+            np.maximum.reduce(stack._abs_e, axis=2, out=stack.residuals)  # each member's worst
+        for w, bank in enumerate(banks):
+            if active[w]:
+                bank._model(Y[w, 0], self.tau[w])
+        for i in range(stack.substeps):
+            if i:
+                stack._innovation(Y)
+            stack._integrate(Y)
+        if self.B > 1:
+            clip_ufunc(stack._X12, stack._clip_lo, stack._clip_hi, out=stack._X12)
+        self._fuse()
+        if stack.residual_kind == "fault":
+            np.abs(stack.fhat, out=stack.residuals)
+
+    def _fuse(self) -> None:
+        stack = self.stack
+        if self.B == 1:
+            np.copyto(stack.qhat, stack.x1[:, 0])
+            np.copyto(stack.qdhat, stack.x2[:, 0])
+            zf = stack.z[:, 0]
+        else:
+            np.copyto(stack.qhat, self._x1_own)
+            np.multiply(stack._X23, self._w2, out=self._wtmp2)
+            np.add.reduce(self._wtmp2, axis=2, out=stack._fused)
+            zf = stack._fused[1]
+        if not stack.reconstructs:
+            return
+        for w, bank in enumerate(self.banks):
+            if not self.active[w]:
+                continue
+            if bank._single:
+                bank._eval.mul_m(zf[w], bank.fhat)
+            else:
+                np.dot(bank.nominal.mass_matrix(self.Y[w, 0]), zf[w], out=bank.fhat)
