@@ -90,7 +90,7 @@ class NominalModel:
         mujoco.mj_comVel(self.model, d)
         mujoco.mj_rne(self.model, d, 0, self._h)
         mujoco.mj_passive(self.model, d)
-        self._h -= d.qfrc_passive
+        self._h -= self._passive
         return self._M, self._h
 
     def forward_acceleration(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
