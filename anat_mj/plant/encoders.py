@@ -122,10 +122,10 @@ class Encoders:
             tmp = self._tmp
             np.divide(y, self._res, out=tmp)
             np.rint(tmp, out=tmp)
-            tmp *= self._res
             if self._quant_all:
-                y[:] = tmp
+                np.multiply(tmp, self._res, out=y)
             else:
+                tmp *= self._res
                 np.copyto(y, tmp, where=self._quant_mask)
 
 

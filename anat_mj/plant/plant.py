@@ -125,6 +125,7 @@ class Plant:
         n = layout.n
         a0 = layout.sensor_adr0
         self._y = d.sensordata[a0 : a0 + n]
+        self._ctrl_all = d.ctrl  # MjData's attributes build a new view on every access
         self._ctrl = d.ctrl[layout.actuator_of_joint[0] : layout.actuator_of_joint[0] + n]
         self._warn = d.warning.number
         self._tau_cmd = np.zeros(n)
@@ -181,10 +182,12 @@ class Plant:
             f.apply(t, k, y)
 
     def _on_gain(self, d: mujoco.MjData, i: int) -> float:
-        return self._channels[i].gain(d.time, float(d.ctrl[i]))
+        ctrl = self._ctrl_all if d is self._d else d.ctrl  # a scratch MjData: its own
+        return self._channels[i].gain(d.time, float(ctrl[i]))
 
     def _on_bias(self, d: mujoco.MjData, i: int) -> float:
-        return self._channels[i].bias(d.time, float(d.ctrl[i]))
+        ctrl = self._ctrl_all if d is self._d else d.ctrl
+        return self._channels[i].bias(d.time, float(ctrl[i]))
 
     # -- context -----------------------------------------------------------------------
     def __enter__(self) -> Plant:
