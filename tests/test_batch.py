@@ -59,6 +59,7 @@ def _assert_same(batch, solo) -> None:
     assert batch.events == solo.events
 
 
+@pytest.mark.slow
 def test_a_mixed_batch_equals_its_runs_one_by_one():
     """Four worlds with different faults (sensor, actuator, both, none), banks,
     controllers, seeds and durations: every column, the summary and the event log of
@@ -157,6 +158,7 @@ def _stacking(scenarios, seeds):
         )
 
 
+@pytest.mark.slow
 def test_stacked_stages_give_each_world_its_run_one_by_one():
     """Chapter-4 FTC worlds whose STW-TOSM banks, threshold detectors and sliding-mode
     controllers are advanced as stacks over the world axis (anat_mj.loop.stacked):
@@ -207,6 +209,7 @@ def test_a_world_that_diverges_inside_a_stack_leaves_the_stack_unchanged():
     _assert_same(batch[2], run_scenario(good, 9))
 
 
+@pytest.mark.slow
 def test_stacked_gos_banks_and_pd_follow_each_worlds_sensor_responses():
     """The README example's GOS bank and PD stacked over six worlds with different
     sensor faults: each world's supervisor holds, identifies, corrects (remapping its
