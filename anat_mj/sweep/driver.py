@@ -237,10 +237,10 @@ def structure_key(scenario: dict[str, Any]) -> Hashable:
     Today ``(control period, robot)``: :func:`~anat_mj.loop.batch.run_batch` needs one
     control period (:func:`control_period`), and one robot (the ``robot`` mapping,
     the schema's default robot when it is left out) keeps a batch's worlds the same
-    model, which stages vectorised over the world axis will rely on. Those stages may
-    tighten the key (the same stage types, the same fault types, ...); anything the
-    key leaves out may differ within a batch (faults, gains, seeds, references,
-    noise, durations).
+    model. Inside a batch the stages that can be stacked over the world axis group
+    themselves by their own keys (anat_mj.loop.stacked); anything the key leaves out
+    may differ within a batch (faults, stages, gains, seeds, references, noise,
+    durations).
 
     Parameters
     ----------
