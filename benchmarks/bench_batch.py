@@ -1,7 +1,7 @@
 """Lockstep batches (issue 16): per world-step cost of ``run_batch`` against the same runs
 one by one, both against raw ``mj_step`` on the same model, in one run.
 
-    python benchmarks/bench_batch.py [--worlds 16] [--duration 5.0] [--repeats 3]
+    python benchmarks/bench_batch.py [--worlds 16] [--duration 5.0] [--repeats 3] [--scenario F]
 
 The worlds are the heaviest thesis loop, ``scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml``
 (STW-TOSM bank, detector, supervisor, STW-SOSM-FTC), with seeds 0…W−1 and the fault at
@@ -47,11 +47,12 @@ def main() -> None:
     parser.add_argument("--worlds", type=int, default=16)
     parser.add_argument("--duration", type=float, default=5.0)
     parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (best kept)")
+    parser.add_argument("--scenario", type=Path, default=SCENARIO, help="another scenario")
     args = parser.parse_args()
-    data = read_yaml(SCENARIO)
+    data = read_yaml(args.scenario)
     data["duration"] = args.duration
     data["faults"][0]["onset"] = args.duration / 2
-    scenario = parse_scenario(data, SCENARIO.name, base_dir=SCENARIO.parent)
+    scenario = parse_scenario(data, args.scenario.name, base_dir=args.scenario.parent)
     seeds = list(range(args.worlds))
     world_steps = args.worlds * scenario.steps
 

@@ -165,7 +165,8 @@ def test_stacked_stages_give_each_world_its_run_one_by_one():
     different faults (a q1 fault that saturates the lift, a wrist fault of 15 N·m),
     onsets, gains, compensation modes (always, isolated with the momentum bank's f̂,
     which switches u_c on and off), anti-windup on and off, beside a PD world and a
-    GOS sensor world. Every column, summary and event log equals run_scenario's."""
+    GOS sensor world; the momentum banks of the two-bank worlds are a stack of their
+    own. Every column, summary and event log equals run_scenario's."""
     scenarios = [
         _ftc("ch4_ftc_stw_sosm_ftc_q3"),
         _ftc("ch4_ftc_stw_sosm_ftc_q3", magnitude=-4.0, onset=1.3, lam=8.0),
@@ -181,7 +182,8 @@ def test_stacked_stages_give_each_world_its_run_one_by_one():
     ]
     seeds = list(range(len(scenarios)))
     banks, detectors, controllers = _stacking(scenarios, seeds)
-    assert banks == [[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]]  # the ten DOS STW-TOSM banks
+    # the ten DOS STW-TOSM banks, and the momentum banks beside two of them
+    assert banks == [[0, 1, 2, 3, 4, 5, 6, 7, 8, 9], [5, 6]]
     assert detectors == banks
     assert controllers == [[0, 1, 2, 3], [5, 6], [7, 8], [9, 10]]  # anti-windup off: alone
     batch = run_batch(scenarios, seeds)
@@ -236,3 +238,37 @@ def test_stacked_gos_banks_and_pd_follow_each_worlds_sensor_responses():
     assert "response refused" in texts[2]
     for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
         _assert_same(result, run_scenario(scenario, seed))
+
+
+@pytest.mark.slow
+def test_stacked_momentum_observers_equal_their_runs_one_by_one():
+    """Momentum banks (De Luca and Mattone) stacked in three groups, the default
+    second-order velocity, the filtered difference, and no matched filter, each with
+    faults of different joints, sizes and onsets and fixed thresholds (the calibration
+    is for the default observer): every world equals its run one by one, and the
+    residual estimates each world's own fault."""
+    variants = [{}, {}, {"velocity": "filtered_difference"}, {"velocity": "filtered_difference"}]
+    variants += [{"matched": False}, {"matched": False}]
+    faults = [("q2", 3.0, 1.3), ("q5", 0.8, 1.5), ("q3", 2.0, 1.2)]
+    faults += [("q4", -1.5, 1.4), ("q1", 150.0, 1.6), ("q3", 1.0, 1.3)]
+    scenarios = []
+    for extra, (joint, magnitude, onset) in zip(variants, faults, strict=True):
+        data = read_yaml(THESIS / "ch3_momentum_actuator_q3.yaml")
+        data.update(duration=2.0, output={"rerun": False})
+        data["faults"][0].update(joint=joint, magnitude=magnitude, onset=onset, id="f")
+        data["fdi"] = {
+            "observer": {"type": "momentum", **extra},
+            "detector": {"type": "threshold", "threshold": [60.0, 1.0, 1.0, 1.0, 0.4]},
+        }
+        scenarios.append(parse_scenario(data, "momentum.yaml", base_dir=THESIS))
+    seeds = list(range(len(scenarios)))
+    assert _stacking(scenarios, seeds)[0] == [[0, 1], [2, 3], [4, 5]]
+    batch = run_batch(scenarios, seeds)
+    for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
+        _assert_same(result, run_scenario(scenario, seed))
+        joint = scenario.faults[0].joint
+        late = result.columns["t"] >= scenario.faults[0].onset + 0.3
+        fhat = result.columns[f"fhat.{joint}"][late]
+        assert abs(np.median(fhat) - scenario.faults[0].magnitude) < 0.2 * abs(
+            scenario.faults[0].magnitude
+        )

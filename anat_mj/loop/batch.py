@@ -32,13 +32,15 @@ from anat_mj.loop.runner import RunResult, _Loop
 from anat_mj.loop.stacked import (
     StackedBank,
     StackedDetectors,
+    StackedMomentum,
     StackedPD,
     StackedSliding,
     controller_stack_key,
-    stackable_banks,
+    observer_stack_key,
     stackable_controllers,
     stackable_detectors,
     stacked_controllers,
+    stacked_observers,
 )
 from anat_mj.loop.stages import ControlInput
 from anat_mj.plant.callbacks import batch_callbacks
@@ -65,20 +67,21 @@ class _StackedStages:
 
     def __init__(self, loops: list[_Loop]) -> None:
         self.loops = loops
-        self.banks: list[tuple[list[int], StackedBank]] = []
+        self.banks: list[tuple[list[int], StackedBank | StackedMomentum]] = []
         self.detectors: list[tuple[list[int], int, StackedDetectors]] = []
         self.stacked: set[tuple[int, int]] = set()  # (world, bank) advanced in a stack
         positions = max(len(loop.banks) for loop in loops)
         for b in range(positions):
             groups: dict[tuple, list[int]] = {}
             for w, loop in enumerate(loops):
-                if b < len(loop.banks) and stackable_banks([loop.banks[b].observer] * 2):
-                    groups.setdefault(loop.banks[b].observer.stack_key(), []).append(w)
+                key = observer_stack_key(loop.banks[b].observer) if b < len(loop.banks) else None
+                if key is not None:
+                    groups.setdefault(key, []).append(w)
             for worlds in groups.values():
-                observers = [loops[w].banks[b].observer for w in worlds]
-                if not stackable_banks(observers):
+                stacked = stacked_observers([loops[w].banks[b].observer for w in worlds])
+                if stacked is None:
                     continue
-                self.banks.append((worlds, StackedBank(observers)))
+                self.banks.append((worlds, stacked))
                 self.stacked.update((w, b) for w in worlds)
                 detectors = [loops[w].banks[b].detector for w in worlds]
                 if stackable_detectors(detectors):

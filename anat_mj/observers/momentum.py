@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -137,7 +138,6 @@ class MomentumObserver(Observer):
         # destabilises the thesis PD (kd/I ~ 80 /s; measured: τ saturates at ±20 N·m)
         self.qdhat = qd0.copy()
         self._v2 = qd0.copy()
-        self._qd = self._v2 if self._two_stage else self.qdhat  # the momentum's q̇
         # M at this tick and the last one: two buffers swapped by reference each tick
         self._M = np.zeros((n, n))
         self._M_prev = np.zeros((n, n))
@@ -149,20 +149,59 @@ class MomentumObserver(Observer):
         # H[w], the balance's known side through the velocity's own stage(s) (matched)
         self._w1 = np.zeros(n)
         self._w2 = np.zeros(n)
-        self._wf = (self._w2 if self._two_stage else self._w1) if self.matched else self._w
         self._k = 0  # ticks seen, up to 2
         self._tmp = np.zeros(n)
         self._dM = np.zeros((n, n))
         self._evaluate(y0, qd0, self._M_prev)
         np.dot(self._M_prev, qd0, out=self._p_prev)  # p(0)
         self.r = np.zeros(n)
-        self.fhat = self.r  # r is the estimate of τ_f itself
         self.residuals = np.zeros(n)
-        self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
+        self._state = {key: getattr(self, key) for key in self.STATE}
+        self._bound()
         names = tuple(
             f"{owner}.tau{j[1:] if j.startswith('q') else j}" for j in nominal.joint_names
         )
         return ResidualSpec(names, np.eye(n, dtype=bool), self.isolates)
+
+    #: The per-tick arrays a batch stacks over worlds (anat_mj.loop.stacked).
+    STATE: ClassVar[tuple[str, ...]] = (
+        "qhat",
+        "qdhat",
+        "_v2",
+        "_y_prev",
+        "_M",
+        "_M_prev",
+        "_p",
+        "_p_prev",
+        "_beta",
+        "_u",
+        "_w",
+        "_w1",
+        "_w2",
+        "_tmp",
+        "_dM",
+        "r",
+        "residuals",
+    )
+
+    def _bind(self, state: dict[str, np.ndarray]) -> None:
+        """Hold the per-tick arrays in ``state`` (one world's views; the current values
+        are copied in): a batch binds each world's observer to its slice of a stack."""
+        for key, arr in state.items():
+            np.copyto(arr, getattr(self, key))
+            setattr(self, key, arr)
+        self._state = state
+        self._bound()
+
+    def _bound(self) -> None:
+        self._qd = self._v2 if self._two_stage else self.qdhat  # the momentum's q̇
+        self._wf = (self._w2 if self._two_stage else self._w1) if self.matched else self._w
+        self.fhat = self.r  # r is the estimate of τ_f itself
+        self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
+
+    def stack_key(self) -> tuple:
+        """What momentum observers must share to run as one stack."""
+        return (type(self), self.n, self.dt, self._a, self._b, self._two_stage, self.matched)
 
     def _evaluate(self, q: np.ndarray, qd: np.ndarray, M: np.ndarray) -> None:
         """M ← M(q) and self._beta ← C q̇ + G + D q̇ at (clip(q), q̇), one kinematics pass."""

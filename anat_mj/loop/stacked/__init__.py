@@ -12,6 +12,7 @@ object keeps views of its slice, and one call advances every world:
   per world.
 - :class:`StackedSliding`: the sliding-mode controllers (``smc``, ``smc_ftc``,
   ``stw_sosm``, ``stw_sosm_ftc``).
+- :class:`StackedMomentum`: the generalized-momentum observers (``momentum``).
 - :class:`StackedPD`: the PD controllers.
 - :class:`StackedDetectors`: the threshold detectors. The common tick, every residual
   at or below its threshold in a quiet detector, is one comparison over (W, r); a
@@ -31,15 +32,40 @@ from anat_mj.loop.stacked.controllers import (
     stacked_controllers,
 )
 from anat_mj.loop.stacked.detectors import StackedDetectors, stackable_detectors
+from anat_mj.loop.stacked.momentum import StackedMomentum, stackable_momentum
+from anat_mj.observers.bank import BankObserver
+from anat_mj.observers.momentum import MomentumObserver
+
+
+def observer_stack_key(observer: object) -> tuple | None:
+    """The key observers must share to be stacked (None: this one never is)."""
+    if isinstance(observer, BankObserver) or type(observer) is MomentumObserver:
+        return observer.stack_key()  # type: ignore[attr-defined]
+    return None
+
+
+def stacked_observers(observers: list) -> StackedBank | StackedMomentum | None:
+    """One stack of the worlds' observers (all of one :func:`observer_stack_key`), or
+    None when they cannot be stacked."""
+    if stackable_banks(observers):
+        return StackedBank(observers)
+    if stackable_momentum(observers):
+        return StackedMomentum(observers)
+    return None
+
 
 __all__ = [
     "StackedBank",
     "StackedDetectors",
+    "StackedMomentum",
     "StackedPD",
     "StackedSliding",
     "controller_stack_key",
+    "observer_stack_key",
     "stackable_banks",
     "stackable_controllers",
     "stackable_detectors",
+    "stackable_momentum",
     "stacked_controllers",
+    "stacked_observers",
 ]
