@@ -30,6 +30,11 @@ CHROMIUM_ARGS = [
 ]  # fmt: skip
 #: Seconds for the wasm viewer to compile and render with the software rasterizer.
 SETTLE_S = 20.0
+#: Longest wait for a full render: with the other test worker busy on the 2 cores, the
+#: software rasterizer has been seen to leave a quarter of the page blank at 20 s.
+RENDER_LIMIT_S = 120.0
+#: Seconds between screenshots after the first.
+RETRY_S = 5.0
 
 
 @pytest.mark.slow
@@ -54,22 +59,33 @@ def test_web_viewer_shows_the_blueprint(tmp_path: Path) -> None:
             page = browser.new_page(viewport={"width": 1600, "height": 1000})
             page.goto(web_url(port))
             page.wait_for_timeout(SETTLE_S * 1000)
-            page.screenshot(path=str(png))
+            waited = SETTLE_S
+            while True:  # the same check each time; only the render gets more time
+                page.screenshot(path=str(png))
+                failure = _render_failure(png)
+                if failure is None or waited >= RENDER_LIMIT_S:
+                    break
+                page.wait_for_timeout(RETRY_S * 1000)
+                waited += RETRY_S
             browser.close()
     finally:
         server.terminate()
         server.wait(timeout=10)
-    _assert_rendered(png)
+    assert failure is None, f"after {waited:.0f} s: {failure}"
 
 
-def _assert_rendered(png: Path) -> None:
-    """Not the loading screen: many distinct colours, spread over the page."""
+def _render_failure(png: Path) -> str | None:
+    """None when the page is rendered (not the loading screen: many distinct colours,
+    spread over the page), else what is missing."""
     from PIL import Image
 
     img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
     colours = len(np.unique(img.reshape(-1, 3).astype(np.uint8), axis=0))
-    assert img.std() > 10.0 and colours > 200, f"{png}: std {img.std():.1f}, {colours} colours"
+    if not (img.std() > 10.0 and colours > 200):
+        return f"{png}: std {img.std():.1f}, {colours} colours"
     # content in every quarter of the page (the blueprint fills it), not one centred logo
     h, w = img.shape[0] // 2, img.shape[1] // 2
     quarters = [img[:h, :w], img[:h, w:], img[h:, :w], img[h:, w:]]
-    assert all(q.std() > 5.0 for q in quarters), [round(q.std(), 1) for q in quarters]
+    if not all(q.std() > 5.0 for q in quarters):
+        return f"{png}: a quarter is blank, stds {[round(q.std(), 1) for q in quarters]}"
+    return None
