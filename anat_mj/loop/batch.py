@@ -61,15 +61,16 @@ def _check_lockstep(scenarios: Sequence[Scenario]) -> None:
 
 
 class _StackedStages:
-    """The batch's observers and detectors: stacked where the worlds' stages allow it
-    (anat_mj.loop.stacked), per world otherwise. Worlds are grouped per bank position
-    by the bank's :meth:`stack_key`; a group of one runs per world."""
+    """The batch's observers, detectors and controllers: stacked where the worlds'
+    stages allow it (anat_mj.loop.stacked), per world otherwise. Observers are grouped
+    per bank position by :func:`observer_stack_key`, controllers by
+    :func:`controller_stack_key`; a group of one runs per world."""
 
     def __init__(self, loops: list[_Loop]) -> None:
         self.loops = loops
         self.banks: list[tuple[list[int], StackedBank | StackedMomentum]] = []
         self.detectors: list[tuple[list[int], int, StackedDetectors]] = []
-        self.stacked: set[tuple[int, int]] = set()  # (world, bank) advanced in a stack
+        stacked: set[tuple[int, int]] = set()  # (world, bank) advanced in a stack
         positions = max(len(loop.banks) for loop in loops)
         for b in range(positions):
             groups: dict[tuple, list[int]] = {}
@@ -78,15 +79,20 @@ class _StackedStages:
                 if key is not None:
                     groups.setdefault(key, []).append(w)
             for worlds in groups.values():
-                stacked = stacked_observers([loops[w].banks[b].observer for w in worlds])
-                if stacked is None:
+                observers = stacked_observers([loops[w].banks[b].observer for w in worlds])
+                if observers is None:
                     continue
-                self.banks.append((worlds, stacked))
-                self.stacked.update((w, b) for w in worlds)
+                self.banks.append((worlds, observers))
+                stacked.update((w, b) for w in worlds)
                 detectors = [loops[w].banks[b].detector for w in worlds]
                 if stackable_detectors(detectors):
                     self.detectors.append((worlds, b, StackedDetectors(detectors)))
-        self._detected = {(w, b) for worlds, b, _ in self.detectors for w in worlds}
+        detected = {(w, b) for worlds, b, _ in self.detectors for w in worlds}
+        #: per world, per bank: (advanced in a stack, decided in a stack), fixed for the run
+        self._plan = [
+            [((w, b) in stacked, (w, b) in detected) for b in range(len(loop.banks))]
+            for w, loop in enumerate(loops)
+        ]
         self.controllers: list[tuple[list[int], StackedSliding | StackedPD]] = []
         kinds: dict[tuple, list[int]] = {}
         for w, loop in enumerate(loops):
@@ -97,7 +103,6 @@ class _StackedStages:
             controllers = [loops[w].stages.controller for w in worlds]
             if stackable_controllers(controllers):
                 self.controllers.append((worlds, stacked_controllers(controllers)))
-        self._dead: set[int] = set()
 
     def observe(self, k: int, live: list[int], readings: list[np.ndarray]) -> None:
         """Tick k's corrected readings, observer outputs and decisions of every live
@@ -114,18 +119,19 @@ class _StackedStages:
             if not loop.banks:
                 loop.velocity.update(loop.y_corrected)
                 continue
-            for b, entry in enumerate(loop.banks):
-                if (w, b) in self.stacked:
+            for b, (entry, (in_stack, decided)) in enumerate(
+                zip(loop.banks, self._plan[w], strict=True)
+            ):
+                if in_stack:
                     loop._outs[b] = entry.observer._output
                 else:
                     loop._outs[b] = entry.observer.update(t, loop.y_corrected, loop.tau)
-                if (w, b) not in self._detected:
+                if not decided:
                     loop._decisions[b] = entry.detector.update(t, loop._outs[b])
         for worlds, b, detectors in self.detectors:
             t = k * loops[worlds[0]].period
             outs = [loops[w]._outs[b] for w in worlds]
-            active = [w not in self._dead for w in worlds]
-            for w, decision in zip(worlds, detectors.update(t, outs, active), strict=True):
+            for w, decision in zip(worlds, detectors.update(t, outs), strict=True):
                 if decision is not None:
                     loops[w]._decisions[b] = decision
 
@@ -143,13 +149,13 @@ class _StackedStages:
         return torques
 
     def drop(self, worlds: set[int]) -> None:
-        """Worlds that ended: their stacked state is zeroed (a fixed point of every
-        law), so the stack goes on without them."""
-        self._dead |= worlds
-        for members, bank in self.banks:
+        """Worlds that ended leave their observer and detector stacks (each stack stops
+        advancing them per world; see its ``freeze``), so the stacks go on without them."""
+        stacks = [*self.banks, *((members, dets) for members, _, dets in self.detectors)]
+        for members, stack in stacks:
             for i, w in enumerate(members):
                 if w in worlds:
-                    bank.freeze(i)
+                    stack.freeze(i)
 
 
 def run_batch(

@@ -45,11 +45,16 @@ class StackedDetectors:
         self._below = np.zeros((W, r), bool)
         self._all_below = np.zeros(W, bool)
         self._general = np.zeros(W, bool)
+        self.active = [True] * W
 
-    def update(self, t: float, outputs: Sequence, active: Sequence[bool]) -> list[Decision | None]:
+    def freeze(self, w: int) -> None:
+        """World w has ended: its detector is no longer updated."""
+        self.active[w] = False
+
+    def update(self, t: float, outputs: Sequence) -> list[Decision | None]:
         """Each active world's decision at t [s], as its detector's ``update`` gives it
         (None for a world that has ended)."""
-        res, st = self.residuals, self.stack
+        res, st, active = self.residuals, self.stack, self.active
         for w, out in enumerate(outputs):
             res[w] = out.residuals
         np.less_equal(res, self.thresholds, out=self._below)
