@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -30,9 +31,13 @@ CHROMIUM_ARGS = [
 ]  # fmt: skip
 #: Seconds for the wasm viewer to compile and render with the software rasterizer.
 SETTLE_S = 20.0
-#: Longest wait for a full render: with the other test worker busy on the 2 cores, the
-#: software rasterizer has been seen to leave a quarter of the page blank at 20 s.
-RENDER_LIMIT_S = 120.0
+#: Longest wait for a full render, by the clock (playwright's own waits stretch when the
+#: cores are busy): with the other test worker busy on the 2 cores, the software
+#: rasterizer has been seen to leave a quarter of the page blank at 20 s, and a single
+#: screenshot to take over 30 s (9-10 s on an idle 2-core machine).
+RENDER_LIMIT_S = 240.0
+#: Longest wait for one screenshot [s]; a screenshot that times out is retried.
+SCREENSHOT_TIMEOUT_S = 90.0
 #: Seconds between screenshots after the first.
 RETRY_S = 5.0
 
@@ -42,6 +47,7 @@ def test_web_viewer_shows_the_blueprint(tmp_path: Path) -> None:
     chromium = shutil.which("chromium")
     assert chromium, "chromium not found: run `apt-get install -y chromium`"
     try:
+        from playwright.sync_api import TimeoutError as PlaywrightTimeout
         from playwright.sync_api import sync_playwright
     except ImportError:
         pytest.fail(f"playwright missing: run `{sys.executable} -m pip install playwright`")
@@ -57,16 +63,19 @@ def test_web_viewer_shows_the_blueprint(tmp_path: Path) -> None:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 1600, "height": 1000})
+            start = time.monotonic()
             page.goto(web_url(port))
             page.wait_for_timeout(SETTLE_S * 1000)
-            waited = SETTLE_S
             while True:  # the same check each time; only the render gets more time
-                page.screenshot(path=str(png))
-                failure = _render_failure(png)
+                try:
+                    page.screenshot(path=str(png), timeout=SCREENSHOT_TIMEOUT_S * 1000)
+                    failure = _render_failure(png)
+                except PlaywrightTimeout as exc:
+                    failure = f"no screenshot within {SCREENSHOT_TIMEOUT_S:.0f} s: {exc}"
+                waited = time.monotonic() - start
                 if failure is None or waited >= RENDER_LIMIT_S:
                     break
                 page.wait_for_timeout(RETRY_S * 1000)
-                waited += RETRY_S
             browser.close()
     finally:
         server.terminate()
