@@ -55,19 +55,57 @@ class SensorFault:
         self._hold: float | None = None
         self._k = -1
         self._k0: int | None = None
-        self._draw = 0.0
+        #: The present step's draw (noise: a standard normal, garbage: a uniform in range).
+        self.draw = 0.0
+        #: Whether the present step is at or after the onset (stuck captures there).
+        self.started = False
+        #: The present step's delay [physics steps], and the first step seen.
+        self.lag = 0
+        self.k0 = 0
+        self._beta = 0.0
+        self._kd = 0
+
+    def prepare(self, t: float, k: int) -> float:
+        """Evaluate β(t) and draw what step k needs, without touching a reading; returns β.
+
+        Every random draw happens here, in the order of the Python callback, so the C
+        hooks (:mod:`anat_mj.plant.native`) that apply the fault read the same numbers.
+        """
+        beta = self.profile.beta(t)
+        kind = self.kind
+        if kind == "noise" or kind == "garbage":
+            if beta and k != self._k:  # one draw per step: a repeated call reuses it
+                self._k = k
+                if kind == "noise":
+                    self.draw = self._rng.standard_normal()
+                else:
+                    self.draw = self._rng.uniform(self._lo, self._hi)
+        elif kind == "stuck":
+            self.started = self.profile.started(t)
+        elif kind == "delay":
+            if self._k0 is None:
+                self._k0 = self.k0 = k
+            self.lag = round(self.m * beta / self._dt) if beta else 0
+            self._kd = k
+        self._beta = beta
+        return beta
 
     def apply(self, t: float, k: int, y: np.ndarray) -> float:
         """Apply the fault at time t [s] (step k) to y; returns β(t)."""
-        beta = self.profile.beta(t)
-        self._apply(t, k, beta, y)
+        beta = self.prepare(t, k)
+        self._apply(beta, y)
         return beta
 
-    def _bias(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+    @property
+    def ring(self) -> np.ndarray:
+        """The delay's ring of past readings, one slot per physics step (read in place)."""
+        return self._ring
+
+    def _bias(self, beta: float, y: np.ndarray) -> None:
         if beta:
             y[self.index] += self.m * beta
 
-    def _scale(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+    def _scale(self, beta: float, y: np.ndarray) -> None:
         if beta:
             y[self.index] *= 1.0 + self.m * beta
 
@@ -77,41 +115,27 @@ class SensorFault:
         elif beta:
             y[self.index] = (1.0 - beta) * y[self.index] + beta * value
 
-    def _stuck(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
-        if self._hold is None and self.profile.started(t):
+    def _stuck(self, beta: float, y: np.ndarray) -> None:
+        if self._hold is None and self.started:
             self._hold = float(y[self.index])  # the reading at the onset step
         if self._hold is not None:
             self._blend(beta, y, self._hold)
 
-    def _constant(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+    def _constant(self, beta: float, y: np.ndarray) -> None:
         self._blend(beta, y, self.m)
 
-    def _fresh(self, k: int, draw: float) -> float:
-        # One draw per step: a repeated call at the same step reuses it.
-        if k != self._k:
-            self._k, self._draw = k, draw
-        return self._draw
-
-    def _noise(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+    def _noise(self, beta: float, y: np.ndarray) -> None:
         if beta:
-            z = self._draw if k == self._k else self._fresh(k, self._rng.standard_normal())
-            y[self.index] += self.m * beta * z
+            y[self.index] += self.m * beta * self.draw
 
-    def _garbage(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+    def _garbage(self, beta: float, y: np.ndarray) -> None:
         if beta:
-            u = (
-                self._draw
-                if k == self._k
-                else self._fresh(k, self._rng.uniform(self._lo, self._hi))
-            )
-            self._blend(beta, y, u)
+            self._blend(beta, y, self.draw)
 
-    def _delay(self, t: float, k: int, beta: float, y: np.ndarray) -> None:
+    def _delay(self, beta: float, y: np.ndarray) -> None:
         ring = self._ring
         size = ring.shape[0]
-        if self._k0 is None:
-            self._k0 = k
+        k = self._kd
         ring[k % size] = y[self.index]
         if beta:
-            lag = round(self.m * beta / self._dt)
-            y[self.index] = ring[max(k - lag, self._k0) % size]
+            y[self.index] = ring[max(k - self.lag, self.k0) % size]

@@ -200,7 +200,8 @@ def run_batch(
     steps = [s.steps for s in scenarios]
     walls = np.zeros(len(loops))
     clock = time.perf_counter
-    with batch_callbacks(f"run_batch({len(loops)} worlds)"), ExitStack() as stack:
+    native = all(loop.plant.native_capable for loop in loops)
+    with batch_callbacks(f"run_batch({len(loops)} worlds)", native), ExitStack() as stack:
         for loop in loops:
             stack.enter_context(loop.plant)
         readings = [loop.start() for loop in loops]

@@ -15,6 +15,11 @@ Design (kept thin so an engine plugin can replace it):
   ``mj_forward``, and it has the ``fault_hook`` user sensor too) is handed to whatever
   callback was installed before, or ignored (sensor) / answered 0 (gain, bias).
 - The previous callbacks are restored on exit, also when the block raises.
+- The C hooks (:mod:`anat_mj.plant.native`) replace the Python dispatchers where a
+  plant brings a :class:`~anat_mj.plant.native.NativeWorld`, the library is built and
+  no callback was installed before (a C hook cannot hand a call on to a Python one).
+  They dispatch by model pointer in the same way. ``owned_callbacks`` yields whether
+  they serve the plant, which must then prepare each physics step.
 """
 
 from __future__ import annotations
@@ -26,13 +31,14 @@ from typing import Any
 import mujoco
 
 from anat_mj.errors import CallbackOwnershipError
+from anat_mj.plant.native import NativeWorld, native_hooks
 
 __all__ = ["batch_callbacks", "installed", "live_owner", "owned_callbacks"]
 
 SensorHandler = Callable[[mujoco.MjData, int], None]
 ActHandler = Callable[[mujoco.MjData, int], float]
 
-_live: dict[str, Any] = {"owner": None, "batch": None}
+_live: dict[str, Any] = {"owner": None, "batch": None, "native": None}
 
 
 def live_owner() -> str | None:
@@ -85,7 +91,8 @@ def owned_callbacks(
     sensor: SensorHandler,
     act_gain: ActHandler,
     act_bias: ActHandler,
-) -> Iterator[None]:
+    native: NativeWorld | None = None,
+) -> Iterator[bool]:
     """Install the dispatchers for ``model`` while the block runs (inside
     :func:`batch_callbacks`: register them with the batch).
 
@@ -95,20 +102,41 @@ def owned_callbacks(
         sensor: ``sensor(d, stage)``, edits ``d.sensordata`` in place.
         act_gain: ``act_gain(d, actuator_id)`` -> gain.
         act_bias: ``act_bias(d, actuator_id)`` -> bias [N or N·m].
+        native: The plant's registration with the C hooks; None: Python only.
+
+    Yields:
+        Whether the C hooks serve the plant (it must then prepare every physics step).
 
     Raises:
-        CallbackOwnershipError: Another owner is live.
+        CallbackOwnershipError: Another owner is live; a plant without a native
+            registration inside a batch that runs the C hooks.
     """
     batch = _live["batch"]
     if batch is not None:
         key = id(model)  # the plant keeps its model alive while it is registered
         if key in batch:
             raise CallbackOwnershipError(f"{owner}: its model is registered in the batch already")
+        hooks = _live["native"]
+        if hooks is not None and native is None:
+            raise CallbackOwnershipError(f"{owner}: the batch runs the C hooks; this plant cannot")
         batch[key] = (sensor, act_gain, act_bias)
+        if hooks is not None:
+            native.register(hooks)  # type: ignore[union-attr]
         try:
-            yield
+            yield hooks is not None
         finally:
             del batch[key]
+            if hooks is not None:
+                native.unregister(hooks)  # type: ignore[union-attr]
+        return
+    hooks = native_hooks() if native is not None else None
+    if hooks is not None and not any(installed().values()):
+        with _owning(owner, lambda *_: (hooks.sensor, hooks.gain, hooks.bias)):
+            native.register(hooks)  # type: ignore[union-attr]
+            try:
+                yield True
+            finally:
+                native.unregister(hooks)  # type: ignore[union-attr]
         return
 
     def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
@@ -131,11 +159,11 @@ def owned_callbacks(
         return _sensor, _gain, _bias
 
     with _owning(owner, dispatchers):
-        yield
+        yield False
 
 
 @contextmanager
-def batch_callbacks(owner: str) -> Iterator[None]:
+def batch_callbacks(owner: str, native: bool = False) -> Iterator[None]:
     """Own the callbacks for a batch of plants while the block runs.
 
     Inside the block, each plant's :func:`owned_callbacks` registers its handlers for
@@ -146,6 +174,8 @@ def batch_callbacks(owner: str) -> Iterator[None]:
 
     Args:
         owner: Who owns them, for the refusal message (``run_batch(4 worlds)``).
+        native: Run the C hooks (every plant entered must bring a native
+            registration) where they are built and no callback was installed before.
 
     Raises:
         CallbackOwnershipError: Another owner is live, or a plant entered in the block
@@ -153,7 +183,9 @@ def batch_callbacks(owner: str) -> Iterator[None]:
     """
     handlers: dict[int, tuple[SensorHandler, ActHandler, ActHandler]] = {}
 
-    def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
+    def python_dispatchers(
+        prev_sensor: Any, prev_gain: Any, prev_bias: Any
+    ) -> tuple[Any, Any, Any]:
         def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
             entry = handlers.get(id(m))
             if entry is not None:
@@ -175,12 +207,19 @@ def batch_callbacks(owner: str) -> Iterator[None]:
 
         return _sensor, _gain, _bias
 
+    hooks = native_hooks() if native and not any(installed().values()) else None
+
+    def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
+        if hooks is not None:  # the C hooks find each world by its model pointer
+            return hooks.sensor, hooks.gain, hooks.bias
+        return python_dispatchers(prev_sensor, prev_gain, prev_bias)
+
     with _owning(owner, dispatchers):
-        _live["batch"] = handlers
+        _live["batch"], _live["native"] = handlers, hooks
         try:
             yield
         finally:
-            _live["batch"] = None
+            _live["batch"], _live["native"] = None, None
         if handlers:  # a plant entered in the block outlives it: it would lose its faults
             raise CallbackOwnershipError(
                 f"{owner}: {len(handlers)} plant(s) still registered when the batch ended; "

@@ -73,14 +73,17 @@ class Encoders:
         n = noise_std.shape[0]
         self._std = noise_std.copy()
         self._walk_scale = walk_std * np.sqrt(dt)
-        self._res = np.where(resolution > 0, resolution, 1.0)
-        self._quant_mask = resolution > 0
-        self._quant_all = bool(self._quant_mask.all())
-        self._quant_any = bool(self._quant_mask.any())
-        self._has_noise = bool((noise_std > 0).any())
-        self._has_walk = bool((walk_std > 0).any())
+        #: (n,) quantization step, 1 where a channel is not quantized.
+        self.res = self._res = np.where(resolution > 0, resolution, 1.0)
+        #: (n,) the quantized channels.
+        self.quant_mask = self._quant_mask = resolution > 0
+        self.quant_all = self._quant_all = bool(self._quant_mask.all())
+        self.quant_any = self._quant_any = bool(self._quant_mask.any())
+        self.has_noise = self._has_noise = bool((noise_std > 0).any())
+        self.has_walk = self._has_walk = bool((walk_std > 0).any())
         self._noise_rng, self._walk_rng = noise_rng, walk_rng
-        self._noise = np.zeros((NOISE_BLOCK, n))
+        #: (NOISE_BLOCK, n) white noise, refilled in place.
+        self.noise_block = self._noise = np.zeros((NOISE_BLOCK, n))
         self._steps = np.zeros((NOISE_BLOCK, n))
         # Views made once: the per-step path only picks one.
         self._noise_rows = list(self._noise)
@@ -109,6 +112,16 @@ class Encoders:
         self._noise_row = self._noise_rows[self._row]
         self._row += 1
         self._k = k
+
+    def prepare(self, k: int) -> None:
+        """Draw what step k needs (the C hooks then read :attr:`row` and :attr:`walk`)."""
+        if k != self._k:
+            self._advance(k)
+
+    @property
+    def row(self) -> int:
+        """The row of :attr:`noise_block` the present step reads."""
+        return self._row - 1
 
     def apply(self, k: int, y: np.ndarray) -> None:
         """Turn the true positions in ``y`` into healthy readings, in place, at step k."""

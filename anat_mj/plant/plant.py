@@ -34,6 +34,7 @@ from anat_mj.faults.spec import FaultSpec, fault_error
 from anat_mj.plant.callbacks import owned_callbacks
 from anat_mj.plant.encoders import EncoderConfig, Encoders, encoder_arrays
 from anat_mj.plant.layout import ModelLayout, check_faults
+from anat_mj.plant.native import NativeWorld, native_hooks
 
 _UNSTABLE = tuple(
     int(w)
@@ -131,6 +132,8 @@ class Plant:
         self._tau_cmd = np.zeros(n)
         self.truth = PlantTruth(0.0, d.qpos, d.qvel, self._y, self._tau_cmd, d.qfrc_actuator)
         self.truth.beta = np.zeros(len(self._specs))
+        self._native = self._native_world(a0)
+        self._native_live = False
         self._stack: ExitStack | None = None
         self._ready = False
         #: joint index → its (range, limited, solref) before the brake engaged
@@ -170,6 +173,17 @@ class Plant:
                 m.actuator_biastype[act] = mujoco.mjtBias.mjBIAS_USER
             self._channels[act] = ch
 
+    def _native_world(self, adr: int) -> NativeWorld | None:
+        # RK4 calls the actuator hooks at four stage times: only the Python ones follow.
+        if native_hooks() is None or self._m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+            return None
+        return NativeWorld(self._m, self._d, adr, self._enc, self._sensor_faults, self._channels)
+
+    @property
+    def native_capable(self) -> bool:
+        """Whether this plant can run MuJoCo's callbacks in C (:mod:`anat_mj.plant.native`)."""
+        return self._native is not None
+
     # -- callbacks ---------------------------------------------------------------------
     def _on_sensor(self, d: mujoco.MjData, stage: int) -> None:
         if stage != _POS or d is not self._d:
@@ -194,8 +208,10 @@ class Plant:
         if self._stack is not None:
             raise CallbackOwnershipError(f"{self._name()}: already entered")
         stack = ExitStack()
-        stack.enter_context(
-            owned_callbacks(self._name(), self._m, self._on_sensor, self._on_gain, self._on_bias)
+        self._native_live = stack.enter_context(
+            owned_callbacks(
+                self._name(), self._m, self._on_sensor, self._on_gain, self._on_bias, self._native
+            )
         )
         self._stack = stack
         return self
@@ -239,6 +255,9 @@ class Plant:
         for ch in self._channels.values():
             ch.reset()
         self._tau_cmd[:] = 0.0
+        if self._native_live:
+            self._native.reset()  # type: ignore[union-attr]
+            self._native.prepare_sensors(d.time, round(d.time / self._dt))  # type: ignore[union-attr]
         mujoco.mj_step1(m, d)
         self._check()
         self._ready = True
@@ -260,9 +279,14 @@ class Plant:
         m, d = self._m, self._d
         self._tau_cmd[:] = tau_cmd
         self._ctrl[:] = self._tau_cmd
+        native = self._native if self._native_live else None
         for _ in range(self._substeps):
             for c in self._components:
                 c.update(d.time)
+            if native is not None:  # what the C hooks read at this step's two times
+                native.prepare_actuators(d.time)
+                t1 = d.time + self._dt
+                native.prepare_sensors(t1, round(t1 / self._dt))
             mujoco.mj_step2(m, d)
             mujoco.mj_step1(m, d)
             self._check()

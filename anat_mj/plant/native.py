@@ -1,0 +1,242 @@
+"""The plant's sensor and actuator callbacks in C (``native_hooks.c``), built on first use.
+
+A Python callback called from inside ``mj_step`` costs several times what the same
+code costs outside it (the interpreter's caches are cold after the engine's work):
+on the ch4 FTC plant the Python encoder and fault callbacks made one physics step
+about 4× a raw ``mj_step``. The C hooks do the per-step arithmetic inside MuJoCo, with
+MuJoCo's ``mjcb_*`` hooks as before, and leave to Python everything that draws a random
+number or evaluates a profile: before each physics step the plant *prepares* the
+step (the encoder's noise row and bias walk, each sensor fault's β, draw and lag,
+each faulted actuator's gain and bias at the step's time and command), and the hooks
+read it. The readings and forces are bit-identical to the Python callbacks'
+(``tests/test_native_hooks.py`` checks every fault type under every profile).
+
+The library is compiled with the system C compiler (``$CC``, else ``cc``) against the
+headers that ship in the mujoco wheel, once per source and MuJoCo version, into
+``$ANAT_MJ_CACHE`` (default ``~/.cache/anat-mj``). Without a compiler, or with
+``ANAT_MJ_NATIVE=0``, plants use the Python callbacks: the results are the same, only
+slower. :func:`native_status` says which and why.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+if TYPE_CHECKING:
+    from anat_mj.faults.actuator import ActuatorChannel
+    from anat_mj.faults.sensor import SensorFault
+    from anat_mj.plant.encoders import Encoders
+
+__all__ = ["NativeWorld", "native_hooks", "native_status"]
+
+_SOURCE = Path(__file__).with_name("native_hooks.c")
+#: The fault kinds, in the order of the C enum.
+_KINDS = ("bias", "scale", "stuck", "constant", "noise", "garbage", "delay")
+#: Columns of a sensor-fault row (the C enum F_*).
+F_KIND, F_INDEX, F_M, F_BETA, F_DRAW, F_STARTED, F_HOLD, F_HAS_HOLD, F_LAG, F_K0 = range(10)
+FAULT_COLS = 10
+#: Entries of the control array (the C enum C_*).
+C_ROW, C_K, C_HAS_NOISE, C_HAS_WALK, C_QUANT_ANY, C_QUANT_ALL = range(6)
+CONTROL_LEN = 6
+
+_SENSOR_T = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int)
+_ACT_T = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int)
+
+
+class _World(ctypes.Structure):
+    """The C ``World``: one plant's model, data and the arrays its hooks read."""
+
+    _fields_ = [
+        ("m", ctypes.c_void_p),
+        ("d", ctypes.c_void_p),
+        ("n", ctypes.c_int),
+        ("adr", ctypes.c_int),
+        ("nfault", ctypes.c_int),
+        ("control", ctypes.c_void_p),
+        ("noise", ctypes.c_void_p),
+        ("walk", ctypes.c_void_p),
+        ("res", ctypes.c_void_p),
+        ("mask", ctypes.c_void_p),
+        ("faults", ctypes.c_void_p),
+        ("rings", ctypes.c_void_p),
+        ("ring_size", ctypes.c_void_p),
+        ("gain", ctypes.c_void_p),
+        ("bias", ctypes.c_void_p),
+    ]
+
+
+class _Hooks:
+    """The loaded library and its three hooks as ctypes function pointers."""
+
+    def __init__(self, lib: ctypes.CDLL) -> None:
+        self.lib = lib
+        lib.anat_register.argtypes = [ctypes.POINTER(_World)]
+        lib.anat_register.restype = ctypes.c_int
+        lib.anat_unregister.argtypes = [ctypes.c_void_p]
+        lib.anat_unregister.restype = None
+        if lib.anat_world_size() != ctypes.sizeof(_World):
+            raise OSError("native_hooks: the C World and its ctypes mirror differ in size")
+        self.sensor = _SENSOR_T(ctypes.cast(lib.anat_sensor, ctypes.c_void_p).value)
+        self.gain = _ACT_T(ctypes.cast(lib.anat_gain, ctypes.c_void_p).value)
+        self.bias = _ACT_T(ctypes.cast(lib.anat_bias, ctypes.c_void_p).value)
+
+
+_state: dict[str, object] = {"hooks": None, "status": None}
+
+
+def _cache_dir() -> Path:
+    root = os.environ.get("ANAT_MJ_CACHE")
+    if root:
+        return Path(root)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "anat-mj"
+
+
+def _build() -> Path:
+    include = Path(mujoco.__file__).parent / "include"
+    source = _SOURCE.read_bytes()
+    key = hashlib.sha256(source + mujoco.__version__.encode() + str(include).encode())
+    target = _cache_dir() / f"native_hooks-{key.hexdigest()[:16]}.so"
+    if target.exists():
+        return target
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise OSError("no C compiler (set $CC or install cc)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # Built beside the target and renamed: workers that build at once never load half a file.
+    fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
+    os.close(fd)
+    try:
+        cmd = [cc, "-O2", "-shared", "-fPIC", "-ffp-contract=off", f"-I{include}"]
+        proc = subprocess.run(
+            [*cmd, str(_SOURCE), "-o", tmp, "-lm"], capture_output=True, text=True, check=False
+        )
+        if proc.returncode != 0:
+            raise OSError(f"{cc} failed: {proc.stderr.strip()[:500]}")
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return target
+
+
+def native_hooks() -> _Hooks | None:
+    """The C hooks, built and loaded on first call; None when they are off or unavailable
+    (see :func:`native_status`)."""
+    if os.environ.get("ANAT_MJ_NATIVE", "1") == "0":
+        return None
+    if _state["status"] is None:
+        try:
+            _state["hooks"] = _Hooks(ctypes.CDLL(str(_build())))
+            _state["status"] = "native: C hooks loaded"
+        except OSError as exc:
+            _state["status"] = f"python: {exc}"
+    return _state["hooks"]  # type: ignore[return-value]
+
+
+def native_status() -> str:
+    """Which callbacks plants use (``native: …`` or ``python: <why>``)."""
+    if os.environ.get("ANAT_MJ_NATIVE", "1") == "0":
+        return "python: ANAT_MJ_NATIVE=0"
+    native_hooks()
+    return str(_state["status"])
+
+
+def _ptr(a: np.ndarray) -> int:
+    return int(a.ctypes.data)
+
+
+class NativeWorld:
+    """One plant's registration with the C hooks, and the per-step preparation.
+
+    Args:
+        model, data: The plant's private MjModel and MjData.
+        adr: Index of the first encoder in ``sensordata``.
+        encoders: The plant's encoder model (its noise block and walk are read in place).
+        sensor_faults: The sensor faults, in definition order.
+        channels: Faulted actuators: actuator id -> its channel.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        adr: int,
+        encoders: Encoders,
+        sensor_faults: list[SensorFault],
+        channels: dict[int, ActuatorChannel],
+    ) -> None:
+        self._enc, self._faults, self._channels = encoders, sensor_faults, channels
+        self._ctrl = data.ctrl
+        n = encoders.walk.shape[0]
+        self.control = np.zeros(CONTROL_LEN, dtype=np.int64)
+        self.control[C_HAS_NOISE] = encoders.has_noise
+        self.control[C_HAS_WALK] = encoders.has_walk
+        self.control[C_QUANT_ANY] = encoders.quant_any
+        self.control[C_QUANT_ALL] = encoders.quant_all
+        self._mask = encoders.quant_mask.astype(np.uint8)
+        self.table = np.zeros((max(len(sensor_faults), 1), FAULT_COLS))
+        for j, f in enumerate(sensor_faults):
+            self.table[j, F_KIND] = _KINDS.index(f.kind)
+            self.table[j, F_INDEX] = f.index
+            self.table[j, F_M] = f.m
+        self._rings = [f.ring for f in sensor_faults]
+        self._ring_ptrs = np.array([_ptr(r) for r in self._rings] or [0], dtype=np.uint64)
+        self._ring_size = np.array([r.shape[0] for r in self._rings] or [1], dtype=np.int64)
+        self.gain = model.actuator_gainprm[:, 0].copy()
+        self.bias = np.zeros(model.nu)
+        self._rows = [self.table[j] for j in range(len(sensor_faults))]
+        self._world = _World(
+            model._address, data._address, n, adr, len(sensor_faults),
+            _ptr(self.control), _ptr(encoders.noise_block), _ptr(encoders.walk),
+            _ptr(encoders.res), _ptr(self._mask), _ptr(self.table), _ptr(self._ring_ptrs),
+            _ptr(self._ring_size), _ptr(self.gain), _ptr(self.bias),
+        )  # fmt: skip
+        self._model_address = model._address
+
+    def register(self, hooks: _Hooks) -> None:
+        """Hand this world to the C hooks (while its plant's with-block runs)."""
+        if hooks.lib.anat_register(ctypes.byref(self._world)) < 0:
+            raise OSError("native_hooks: too many worlds registered")
+
+    def unregister(self, hooks: _Hooks) -> None:
+        hooks.lib.anat_unregister(ctypes.c_void_p(self._model_address))
+
+    def reset(self) -> None:
+        """Forget the stuck faults' held readings (the plant's reset)."""
+        self.table[:, F_HOLD] = 0.0
+        self.table[:, F_HAS_HOLD] = 0.0
+
+    def prepare_sensors(self, t: float, k: int) -> None:
+        """What the sensor hook reads at time t [s], physics step k: the encoder row and
+        each sensor fault's β, draw, lag and onset state, drawn in the Python order."""
+        self._enc.prepare(k)
+        control = self.control
+        control[C_ROW] = self._enc.row
+        control[C_K] = k
+        for f, row in zip(self._faults, self._rows, strict=True):
+            row[F_BETA] = f.prepare(t, k)
+            row[F_DRAW] = f.draw
+            row[F_STARTED] = f.started
+            row[F_LAG] = f.lag
+            row[F_K0] = f.k0
+
+    def prepare_actuators(self, t: float) -> None:
+        """Each faulted actuator's gain and bias at time t [s] for the command in ctrl."""
+        ctrl = self._ctrl
+        for act, ch in self._channels.items():
+            c = float(ctrl[act])
+            if ch.needs_gain:
+                self.gain[act] = ch.gain(t, c)
+            if ch.needs_bias:
+                self.bias[act] = ch.bias(t, c)

@@ -1,0 +1,116 @@
+"""The C hooks (anat_mj.plant.native) give bit for bit the readings, forces and profiles
+of the Python callbacks: every fault type under every profile, on noisy, quantized,
+drifting encoders, with several faults on one channel, with substeps, in a batch,
+and on a whole closed-loop run. The C hooks must build on this machine (CI has cc)."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from test_fault_helpers import anat5, run
+from test_faults import CASES, STEPS, _component_probe, _spec
+
+from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.loop.batch import run_batch
+from anat_mj.loop.runner import run_scenario
+from anat_mj.plant import EncoderConfig, Plant
+from anat_mj.plant.callbacks import installed
+from anat_mj.plant.native import native_status
+
+REPO = Path(__file__).resolve().parent.parent
+#: Every part of the encoder model at once: noise, a bias walk, quantization on 4 of 5.
+NOISY = EncoderConfig(
+    noise_std=2e-4, resolution=np.array([1e-4, 1e-4, 0.0, 1e-4, 1e-4]), bias_walk_std=1e-3
+)
+COLUMNS = ("y", "q", "qd", "tau_act", "beta")
+
+
+def _both(monkeypatch, go):
+    """``go()`` with the Python callbacks, then with the C hooks."""
+    monkeypatch.setenv("ANAT_MJ_NATIVE", "0")
+    python = go()
+    monkeypatch.setenv("ANAT_MJ_NATIVE", "1")
+    return python, go()
+
+
+def _assert_same(a, b, label: str) -> None:
+    for name in COLUMNS:
+        got, want = getattr(b, name), getattr(a, name)
+        np.testing.assert_array_equal(got, want, err_msg=f"{label}: {name}")
+
+
+def test_the_c_hooks_are_built_and_serve_a_plant():
+    assert native_status().startswith("native"), native_status()
+    with Plant(anat5(), [], NOISY, rng=np.random.default_rng(0)) as plant:
+        assert plant._native_live and installed()["sensor"] is not None
+    assert all(v is None for v in installed().values())  # restored on exit
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: "-".join(c))
+def test_every_fault_and_profile_is_bit_identical_in_c(monkeypatch, case):
+    spec = _spec(*case)
+    probe = _component_probe(spec) if spec.target == "component" else None
+    python, native = _both(monkeypatch, lambda: run([spec], STEPS, NOISY, probe=probe))
+    _assert_same(python, native, "-".join(case))
+    assert not np.array_equal(native.y, native.q)  # the encoder model did act
+
+
+def test_several_faults_on_one_channel_compose_alike_in_c(monkeypatch):
+    kinds = [
+        ("sensor", "bias", "ramp"), ("sensor", "noise", "intermittent"),
+        ("sensor", "stuck", "incipient"), ("sensor", "delay", "abrupt"),
+        ("actuator", "loss_of_effectiveness", "incipient"), ("actuator", "stuck", "ramp"),
+        ("actuator", "bias", "intermittent"), ("actuator", "saturation", "abrupt"),
+    ]  # fmt: skip
+    specs = [_spec(*k).model_copy(update={"id": f"f{i}"}) for i, k in enumerate(kinds)]
+    python, native = _both(monkeypatch, lambda: run(specs, STEPS, NOISY, seed=3))
+    _assert_same(python, native, "composed")
+
+
+def test_substeps_and_a_batch_are_bit_identical_in_c(monkeypatch):
+    specs = [_spec("sensor", "garbage", "intermittent"), _spec("actuator", "float", "ramp")]
+
+    def substeps() -> list[np.ndarray]:
+        with Plant(anat5(), specs[:1], NOISY, rng=np.random.default_rng(5), substeps=3) as p:
+            out = [p.reset(np.zeros(5))]
+            out += [p.step(np.full(5, 0.5)) for _ in range(120)]
+        return out
+
+    python, native = _both(monkeypatch, substeps)
+    np.testing.assert_array_equal(np.array(python), np.array(native))
+
+    path = REPO / "scenarios" / "thesis" / "ch4_ftc_stw_sosm_ftc_q3.yaml"
+    data = read_yaml(path)
+    data["duration"], data["faults"][0]["onset"] = 1.5, 0.7
+    scenario = parse_scenario(data, path.name, base_dir=path.parent)
+    python, native = _both(monkeypatch, lambda: run_batch([scenario] * 3, [0, 1, 2]))
+    alone = run_scenario(scenario, 1)  # C hooks, one plant
+    for a, b in zip(python, native, strict=True):
+        assert a.columns.keys() == b.columns.keys()
+        for key in a.columns:
+            np.testing.assert_array_equal(a.columns[key], b.columns[key], err_msg=key)
+    for key in alone.columns:
+        np.testing.assert_array_equal(alone.columns[key], native[1].columns[key], err_msg=key)
+
+
+def test_a_plant_falls_back_to_python_where_c_cannot_follow(monkeypatch):
+    model = anat5()
+    rk4 = copy.deepcopy(model)
+    rk4.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    with Plant(rk4, [_spec("actuator", "bias", "abrupt")], NOISY) as plant:
+        assert not plant.native_capable and not plant._native_live  # 4 calls per step
+    previous = mujoco.get_mjcb_sensor()
+    mujoco.set_mjcb_sensor(lambda m, d, stage: None)  # someone else's Python callback
+    try:
+        with Plant(model, [], NOISY) as plant:
+            assert plant.native_capable and not plant._native_live
+    finally:
+        mujoco.set_mjcb_sensor(previous)
+    monkeypatch.setenv("ANAT_MJ_NATIVE", "0")
+    assert native_status() == "python: ANAT_MJ_NATIVE=0"
+    with Plant(model, [], NOISY) as plant:
+        assert not plant.native_capable
