@@ -1,6 +1,8 @@
 """Per-step cost of raw ``mj_step`` on anat5 vs the plant with encoder noise and three
 active faults (sensor bias, actuator loss of effectiveness, component friction), in
-one run. Target: plant / raw <= 3.
+one run. Target: plant / raw <= 3. The plant runs with MuJoCo's hooks in C (the
+default, anat_mj.plant.native) and, interleaved in the same run, with the Python
+callbacks (``ANAT_MJ_NATIVE=0``): both give the same readings.
 
     python benchmarks/bench_plant.py [--steps N] [--repeats R]
 """
@@ -8,6 +10,7 @@ one run. Target: plant / raw <= 3.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -20,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from anat_mj.faults import FaultSpec
 from anat_mj.model import build
 from anat_mj.plant import EncoderConfig, Plant
+from anat_mj.plant.native import native_status
 
 Q0 = np.array([0.9, 0.3, -0.2, 0.1, 0.05])
 TAU = np.array([290.0, 0.5, -0.3, 0.2, 0.1])
@@ -43,8 +47,10 @@ def raw(m: mujoco.MjModel, steps: int) -> float:
     return (time.perf_counter() - t0) / steps * 1e6
 
 
-def plant(m: mujoco.MjModel, steps: int) -> float:
-    """µs per ``Plant.step`` with noise (MJCF defaults), quantization and FAULTS."""
+def plant(m: mujoco.MjModel, steps: int, native: bool = True) -> float:
+    """µs per ``Plant.step`` with noise (MJCF defaults), quantization and FAULTS, with the
+    C hooks or the Python callbacks."""
+    os.environ["ANAT_MJ_NATIVE"] = "1" if native else "0"
     enc = EncoderConfig(bias_walk_std=1e-4)
     with Plant(m, FAULTS, enc, rng=np.random.default_rng(0)) as p:
         p.reset(Q0)
@@ -61,16 +67,21 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     m = build(trunk=4, wrist=False)
-    raw(m, 1000), plant(m, 1000)  # warm up
-    raws, plants = [], []
+    os.environ["ANAT_MJ_NATIVE"] = "1"
+    status = native_status()
+    raw(m, 1000), plant(m, 1000), plant(m, 1000, native=False)  # warm up
+    raws, plants, pythons = [], [], []
     for _ in range(args.repeats):  # interleaved, best of: robust to a noisy machine
         raws.append(raw(m, args.steps))
         plants.append(plant(m, args.steps))
-    r, p = min(raws), min(plants)
+        pythons.append(plant(m, args.steps, native=False))
+    r, p, py = min(raws), min(plants), min(pythons)
     print(f"anat5, {args.steps} steps x {args.repeats} repeats (best), mujoco {mujoco.__version__}")
-    print(f"raw mj_step:              {r:7.2f} us/step")
-    print(f"plant, noise + 3 faults:  {p:7.2f} us/step")
-    print(f"ratio:                    {p / r:7.2f}x  (target <= 3x)")
+    print(f"callbacks: {status}")
+    print(f"raw mj_step:                       {r:7.2f} us/step")
+    print(f"plant, noise + 3 faults:           {p:7.2f} us/step")
+    print(f"ratio:                             {p / r:7.2f}x  (target <= 3x)")
+    print(f"same plant, Python callbacks:      {py:7.2f} us/step  ({py / r:.2f}x raw)")
 
 
 if __name__ == "__main__":

@@ -65,6 +65,7 @@ def test_several_faults_on_one_channel_compose_alike_in_c(monkeypatch):
         ("sensor", "stuck", "incipient"), ("sensor", "delay", "abrupt"),
         ("actuator", "loss_of_effectiveness", "incipient"), ("actuator", "stuck", "ramp"),
         ("actuator", "bias", "intermittent"), ("actuator", "saturation", "abrupt"),
+        ("component", "payload", "ramp"),  # its mj_setConst scratch beside faulted motors
     ]  # fmt: skip
     specs = [_spec(*k).model_copy(update={"id": f"f{i}"}) for i, k in enumerate(kinds)]
     python, native = _both(monkeypatch, lambda: run(specs, STEPS, NOISY, seed=3))
