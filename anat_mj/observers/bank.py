@@ -259,15 +259,7 @@ class BankObserver(Observer):
         """acc = M(q_b)⁻¹ (τ − C q̇ − G − D q̇): once (DOS, shared) or per member."""
         cfg = self._cfg
         if self._single:
-            # STW: at the measurement y; HGO: at the (fused) estimate; velocity: fused.
-            # The clipped configuration goes straight into the evaluator's qpos.
-            q = self._eval.qpos
-            if self.model_at_measurement:
-                self._clip_into(q, y)
-            else:  # HGO: the mean over the readers of each joint (the fused qhat of a
-                np.multiply(self._w, self.x1, out=self._wtmp)  # GOS is open loop)
-                self._wtmp.sum(axis=0, out=q)
-                self._clip_into(q, q)
+            self._single_configuration(y)
             self._eval.acceleration_at_qpos(self.qdhat, tau, self.acc)
             return
         if self.model_at_measurement:
@@ -281,6 +273,17 @@ class BankObserver(Observer):
             self._M[b] = M
             np.subtract(tau, hb, out=self._rhs[b])
         self.acc[:] = np.linalg.solve(self._M, self._rhs[..., None])[..., 0]
+
+    def _single_configuration(self, y: np.ndarray) -> None:
+        """The configuration of the one shared evaluation, clipped, into the evaluator's
+        qpos. STW: at the measurement y; HGO: at the (fused) estimate."""
+        q = self._eval.qpos
+        if self.model_at_measurement:
+            self._clip_into(q, y)
+        else:  # HGO: the mean over the readers of each joint (the fused qhat of a
+            np.multiply(self._w, self.x1, out=self._wtmp)  # GOS is open loop)
+            self._wtmp.sum(axis=0, out=q)
+            self._clip_into(q, q)
 
     def qhat_cfg(self, y: np.ndarray) -> np.ndarray:
         """The configuration of a shared model evaluation."""

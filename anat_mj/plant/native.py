@@ -11,26 +11,21 @@ each faulted actuator's gain and bias at the step's time and command), and the h
 read it. The readings and forces are bit-identical to the Python callbacks'
 (``tests/test_native_hooks.py`` checks every fault type under every profile).
 
-The library is compiled with the system C compiler (``$CC``, else ``cc``) against the
-headers that ship in the mujoco wheel, once per source and MuJoCo version, into
-``$ANAT_MJ_CACHE`` (default ``~/.cache/anat-mj``). Without a compiler, or with
-``ANAT_MJ_NATIVE=0``, plants use the Python callbacks: the results are the same, only
-slower. :func:`native_status` says which and why.
+The library is built by :func:`anat_mj.native.load_library`. Without a compiler, or
+with ``ANAT_MJ_NATIVE=0``, plants use the Python callbacks: the results are the same,
+only slower. :func:`native_status` says which and why.
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
+
+from anat_mj.native import load_library
 
 if TYPE_CHECKING:
     from anat_mj.faults.actuator import ActuatorChannel
@@ -91,65 +86,24 @@ class _Hooks:
         self.bias = _ACT_T(ctypes.cast(lib.anat_bias, ctypes.c_void_p).value)
 
 
-_state: dict[str, object] = {"hooks": None, "status": None}
-
-
-def _cache_dir() -> Path:
-    root = os.environ.get("ANAT_MJ_CACHE")
-    if root:
-        return Path(root)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "anat-mj"
-
-
-def _build() -> Path:
-    include = Path(mujoco.__file__).parent / "include"
-    source = _SOURCE.read_bytes()
-    key = hashlib.sha256(source + mujoco.__version__.encode() + str(include).encode())
-    target = _cache_dir() / f"native_hooks-{key.hexdigest()[:16]}.so"
-    if target.exists():
-        return target
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        raise OSError("no C compiler (set $CC or install cc)")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    # Built beside the target and renamed: workers that build at once never load half a file.
-    fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
-    os.close(fd)
-    try:
-        cmd = [cc, "-O2", "-shared", "-fPIC", "-ffp-contract=off", f"-I{include}"]
-        proc = subprocess.run(
-            [*cmd, str(_SOURCE), "-o", tmp, "-lm"], capture_output=True, text=True, check=False
-        )
-        if proc.returncode != 0:
-            raise OSError(f"{cc} failed: {proc.stderr.strip()[:500]}")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
+_state: dict[str, object] = {"hooks": None}
 
 
 def native_hooks() -> _Hooks | None:
     """The C hooks, built and loaded on first call; None when they are off or unavailable
     (see :func:`native_status`)."""
-    if os.environ.get("ANAT_MJ_NATIVE", "1") == "0":
+    lib = load_library(_SOURCE)
+    if isinstance(lib, str):
         return None
-    if _state["status"] is None:
-        try:
-            _state["hooks"] = _Hooks(ctypes.CDLL(str(_build())))
-            _state["status"] = "native: C hooks loaded"
-        except OSError as exc:
-            _state["status"] = f"python: {exc}"
+    if _state["hooks"] is None:
+        _state["hooks"] = _Hooks(lib)
     return _state["hooks"]  # type: ignore[return-value]
 
 
 def native_status() -> str:
     """Which callbacks plants use (``native: …`` or ``python: <why>``)."""
-    if os.environ.get("ANAT_MJ_NATIVE", "1") == "0":
-        return "python: ANAT_MJ_NATIVE=0"
-    native_hooks()
-    return str(_state["status"])
+    lib = load_library(_SOURCE)
+    return f"python: {lib}" if isinstance(lib, str) else "native: C hooks loaded"
 
 
 def _ptr(a: np.ndarray) -> int:

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
 from anat_mj.observers.bank import BankObserver, clip_ufunc, world_state
 
 __all__ = ["StackedBank", "stackable_banks"]
@@ -48,11 +49,26 @@ class StackedBank:
         self._wtmp2 = np.zeros((2, W, B, self.n))
         self._w2 = first._w2[:, None]  # (2, 1, B, n): the fusion weights, every world
         self.active = [True] * W
+        self._live = np.ones(W, bool)  # the same, for the C evaluations
+        self._accelerations, self._mul_m = self._native_calls()
+
+    def _native_calls(self) -> tuple[WorldCalls | None, WorldCalls | None]:
+        """Every world's shared model evaluation (q̈, then M z) as one C call each, where
+        the banks have one evaluation per world and the library is built."""
+        if not all(b._single for b in self.banks) or native_dynamics() is None:
+            return None, None
+        stack, banks = self.stack, self.banks
+        acc = [(b._eval.m, b._eval.d, b.qdhat, self.tau[w], b.acc.reshape(-1),
+                b._eval._h, b._eval._rhs, ) for w, b in enumerate(banks)]  # fmt: skip
+        zf = stack.z[:, 0] if self.B == 1 else stack._fused[1]
+        mul = [(b._eval.m, b._eval.d, zf[w], None, b.fhat, None, None) for w, b in enumerate(banks)]
+        return WorldCalls("accelerations", acc, self._live), WorldCalls("mul_m", mul, self._live)
 
     def freeze(self, w: int) -> None:
         """World w has ended: its state is zeroed and no longer advanced per world (the
         stacked arithmetic on its zeros stays finite)."""
         self.active[w] = False
+        self._live[w] = False
         stack = self.stack
         for arr in (stack._X, stack._D, stack._fused):
             arr[:, w] = 0.0
@@ -77,9 +93,15 @@ class StackedBank:
             np.copyto(stack.residuals, stack._abs_e[:, 0])
         else:
             np.maximum.reduce(stack._abs_e, axis=2, out=stack.residuals)  # each member's worst
-        for w, bank in enumerate(banks):
-            if active[w]:
-                bank._model(Y[w, 0], self.tau[w])
+        if self._accelerations is not None:
+            for w, bank in enumerate(banks):
+                if active[w]:
+                    bank._single_configuration(Y[w, 0])
+            self._accelerations()
+        else:
+            for w, bank in enumerate(banks):
+                if active[w]:
+                    bank._model(Y[w, 0], self.tau[w])
         for i in range(stack.substeps):
             if i:
                 stack._innovation(Y)
@@ -102,6 +124,9 @@ class StackedBank:
             np.add.reduce(self._wtmp2, axis=2, out=stack._fused)
             zf = stack._fused[1]
         if not stack.reconstructs:
+            return
+        if self._mul_m is not None:
+            self._mul_m()
             return
         for w, bank in enumerate(self.banks):
             if not self.active[w]:

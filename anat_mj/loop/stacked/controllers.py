@@ -11,6 +11,7 @@ import numpy as np
 from anat_mj.control.ftc_common import SlidingSurfaceController
 from anat_mj.control.pd import PDController
 from anat_mj.control.stw_sosm import STWSOSMFTC
+from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
 from anat_mj.loop.stages import ControlInput
 
 __all__ = [
@@ -81,6 +82,21 @@ class StackedSliding:
         self._change = np.zeros((W, n), bool)
         self._any = np.zeros(W, bool)
         self._hold = np.zeros(W, bool)
+        self._live = np.zeros(W, bool)
+        self._dynamics = self._native_dynamics()
+
+    def _native_dynamics(self) -> WorldCalls | None:
+        """Every world's M(q) and h in one C call (into each nominal model's own buffers,
+        as ``nominal.dynamics`` returns them, and h into the stack), where it is built."""
+        if native_dynamics() is None:
+            return None
+        x = self.inputs
+        rows = []
+        for w, c in enumerate(self.controllers):
+            nominal = c.nominal
+            rows.append((nominal.model, nominal._data, x["q"][w], x["qd"][w],
+                         nominal._M.reshape(-1), nominal._h, self._h[w]))  # fmt: skip
+        return WorldCalls("dynamics", rows, self._live)
 
     def torque(self, i: int) -> np.ndarray:
         """The i-th world's torque of the last :meth:`compute` [N or N·m]."""
@@ -102,12 +118,18 @@ class StackedSliding:
         np.subtract(qd, rqd, out=st.edot)
         np.multiply(st.lam, st.e, out=st.s)
         st.s += st.edot
-        for w, (c, u) in enumerate(zip(ctrls, inputs, strict=True)):
-            if u is None:
-                continue
-            M, h = c.nominal.dynamics(q[w], qd[w])
-            c._M = self._M[w] = M  # the world's nominal buffer, valid until its next call
-            self._h[w] = h
+        if self._dynamics is not None:
+            for w, (c, u) in enumerate(zip(ctrls, inputs, strict=True)):
+                self._live[w] = u is not None
+                c._M = self._M[w] = c.nominal._M  # what nominal.dynamics returns
+            self._dynamics()
+        else:
+            for w, (c, u) in enumerate(zip(ctrls, inputs, strict=True)):
+                if u is None:
+                    continue
+                M, h = c.nominal.dynamics(q[w], qd[w])
+                c._M = self._M[w] = M  # the world's nominal buffer, valid until its next call
+                self._h[w] = h
         if self._isolated:
             self._switch_compensation(inputs)
         acc = st._acc

@@ -1,0 +1,75 @@
+/* The nominal-model evaluations of a lockstep batch, every world in one call.
+
+   Each function is, world by world, the chain of MuJoCo calls and the arithmetic of its
+   Python original, in the same order, so the results are bit-identical:
+     anat_accelerations: ModelEvaluator.acceleration_at_qpos (anat_mj/observers/dynamics.py)
+     anat_mul_m:         ModelEvaluator.mul_m
+     anat_dynamics:      NominalModel.dynamics (anat_mj/model/nominal.py)
+   A world whose flag in `active` is 0 is skipped. Built with -ffp-contract=off. */
+#include <mujoco/mujoco.h>
+
+typedef struct {
+  const mjModel* m;
+  mjData* d;
+  const double* in1; /* accelerations: q̇; mul_m: z; dynamics: q */
+  const double* in2; /* accelerations: τ; dynamics: q̇ */
+  double* out1;      /* accelerations: q̈; mul_m: M z; dynamics: M (n×n) */
+  double* out2;      /* accelerations: h scratch; dynamics: h */
+  double* out3;      /* accelerations: rhs scratch; dynamics: a second copy of h, or NULL */
+} Eval;
+
+int anat_eval_size(void) { return (int)sizeof(Eval); }
+
+/* q̈ = M(q)⁻¹ (τ − C q̇ − G − D q̇) at the qpos already in d; M stays factorised. */
+void anat_accelerations(int count, const Eval* evals, const unsigned char* active) {
+  for (int w = 0; w < count; w++) {
+    if (!active[w]) continue;
+    const Eval* e = &evals[w];
+    const mjModel* m = e->m;
+    mjData* d = e->d;
+    int n = m->nv;
+    for (int i = 0; i < n; i++) d->qvel[i] = e->in1[i];
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    mj_crb(m, d);
+    mj_factorM(m, d);
+    mj_comVel(m, d);
+    mj_rne(m, d, 0, e->out2);
+    mj_passive(m, d);
+    for (int i = 0; i < n; i++) e->out3[i] = e->in2[i] - e->out2[i];
+    for (int i = 0; i < n; i++) e->out3[i] += d->qfrc_passive[i];
+    mj_solveM(m, d, e->out1, e->out3, 1);
+  }
+}
+
+/* M z at the configuration of the last anat_accelerations. */
+void anat_mul_m(int count, const Eval* evals, const unsigned char* active) {
+  for (int w = 0; w < count; w++) {
+    if (!active[w]) continue;
+    const Eval* e = &evals[w];
+    mj_mulM(e->m, e->d, e->out1, e->in1);
+  }
+}
+
+/* M(q) and C q̇ + G + D q̇ at (q, q̇). */
+void anat_dynamics(int count, const Eval* evals, const unsigned char* active) {
+  for (int w = 0; w < count; w++) {
+    if (!active[w]) continue;
+    const Eval* e = &evals[w];
+    const mjModel* m = e->m;
+    mjData* d = e->d;
+    int n = m->nv;
+    for (int i = 0; i < n; i++) d->qpos[i] = e->in1[i];
+    for (int i = 0; i < n; i++) d->qvel[i] = e->in2[i];
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    mj_crb(m, d);
+    mj_fullM(m, d, e->out1);
+    mj_comVel(m, d);
+    mj_rne(m, d, 0, e->out2);
+    mj_passive(m, d);
+    for (int i = 0; i < n; i++) e->out2[i] -= d->qfrc_passive[i];
+    if (e->out3 != NULL)
+      for (int i = 0; i < n; i++) e->out3[i] = e->out2[i];
+  }
+}
