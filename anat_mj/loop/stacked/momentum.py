@@ -6,6 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
+from anat_mj.observers.bank import clip_ufunc
 from anat_mj.observers.momentum import MomentumObserver
 
 __all__ = ["StackedMomentum", "stackable_momentum"]
@@ -60,10 +62,32 @@ class StackedMomentum:
         self.Y = np.zeros((W, n))
         self.tau = np.zeros((W, n))
         self.active = [True] * W
+        self._live = np.ones(W, bool)
+        self._evaluations = self._native_evaluations()
+
+    def _native_evaluations(self) -> tuple[WorldCalls, WorldCalls] | None:
+        """Every world's M(q) and C q̇ + G + D q̇ in one C call, one call object per slot
+        of M; the configurations are clipped for all worlds at once first."""
+        if native_dynamics() is None:
+            return None
+        self._lo = np.stack([b._lo for b in self.banks])
+        self._hi = np.stack([b._hi for b in self.banks])
+        self._q = np.zeros((self.W, self.n))
+        x = self.arrays
+        qd = x["_v2"] if self.two_stage else x["qdhat"]
+        calls = []
+        for slot in (0, 1):
+            rows = [
+                (b.m, b.d, self._q[w], qd[w], self.MM[slot, w].reshape(-1), x["_beta"][w], None)
+                for w, b in enumerate(self.banks)
+            ]
+            calls.append(WorldCalls("dynamics", rows, self._live))
+        return calls[0], calls[1]
 
     def freeze(self, w: int) -> None:
         """World w has ended: it is no longer evaluated (its rows stay finite)."""
         self.active[w] = False
+        self._live[w] = False
 
     def update(self, readings: Sequence[np.ndarray], torques: Sequence[np.ndarray]) -> None:
         """Advance every world by one control period, as MomentumObserver.update."""
@@ -86,10 +110,17 @@ class StackedMomentum:
         qd = v2 if self.two_stage else qdhat
         M, M_prev = self.MM[self.cur], self.MM[1 - self.cur]
         p, p_prev = self.PP[self.cur], self.PP[1 - self.cur]
-        for w, bank in enumerate(self.banks):
-            if active[w]:
-                bank._evaluate(Y[w], qd[w], M[w])
-                np.dot(M[w], qd[w], out=p[w])
+        if self._evaluations is not None:
+            clip_ufunc(Y, self._lo, self._hi, out=self._q)
+            self._evaluations[self.cur]()
+            for w in range(self.W):
+                if active[w]:
+                    np.dot(M[w], qd[w], out=p[w])
+        else:
+            for w, bank in enumerate(self.banks):
+                if active[w]:
+                    bank._evaluate(Y[w], qd[w], M[w])
+                    np.dot(M[w], qd[w], out=p[w])
         wv, dM = x["_w"], x["_dM"]
         np.subtract(self.tau, x["_beta"], out=wv)
         np.subtract(M, M_prev, out=dM)
