@@ -7,8 +7,9 @@ The worlds are the heaviest thesis loop, ``scenarios/thesis/ch4_ftc_stw_sosm_ftc
 (STW-TOSM bank, detector, supervisor, STW-SOSM-FTC), with seeds 0…W−1 and the fault at
 half the duration. Issue 16's targets: per world-step ≤ 5× raw, throughput ≥ 3× the runs one by
 one. The batch stacks the worlds' STW-TOSM banks, detectors and STW-SOSM-FTC controllers
-(anat_mj.loop.stacked); the plant steps and the nominal-model evaluations stay per world.
-The rounds are interleaved and the best of each kept: this host's speed drifts by
+(anat_mj.loop.stacked) and evaluates their nominal models in one C call per stack; the
+plant steps stay per world (with MuJoCo's hooks in C). ``ANAT_MJ_NATIVE=0`` measures the
+same without the C libraries. The rounds are interleaved and the best of each kept: this host's speed drifts by
 tens of percent within minutes.
 """
 
