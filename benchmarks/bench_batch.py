@@ -9,8 +9,8 @@ half the duration. Issue 16's targets: per world-step ≤ 5× raw, throughput �
 one. The batch stacks the worlds' STW-TOSM banks, detectors and STW-SOSM-FTC controllers
 (anat_mj.loop.stacked) and evaluates their nominal models in one C call per stack; the
 plant steps stay per world (with MuJoCo's hooks in C). ``ANAT_MJ_NATIVE=0`` measures the
-same without the C libraries. The rounds are interleaved and the best of each kept: this host's speed drifts by
-tens of percent within minutes.
+same without the C libraries. The rounds are interleaved and the best of each kept:
+this host's speed drifts by tens of percent within minutes.
 """
 
 from __future__ import annotations
