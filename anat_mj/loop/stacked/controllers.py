@@ -94,6 +94,7 @@ class StackedSliding:
         rows = []
         for w, c in enumerate(self.controllers):
             nominal = c.nominal
+            c._M = self._M[w] = nominal._M  # what nominal.dynamics returns, once for all
             rows.append((nominal.model, nominal._data, x["q"][w], x["qd"][w],
                          nominal._M.reshape(-1), nominal._h, self._h[w]))  # fmt: skip
         return WorldCalls("dynamics", rows, self._live)
@@ -119,9 +120,8 @@ class StackedSliding:
         np.multiply(st.lam, st.e, out=st.s)
         st.s += st.edot
         if self._dynamics is not None:
-            for w, (c, u) in enumerate(zip(ctrls, inputs, strict=True)):
+            for w, u in enumerate(inputs):
                 self._live[w] = u is not None
-                c._M = self._M[w] = c.nominal._M  # what nominal.dynamics returns
             self._dynamics()
         else:
             for w, (c, u) in enumerate(zip(ctrls, inputs, strict=True)):
