@@ -54,15 +54,13 @@ class SensorFault:
     def reset(self) -> None:
         self._hold: float | None = None
         self._k = -1
-        self._k0: int | None = None
         #: The present step's draw (noise: a standard normal, garbage: a uniform in range).
         self.draw = 0.0
         #: Whether the present step is at or after the onset (stuck captures there).
         self.started = False
-        #: The present step's delay [physics steps], and the first step seen.
+        #: The present step's delay [physics steps], and the first step seen (None: none yet).
         self.lag = 0
-        self.k0 = 0
-        self._beta = 0.0
+        self.k0: int | None = None
         self._kd = 0
 
     def prepare(self, t: float, k: int) -> float:
@@ -83,11 +81,10 @@ class SensorFault:
         elif kind == "stuck":
             self.started = self.profile.started(t)
         elif kind == "delay":
-            if self._k0 is None:
-                self._k0 = self.k0 = k
+            if self.k0 is None:
+                self.k0 = k
             self.lag = round(self.m * beta / self._dt) if beta else 0
             self._kd = k
-        self._beta = beta
         return beta
 
     def apply(self, t: float, k: int, y: np.ndarray) -> float:

@@ -74,19 +74,19 @@ class Encoders:
         self._std = noise_std.copy()
         self._walk_scale = walk_std * np.sqrt(dt)
         #: (n,) quantization step, 1 where a channel is not quantized.
-        self.res = self._res = np.where(resolution > 0, resolution, 1.0)
+        self.res = np.where(resolution > 0, resolution, 1.0)
         #: (n,) the quantized channels.
-        self.quant_mask = self._quant_mask = resolution > 0
-        self.quant_all = self._quant_all = bool(self._quant_mask.all())
-        self.quant_any = self._quant_any = bool(self._quant_mask.any())
-        self.has_noise = self._has_noise = bool((noise_std > 0).any())
-        self.has_walk = self._has_walk = bool((walk_std > 0).any())
+        self.quant_mask = resolution > 0
+        self.quant_all = bool(self.quant_mask.all())
+        self.quant_any = bool(self.quant_mask.any())
+        self.has_noise = bool((noise_std > 0).any())
+        self.has_walk = bool((walk_std > 0).any())
         self._noise_rng, self._walk_rng = noise_rng, walk_rng
         #: (NOISE_BLOCK, n) white noise, refilled in place.
-        self.noise_block = self._noise = np.zeros((NOISE_BLOCK, n))
+        self.noise_block = np.zeros((NOISE_BLOCK, n))
         self._steps = np.zeros((NOISE_BLOCK, n))
         # Views made once: the per-step path only picks one.
-        self._noise_rows = list(self._noise)
+        self._noise_rows = list(self.noise_block)
         self._step_rows = list(self._steps)
         self.walk = np.zeros(n)
         self._tmp = np.zeros(n)
@@ -100,14 +100,14 @@ class Encoders:
 
     def _advance(self, k: int) -> None:
         if self._row == NOISE_BLOCK:
-            if self._has_noise:
-                self._noise_rng.standard_normal(out=self._noise)
-                self._noise *= self._std
-            if self._has_walk:
+            if self.has_noise:
+                self._noise_rng.standard_normal(out=self.noise_block)
+                self.noise_block *= self._std
+            if self.has_walk:
                 self._walk_rng.standard_normal(out=self._steps)
                 self._steps *= self._walk_scale
             self._row = 0
-        if self._has_walk and k > 0:
+        if self.has_walk and k > 0:
             self.walk += self._step_rows[self._row]
         self._noise_row = self._noise_rows[self._row]
         self._row += 1
@@ -127,19 +127,19 @@ class Encoders:
         """Turn the true positions in ``y`` into healthy readings, in place, at step k."""
         if k != self._k:
             self._advance(k)
-        if self._has_noise:
+        if self.has_noise:
             y += self._noise_row
-        if self._has_walk:
+        if self.has_walk:
             y += self.walk
-        if self._quant_any:
+        if self.quant_any:
             tmp = self._tmp
-            np.divide(y, self._res, out=tmp)
+            np.divide(y, self.res, out=tmp)
             np.rint(tmp, out=tmp)
-            if self._quant_all:
-                np.multiply(tmp, self._res, out=y)
+            if self.quant_all:
+                np.multiply(tmp, self.res, out=y)
             else:
-                tmp *= self._res
-                np.copyto(y, tmp, where=self._quant_mask)
+                tmp *= self.res
+                np.copyto(y, tmp, where=self.quant_mask)
 
 
 def encoder_arrays(

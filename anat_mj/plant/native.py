@@ -183,7 +183,7 @@ class NativeWorld:
             row[F_DRAW] = f.draw
             row[F_STARTED] = f.started
             row[F_LAG] = f.lag
-            row[F_K0] = f.k0
+            row[F_K0] = f.k0 or 0  # None until a delay's first step
 
     def prepare_actuators(self, t: float) -> None:
         """Each faulted actuator's gain and bias at time t [s] for the command in ctrl."""

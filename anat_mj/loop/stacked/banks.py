@@ -48,8 +48,7 @@ class StackedBank:
         self._x1_own = stack.x1.reshape(W, -1)[:, :: self.n + 1] if B > 1 else None
         self._wtmp2 = np.zeros((2, W, B, self.n))
         self._w2 = first._w2[:, None]  # (2, 1, B, n): the fusion weights, every world
-        self.active = [True] * W
-        self._live = np.ones(W, bool)  # the same, for the C evaluations
+        self.active = np.ones(W, bool)  # also read by the C evaluations
         self._accelerations, self._mul_m = self._native_calls()
 
     def _native_calls(self) -> tuple[WorldCalls | None, WorldCalls | None]:
@@ -62,13 +61,12 @@ class StackedBank:
                 b._eval._h, b._eval._rhs, ) for w, b in enumerate(banks)]  # fmt: skip
         zf = stack.z[:, 0] if self.B == 1 else stack._fused[1]
         mul = [(b._eval.m, b._eval.d, zf[w], None, b.fhat, None, None) for w, b in enumerate(banks)]
-        return WorldCalls("accelerations", acc, self._live), WorldCalls("mul_m", mul, self._live)
+        return WorldCalls("accelerations", acc, self.active), WorldCalls("mul_m", mul, self.active)
 
     def freeze(self, w: int) -> None:
         """World w has ended: its state is zeroed and no longer advanced per world (the
         stacked arithmetic on its zeros stays finite)."""
         self.active[w] = False
-        self._live[w] = False
         stack = self.stack
         for arr in (stack._X, stack._D, stack._fused):
             arr[:, w] = 0.0

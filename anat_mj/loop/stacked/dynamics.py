@@ -14,8 +14,8 @@ from __future__ import annotations
 import ctypes
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-import mujoco
 import numpy as np
 
 from anat_mj.plant.compiled import load_library
@@ -71,7 +71,7 @@ class WorldCalls:
     def __init__(
         self,
         function: str,
-        rows: Sequence[tuple[mujoco.MjModel, mujoco.MjData, np.ndarray | None, ...]],
+        rows: Sequence[tuple[Any, ...]],
         active: np.ndarray,
     ) -> None:
         lib = native_dynamics()

@@ -61,8 +61,7 @@ class StackedMomentum:
         self.k = first._k
         self.Y = np.zeros((W, n))
         self.tau = np.zeros((W, n))
-        self.active = [True] * W
-        self._live = np.ones(W, bool)
+        self.active = np.ones(W, bool)  # also read by the C evaluations
         self._evaluations = self._native_evaluations()
 
     def _native_evaluations(self) -> tuple[WorldCalls, WorldCalls] | None:
@@ -81,13 +80,12 @@ class StackedMomentum:
                 (b.m, b.d, self._q[w], qd[w], self.MM[slot, w].reshape(-1), x["_beta"][w], None)
                 for w, b in enumerate(self.banks)
             ]
-            calls.append(WorldCalls("dynamics", rows, self._live))
+            calls.append(WorldCalls("dynamics", rows, self.active))
         return calls[0], calls[1]
 
     def freeze(self, w: int) -> None:
         """World w has ended: it is no longer evaluated (its rows stay finite)."""
         self.active[w] = False
-        self._live[w] = False
 
     def update(self, readings: Sequence[np.ndarray], torques: Sequence[np.ndarray]) -> None:
         """Advance every world by one control period, as MomentumObserver.update."""
