@@ -42,6 +42,7 @@ from anat_mj.loop.stacked import (
     stacked_controllers,
     stacked_observers,
 )
+from anat_mj.loop.stacked.records import StackedRecords
 from anat_mj.loop.stages import ControlInput
 from anat_mj.plant.callbacks import batch_callbacks
 
@@ -89,7 +90,7 @@ class _StackedStages:
                     self.detectors.append((worlds, b, StackedDetectors(detectors)))
         detected = {(w, b) for worlds, b, _ in self.detectors for w in worlds}
         #: per world, per bank: (advanced in a stack, decided in a stack), fixed for the run
-        self._plan = [
+        self.plan = [
             [((w, b) in stacked, (w, b) in detected) for b in range(len(loop.banks))]
             for w, loop in enumerate(loops)
         ]
@@ -120,7 +121,7 @@ class _StackedStages:
                 loop.velocity.update(loop.y_corrected)
                 continue
             for b, (entry, (in_stack, decided)) in enumerate(
-                zip(loop.banks, self._plan[w], strict=True)
+                zip(loop.banks, self.plan[w], strict=True)
             ):
                 if in_stack:
                     loop._outs[b] = entry.observer._output
@@ -179,8 +180,8 @@ def run_batch(
     -------
     list of RunResult
         In the order of ``scenarios``; each equals ``run_scenario(scenario, seed)``.
-        ``summary["wall_time"]`` is the world's own share: the time spent in its
-        ticks and steps.
+        ``summary["wall_time"]`` is the world's own share: the time of its physics
+        steps and an even share of the stages' time at each tick it was live.
 
     Raises
     ------
@@ -207,35 +208,38 @@ def run_batch(
         readings = [loop.start() for loop in loops]
         stages = _StackedStages(loops)
         live = [w for w in range(len(loops)) if steps[w] > 0]
+        live_mask = np.zeros(len(loops), bool)  # read by the C record table
+        live_mask[live] = True
+        records = StackedRecords(loops, stages.plan, stages.detectors, live_mask)
         longest = max(steps)
         k = 0
         while live:
             t0 = clock()
             stages.observe(k, live, readings)  # every world's observers and detectors
-            shared = clock() - t0
             inputs: dict[int, ControlInput] = {}
             for w in live:
-                t0 = clock()
                 loop = loops[w]
                 inputs[w] = loop.decide(k * loop.period, readings[w], loop._outs, loop._decisions)
-                walls[w] += clock() - t0
-            t0 = clock()
             torques = stages.control(live, inputs)
-            shared += clock() - t0
+            for w in live:
+                loops[w].limit(torques[w], loops[w]._outs)
+            records.before_step(k, readings)
+            share = (clock() - t0) / len(live)  # the stages' time, shared out evenly
             for w in live:
                 t0 = clock()
-                loop = loops[w]
-                t = k * loop.period
-                loop.actuate(k, t, readings[w], torques[w], loop._outs, loop._decisions)
-                walls[w] += clock() - t0 + shared / len(live)
+                y = loops[w].advance(k)
+                walls[w] += clock() - t0 + share
+                if y is None:
+                    live_mask[w] = False
+                elif k + 1 < steps[w]:
+                    readings[w] = y
+            records.after_step(k)  # the worlds whose step succeeded
             still = []
             for w in live:
-                t0 = clock()
-                y = loops[w].step(k)
-                walls[w] += clock() - t0
-                if y is not None and k + 1 < steps[w]:
-                    readings[w] = y
+                if live_mask[w] and k + 1 < steps[w]:
                     still.append(w)
+                else:
+                    live_mask[w] = False
             if len(still) < len(live):
                 stages.drop(set(live) - set(still))
             live = still

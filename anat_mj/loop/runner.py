@@ -293,6 +293,12 @@ class _Loop:
     ) -> None:
         """The controller's torque through the loop's compensation and the torque
         limits into :attr:`tau` (applied by :meth:`step`), and tick k's record."""
+        self.limit(tau, outs)
+        self._record(k, t, y, outs[0], outs, decisions)
+
+    def limit(self, tau: np.ndarray, outs: list[ObserverOutput]) -> None:
+        """The controller's torque through the loop's compensation and the torque
+        limits into :attr:`tau`."""
         sup = self.supervisor
         fhat = outs[self.fhat_bank].fhat
         if self._loop_compensates and sup.any_accommodation:
@@ -302,20 +308,25 @@ class _Loop:
         limit = self.nominal.torque_limit
         np.minimum(tau, limit, out=self.tau)
         np.maximum(self.tau, -limit, out=self.tau)
-        self._record(k, t, y, outs[0], outs, decisions)
 
     def step(self, k: int) -> np.ndarray | None:
         """Apply tick k's torque over one period: the next readings, or None once the
         plant diverged (the run's status and message are then set)."""
+        y = self.advance(k)
+        if y is not None:
+            self.recorder.joint["tau_act"][k] = self.plant.truth.tau_act
+        return y
+
+    def advance(self, k: int) -> np.ndarray | None:
+        """:meth:`step` but for the record of the applied force, which is left to the
+        caller unless the plant diverged (then it is NaN)."""
         try:
-            y = self.plant.step(self.tau)
+            return self.plant.step(self.tau)
         except SimulationDivergedError as exc:
             self.status, self.message = "diverged", str(exc)
             self.diverged_at = getattr(exc, "time", None) or self.plant.time
             self.recorder.joint["tau_act"][k] = np.nan
             return None
-        self.recorder.joint["tau_act"][k] = self.plant.truth.tau_act
-        return y
 
     def finish(self, seed: int, wall: float) -> RunResult:
         """The run's result from what was recorded (after the last :meth:`step`)."""

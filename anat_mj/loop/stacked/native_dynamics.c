@@ -1,4 +1,5 @@
-/* The nominal-model evaluations of a lockstep batch, every world in one call.
+/* The nominal-model evaluations and per-tick row copies of a lockstep batch, every
+   world in one call.
 
    Each function is, world by world, the chain of MuJoCo calls and the arithmetic of its
    Python original, in the same order, so the results are bit-identical:
@@ -6,6 +7,8 @@
      anat_mul_m:         ModelEvaluator.mul_m
      anat_dynamics:      NominalModel.dynamics (anat_mj/model/nominal.py)
    A world whose flag in `active` is 0 is skipped. Built with -ffp-contract=off. */
+#include <string.h>
+
 #include <mujoco/mujoco.h>
 
 typedef struct {
@@ -71,5 +74,24 @@ void anat_dynamics(int count, const Eval* evals, const unsigned char* active) {
     for (int i = 0; i < n; i++) e->out2[i] -= d->qfrc_passive[i];
     if (e->out3 != NULL)
       for (int i = 0; i < n; i++) e->out3[i] = e->out2[i];
+  }
+}
+
+/* One array copied into a row of another: bytes from src to dst + k·stride. */
+typedef struct {
+  const char* src;
+  char* dst;
+  long stride; /* bytes from one row of dst to the next (0: always the same row) */
+  long bytes;
+  long world;
+} Copy;
+
+int anat_copy_size(void) { return (int)sizeof(Copy); }
+
+/* Every copy of a world whose flag in `live` is set, at row k, in table order. */
+void anat_copy_rows(int count, const Copy* copies, long k, const unsigned char* live) {
+  for (int i = 0; i < count; i++) {
+    const Copy* c = &copies[i];
+    if (live[c->world]) memcpy(c->dst + k * c->stride, c->src, (size_t)c->bytes);
   }
 }

@@ -1,0 +1,107 @@
+"""Per-tick array copies of many worlds in one C call.
+
+A batch's per-tick bookkeeping is dozens of small copies per world: each world's
+readings, estimates and torques into its recorder's row, and each world's controller
+input into the controller stack. From Python every copy is one numpy call (about half a
+microsecond on arrays of five elements); :class:`RowCopies` binds them once, as a table
+of (source, destination row, world), and ``native_dynamics.c``'s ``anat_copy_rows``
+runs the whole table in one call. A copy is a copy: the results are the same bytes.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from anat_mj.loop.stacked.dynamics import native_dynamics
+
+__all__ = ["RowCopies", "RowCopy", "row_copies"]
+
+
+class _Copy(ctypes.Structure):
+    """The C ``Copy``."""
+
+    _fields_ = [
+        ("src", ctypes.c_void_p),
+        ("dst", ctypes.c_void_p),
+        ("stride", ctypes.c_long),
+        ("bytes", ctypes.c_long),
+        ("world", ctypes.c_long),
+    ]
+
+
+class RowCopy(NamedTuple):
+    """One array copied, at every call, into a row of another.
+
+    Attributes:
+        src: The array read (contiguous; its bytes are copied whole).
+        dst: For ``rows=True`` a (steps, ...) array whose row k is written at call k;
+            otherwise the array written itself. Same dtype and row size as ``src``.
+        world: The world it belongs to (skipped while that world is not live).
+        rows: Whether ``dst`` is indexed by the call's row.
+    """
+
+    src: np.ndarray
+    dst: np.ndarray
+    world: int
+    rows: bool = True
+
+
+def _check(copy: RowCopy) -> tuple[int, int, int]:
+    """(destination address, row stride, bytes) of a valid copy; ValueError otherwise."""
+    src, dst = copy.src, copy.dst
+    row = (dst[0] if dst.ndim > 1 else dst[:1]) if copy.rows else dst
+    if src.dtype != dst.dtype or src.size != row.size or not src.flags.c_contiguous:
+        raise ValueError(
+            f"RowCopy: expected a contiguous {dst.dtype} source of {row.size} values, "
+            f"got {src.dtype} {src.shape}"
+        )
+    if not row.flags.c_contiguous:
+        raise ValueError(f"RowCopy: the destination row is not contiguous ({dst.strides})")
+    stride = dst.strides[0] if copy.rows else 0
+    return int(row.ctypes.data), stride, src.nbytes
+
+
+class RowCopies:
+    """A table of :class:`RowCopy`, run in one C call.
+
+    Args:
+        copies: The copies, run in this order. Their arrays are read and written at every
+            call: they must outlive this object (it keeps references).
+        live: (W,) bool, the worlds whose copies run (read at every call).
+    """
+
+    def __init__(self, copies: Sequence[RowCopy], live: np.ndarray) -> None:
+        lib = native_dynamics()
+        if lib is None or lib.anat_copy_size() != ctypes.sizeof(_Copy):
+            raise OSError("native_dynamics is not built")
+        if live.dtype != np.bool_ or live.ndim != 1:
+            raise ValueError(f"live: expected (W,) bool, got {live.dtype} {live.shape}")
+        table = (_Copy * len(copies))()
+        for entry, copy in zip(table, copies, strict=True):
+            if not 0 <= copy.world < live.shape[0]:
+                raise ValueError(f"RowCopy: world {copy.world} outside 0..{live.shape[0] - 1}")
+            dst, stride, size = _check(copy)
+            entry.src, entry.dst = copy.src.ctypes.data, dst
+            entry.stride, entry.bytes, entry.world = stride, size, copy.world
+        self._fn = lib.anat_copy_rows
+        self._fn.restype = None
+        self._fn.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p]
+        self._keep = (list(copies), live, table)
+        self._count, self._live = len(copies), live.ctypes.data
+        self._table = ctypes.addressof(table)
+
+    def __call__(self, k: int = 0) -> None:
+        """Run every live world's copies, at row k of the row-indexed destinations."""
+        self._fn(self._count, self._table, k, self._live)
+
+
+def row_copies(copies: Sequence[RowCopy], live: np.ndarray) -> RowCopies | None:
+    """:class:`RowCopies` of ``copies``, or None without the C library."""
+    try:
+        return RowCopies(copies, live)
+    except OSError:
+        return None
