@@ -27,7 +27,7 @@ from contextlib import ExitStack
 import numpy as np
 
 from anat_mj.config.scenario import Scenario
-from anat_mj.errors import ScenarioError
+from anat_mj.errors import ScenarioError, SimulationDivergedError
 from anat_mj.loop.runner import RunResult, _Loop
 from anat_mj.loop.stacked import (
     StackedBank,
@@ -42,6 +42,7 @@ from anat_mj.loop.stacked import (
     stacked_controllers,
     stacked_observers,
 )
+from anat_mj.loop.stacked.physics import StackedPhysics
 from anat_mj.loop.stacked.records import StackedRecords
 from anat_mj.loop.stages import ControlInput
 from anat_mj.plant.callbacks import batch_callbacks
@@ -180,8 +181,8 @@ def run_batch(
     -------
     list of RunResult
         In the order of ``scenarios``; each equals ``run_scenario(scenario, seed)``.
-        ``summary["wall_time"]`` is the world's own share: the time of its physics
-        steps and an even share of the stages' time at each tick it was live.
+        ``summary["wall_time"]`` is the world's own share: an even share of the
+        batch's time at each tick it was live.
 
     Raises
     ------
@@ -211,6 +212,9 @@ def run_batch(
         live_mask = np.zeros(len(loops), bool)  # read by the C record table
         live_mask[live] = True
         records = StackedRecords(loops, stages.plan, stages.detectors, live_mask)
+        physics = StackedPhysics(
+            [loop.plant for loop in loops], [loop.tau for loop in loops], live_mask
+        )
         longest = max(steps)
         k = 0
         while live:
@@ -224,15 +228,13 @@ def run_batch(
             for w in live:
                 loops[w].limit(torques[w], loops[w]._outs)
             records.before_step(k, readings)
-            share = (clock() - t0) / len(live)  # the stages' time, shared out evenly
-            for w in live:
-                t0 = clock()
-                y = loops[w].advance(k)
-                walls[w] += clock() - t0 + share
-                if y is None:
+            for w, y in physics.step(live):
+                if isinstance(y, SimulationDivergedError):
+                    loops[w].diverged(k, y)
                     live_mask[w] = False
                 elif k + 1 < steps[w]:
                     readings[w] = y
+            walls[live] += (clock() - t0) / len(live)  # the tick's time, shared out evenly
             records.after_step(k)  # the worlds whose step succeeded
             still = []
             for w in live:

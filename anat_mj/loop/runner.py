@@ -323,10 +323,14 @@ class _Loop:
         try:
             return self.plant.step(self.tau)
         except SimulationDivergedError as exc:
-            self.status, self.message = "diverged", str(exc)
-            self.diverged_at = getattr(exc, "time", None) or self.plant.time
-            self.recorder.joint["tau_act"][k] = np.nan
+            self.diverged(k, exc)
             return None
+
+    def diverged(self, k: int, exc: SimulationDivergedError) -> None:
+        """Tick k's step diverged: the run's status, message and time, and a NaN force."""
+        self.status, self.message = "diverged", str(exc)
+        self.diverged_at = getattr(exc, "time", None) or self.plant.time
+        self.recorder.joint["tau_act"][k] = np.nan
 
     def finish(self, seed: int, wall: float) -> RunResult:
         """The run's result from what was recorded (after the last :meth:`step`)."""

@@ -279,19 +279,37 @@ class Plant:
         m, d = self._m, self._d
         self._tau_cmd[:] = tau_cmd
         self._ctrl[:] = self._tau_cmd
-        native = self._native if self._native_live else None
         for _ in range(self._substeps):
-            for c in self._components:
-                c.update(d.time)
-            if native is not None:  # what the C hooks read at this step's two times
-                native.prepare_actuators(d.time)
-                t1 = d.time + self._dt
-                native.prepare_sensors(t1, round(t1 / self._dt))
+            self._before_physics()
             mujoco.mj_step2(m, d)
             mujoco.mj_step1(m, d)
             self._check()
+        return self._after_step()
+
+    def _before_physics(self) -> None:
+        """What one physics step needs before MuJoCo runs it (the command is in ctrl):
+        the component faults at the step's time, and what the C hooks read at its two
+        times."""
+        d = self._d
+        for c in self._components:
+            c.update(d.time)
+        if self._native_live:
+            native = self._native
+            native.prepare_actuators(d.time)  # type: ignore[union-attr]
+            t1 = d.time + self._dt
+            native.prepare_sensors(t1, round(t1 / self._dt))  # type: ignore[union-attr]
+
+    def _after_step(self) -> np.ndarray:
+        """The truth at the step's end, and the readings (a copy)."""
         self._update_truth()
         return self._y.copy()
+
+    @property
+    def steps_in_batch(self) -> bool:
+        """Whether a lockstep batch may run this plant's physics step in C with other
+        worlds' (:mod:`anat_mj.loop.stacked.physics`): one physics step per control
+        period, and MuJoCo's hooks in C."""
+        return self._substeps == 1 and self._native_live and self._ready
 
     def brake(self, joint: int) -> float:
         """Engage the holding brake of ``joint`` (0-based) at its present position, on the

@@ -95,3 +95,27 @@ void anat_copy_rows(int count, const Copy* copies, long k, const unsigned char* 
     if (live[c->world]) memcpy(c->dst + k * c->stride, c->src, (size_t)c->bytes);
   }
 }
+
+/* One world's physics: its true model and data. */
+typedef struct {
+  const mjModel* m;
+  mjData* d;
+} World;
+
+int anat_world_size(void) { return (int)sizeof(World); }
+
+/* Plant.step's physics for every live world, in world order: mj_step2 then mj_step1
+   (the hooks' inputs already prepared), and bad[w] = 1 where MuJoCo raised an
+   instability warning (what Plant._check tests). */
+void anat_physics(int count, const World* worlds, const unsigned char* live,
+                  unsigned char* bad) {
+  for (int w = 0; w < count; w++) {
+    if (!live[w]) continue;
+    const mjModel* m = worlds[w].m;
+    mjData* d = worlds[w].d;
+    mj_step2(m, d);
+    mj_step1(m, d);
+    bad[w] = d->warning[mjWARN_BADQPOS].number || d->warning[mjWARN_BADQVEL].number ||
+             d->warning[mjWARN_BADQACC].number || d->warning[mjWARN_BADCTRL].number;
+  }
+}
