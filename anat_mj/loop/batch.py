@@ -42,6 +42,7 @@ from anat_mj.loop.stacked import (
     stacked_controllers,
     stacked_observers,
 )
+from anat_mj.loop.stacked.copies import RowCopy, row_copies
 from anat_mj.loop.stacked.physics import StackedPhysics
 from anat_mj.loop.stacked.records import StackedRecords
 from anat_mj.loop.stages import ControlInput
@@ -68,7 +69,7 @@ class _StackedStages:
     per bank position by :func:`observer_stack_key`, controllers by
     :func:`controller_stack_key`; a group of one runs per world."""
 
-    def __init__(self, loops: list[_Loop]) -> None:
+    def __init__(self, loops: list[_Loop], live: np.ndarray) -> None:
         self.loops = loops
         self.banks: list[tuple[list[int], StackedBank | StackedMomentum]] = []
         self.detectors: list[tuple[list[int], int, StackedDetectors]] = []
@@ -105,6 +106,26 @@ class _StackedStages:
             controllers = [loops[w].stages.controller for w in worlds]
             if stackable_controllers(controllers):
                 self.controllers.append((worlds, stacked_controllers(controllers)))
+        self._limits = [
+            (controllers, limits)
+            for worlds, controllers in self.controllers
+            if (limits := self._stacked_limit(worlds, live)) is not None
+        ]
+        #: per world: whether its torque limits are applied over a stack
+        self._limited = [False] * len(loops)
+        for worlds, controllers in self.controllers:
+            if any(c is controllers for c, _ in self._limits):
+                for w in worlds:
+                    self._limited[w] = True
+
+    def _stacked_limit(self, worlds: list[int], live: np.ndarray) -> tuple | None:
+        """(the limits, their negatives, a scratch stack, the copies into each world's
+        torque) for one controller stack; None without the C library."""
+        limit = np.stack([self.loops[w].nominal.torque_limit for w in worlds])
+        clipped = np.zeros_like(limit)
+        copies = [RowCopy(clipped[i], self.loops[w].tau, w, False) for i, w in enumerate(worlds)]
+        table = row_copies(copies, live)
+        return None if table is None else (limit, -limit, clipped, table)
 
     def observe(self, k: int, live: list[int], readings: list[np.ndarray]) -> None:
         """Tick k's corrected readings, observer outputs and decisions of every live
@@ -149,6 +170,20 @@ class _StackedStages:
             if w not in torques:
                 torques[w] = self.loops[w].stages.controller.compute(inputs[w])
         return torques
+
+    def limit(self, live: list[int], torques: dict[int, np.ndarray]) -> None:
+        """Each live world's torque through its loop's compensation and limits into its
+        ``tau`` (``_Loop.limit``): over each controller stack at once, then per world
+        where the loop compensates, or the controller is not stacked."""
+        loops, limited = self.loops, self._limited
+        for controllers, (limit, negative, clipped, table) in self._limits:
+            np.minimum(controllers.torques, limit, out=clipped)
+            np.maximum(clipped, negative, out=clipped)
+            table()
+        for w in live:
+            loop = loops[w]
+            if not limited[w] or (loop._loop_compensates and loop.supervisor.any_accommodation):
+                loop.limit(torques[w], loop._outs)
 
     def drop(self, worlds: set[int]) -> None:
         """Worlds that ended leave their observer and detector stacks (each stack stops
@@ -207,10 +242,10 @@ def run_batch(
         for loop in loops:
             stack.enter_context(loop.plant)
         readings = [loop.start() for loop in loops]
-        stages = _StackedStages(loops)
         live = [w for w in range(len(loops)) if steps[w] > 0]
-        live_mask = np.zeros(len(loops), bool)  # read by the C record table
+        live_mask = np.zeros(len(loops), bool)  # read by the C tables
         live_mask[live] = True
+        stages = _StackedStages(loops, live_mask)
         records = StackedRecords(loops, stages.plan, stages.detectors, live_mask)
         physics = StackedPhysics(
             [loop.plant for loop in loops], [loop.tau for loop in loops], live_mask
@@ -224,9 +259,7 @@ def run_batch(
             for w in live:
                 loop = loops[w]
                 inputs[w] = loop.decide(k * loop.period, readings[w], loop._outs, loop._decisions)
-            torques = stages.control(live, inputs)
-            for w in live:
-                loops[w].limit(torques[w], loops[w]._outs)
+            stages.limit(live, stages.control(live, inputs))
             records.before_step(k, readings)
             for w, y in physics.step(live):
                 if isinstance(y, SimulationDivergedError):

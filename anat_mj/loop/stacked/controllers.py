@@ -11,6 +11,7 @@ import numpy as np
 from anat_mj.control.ftc_common import SlidingSurfaceController
 from anat_mj.control.pd import PDController
 from anat_mj.control.stw_sosm import STWSOSMFTC
+from anat_mj.loop.stacked.copies import InputGather
 from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
 from anat_mj.loop.stages import ControlInput
 
@@ -84,6 +85,11 @@ class StackedSliding:
         self._hold = np.zeros(W, bool)
         self._live = np.zeros(W, bool)
         self._dynamics = self._native_dynamics()
+        x = self.inputs
+        self._gather = InputGather(
+            [x["q"], x["qd"], x["fhat"], x["rq"], x["rqd"], x["rqdd"], self._accommodate],
+            self._live,
+        )
 
     def _native_dynamics(self) -> WorldCalls | None:
         """Every world's M(q) and h in one C call (into each nominal model's own buffers,
@@ -103,25 +109,24 @@ class StackedSliding:
         """The i-th world's torque of the last :meth:`compute` [N or N·m]."""
         return self.controllers[i].tau
 
+    @property
+    def torques(self) -> np.ndarray:
+        """(W, n) every world's torque of the last :meth:`compute` [N or N·m]."""
+        return self.stack.tau
+
     def compute(self, inputs: Sequence[ControlInput | None]) -> None:
         """Every active world's torque into its controller's ``tau`` (a view of the
         stack), as ``controller.compute(u)`` gives it; None marks a world that ended."""
         st, ctrls, x = self.stack, self.controllers, self.inputs
         q, qd, fhat, rq, rqd, rqdd = (x[k] for k in ("q", "qd", "fhat", "rq", "rqd", "rqdd"))
         for w, u in enumerate(inputs):
-            if u is None:
-                continue
-            q[w], qd[w], fhat[w] = u.q, u.qd, u.fhat
-            ref = u.reference
-            rq[w], rqd[w], rqdd[w] = ref.q, ref.qd, ref.qdd
-            self._accommodate[w] = u.accommodate
+            self._live[w] = u is not None
+        self._gather.run(inputs)
         np.subtract(q, rq, out=st.e)
         np.subtract(qd, rqd, out=st.edot)
         np.multiply(st.lam, st.e, out=st.s)
         st.s += st.edot
         if self._dynamics is not None:
-            for w, u in enumerate(inputs):
-                self._live[w] = u is not None
             self._dynamics()
         else:
             for w, (c, u) in enumerate(zip(ctrls, inputs, strict=True)):
@@ -172,7 +177,7 @@ class StackedSliding:
         np.multiply(st.k2, st._sign, out=dz)
         dz *= -st.dt
         hold = self._hold
-        hold.fill(False)
+        np.logical_not(self._live, out=hold)  # a world that ended keeps its z2
         if st.anti_windup:
             np.greater_equal(np.abs(st.tau), st.limit, out=st._push)
             np.logical_or.reduce(st._push, axis=1, out=self._any)
@@ -183,9 +188,6 @@ class StackedSliding:
                 np.dot(c._M, c._dz, out=c._dtau)
                 c._dtau *= c.tau
                 hold[w] = bool((c._dtau[c._push] > 0).any())
-        for w, u in enumerate(inputs):
-            if u is None:
-                hold[w] = True
         np.add(st.z2, dz, out=st.z2, where=~hold[:, None])
 
 
@@ -215,18 +217,26 @@ class StackedPD:
         self.gravity = self.controllers[0].gravity_compensation
         self.q, self.qd = np.zeros((W, n)), np.zeros((W, n))
         self.rq, self.rqd = np.zeros((W, n)), np.zeros((W, n))
+        self._live = np.zeros(W, bool)
+        fhat, qdd, flags = np.zeros((W, n)), np.zeros((W, n)), np.zeros((W, n), bool)  # unread
+        stacks = [self.q, self.qd, fhat, self.rq, self.rqd, qdd, flags]
+        self._gather = InputGather(stacks, self._live)
 
     def torque(self, i: int) -> np.ndarray:
         """The i-th world's torque of the last :meth:`compute` [N or N·m]."""
         return self.tau[i]
 
+    @property
+    def torques(self) -> np.ndarray:
+        """(W, n) every world's torque of the last :meth:`compute` [N or N·m]."""
+        return self.tau
+
     def compute(self, inputs: Sequence[ControlInput | None]) -> None:
         """Every active world's torque into its controller's torque array (a view of
         the stack), as ``controller.compute(u)`` gives it."""
         for w, u in enumerate(inputs):
-            if u is not None:
-                self.q[w], self.qd[w] = u.q, u.qd
-                self.rq[w], self.rqd[w] = u.reference.q, u.reference.qd
+            self._live[w] = u is not None
+        self._gather.run(inputs)
         tau, e = self.tau, self.error
         np.subtract(self.rq, self.q, out=e)
         np.multiply(self.kp, e, out=tau)

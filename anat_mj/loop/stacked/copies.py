@@ -17,8 +17,9 @@ from typing import NamedTuple
 import numpy as np
 
 from anat_mj.loop.stacked.dynamics import native_dynamics
+from anat_mj.loop.stages import ControlInput
 
-__all__ = ["RowCopies", "RowCopy", "row_copies"]
+__all__ = ["InputGather", "RowCopies", "RowCopy", "input_arrays", "row_copies"]
 
 
 class _Copy(ctypes.Structure):
@@ -105,3 +106,71 @@ def row_copies(copies: Sequence[RowCopy], live: np.ndarray) -> RowCopies | None:
         return RowCopies(copies, live)
     except OSError:
         return None
+
+
+def input_arrays(u: ControlInput) -> tuple[np.ndarray, ...]:
+    """A controller input's per-tick arrays: q, q̇, f̂, the reference's q, q̇, q̈, and the
+    accommodation flags."""
+    ref = u.reference
+    return (u.q, u.qd, u.fhat, ref.q, ref.qd, ref.qdd, u.accommodate)
+
+
+class InputGather:
+    """Each world's controller input into rows of stacked arrays, in one C call.
+
+    A run's input holds the same arrays every tick (the loop's feedback, the
+    reference, the observer's estimates); which arrays they are can change (a hold
+    feeds its own velocities), so each call first checks that they are the ones the
+    table was built for, and rebuilds it if not. Without the C library, the rows are
+    copied by numpy.
+
+    Args:
+        stacks: The (W, n) destinations, in :func:`input_arrays` order.
+        live: (W,) bool, the worlds whose rows are copied (read at every call).
+    """
+
+    def __init__(self, stacks: Sequence[np.ndarray], live: np.ndarray) -> None:
+        self.stacks, self.live = list(stacks), live
+        self._sources: list[tuple[np.ndarray, ...] | None] = [None] * live.shape[0]
+        self._copies: RowCopies | None = None
+        self._native = native_dynamics() is not None
+
+    def run(self, inputs: Sequence[ControlInput | None]) -> None:
+        """Copy every live world's input (None: a world that has ended)."""
+        if self._native and not self._current(inputs):
+            self._rebuild(inputs)
+        if self._copies is not None:
+            self._copies()
+            return
+        for w, u in enumerate(inputs):
+            if u is not None:
+                for stack, a in zip(self.stacks, input_arrays(u), strict=True):
+                    stack[w] = a
+
+    def _current(self, inputs: Sequence[ControlInput | None]) -> bool:
+        """Whether the table reads the inputs' arrays (the same objects)."""
+        if self._copies is None:
+            return False
+        sources = self._sources
+        for w, u in enumerate(inputs):
+            if u is None:
+                continue
+            s, ref = sources[w], u.reference
+            if s is None or not (
+                u.q is s[0] and u.qd is s[1] and u.fhat is s[2] and ref.q is s[3]
+                and ref.qd is s[4] and ref.qdd is s[5] and u.accommodate is s[6]
+            ):  # fmt: skip
+                return False
+        return True
+
+    def _rebuild(self, inputs: Sequence[ControlInput | None]) -> None:
+        copies = []
+        for w, u in enumerate(inputs):
+            if u is None:
+                continue
+            arrays = self._sources[w] = input_arrays(u)
+            copies += [RowCopy(a, s[w], w, False) for a, s in zip(arrays, self.stacks, strict=True)]
+        try:
+            self._copies = RowCopies(copies, self.live)
+        except (OSError, ValueError):  # an input that is not a plain row: numpy, for good
+            self._copies, self._native = None, False
