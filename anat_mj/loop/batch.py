@@ -67,10 +67,13 @@ class _StackedStages:
     """The batch's observers, detectors and controllers: stacked where the worlds'
     stages allow it (anat_mj.loop.stacked), per world otherwise. Observers are grouped
     per bank position by :func:`observer_stack_key`, controllers by
-    :func:`controller_stack_key`; a group of one runs per world."""
+    :func:`controller_stack_key`; a group of one runs per world. ``live`` is the
+    batch's (W,) bool mask of live worlds, read by the C tables (default: all)."""
 
-    def __init__(self, loops: list[_Loop], live: np.ndarray) -> None:
+    def __init__(self, loops: list[_Loop], live: np.ndarray | None = None) -> None:
         self.loops = loops
+        if live is None:
+            live = np.ones(len(loops), bool)
         self.banks: list[tuple[list[int], StackedBank | StackedMomentum]] = []
         self.detectors: list[tuple[list[int], int, StackedDetectors]] = []
         stacked: set[tuple[int, int]] = set()  # (world, bank) advanced in a stack
