@@ -45,6 +45,7 @@ from anat_mj.loop.stacked import (
 from anat_mj.loop.stacked.copies import RowCopy, row_copies
 from anat_mj.loop.stacked.physics import StackedPhysics
 from anat_mj.loop.stacked.records import StackedRecords
+from anat_mj.loop.stacked.references import StackedReferences
 from anat_mj.loop.stages import ControlInput
 from anat_mj.plant.callbacks import batch_callbacks
 
@@ -250,6 +251,7 @@ def run_batch(
         live_mask[live] = True
         stages = _StackedStages(loops, live_mask)
         records = StackedRecords(loops, stages.plan, stages.detectors, live_mask)
+        references = StackedReferences(loops, live_mask)
         physics = StackedPhysics(
             [loop.plant for loop in loops], [loop.tau for loop in loops], live_mask
         )
@@ -257,6 +259,7 @@ def run_batch(
         k = 0
         while live:
             t0 = clock()
+            references.sample(k)  # the sine references, for decide
             stages.observe(k, live, readings)  # every world's observers and detectors
             inputs: dict[int, ControlInput] = {}
             for w in live:

@@ -7,6 +7,7 @@
      anat_mul_m:         ModelEvaluator.mul_m
      anat_dynamics:      NominalModel.dynamics (anat_mj/model/nominal.py)
    A world whose flag in `active` is 0 is skipped. Built with -ffp-contract=off. */
+#include <math.h>
 #include <string.h>
 
 #include <mujoco/mujoco.h>
@@ -117,5 +118,51 @@ void anat_physics(int count, const World* worlds, const unsigned char* live,
     mj_step1(m, d);
     bad[w] = d->warning[mjWARN_BADQPOS].number || d->warning[mjWARN_BADQVEL].number ||
              d->warning[mjWARN_BADQACC].number || d->warning[mjWARN_BADCTRL].number;
+  }
+}
+
+/* One world's single-component sine reference (reference.py _Sines._sample_one). */
+typedef struct {
+  long n;
+  double period; /* the control period: t = k · period */
+  double omega0;
+  const unsigned char* flat; /* a joint at its offset, with zero rate */
+  const double* offset;
+  const double* phase;
+  const double* amp;
+  const double* amp_omega;
+  const double* amp_omega2;
+  double* q;
+  double* qd;
+  double* qdd;
+} Sines;
+
+int anat_sines_size(void) { return (int)sizeof(Sines); }
+
+/* libm's sin and cos through pointers: a compiler may not merge the two calls into one
+   sincos, so each is the function math.sin and math.cos call. */
+static double (*volatile sin_fn)(double) = sin;
+static double (*volatile cos_fn)(double) = cos;
+
+/* Every live world's reference at tick k, as _Sines._sample_one gives it. */
+void anat_sines(int count, const Sines* worlds, long k, const unsigned char* live) {
+  for (int w = 0; w < count; w++) {
+    if (!live[w]) continue;
+    const Sines* s = &worlds[w];
+    double t = (double)k * s->period;
+    double wt = s->omega0 * t;
+    for (long j = 0; j < s->n; j++) {
+      if (s->flat[j]) {
+        s->q[j] = s->offset[j];
+        s->qd[j] = 0.0;
+        s->qdd[j] = 0.0;
+        continue;
+      }
+      double x = wt + s->phase[j];
+      double sx = sin_fn(x);
+      s->q[j] = s->offset[j] + s->amp[j] * sx;
+      s->qd[j] = 0.0 + s->amp_omega[j] * cos_fn(x);
+      s->qdd[j] = 0.0 + s->amp_omega2[j] * sx;
+    }
   }
 }
