@@ -95,6 +95,13 @@ class _StackedStages:
                 if stackable_detectors(detectors):
                     self.detectors.append((worlds, b, StackedDetectors(detectors)))
         detected = {(w, b) for worlds, b, _ in self.detectors for w in worlds}
+        # each stack's inputs: the loops' own arrays, the same objects every tick
+        self._bank_inputs = []
+        for worlds, bank in self.banks:
+            inputs = ([loops[w].y_corrected for w in worlds], [loops[w].tau for w in worlds])
+            if isinstance(bank, StackedBank):
+                bank.bind(*inputs)
+            self._bank_inputs.append(inputs)
         #: per world, per bank: (advanced in a stack, decided in a stack), fixed for the run
         self.plan = [
             [((w, b) in stacked, (w, b) in detected) for b in range(len(loop.banks))]
@@ -138,8 +145,8 @@ class _StackedStages:
         for w in live:
             loop = loops[w]
             loop.supervisor.correct(readings[w], loop.y_corrected)
-        for worlds, bank in self.banks:
-            bank.update([loops[w].y_corrected for w in worlds], [loops[w].tau for w in worlds])
+        for (_, bank), (readings, torques) in zip(self.banks, self._bank_inputs, strict=True):
+            bank.update(readings, torques)
         for w in live:
             loop = loops[w]
             t = k * loop.period

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from anat_mj.loop.stacked.copies import RowCopies, RowCopy, row_copies
 from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
 from anat_mj.observers.bank import BankObserver, clip_ufunc, world_state
 
@@ -50,6 +51,31 @@ class StackedBank:
         self._w2 = first._w2[:, None]  # (2, 1, B, n): the fusion weights, every world
         self.active = np.ones(W, bool)  # also read by the C evaluations
         self._accelerations, self._mul_m = self._native_calls()
+        self._bound: tuple[Sequence, Sequence, RowCopies] | None = None
+        self._configure = self._configuration_copies()
+
+    def _configuration_copies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, RowCopies] | None:
+        """STW banks with one evaluation per world, evaluated in C: the clipped readings
+        (every world in one clip) and their copies into each evaluator's qpos."""
+        banks = self.banks
+        if self._accelerations is None or not all(b.model_at_measurement for b in banks):
+            return None
+        lo = np.stack([b._lo for b in banks])
+        hi = np.stack([b._hi for b in banks])
+        cfg = np.zeros_like(lo)
+        table = row_copies(
+            [RowCopy(cfg[w], b._eval.qpos, w, False) for w, b in enumerate(banks)], self.active
+        )
+        return None if table is None else (lo, hi, cfg, table)
+
+    def bind(self, readings: Sequence[np.ndarray], torques: Sequence[np.ndarray]) -> None:
+        """The per-world reading and torque arrays every :meth:`update` receives (these
+        list objects, holding the same arrays every tick): they are then gathered into
+        the stack in one C call."""
+        copies = [RowCopy(y, self.Y[w, 0], w, False) for w, y in enumerate(readings)]
+        copies += [RowCopy(tau, self.tau[w], w, False) for w, tau in enumerate(torques)]
+        table = row_copies(copies, self.active)
+        self._bound = None if table is None else (readings, torques, table)
 
     def _native_calls(self) -> tuple[WorldCalls | None, WorldCalls | None]:
         """Every world's shared model evaluation (q̈, then M z) as one C call each, where
@@ -82,16 +108,25 @@ class StackedBank:
             torques: W (n,) commanded torques of the last period [N or N·m].
         """
         Y, stack, banks, active = self.Y, self.stack, self.banks, self.active
-        for w, (y, tau) in enumerate(zip(readings, torques, strict=True)):
-            if active[w]:
-                Y[w, 0] = y
-                self.tau[w] = tau
+        bound = self._bound
+        if bound is not None and readings is bound[0] and torques is bound[1]:
+            bound[2]()
+        else:
+            for w, (y, tau) in enumerate(zip(readings, torques, strict=True)):
+                if active[w]:
+                    Y[w, 0] = y
+                    self.tau[w] = tau
         stack._innovation(Y)
         if self.B == 1:
             np.copyto(stack.residuals, stack._abs_e[:, 0])
         else:
             np.maximum.reduce(stack._abs_e, axis=2, out=stack.residuals)  # each member's worst
-        if self._accelerations is not None:
+        if self._configure is not None:
+            lo, hi, cfg, table = self._configure
+            clip_ufunc(Y[:, 0], lo, hi, out=cfg)  # _single_configuration, every world
+            table()
+            self._accelerations()  # type: ignore[misc]
+        elif self._accelerations is not None:
             for w, bank in enumerate(banks):
                 if active[w]:
                     bank._single_configuration(Y[w, 0])
