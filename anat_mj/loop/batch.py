@@ -107,6 +107,19 @@ class _StackedStages:
             [((w, b) in stacked, (w, b) in detected) for b in range(len(loop.banks))]
             for w, loop in enumerate(loops)
         ]
+        # a stacked observer's output is one object for the run (views of the stack)
+        for w, loop in enumerate(loops):
+            for b, (in_stack, _) in enumerate(self.plan[w]):
+                if in_stack:
+                    loop._outs[b] = loop.banks[b].observer._output
+        #: per world: every bank advanced and decided in a stack (nothing per world)
+        self._stacked = [bool(loop.banks) and all(a and d for a, d in self.plan[w])
+                         for w, loop in enumerate(loops)]  # fmt: skip
+        self._detector_inputs = []
+        for worlds, b, detectors in self.detectors:
+            outs = [loops[w]._outs[b] for w in worlds]
+            detectors.bind(outs)
+            self._detector_inputs.append(outs)
         self.controllers: list[tuple[list[int], StackedSliding | StackedPD]] = []
         kinds: dict[tuple, list[int]] = {}
         for w, loop in enumerate(loops):
@@ -148,6 +161,8 @@ class _StackedStages:
         for (_, bank), (readings, torques) in zip(self.banks, self._bank_inputs, strict=True):
             bank.update(readings, torques)
         for w in live:
+            if self._stacked[w]:
+                continue  # its outputs are its stacks' (set once), its decisions below
             loop = loops[w]
             t = k * loop.period
             if not loop.banks:
@@ -156,15 +171,12 @@ class _StackedStages:
             for b, (entry, (in_stack, decided)) in enumerate(
                 zip(loop.banks, self.plan[w], strict=True)
             ):
-                if in_stack:
-                    loop._outs[b] = entry.observer._output
-                else:
+                if not in_stack:
                     loop._outs[b] = entry.observer.update(t, loop.y_corrected, loop.tau)
                 if not decided:
                     loop._decisions[b] = entry.detector.update(t, loop._outs[b])
-        for worlds, b, detectors in self.detectors:
+        for (worlds, b, detectors), outs in zip(self.detectors, self._detector_inputs, strict=True):
             t = k * loops[worlds[0]].period
-            outs = [loops[w]._outs[b] for w in worlds]
             for w, decision in zip(worlds, detectors.update(t, outs), strict=True):
                 if decision is not None:
                     loops[w]._decisions[b] = decision

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from anat_mj.fdi.detector import ThresholdDetector
+from anat_mj.loop.stacked.copies import RowCopy, row_copies
 from anat_mj.loop.stages import Decision
 
 __all__ = ["StackedDetectors", "stackable_detectors"]
@@ -46,17 +47,37 @@ class StackedDetectors:
         self._all_below = np.zeros(W, bool)
         self._general = np.zeros(W, bool)
         self.active = [True] * W
+        self.mask = np.ones(W, bool)  # the active worlds, for the C gather
+        self._bound: tuple | None = None
+
+    def bind(self, outputs: Sequence) -> None:
+        """The per-world outputs every :meth:`update` receives (this list object,
+        holding outputs whose residual arrays stay the same): the residuals are then
+        gathered into the stack in one C call."""
+        res = self.residuals
+        copies = [RowCopy(out.residuals, res[w], w, False) for w, out in enumerate(outputs)]
+        table = row_copies(copies, self.mask)
+        self._bound = None if table is None else (outputs, [o.residuals for o in outputs], table)
 
     def freeze(self, w: int) -> None:
         """World w has ended: its detector is no longer updated."""
         self.active[w] = False
+        self.mask[w] = False
 
     def update(self, t: float, outputs: Sequence) -> list[Decision | None]:
         """Each active world's decision at t [s], as its detector's ``update`` gives it
         (None for a world that has ended)."""
         res, st, active = self.residuals, self.stack, self.active
-        for w, out in enumerate(outputs):
-            res[w] = out.residuals
+        bound = self._bound
+        if (
+            bound is not None
+            and outputs is bound[0]
+            and all(o.residuals is r for o, r in zip(outputs, bound[1], strict=True))
+        ):
+            bound[2]()
+        else:
+            for w, out in enumerate(outputs):
+                res[w] = out.residuals
         np.less_equal(res, self.thresholds, out=self._below)
         np.logical_and.reduce(self._below, axis=1, out=self._all_below)
         general = self._general
