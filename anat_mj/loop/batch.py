@@ -99,8 +99,7 @@ class _StackedStages:
         self._bank_inputs = []
         for worlds, bank in self.banks:
             inputs = ([loops[w].y_corrected for w in worlds], [loops[w].tau for w in worlds])
-            if isinstance(bank, StackedBank):
-                bank.bind(*inputs)
+            bank.bind(*inputs)
             self._bank_inputs.append(inputs)
         #: per world, per bank: (advanced in a stack, decided in a stack), fixed for the run
         self.plan = [

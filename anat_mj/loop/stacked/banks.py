@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from anat_mj.loop.stacked.copies import RowCopies, RowCopy, row_copies
+from anat_mj.loop.stacked.copies import BoundRows, RowCopies, RowCopy, row_copies
 from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
 from anat_mj.observers.bank import BankObserver, clip_ufunc, world_state
 
@@ -51,7 +51,7 @@ class StackedBank:
         self._w2 = first._w2[:, None]  # (2, 1, B, n): the fusion weights, every world
         self.active = np.ones(W, bool)  # also read by the C evaluations
         self._accelerations, self._mul_m = self._native_calls()
-        self._bound: tuple[Sequence, Sequence, RowCopies] | None = None
+        self._inputs = BoundRows([self.Y[:, 0], self.tau], self.active)
         self._configure = self._configuration_copies()
 
     def _configuration_copies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, RowCopies] | None:
@@ -69,13 +69,10 @@ class StackedBank:
         return None if table is None else (lo, hi, cfg, table)
 
     def bind(self, readings: Sequence[np.ndarray], torques: Sequence[np.ndarray]) -> None:
-        """The per-world reading and torque arrays every :meth:`update` receives (these
+        """The per-world reading and torque lists every :meth:`update` receives (these
         list objects, holding the same arrays every tick): they are then gathered into
         the stack in one C call."""
-        copies = [RowCopy(y, self.Y[w, 0], w, False) for w, y in enumerate(readings)]
-        copies += [RowCopy(tau, self.tau[w], w, False) for w, tau in enumerate(torques)]
-        table = row_copies(copies, self.active)
-        self._bound = None if table is None else (readings, torques, table)
+        self._inputs.bind(readings, torques)
 
     def _native_calls(self) -> tuple[WorldCalls | None, WorldCalls | None]:
         """Every world's shared model evaluation (q̈, then M z) as one C call each, where
@@ -108,14 +105,7 @@ class StackedBank:
             torques: W (n,) commanded torques of the last period [N or N·m].
         """
         Y, stack, banks, active = self.Y, self.stack, self.banks, self.active
-        bound = self._bound
-        if bound is not None and readings is bound[0] and torques is bound[1]:
-            bound[2]()
-        else:
-            for w, (y, tau) in enumerate(zip(readings, torques, strict=True)):
-                if active[w]:
-                    Y[w, 0] = y
-                    self.tau[w] = tau
+        self._inputs(readings, torques)
         stack._innovation(Y)
         if self.B == 1:
             np.copyto(stack.residuals, stack._abs_e[:, 0])

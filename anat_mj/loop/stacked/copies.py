@@ -19,7 +19,7 @@ import numpy as np
 from anat_mj.loop.stacked.dynamics import native_dynamics
 from anat_mj.loop.stages import ControlInput
 
-__all__ = ["InputGather", "RowCopies", "RowCopy", "input_arrays", "row_copies"]
+__all__ = ["BoundRows", "InputGather", "RowCopies", "RowCopy", "input_arrays", "row_copies"]
 
 
 class _Copy(ctypes.Structure):
@@ -174,3 +174,42 @@ class InputGather:
             self._copies = RowCopies(copies, self.live)
         except (OSError, ValueError):  # an input that is not a plain row: numpy, for good
             self._copies, self._native = None, False
+
+
+class BoundRows:
+    """Per-world arrays copied into the rows of (W, ...) stacks at every call.
+
+    :meth:`bind` names the lists of per-world arrays a caller passes every time (the
+    loops' own arrays, the same objects every tick); a call with those very lists runs
+    one C table, any other is copied by numpy.
+
+    Args:
+        stacks: The destinations, one (W, ...) array per source list.
+        active: (W,) bool, the worlds whose rows are copied (read at every call).
+    """
+
+    def __init__(self, stacks: Sequence[np.ndarray], active: np.ndarray) -> None:
+        self.stacks, self.active = list(stacks), active
+        self._bound: tuple[tuple[Sequence[np.ndarray], ...], RowCopies] | None = None
+
+    def bind(self, *sources: Sequence[np.ndarray]) -> None:
+        """The source lists (one per stack) later calls will pass."""
+        copies = [
+            RowCopy(a, stack[w], w, False)
+            for stack, arrays in zip(self.stacks, sources, strict=True)
+            for w, a in enumerate(arrays)
+        ]
+        table = row_copies(copies, self.active)
+        self._bound = None if table is None else (sources, table)
+
+    def __call__(self, *sources: Sequence[np.ndarray]) -> None:
+        """Copy each active world's arrays into its rows."""
+        bound = self._bound
+        if bound is not None and all(a is b for a, b in zip(sources, bound[0], strict=True)):
+            bound[1]()
+            return
+        active = self.active
+        for stack, arrays in zip(self.stacks, sources, strict=True):
+            for w, a in enumerate(arrays):
+                if active[w]:
+                    stack[w] = a

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from anat_mj.loop.stacked.copies import BoundRows
 from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
 from anat_mj.observers.bank import clip_ufunc
 from anat_mj.observers.momentum import MomentumObserver
@@ -63,6 +64,13 @@ class StackedMomentum:
         self.tau = np.zeros((W, n))
         self.active = np.ones(W, bool)  # also read by the C evaluations
         self._evaluations = self._native_evaluations()
+        self._inputs = BoundRows([self.Y, self.tau], self.active)
+
+    def bind(self, readings: Sequence[np.ndarray], torques: Sequence[np.ndarray]) -> None:
+        """The per-world reading and torque lists every :meth:`update` receives (these
+        list objects, holding the same arrays every tick): they are then gathered into
+        the stack in one C call."""
+        self._inputs.bind(readings, torques)
 
     def _native_evaluations(self) -> tuple[WorldCalls, WorldCalls] | None:
         """Every world's M(q) and C q̇ + G + D q̇ in one C call, one call object per slot
@@ -90,10 +98,7 @@ class StackedMomentum:
     def update(self, readings: Sequence[np.ndarray], torques: Sequence[np.ndarray]) -> None:
         """Advance every world by one control period, as MomentumObserver.update."""
         x, Y, active = self.arrays, self.Y, self.active
-        for w, (y, tau) in enumerate(zip(readings, torques, strict=True)):
-            if active[w]:
-                Y[w] = y
-                self.tau[w] = tau
+        self._inputs(readings, torques)
         np.copyto(x["qhat"], Y)
         tmp, qdhat, v2 = x["_tmp"], x["qdhat"], x["_v2"]
         np.subtract(Y, x["_y_prev"], out=tmp)

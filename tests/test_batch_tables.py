@@ -1,0 +1,190 @@
+"""The C tables of a lockstep batch (anat_mj.loop.stacked: copies, references,
+physics) against their Python originals: row copies land in their own world's row and
+nowhere else, a gather follows an input whose arrays change, the sine samples are
+``_Sines._sample_one``'s bits, and bad tables are refused with what was received.
+The libraries must build on this machine (CI has cc)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from anat_mj.loop.reference import _Sines
+from anat_mj.loop.stacked.copies import BoundRows, InputGather, RowCopies, RowCopy, input_arrays
+from anat_mj.loop.stacked.references import Presampled, StackedReferences
+from anat_mj.loop.stages import ControlInput, ReferenceSample
+
+
+def test_row_copies_write_row_k_of_live_worlds_only():
+    rng = np.random.default_rng(0)
+    sources = [rng.standard_normal(5) for _ in range(3)]
+    flags = [np.array([True, False, True]), np.array([False, False, True])]
+    rows = [np.zeros((4, 5)) for _ in range(3)]
+    alarms = [np.zeros((4, 3), bool) for _ in range(3)]
+    live = np.array([True, False, True])
+    table = RowCopies(
+        [RowCopy(s, r, w) for w, (s, r) in enumerate(zip(sources, rows, strict=True))]
+        + [RowCopy(flags[0], alarms[0], 0), RowCopy(flags[1], alarms[2], 2)],
+        live,
+    )
+    table(2)
+    for w in range(3):
+        expected = np.zeros((4, 5))
+        if live[w]:
+            expected[2] = sources[w]
+        np.testing.assert_array_equal(rows[w], expected)
+    np.testing.assert_array_equal(alarms[0][2], flags[0])
+    np.testing.assert_array_equal(alarms[2][2], flags[1])
+    assert not alarms[1].any() and not alarms[0][[0, 1, 3]].any()
+    sources[0][:] = 7.0  # read at every call, in place
+    live[1] = True
+    table(3)
+    np.testing.assert_array_equal(rows[0][3], np.full(5, 7.0))
+    np.testing.assert_array_equal(rows[1][3], sources[1])
+
+
+def test_a_copy_into_one_array_ignores_the_row():
+    src, dst = np.arange(4.0), np.zeros(4)
+    RowCopies([RowCopy(src, dst, 0, rows=False)], np.ones(1, bool))(5)
+    np.testing.assert_array_equal(dst, src)
+
+
+@pytest.mark.parametrize(
+    ("copy", "message"),
+    [
+        (RowCopy(np.zeros(5, np.float32), np.zeros((3, 5)), 0), "float64 source of 5 values"),
+        (RowCopy(np.zeros(4), np.zeros((3, 5)), 0), "got float64 \\(4,\\)"),
+        (RowCopy(np.zeros(10)[::2], np.zeros((3, 5)), 0), "contiguous float64 source"),
+        (RowCopy(np.zeros(3), np.zeros((3, 5))[:, ::2], 0), "row is not contiguous"),
+        (RowCopy(np.zeros(5), np.zeros((3, 5)), 4), "world 4 outside 0..1"),
+    ],
+)
+def test_a_bad_copy_is_refused_with_what_was_received(copy, message):
+    with pytest.raises(ValueError, match=message):
+        RowCopies([copy], np.ones(2, bool))
+
+
+def _input(n: int, rng) -> ControlInput:
+    ref = ReferenceSample(*(rng.standard_normal(n) for _ in range(3)))
+    return ControlInput(
+        t=0.0,
+        q=rng.standard_normal(n),
+        qd=rng.standard_normal(n),
+        fhat=rng.standard_normal(n),
+        reference=ref,
+        sensor_ok=np.ones(n, bool),
+        accommodate=rng.random(n) > 0.5,
+    )
+
+
+def test_the_input_gather_follows_arrays_that_change():
+    """A hold feeds its own velocity array for a while: the gather rebuilds its table
+    and copies what the inputs hold now, then follows them back."""
+    rng = np.random.default_rng(1)
+    W, n = 3, 5
+    stacks = [np.zeros((W, n)) for _ in range(6)] + [np.zeros((W, n), bool)]
+    live = np.ones(W, bool)
+    gather = InputGather(stacks, live)
+    inputs = [_input(n, rng) for _ in range(W)]
+
+    def check(us):
+        for w, u in enumerate(us):
+            if u is None:
+                continue
+            for stack, a in zip(stacks, input_arrays(u), strict=True):
+                np.testing.assert_array_equal(stack[w], a)
+
+    gather.run(inputs)
+    check(inputs)
+    own = inputs[1].qd
+    inputs[1].qd = rng.standard_normal(n)  # another array object
+    inputs[0].q[:] = 3.0  # the same object, new values
+    gather.run(inputs)
+    check(inputs)
+    inputs[1].qd = own
+    gather.run(inputs)
+    check(inputs)
+    before = stacks[0][2].copy()
+    live[2] = False
+    inputs[2].q[:] = -1.0
+    gather.run([inputs[0], inputs[1], None])  # an ended world keeps its row
+    np.testing.assert_array_equal(stacks[0][2], before)
+
+
+class _Loop:
+    """What StackedReferences reads of a loop."""
+
+    def __init__(self, trajectory, period: float, n: int) -> None:
+        self.trajectory, self.period = trajectory, period
+        self.ref = ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n))
+
+
+def test_sine_references_sampled_in_c_are_the_python_samples():
+    """Per-world amplitudes, frequencies, phases and offsets, a joint with zero
+    amplitude (its offset, at rest) and one with zero amplitude at offset −0.0 (the
+    general formula), over ticks that reach 600 s: the same bits as
+    ``_Sines._sample_one``. A two-component reference is left to its own loop."""
+    rng = np.random.default_rng(2)
+    n, loops, python = 5, [], []
+    for w in range(4):
+        amp = rng.uniform(-0.4, 0.4, (1, n))
+        offset = rng.uniform(-1, 1, n)
+        amp[0, 1] = 0.0
+        if w == 2:
+            amp[0, 3], offset[3] = 0.0, -0.0
+        omega = np.full((1, n), 2 * math.pi * rng.uniform(0.05, 2.0))
+        phase = rng.uniform(0, 2 * math.pi, (1, n))
+        python.append(_Sines(offset, amp, omega, phase))
+        loops.append(_Loop(_Sines(offset, amp, omega, phase), 1e-3 * (1 + w % 2), n))
+    two = _Sines(np.zeros(n), rng.uniform(0.1, 0.2, (2, n)), np.ones((2, n)), np.zeros((2, n)))
+    loops.append(_Loop(two, 1e-3, n))
+    live = np.ones(len(loops), bool)
+    refs = StackedReferences(loops, live)
+    assert all(isinstance(loop.trajectory, Presampled) for loop in loops[:4])
+    assert loops[4].trajectory is two
+    want = ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n))
+    for k in [0, 1, 2, 777, 123_457, 600_000]:
+        refs.sample(k)
+        for loop, trajectory in zip(loops, python, strict=False):
+            trajectory._sample_one(k * loop.period, want)
+            for name in ("q", "qd", "qdd"):
+                got, exp = getattr(loop.ref, name), getattr(want, name)
+                assert got.tobytes() == exp.tobytes(), (k, name)
+        assert not loops[4].ref.q.any()  # not written by the table
+
+
+def test_an_ended_world_keeps_its_last_reference():
+    n = 5
+    sine = (np.zeros(n), np.full((1, n), 0.3), np.ones((1, n)), np.zeros((1, n)))
+    loops = [_Loop(_Sines(*sine), 1e-3, n) for _ in range(2)]
+    live = np.ones(2, bool)
+    refs = StackedReferences(loops, live)
+    refs.sample(100)
+    kept = loops[1].ref.q.copy()
+    live[1] = False
+    refs.sample(200)
+    np.testing.assert_array_equal(loops[1].ref.q, kept)
+    assert not np.array_equal(loops[0].ref.q, kept)
+
+
+def test_bound_rows_copy_the_bound_lists_in_c_and_any_other_by_numpy():
+    rng = np.random.default_rng(3)
+    Y, tau = np.zeros((3, 5)), np.zeros((3, 5))
+    active = np.array([True, True, False])
+    rows = BoundRows([Y, tau], active)
+    ys, taus = (
+        [rng.standard_normal(5) for _ in range(3)],
+        [rng.standard_normal(5) for _ in range(3)],
+    )
+    rows.bind(ys, taus)
+    assert rows._bound is not None  # the C table
+    rows(ys, taus)
+    np.testing.assert_array_equal(Y[:2], np.stack(ys[:2]))
+    np.testing.assert_array_equal(tau[:2], np.stack(taus[:2]))
+    assert not Y[2].any() and not tau[2].any()  # inactive
+    other = [a + 1.0 for a in ys]  # another list: copied by numpy, the same rows
+    rows(other, taus)
+    np.testing.assert_array_equal(Y[:2], np.stack(other[:2]))
+    assert not Y[2].any()
