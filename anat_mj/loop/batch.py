@@ -274,7 +274,7 @@ def run_batch(
             [loop.plant for loop in loops], [loop.tau for loop in loops], live_mask
         )
         longest = max(steps)
-        k = 0
+        k, shared = 0, 0.0
         while live:
             t0 = clock()
             references.sample(k)  # the sine references, for decide
@@ -291,7 +291,7 @@ def run_batch(
                     live_mask[w] = False
                 elif k + 1 < steps[w]:
                     readings[w] = y
-            walls[live] += (clock() - t0) / len(live)  # the tick's time, shared out evenly
+            shared += (clock() - t0) / len(live)  # each live world's share of the tick
             records.after_step(k)  # the worlds whose step succeeded
             still = []
             for w in live:
@@ -299,6 +299,7 @@ def run_batch(
                     still.append(w)
                 else:
                     live_mask[w] = False
+                    walls[w] = shared  # the shares of the ticks it was live
             if len(still) < len(live):
                 stages.drop(set(live) - set(still))
             live = still
