@@ -6,7 +6,8 @@ up-front validation speed (with and without the build cache).
 With ``--lockstep`` it measures issue 16's figures instead: ``--runs`` (64) runs of the
 ch4 FTC scenario (``scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml``, seeds varied) at
 -j 1 with ``--batch 1`` and with ``--batch N``, the per world-step cost of each against
-raw ``mj_step`` measured in the same process, and -j 2 against -j 1 with batches:
+raw ``mj_step`` measured in the same process, and -j 2 against -j 1 with batches
+(beside the machine ceiling below):
 
     .venv/bin/python benchmarks/bench_sweep.py --lockstep [--runs 64] [--batch 16] [--duration 5]
 
@@ -173,6 +174,11 @@ def lockstep(runs: int, batch: int, duration: float) -> None:
         f"target ≤ 5); throughput {one / batched:.2f}× --batch 1 (target ≥ 3)"
     )
     print(f"-j 2 --batch {batch}: {batched / two:.2f}× -j 1 --batch {batch} (target ≥ 1.8)")
+    ceiling = machine_ceiling(duration)
+    print(
+        f"machine ceiling (one run in 2 independent processes / 1): {ceiling:.2f}×; "
+        f"-j 2 reaches {batched / two / ceiling:.0%} of it"
+    )
 
 
 def main() -> None:

@@ -12,7 +12,14 @@ import numpy as np
 import pytest
 
 from anat_mj.loop.reference import _Sines
-from anat_mj.loop.stacked.copies import BoundRows, InputGather, RowCopies, RowCopy, input_arrays
+from anat_mj.loop.stacked.copies import (
+    BoundRows,
+    InputGather,
+    RowCopies,
+    RowCopy,
+    RowSelects,
+    input_arrays,
+)
 from anat_mj.loop.stacked.references import Presampled, StackedReferences
 from anat_mj.loop.stages import ControlInput, ReferenceSample
 
@@ -188,3 +195,27 @@ def test_bound_rows_copy_the_bound_lists_in_c_and_any_other_by_numpy():
     rows(other, taus)
     np.testing.assert_array_equal(Y[:2], np.stack(other[:2]))
     assert not Y[2].any()
+
+
+def test_row_selects_write_what_the_two_copies_write():
+    """``where(ok, a, b)``, bit for bit (a NaN and a −0.0 included), for live worlds
+    only; a mask of the wrong dtype is refused."""
+    rng = np.random.default_rng(4)
+    n, rows, want = 5, [], []
+    live = np.array([True, False, True])
+    for w in range(3):
+        ok = rng.random(n) > 0.5
+        a, b = rng.standard_normal(n), rng.standard_normal(n)
+        a[0], b[1] = np.nan, -0.0
+        out = np.full(n, 9.0)
+        expected = out.copy()
+        if live[w]:
+            np.copyto(expected, b)
+            np.copyto(expected, a, where=ok)
+        rows.append((ok, a, b, out, w))
+        want.append(expected)
+    RowSelects(rows, live)()
+    for (_, _, _, out, _), expected in zip(rows, want, strict=True):
+        assert out.tobytes() == expected.tobytes()
+    with pytest.raises(ValueError, match="expected \\(5,\\) contiguous bool, got float64"):
+        RowSelects([(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), 0)], live)

@@ -42,7 +42,7 @@ from anat_mj.loop.stacked import (
     stacked_controllers,
     stacked_observers,
 )
-from anat_mj.loop.stacked.copies import RowCopy, row_copies
+from anat_mj.loop.stacked.copies import RowCopy, RowSelects, row_copies
 from anat_mj.loop.stacked.physics import StackedPhysics
 from anat_mj.loop.stacked.records import StackedRecords
 from anat_mj.loop.stacked.references import StackedReferences
@@ -217,6 +217,34 @@ class _StackedStages:
                     stack.freeze(i)
 
 
+class _FeedbackSelect:
+    """Every world's position feedback in one C call (``_Loop.decide``'s two copies):
+    the corrected reading where the sensor is believed, the primary estimate elsewhere,
+    for the worlds whose primary output is a stack's (or the reading itself, without
+    banks), whose arrays stay the same objects."""
+
+    def __init__(self, loops: list[_Loop], plan: list[list[tuple[bool, bool]]], live: np.ndarray):
+        rows, self.selected = [], [False] * len(loops)
+        for w, loop in enumerate(loops):
+            if loop.banks and not plan[w][0][0]:
+                continue  # a per-world observer: its output may be new arrays
+            qhat = loop._outs[0].qhat
+            rows.append((loop.supervisor.sensor_ok, loop.y_corrected, qhat, loop.q_feedback, w))
+            self.selected[w] = True
+        try:
+            self._selects: RowSelects | None = RowSelects(rows, live) if rows else None
+        except (OSError, ValueError):
+            self._selects = None
+        if self._selects is None:
+            self.selected = [False] * len(loops)
+
+    def __call__(self) -> list[bool]:
+        """Select every live world's feedback; per world, whether it was selected."""
+        if self._selects is not None:
+            self._selects()
+        return self.selected
+
+
 def run_batch(
     scenarios: Sequence[Scenario],
     seeds: Sequence[int | None] | None = None,
@@ -270,6 +298,7 @@ def run_batch(
         stages = _StackedStages(loops, live_mask)
         records = StackedRecords(loops, stages.plan, stages.detectors, live_mask)
         references = StackedReferences(loops, live_mask)
+        feedback = _FeedbackSelect(loops, stages.plan, live_mask)
         physics = StackedPhysics(
             [loop.plant for loop in loops], [loop.tau for loop in loops], live_mask
         )
@@ -279,10 +308,13 @@ def run_batch(
             t0 = clock()
             references.sample(k)  # the sine references, for decide
             stages.observe(k, live, readings)  # every world's observers and detectors
+            selected = feedback()  # every world's position feedback, where it can
             inputs: dict[int, ControlInput] = {}
             for w in live:
                 loop = loops[w]
-                inputs[w] = loop.decide(k * loop.period, readings[w], loop._outs, loop._decisions)
+                t = k * loop.period
+                u = loop.decide(t, readings[w], loop._outs, loop._decisions, not selected[w])
+                inputs[w] = u
             stages.limit(live, stages.control(live, inputs))
             records.before_step(k, readings)
             for w, y in physics.step(live):

@@ -247,14 +247,19 @@ class _Loop:
         y: np.ndarray,
         outs: list[ObserverOutput],
         decisions: list[Decision | None],
+        feedback: bool = True,
     ) -> ControlInput:
         """Reference, position feedback, the supervisor and the hold: the controller's
-        input at t [s] (one object for the run, updated in place)."""
+        input at t [s] (one object for the run, updated in place). ``feedback=False``:
+        :attr:`q_feedback` already holds the corrected reading where the sensor is
+        believed and the primary estimate elsewhere (a batch selects it for all its
+        worlds at once)."""
         primary = outs[0]
         sup = self.supervisor
         self.trajectory.sample(t, self.ref)
-        np.copyto(self.q_feedback, primary.qhat)
-        np.copyto(self.q_feedback, self.y_corrected, where=sup.sensor_ok)
+        if feedback:
+            np.copyto(self.q_feedback, primary.qhat)
+            np.copyto(self.q_feedback, self.y_corrected, where=sup.sensor_ok)
         if sup.brakes:
             sup.observe_actuation(self.tau, outs[self.fhat_bank].fhat, self.ref.q, self.q_feedback)
         if decisions:

@@ -19,7 +19,15 @@ import numpy as np
 from anat_mj.loop.stacked.dynamics import native_dynamics
 from anat_mj.loop.stages import ControlInput
 
-__all__ = ["BoundRows", "InputGather", "RowCopies", "RowCopy", "input_arrays", "row_copies"]
+__all__ = [
+    "BoundRows",
+    "InputGather",
+    "RowCopies",
+    "RowCopy",
+    "RowSelects",
+    "input_arrays",
+    "row_copies",
+]
 
 
 class _Copy(ctypes.Structure):
@@ -30,6 +38,19 @@ class _Copy(ctypes.Structure):
         ("dst", ctypes.c_void_p),
         ("stride", ctypes.c_long),
         ("bytes", ctypes.c_long),
+        ("world", ctypes.c_long),
+    ]
+
+
+class _Select(ctypes.Structure):
+    """The C ``Select``."""
+
+    _fields_ = [
+        ("n", ctypes.c_long),
+        ("ok", ctypes.c_void_p),
+        ("a", ctypes.c_void_p),
+        ("b", ctypes.c_void_p),
+        ("out", ctypes.c_void_p),
         ("world", ctypes.c_long),
     ]
 
@@ -213,3 +234,40 @@ class BoundRows:
             for w, a in enumerate(arrays):
                 if active[w]:
                     stack[w] = a
+
+
+class RowSelects:
+    """``out ← where(ok, a, b)`` for many arrays in one C call (what
+    ``np.copyto(out, b); np.copyto(out, a, where=ok)`` writes).
+
+    Args:
+        rows: Per entry ``(ok, a, b, out, world)``: an (n,) bool mask, two (n,) float64
+            sources and the (n,) float64 destination, all contiguous; read and written
+            at every call, so they must outlive this object.
+        live: (W,) bool, the worlds whose entries run (read at every call).
+    """
+
+    def __init__(self, rows: Sequence[tuple[np.ndarray, ...]], live: np.ndarray) -> None:
+        lib = native_dynamics()
+        if lib is None or lib.anat_select_size() != ctypes.sizeof(_Select):
+            raise OSError("native_dynamics is not built")
+        table = (_Select * len(rows))()
+        for entry, (ok, a, b, out, world) in zip(table, rows, strict=True):
+            n = out.shape[0]
+            for arr, dtype in ((ok, np.bool_), (a, np.float64), (b, np.float64), (out, np.float64)):
+                if arr.dtype != dtype or arr.shape != (n,) or not arr.flags.c_contiguous:
+                    raise ValueError(
+                        f"RowSelects: expected ({n},) contiguous {np.dtype(dtype)}, "
+                        f"got {arr.dtype} {arr.shape}"
+                    )
+            entry.n, entry.world = n, int(world)
+            entry.ok, entry.a, entry.b, entry.out = (x.ctypes.data for x in (ok, a, b, out))
+        self._fn = lib.anat_select
+        self._fn.restype = None
+        self._fn.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p]
+        self._keep = (list(rows), live, table)
+        self._args = (len(rows), ctypes.addressof(table), live.ctypes.data)
+
+    def __call__(self) -> None:
+        """Run every live world's entries."""
+        self._fn(*self._args)

@@ -166,3 +166,24 @@ void anat_sines(int count, const Sines* worlds, long k, const unsigned char* liv
     }
   }
 }
+
+/* out ← where(ok, a, b): one world's position feedback (the reading where its sensor
+   is believed, the estimate elsewhere), as _Loop.decide's two copies give it. */
+typedef struct {
+  long n;
+  const unsigned char* ok;
+  const double* a;
+  const double* b;
+  double* out;
+  long world;
+} Select;
+
+int anat_select_size(void) { return (int)sizeof(Select); }
+
+void anat_select(int count, const Select* rows, const unsigned char* live) {
+  for (int i = 0; i < count; i++) {
+    const Select* s = &rows[i];
+    if (!live[s->world]) continue;
+    for (long j = 0; j < s->n; j++) s->out[j] = s->ok[j] ? s->a[j] : s->b[j];
+  }
+}
