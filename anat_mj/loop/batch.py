@@ -77,9 +77,36 @@ class _StackedStages:
             live = np.ones(len(loops), bool)
         self.banks: list[tuple[list[int], StackedBank | StackedMomentum]] = []
         self.detectors: list[tuple[list[int], int, StackedDetectors]] = []
-        stacked: set[tuple[int, int]] = set()  # (world, bank) advanced in a stack
-        positions = max(len(loop.banks) for loop in loops)
-        for b in range(positions):
+        stacked, detected = self._stack_observers()
+        #: per world, per bank: (advanced in a stack, decided in a stack), fixed for the run
+        self.plan = [
+            [((w, b) in stacked, (w, b) in detected) for b in range(len(loop.banks))]
+            for w, loop in enumerate(loops)
+        ]
+        #: per world: every bank advanced and decided in a stack (nothing per world)
+        self._stacked = [bool(loop.banks) and all(a and d for a, d in self.plan[w])
+                         for w, loop in enumerate(loops)]  # fmt: skip
+        self._bind_inputs()
+        self.controllers: list[tuple[list[int], StackedSliding | StackedPD]] = []
+        self._stack_controllers()
+        self._limits = [
+            (controllers, limits)
+            for worlds, controllers in self.controllers
+            if (limits := self._stacked_limit(worlds, live)) is not None
+        ]
+        #: per world: whether its torque limits are applied over a stack
+        self._limited = [False] * len(loops)
+        for worlds, controllers in self.controllers:
+            if any(c is controllers for c, _ in self._limits):
+                for w in worlds:
+                    self._limited[w] = True
+
+    def _stack_observers(self) -> tuple[set[tuple[int, int]], set[tuple[int, int]]]:
+        """The observer and detector stacks, per bank position; the (world, bank) pairs
+        advanced in a stack, and those decided in one."""
+        loops = self.loops
+        stacked: set[tuple[int, int]] = set()
+        for b in range(max(len(loop.banks) for loop in loops)):
             groups: dict[tuple, list[int]] = {}
             for w, loop in enumerate(loops):
                 key = observer_stack_key(loop.banks[b].observer) if b < len(loop.banks) else None
@@ -94,52 +121,38 @@ class _StackedStages:
                 detectors = [loops[w].banks[b].detector for w in worlds]
                 if stackable_detectors(detectors):
                     self.detectors.append((worlds, b, StackedDetectors(detectors)))
-        detected = {(w, b) for worlds, b, _ in self.detectors for w in worlds}
-        # each stack's inputs: the loops' own arrays, the same objects every tick
+        return stacked, {(w, b) for worlds, b, _ in self.detectors for w in worlds}
+
+    def _bind_inputs(self) -> None:
+        """What the stacks read every tick, bound once: the loops' own arrays, and the
+        stacked observers' outputs (one object for the run, views of the stack)."""
+        loops = self.loops
         self._bank_inputs = []
         for worlds, bank in self.banks:
             inputs = ([loops[w].y_corrected for w in worlds], [loops[w].tau for w in worlds])
             bank.bind(*inputs)
             self._bank_inputs.append(inputs)
-        #: per world, per bank: (advanced in a stack, decided in a stack), fixed for the run
-        self.plan = [
-            [((w, b) in stacked, (w, b) in detected) for b in range(len(loop.banks))]
-            for w, loop in enumerate(loops)
-        ]
-        # a stacked observer's output is one object for the run (views of the stack)
         for w, loop in enumerate(loops):
             for b, (in_stack, _) in enumerate(self.plan[w]):
                 if in_stack:
                     loop._outs[b] = loop.banks[b].observer._output
-        #: per world: every bank advanced and decided in a stack (nothing per world)
-        self._stacked = [bool(loop.banks) and all(a and d for a, d in self.plan[w])
-                         for w, loop in enumerate(loops)]  # fmt: skip
         self._detector_inputs = []
         for worlds, b, detectors in self.detectors:
             outs = [loops[w]._outs[b] for w in worlds]
             detectors.bind(outs)
             self._detector_inputs.append(outs)
-        self.controllers: list[tuple[list[int], StackedSliding | StackedPD]] = []
+
+    def _stack_controllers(self) -> None:
+        """The controller stacks, one per :func:`controller_stack_key` of two or more."""
         kinds: dict[tuple, list[int]] = {}
-        for w, loop in enumerate(loops):
+        for w, loop in enumerate(self.loops):
             key = controller_stack_key(loop.stages.controller)
             if key is not None:
                 kinds.setdefault(key, []).append(w)
         for worlds in kinds.values():
-            controllers = [loops[w].stages.controller for w in worlds]
+            controllers = [self.loops[w].stages.controller for w in worlds]
             if stackable_controllers(controllers):
                 self.controllers.append((worlds, stacked_controllers(controllers)))
-        self._limits = [
-            (controllers, limits)
-            for worlds, controllers in self.controllers
-            if (limits := self._stacked_limit(worlds, live)) is not None
-        ]
-        #: per world: whether its torque limits are applied over a stack
-        self._limited = [False] * len(loops)
-        for worlds, controllers in self.controllers:
-            if any(c is controllers for c, _ in self._limits):
-                for w in worlds:
-                    self._limited[w] = True
 
     def _stacked_limit(self, worlds: list[int], live: np.ndarray) -> tuple | None:
         """(the limits, their negatives, a scratch stack, the copies into each world's
@@ -157,8 +170,8 @@ class _StackedStages:
         for w in live:
             loop = loops[w]
             loop.supervisor.correct(readings[w], loop.y_corrected)
-        for (_, bank), (readings, torques) in zip(self.banks, self._bank_inputs, strict=True):
-            bank.update(readings, torques)
+        for (_, bank), (ys, taus) in zip(self.banks, self._bank_inputs, strict=True):
+            bank.update(ys, taus)
         for w in live:
             if self._stacked[w]:
                 continue  # its outputs are its stacks' (set once), its decisions below

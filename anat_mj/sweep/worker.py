@@ -255,8 +255,9 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
     :func:`anat_mj.loop.batch.run_batch`, whose results equal ``run_scenario``'s bit
     for bit, so the rows' status, error and metrics are those of :func:`execute`. A
     row's ``wall_time`` is that run's share: its own parsing and flattening, plus the
-    batch's elapsed time split in proportion to the time its world spent in its own
-    ticks and steps (the run directory's writing is left out, as in :func:`execute`).
+    batch's elapsed time split in proportion to its world's share of the ticks (each
+    tick's time split evenly among the worlds live at it; the run directory's writing
+    is left out, as in :func:`execute`).
     Should ``run_batch`` itself raise (a bug in a stage, or in the batch), every
     parsed task is run again alone with :func:`execute`, so each run still gets its
     own row and its own traceback.
