@@ -219,3 +219,12 @@ def test_row_selects_write_what_the_two_copies_write():
         assert out.tobytes() == expected.tobytes()
     with pytest.raises(ValueError, match="expected \\(5,\\) contiguous bool, got float64"):
         RowSelects([(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), 0)], live)
+
+
+def test_a_ring_copy_writes_row_k_modulo_the_rows():
+    src, ring = np.zeros(3), np.zeros((4, 3))
+    table = RowCopies([RowCopy(src, ring, 0, ring=True)], np.ones(1, bool))
+    for k in range(10):
+        src[:] = k
+        table(k)
+    np.testing.assert_array_equal(ring[:, 0], [8.0, 9.0, 6.0, 7.0])  # rows 8, 9 wrapped

@@ -42,7 +42,7 @@ from anat_mj.loop.stacked import (
     stacked_controllers,
     stacked_observers,
 )
-from anat_mj.loop.stacked.copies import RowCopy, RowSelects, row_copies
+from anat_mj.loop.stacked.copies import RowCopies, RowCopy, RowSelects, row_copies
 from anat_mj.loop.stacked.physics import StackedPhysics
 from anat_mj.loop.stacked.records import StackedRecords
 from anat_mj.loop.stacked.references import StackedReferences
@@ -87,6 +87,7 @@ class _StackedStages:
         self._stacked = [bool(loop.banks) and all(a and d for a, d in self.plan[w])
                          for w, loop in enumerate(loops)]  # fmt: skip
         self._bind_inputs()
+        self._corrections, self._corrected = self._correction_copies(live)
         self.controllers: list[tuple[list[int], StackedSliding | StackedPD]] = []
         self._stack_controllers()
         self._limits = [
@@ -142,6 +143,22 @@ class _StackedStages:
             detectors.bind(outs)
             self._detector_inputs.append(outs)
 
+    def _correction_copies(self, live: np.ndarray) -> tuple[RowCopies | None, list[bool]]:
+        """``Supervisor.correct``'s two copies for every world in one table: the raw
+        reading into the supervisor's history ring, and into the corrected reading
+        (which the supervisor then corrects in place where it has a correction). The
+        reading is the plant's own array (what the last step returned a copy of)."""
+        copies = []
+        for w, loop in enumerate(self.loops):
+            sup, y = loop.supervisor, loop.plant.truth.y
+            copies.append(RowCopy(y, sup._hist, w, ring=True))
+            copies.append(RowCopy(y, loop.y_corrected, w, rows=False))
+        try:
+            table: RowCopies | None = RowCopies(copies, live)
+        except (OSError, ValueError):
+            table = None
+        return table, [table is not None] * len(self.loops)
+
     def _stack_controllers(self) -> None:
         """The controller stacks, one per :func:`controller_stack_key` of two or more."""
         kinds: dict[tuple, list[int]] = {}
@@ -166,10 +183,18 @@ class _StackedStages:
     def observe(self, k: int, live: list[int], readings: list[np.ndarray]) -> None:
         """Tick k's corrected readings, observer outputs and decisions of every live
         world, left in each loop's ``_outs`` and ``_decisions``."""
-        loops = self.loops
+        loops, tabled = self.loops, self._corrected
+        if self._corrections is not None:
+            self._corrections(k)  # the raw readings kept, and copied uncorrected
         for w in live:
             loop = loops[w]
-            loop.supervisor.correct(readings[w], loop.y_corrected)
+            sup = loop.supervisor
+            if not tabled[w] or sup._k != k:
+                sup.correct(readings[w], loop.y_corrected)
+                continue
+            sup._k += 1  # Supervisor.correct, but for the copies the table made
+            if sup.any_correction:
+                sup.apply(readings[w], loop.y_corrected)
         for (_, bank), (ys, taus) in zip(self.banks, self._bank_inputs, strict=True):
             bank.update(ys, taus)
         for w in live:

@@ -39,6 +39,7 @@ class _Copy(ctypes.Structure):
         ("stride", ctypes.c_long),
         ("bytes", ctypes.c_long),
         ("world", ctypes.c_long),
+        ("rows", ctypes.c_long),
     ]
 
 
@@ -64,12 +65,14 @@ class RowCopy(NamedTuple):
             otherwise the array written itself. Same dtype and row size as ``src``.
         world: The world it belongs to (skipped while that world is not live).
         rows: Whether ``dst`` is indexed by the call's row.
+        ring: With ``rows``, a ring buffer: call k writes row k mod ``dst``'s rows.
     """
 
     src: np.ndarray
     dst: np.ndarray
     world: int
     rows: bool = True
+    ring: bool = False
 
 
 def _check(copy: RowCopy) -> tuple[int, int, int]:
@@ -109,6 +112,7 @@ class RowCopies:
             dst, stride, size = _check(copy)
             entry.src, entry.dst = copy.src.ctypes.data, dst
             entry.stride, entry.bytes, entry.world = stride, size, copy.world
+            entry.rows = copy.dst.shape[0] if copy.rows and copy.ring else 0
         self._fn = lib.anat_copy_rows
         self._fn.restype = None
         self._fn.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p]

@@ -78,13 +78,15 @@ void anat_dynamics(int count, const Eval* evals, const unsigned char* active) {
   }
 }
 
-/* One array copied into a row of another: bytes from src to dst + k·stride. */
+/* One array copied into a row of another: bytes from src to dst + row·stride, where
+   row is k, or k mod `rows` for a ring buffer of that many rows. */
 typedef struct {
   const char* src;
   char* dst;
   long stride; /* bytes from one row of dst to the next (0: always the same row) */
   long bytes;
   long world;
+  long rows; /* > 0: a ring buffer of this many rows */
 } Copy;
 
 int anat_copy_size(void) { return (int)sizeof(Copy); }
@@ -93,7 +95,9 @@ int anat_copy_size(void) { return (int)sizeof(Copy); }
 void anat_copy_rows(int count, const Copy* copies, long k, const unsigned char* live) {
   for (int i = 0; i < count; i++) {
     const Copy* c = &copies[i];
-    if (live[c->world]) memcpy(c->dst + k * c->stride, c->src, (size_t)c->bytes);
+    if (!live[c->world]) continue;
+    long row = c->rows > 0 ? k % c->rows : k;
+    memcpy(c->dst + row * c->stride, c->src, (size_t)c->bytes);
   }
 }
 
