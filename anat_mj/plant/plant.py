@@ -286,22 +286,24 @@ class Plant:
             self._check()
         return self._after_step()
 
-    def _before_physics(self) -> None:
+    def _before_physics(self, t: float | None = None) -> None:
         """What one physics step needs before MuJoCo runs it (the command is in ctrl):
-        the component faults at the step's time, and what the C hooks read at its two
-        times."""
-        d = self._d
+        the component faults at the step's time t [s] (None: read it), and what the C
+        hooks read at its two times."""
+        if t is None:
+            t = self._d.time
         for c in self._components:
-            c.update(d.time)
+            c.update(t)
         if self._native_live:
             native = self._native
-            native.prepare_actuators(d.time)  # type: ignore[union-attr]
-            t1 = d.time + self._dt
+            native.prepare_actuators(t)  # type: ignore[union-attr]
+            t1 = t + self._dt
             native.prepare_sensors(t1, round(t1 / self._dt))  # type: ignore[union-attr]
 
-    def _after_step(self) -> np.ndarray:
-        """The truth at the step's end, and the readings (a copy)."""
-        self._update_truth()
+    def _after_step(self, t: float | None = None) -> np.ndarray:
+        """The truth at the step's end, time t [s] (None: read it), and the readings
+        (a copy)."""
+        self._update_truth(t)
         return self._y.copy()
 
     @property
@@ -367,9 +369,9 @@ class Plant:
             err.time = float(self._d.time)  # type: ignore[attr-defined]
             raise err
 
-    def _update_truth(self) -> None:
+    def _update_truth(self, t: float | None = None) -> None:
         truth = self.truth
-        truth.t = t = self._d.time
+        truth.t = t = self._d.time if t is None else t
         beta = truth.beta
         for i, p in enumerate(self._profiles):
             beta[i] = p.beta(t)

@@ -111,9 +111,9 @@ int anat_world_size(void) { return (int)sizeof(World); }
 
 /* Plant.step's physics for every live world, in world order: mj_step2 then mj_step1
    (the hooks' inputs already prepared), and bad[w] = 1 where MuJoCo raised an
-   instability warning (what Plant._check tests). */
+   instability warning (what Plant._check tests); times[w] is then its time. */
 void anat_physics(int count, const World* worlds, const unsigned char* live,
-                  unsigned char* bad) {
+                  unsigned char* bad, double* times) {
   for (int w = 0; w < count; w++) {
     if (!live[w]) continue;
     const mjModel* m = worlds[w].m;
@@ -122,6 +122,7 @@ void anat_physics(int count, const World* worlds, const unsigned char* live,
     mj_step1(m, d);
     bad[w] = d->warning[mjWARN_BADQPOS].number || d->warning[mjWARN_BADQVEL].number ||
              d->warning[mjWARN_BADQACC].number || d->warning[mjWARN_BADCTRL].number;
+    times[w] = d->time;
   }
 }
 

@@ -52,6 +52,8 @@ class StackedPhysics:
         self.native = np.array([batched and p.steps_in_batch for p in self.plants], dtype=bool)
         self._stepping = np.zeros(len(self.plants), bool)
         self._bad = np.zeros(len(self.plants), np.uint8)
+        #: each world's simulation time [s], as MuJoCo's data holds it after its step
+        self._times = np.array([p.data.time for p in self.plants])
         self._torques = list(torques)
         if not self.native.any():
             return
@@ -71,6 +73,7 @@ class StackedPhysics:
             worlds,
             ctypes.c_void_p(self._stepping.ctypes.data),
             ctypes.c_void_p(self._bad.ctypes.data),
+            ctypes.c_void_p(self._times.ctypes.data),
         )
 
     def step(self, live: Sequence[int]) -> list[tuple[int, np.ndarray | SimulationDivergedError]]:
@@ -85,10 +88,12 @@ class StackedPhysics:
         np.logical_and(self.live, self.native, out=stepping)
         if stepping.any():
             self._commands()
+            times = self._times.tolist()  # Python floats, as d.time reads
             for w in live:
                 if stepping[w]:
-                    plants[w]._before_physics()
+                    plants[w]._before_physics(times[w])
             self._call(*self._args)
+            times = self._times.tolist()
         for w in live:
             p = plants[w]
             try:
@@ -97,7 +102,7 @@ class StackedPhysics:
                     continue
                 if self._bad[w]:
                     p._check()  # raises, as Plant.step does
-                out.append((w, p._after_step()))
+                out.append((w, p._after_step(times[w])))
             except SimulationDivergedError as exc:  # the loop decides what it means
                 out.append((w, exc))
         return out
