@@ -228,3 +228,19 @@ def test_a_ring_copy_writes_row_k_modulo_the_rows():
         src[:] = k
         table(k)
     np.testing.assert_array_equal(ring[:, 0], [8.0, 9.0, 6.0, 7.0])  # rows 8, 9 wrapped
+
+
+def test_the_stacked_matmul_is_each_worlds_dot():
+    """StackedSliding computes M(q) (q̈_d − λė − v) for every world in one
+    ``np.matmul``, where a run alone calls ``np.dot``: both call BLAS's dgemv per
+    world, so the products are the same bits (this guards that premise)."""
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        W = int(rng.integers(2, 40))
+        M = rng.standard_normal((W, 5, 5)) * 10 ** rng.uniform(-4, 4, (W, 1, 1))
+        a = rng.standard_normal((W, 5)) * 10 ** rng.uniform(-4, 4, (W, 1))
+        one, stacked = np.empty((W, 5)), np.empty((W, 5))
+        for w in range(W):
+            np.dot(M[w], a[w], out=one[w])
+        np.matmul(M, a[:, :, None], out=stacked[:, :, None])
+        assert one.tobytes() == stacked.tobytes()

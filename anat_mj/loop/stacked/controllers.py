@@ -97,12 +97,14 @@ class StackedSliding:
         if native_dynamics() is None:
             return None
         x = self.inputs
+        W, n = len(self.controllers), self.stack.n
+        self._M_stack = np.zeros((W, n, n))  # every world's M(q), for one matmul
         rows = []
         for w, c in enumerate(self.controllers):
             nominal = c.nominal
-            c._M = self._M[w] = nominal._M  # what nominal.dynamics returns, once for all
+            c._M = self._M[w] = self._M_stack[w]  # what the rare branches read
             rows.append((nominal.model, nominal._data, x["q"][w], x["qd"][w],
-                         nominal._M.reshape(-1), nominal._h, self._h[w]))  # fmt: skip
+                         self._M_stack[w].reshape(-1), nominal._h, self._h[w]))  # fmt: skip
         return WorldCalls("dynamics", rows, self._live)
 
     def torque(self, i: int) -> np.ndarray:
@@ -141,9 +143,12 @@ class StackedSliding:
         np.multiply(st.lam, st.edot, out=acc)
         np.subtract(rqdd, acc, out=acc)  # q̈_d − λ ė
         acc -= st._switching(None)  # + u_s / M (the laws read only their own arrays)
-        for w, u in enumerate(inputs):
-            if u is not None:
-                np.dot(self._M[w], acc[w], out=st.tau[w])
+        if self._dynamics is not None:  # numpy's stacked matmul: each world's dgemv, as np.dot
+            np.matmul(self._M_stack, acc[:, :, None], out=st.tau[:, :, None])
+        else:
+            for w, u in enumerate(inputs):
+                if u is not None:
+                    np.dot(self._M[w], acc[w], out=st.tau[w])
         st.tau += self._h
         if st.active:
             np.negative(fhat, out=st.u_c)
