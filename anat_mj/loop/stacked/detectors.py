@@ -48,6 +48,9 @@ class StackedDetectors:
         self._general = np.zeros(W, bool)
         self.active = [True] * W
         self.mask = np.ones(W, bool)  # the active worlds, for the C gather
+        self._calm = np.zeros(W, bool)
+        self._skip = np.zeros(W, bool)
+        self._idle = [d._idle for d in self.detectors]
         self._bound: tuple | None = None
 
     def bind(self, outputs: Sequence) -> None:
@@ -63,6 +66,7 @@ class StackedDetectors:
         """World w has ended: its detector is no longer updated."""
         self.active[w] = False
         self.mask[w] = False
+        self._calm[w] = False
 
     def update(self, t: float, outputs: Sequence) -> list[Decision | None]:
         """Each active world's decision at t [s], as its detector's ``update`` gives it
@@ -81,10 +85,16 @@ class StackedDetectors:
         np.less_equal(res, self.thresholds, out=self._below)
         np.logical_and.reduce(self._below, axis=1, out=self._all_below)
         general = self._general
-        decisions: list[Decision | None] = [None] * len(self.detectors)
-        for w, det in enumerate(self.detectors):
-            general[w] = False
+        general.fill(False)
+        # a calm detector below its thresholds changes nothing and decides its idle
+        # decision: ThresholdDetector.update's quiet branch, every such world at once
+        np.logical_and(self._all_below, self._calm, out=self._skip)
+        decisions: list[Decision | None] = list(self._idle)
+        busy = np.flatnonzero(~self._skip)
+        for w in busy:
+            det = self.detectors[w]
             if not active[w]:
+                decisions[w] = None
                 continue
             det._new = False
             if t < det.startup:
@@ -98,6 +108,7 @@ class StackedDetectors:
             else:  # the episode ends: the detector's own bookkeeping, state zeroed
                 decisions[w] = det.update(t, outputs[w])
         if not general.any():
+            self._recalm(t, busy)
             return decisions
         # ThresholdDetector.update's general path over the stack (no-op on the others)
         above, count, run_peak, tmp = st["_above"], st["_count"], st["_run_peak"], st["_tmp"]
@@ -117,4 +128,21 @@ class StackedDetectors:
                 det._isolate(t, res[w])
             det._identify(outputs[w])
             decisions[w] = det._decision()
+        self._recalm(t, busy)
         return decisions
+
+    def _recalm(self, t: float, worlds: np.ndarray) -> None:
+        """Whether each world just updated is calm: past its startup, quiet, nothing
+        isolated or identified, no new isolation (its next all-below tick then changes
+        nothing and decides ``_idle``)."""
+        calm, active = self._calm, self.active
+        for w in worlds:
+            det = self.detectors[w]
+            calm[w] = (
+                active[w]
+                and t >= det.startup
+                and det._quiet
+                and det.isolated is None
+                and det.magnitude is None
+                and not det._new
+            )
