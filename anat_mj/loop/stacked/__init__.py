@@ -18,6 +18,13 @@ object keeps views of its slice, and one call advances every world:
   at or below its threshold in a quiet detector, is one comparison over (W, r); a
   world with anything to do runs its own detector's update.
 
+Around the stacks, the batch's per-tick bookkeeping runs as tables bound once and
+run in one C call each (``native_dynamics.c``, docs/sweeps.md): the record rows
+(:mod:`~anat_mj.loop.stacked.records`), the gathers into the stacks and the feedback
+selection (:mod:`~anat_mj.loop.stacked.copies`), the one-sine references
+(:mod:`~anat_mj.loop.stacked.references`) and the physics steps
+(:mod:`~anat_mj.loop.stacked.physics`).
+
 Whatever is not stacked (other stage types, a plug-in ``module:Class``) runs per
 world, as in a single run. Because every world's objects see their own state through
 the views, a per-world call (the supervisor's ``remap_sensor``, say) acts on the stack.
