@@ -244,3 +244,42 @@ def test_the_stacked_matmul_is_each_worlds_dot():
             np.dot(M[w], a[w], out=one[w])
         np.matmul(M, a[:, :, None], out=stacked[:, :, None])
         assert one.tobytes() == stacked.tobytes()
+
+
+def test_worlds_stepped_in_c_beside_a_world_with_substeps_equal_their_runs():
+    """One control period, two ways: a world with two physics substeps per tick is
+    stepped by its own Plant.step (its hooks' inputs change between substeps), beside
+    worlds stepped in the C call; every world equals its run alone."""
+    from pathlib import Path
+
+    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.loop.batch import run_batch
+    from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.stacked.physics import StackedPhysics
+
+    path = Path(__file__).resolve().parent.parent / "scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml"
+    data = read_yaml(path)
+    data["duration"], data["faults"][0]["onset"] = 1.2, 0.6
+    one = parse_scenario(data, path.name, base_dir=path.parent)
+    data = read_yaml(path)
+    data["duration"], data["faults"][0]["onset"] = 1.2, 0.6
+    data["timestep"], data["control_period"] = 0.0005, 0.001
+    two = parse_scenario(data, path.name, base_dir=path.parent)
+    seen = []
+    original = StackedPhysics.__init__
+
+    def spy(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        seen.append(self.native.tolist())
+
+    StackedPhysics.__init__ = spy
+    try:
+        batch = run_batch([one, two, one], [0, 1, 2])
+    finally:
+        StackedPhysics.__init__ = original
+    assert seen == [[True, False, True]]
+    for result, scenario, seed in zip(batch, [one, two, one], [0, 1, 2], strict=True):
+        solo = run_scenario(scenario, seed)
+        assert result.columns.keys() == solo.columns.keys()
+        for key, column in solo.columns.items():
+            np.testing.assert_array_equal(result.columns[key], column, err_msg=key)

@@ -166,11 +166,11 @@ class LocalPool:
         idle.task, idle.since, idle.started = task, time.monotonic(), None
         idle.conn.send(task)
 
-    def _retire(self, worker: _Worker, kill: bool = False) -> None:
+    def _retire(self, worker: _Worker, kill: bool = False, told: bool = False) -> None:
         self._workers.remove(worker)
         if kill:
             worker.process.kill()
-        else:
+        elif not told:
             with contextlib.suppress(OSError):
                 worker.conn.send(None)
         worker.process.join(5)
@@ -224,8 +224,14 @@ class LocalPool:
         return out
 
     def close(self) -> None:
+        # every idle worker is told to stop first, so they exit side by side, not one
+        # after the other's join
+        for w in self._workers:
+            if w.task is None:
+                with contextlib.suppress(OSError):
+                    w.conn.send(None)
         for w in list(self._workers):
-            self._retire(w, kill=w.task is not None)
+            self._retire(w, kill=w.task is not None, told=True)
 
     def abort(self) -> None:
         for w in list(self._workers):
