@@ -10,6 +10,10 @@ raw ``mj_step`` measured in the same process, and -j 2 against -j 1 with batches
 (beside the machine ceiling below):
 
     .venv/bin/python benchmarks/bench_sweep.py --lockstep [--runs 64] [--batch 16] [--duration 5]
+        [--repeats 1]
+
+With ``--repeats R`` each of the three sweeps runs R times, interleaved, and the best
+of each is kept (this host's speed drifts by tens of percent within minutes).
 
 Target: -j 2 at least 1.8x the throughput of -j 1 (issue 8). Each measurement
 includes starting the worker processes, as a real sweep does. The default run length
@@ -141,7 +145,7 @@ def _raw_step_us(steps: int = 20_000) -> float:
     return (time.perf_counter() - t0) / steps * 1e6
 
 
-def lockstep(runs: int, batch: int, duration: float) -> None:
+def lockstep(runs: int, batch: int, duration: float, repeats: int = 1) -> None:
     """Issue 16's figures: --batch 1 against --batch N at -j 1, and -j 2 against -j 1."""
     from anat_mj.sweep.driver import SweepOptions, run_sweep
 
@@ -157,14 +161,17 @@ def lockstep(runs: int, batch: int, duration: float) -> None:
         assert report.ok == len(points), report
         return elapsed
 
-    raws = [_raw_step_us()]  # raw mj_step between the sweeps, the best kept: the
-    one = wall(1, 1)  # host's speed drifts within minutes
-    raws.append(_raw_step_us())
-    batched = wall(1, batch)
-    raws.append(_raw_step_us())
-    two = wall(2, batch)
-    raws.append(_raw_step_us())
-    raw = min(raws)
+    # raw mj_step between the sweeps, and each sweep's best of ``repeats`` interleaved
+    # rounds: the host's speed drifts within minutes
+    raws, ones, batches, twos = [_raw_step_us()], [], [], []
+    for _ in range(repeats):
+        ones.append(wall(1, 1))
+        raws.append(_raw_step_us())
+        batches.append(wall(1, batch))
+        raws.append(_raw_step_us())
+        twos.append(wall(2, batch))
+        raws.append(_raw_step_us())
+    raw, one, batched, two = min(raws), min(ones), min(batches), min(twos)
     per_one = one / (runs * steps) * 1e6
     per_batch = batched / (runs * steps) * 1e6
     print(f"{runs} runs of {FTC.name}, {duration} s each; raw mj_step {raw:.2f} µs")
@@ -188,9 +195,12 @@ def main() -> None:
     parser.add_argument("--lockstep", action="store_true", help="issue 16's batch figures")
     parser.add_argument("--runs", type=int, default=64, help="runs of the --lockstep sweep")
     parser.add_argument("--batch", type=int, default=16, help="--batch of the --lockstep sweep")
+    parser.add_argument(
+        "--repeats", type=int, default=1, help="interleaved rounds of the --lockstep sweeps"
+    )
     args = parser.parse_args()
     if args.lockstep:
-        lockstep(args.runs, args.batch, args.duration or 5.0)
+        lockstep(args.runs, args.batch, args.duration or 5.0, args.repeats)
         return
     args.duration = args.duration or 40.0
     one = throughput(1, args.duration)
