@@ -10,8 +10,9 @@ one. The batch stacks the worlds' STW-TOSM banks, detectors and STW-SOSM-FTC con
 (anat_mj.loop.stacked), evaluates their nominal models in one C call per stack, and runs
 the per-tick copies, the sine references and the physics steps of all worlds in one C
 call each (docs/sweeps.md); each plant's step preparation stays per world in Python.
-``ANAT_MJ_NATIVE=0`` measures the same without the C libraries. The rounds are interleaved and the best of each kept:
-this host's speed drifts by tens of percent within minutes.
+``ANAT_MJ_NATIVE=0`` measures the same without the C libraries. The rounds are
+interleaved and the best of each kept: this host's speed drifts by tens of percent
+within minutes.
 """
 
 from __future__ import annotations
