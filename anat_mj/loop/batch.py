@@ -87,18 +87,16 @@ class _StackedStages:
         self._stacked = [bool(loop.banks) and all(a and d for a, d in self.plan[w])
                          for w, loop in enumerate(loops)]  # fmt: skip
         self._bind_inputs()
-        self._corrections, self._corrected = self._correction_copies(live)
+        self._corrections = self._correction_copies(live)
         self.controllers: list[tuple[list[int], StackedSliding | StackedPD]] = []
         self._stack_controllers()
-        self._limits = [
-            (controllers, limits)
-            for worlds, controllers in self.controllers
-            if (limits := self._stacked_limit(worlds, live)) is not None
-        ]
+        self._limits: list[tuple[StackedSliding | StackedPD, tuple]] = []
         #: per world: whether its torque limits are applied over a stack
         self._limited = [False] * len(loops)
         for worlds, controllers in self.controllers:
-            if any(c is controllers for c, _ in self._limits):
+            limits = self._stacked_limit(worlds, live)
+            if limits is not None:
+                self._limits.append((controllers, limits))
                 for w in worlds:
                     self._limited[w] = True
 
@@ -143,7 +141,7 @@ class _StackedStages:
             detectors.bind(outs)
             self._detector_inputs.append(outs)
 
-    def _correction_copies(self, live: np.ndarray) -> tuple[RowCopies | None, list[bool]]:
+    def _correction_copies(self, live: np.ndarray) -> RowCopies | None:
         """``Supervisor.correct``'s two copies for every world in one table: the raw
         reading into the supervisor's history ring, and into the corrected reading
         (which the supervisor then corrects in place where it has a correction). The
@@ -154,10 +152,9 @@ class _StackedStages:
             copies.append(RowCopy(y, sup._hist, w, ring=True))
             copies.append(RowCopy(y, loop.y_corrected, w, rows=False))
         try:
-            table: RowCopies | None = RowCopies(copies, live)
-        except (OSError, ValueError):
-            table = None
-        return table, [table is not None] * len(self.loops)
+            return RowCopies(copies, live)
+        except (OSError, ValueError):  # no library, or a reading that is not plain
+            return None
 
     def _stack_controllers(self) -> None:
         """The controller stacks, one per :func:`controller_stack_key` of two or more."""
@@ -183,13 +180,13 @@ class _StackedStages:
     def observe(self, k: int, live: list[int], readings: list[np.ndarray]) -> None:
         """Tick k's corrected readings, observer outputs and decisions of every live
         world, left in each loop's ``_outs`` and ``_decisions``."""
-        loops, tabled = self.loops, self._corrected
+        loops, tabled = self.loops, self._corrections is not None
         if self._corrections is not None:
             self._corrections(k)  # the raw readings kept, and copied uncorrected
         for w in live:
             loop = loops[w]
             sup = loop.supervisor
-            if not tabled[w] or sup._k != k:
+            if not tabled or sup._k != k:
                 sup.correct(readings[w], loop.y_corrected)
                 continue
             sup._k += 1  # Supervisor.correct, but for the copies the table made

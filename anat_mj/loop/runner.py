@@ -317,19 +317,13 @@ class _Loop:
     def step(self, k: int) -> np.ndarray | None:
         """Apply tick k's torque over one period: the next readings, or None once the
         plant diverged (the run's status and message are then set)."""
-        y = self.advance(k)
-        if y is not None:
-            self.recorder.joint["tau_act"][k] = self.plant.truth.tau_act
-        return y
-
-    def advance(self, k: int) -> np.ndarray | None:
-        """:meth:`step` but for the record of the applied force, which is left to the
-        caller unless the plant diverged (then it is NaN)."""
         try:
-            return self.plant.step(self.tau)
+            y = self.plant.step(self.tau)
         except SimulationDivergedError as exc:
             self.diverged(k, exc)
             return None
+        self.recorder.joint["tau_act"][k] = self.plant.truth.tau_act
+        return y
 
     def diverged(self, k: int, exc: SimulationDivergedError) -> None:
         """Tick k's step diverged: the run's status, message and time, and a NaN force."""

@@ -46,8 +46,7 @@ class StackedDetectors:
         self._below = np.zeros((W, r), bool)
         self._all_below = np.zeros(W, bool)
         self._general = np.zeros(W, bool)
-        self.active = [True] * W
-        self.mask = np.ones(W, bool)  # the active worlds, for the C gather
+        self.active = np.ones(W, bool)  # also read by the C gather
         self._calm = np.zeros(W, bool)
         self._skip = np.zeros(W, bool)
         self._idle = [d._idle for d in self.detectors]
@@ -59,13 +58,12 @@ class StackedDetectors:
         gathered into the stack in one C call."""
         res = self.residuals
         copies = [RowCopy(out.residuals, res[w], w, False) for w, out in enumerate(outputs)]
-        table = row_copies(copies, self.mask)
+        table = row_copies(copies, self.active)
         self._bound = None if table is None else (outputs, [o.residuals for o in outputs], table)
 
     def freeze(self, w: int) -> None:
         """World w has ended: its detector is no longer updated."""
         self.active[w] = False
-        self.mask[w] = False
         self._calm[w] = False
 
     def update(self, t: float, outputs: Sequence) -> list[Decision | None]:
