@@ -193,3 +193,47 @@ def test_workers_start_with_one_thread_numeric_pools_user_values_kept(tmp_path, 
     child.join(60)
     assert seen.read_text().split() == ["1", "3"]
     assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"
+
+
+def test_the_table_is_written_when_the_first_row_comes(tmp_path):
+    """The first row rewrites results.parquet at once (then every flush_every), so the
+    table is there to read from the first finished run on."""
+    from anat_mj.sweep.results import ResultsStore
+
+    store = ResultsStore(tmp_path, ["a", "b"], ["run_id"], flush_every=3600.0)
+    store.append({"run_id": "b", "status": "ok", "x": 1.0})
+    assert table(tmp_path) == [{"run_id": "b", "status": "ok", "x": 1.0}]
+    store.append({"run_id": "a", "status": "ok", "x": 2.0})
+    assert len(table(tmp_path)) == 1  # the next rewrite waits for flush_every
+    store.close()
+    assert [r["run_id"] for r in table(tmp_path)] == ["a", "b"]
+
+
+def test_a_worker_imports_neither_the_driver_nor_pyarrow():
+    """What a spawned worker imports to run units (anat_mj.sweep.executors, the parser,
+    the runners): the sweep package names its driver lazily, and the run files import
+    pyarrow only to write, so a worker that keeps no run starts without them."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, anat_mj.sweep.executors, anat_mj.config.scenario, anat_mj.loop.batch, "
+        "anat_mj.loop.runner; print(sorted(m for m in ('pyarrow', 'pandas', "
+        "'anat_mj.sweep.driver', 'anat_mj.sweep.results') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+    import anat_mj.sweep as package
+
+    assert package.run_sweep is run_sweep and "run_sweep" in dir(package)
+
+
+def test_a_worker_told_to_stop_exits_at_once_with_status_0():
+    """A stopped worker ends through os._exit (no interpreter teardown on the sweep's
+    clock) with exit code 0, which the pool does not count as a death."""
+    pool = LocalPool(1)
+    worker = pool._spawn()
+    worker.conn.send(None)
+    worker.process.join(30)
+    assert worker.process.exitcode == 0
+    pool.abort()

@@ -59,17 +59,22 @@ class Checks:
             differs only in these is a warning (the sweep means to vary them over
             fixed thresholds), whatever ``stale_calibration`` says.
         warn: Emit warnings at all (off where a worker re-validates a checked run).
+        robot: Run the checks against the robot (``check_against_robot``: joints,
+            limits, timing, stages; about 5 ms a run, a model built and stages reset).
+            Off where a worker re-parses a run that was checked in full before.
     """
 
     max_steps: int | None = MAX_STEPS
     stale_calibration: StalePolicy = "refuse"
     swept: tuple[str, ...] = field(default_factory=tuple)
     warn: bool = True
+    robot: bool = True
 
 
 #: For a scenario that was already validated in full (a sweep or calibration worker
-#: re-parsing it): no limit, no stale refusal, no repeated warning.
-VALIDATED = Checks(max_steps=None, stale_calibration="ignore", warn=False)
+#: re-parsing it): no limit, no stale refusal, no repeated warning, and the checks
+#: against the robot not repeated (the schema still is: it makes the Scenario).
+VALIDATED = Checks(max_steps=None, stale_calibration="ignore", warn=False, robot=False)
 
 
 def available_memory() -> int | None:

@@ -406,9 +406,10 @@ def parse_scenario(
         raise _format_pydantic(source, err) from None
     _bools_for_numbers(source, data)
     check_run_size(scenario, source, checks)  # before anything sized by the run
-    from anat_mj.loop.build import check_against_robot  # the builder needs the schema
+    if checks.robot:
+        from anat_mj.loop.build import check_against_robot  # the builder needs the schema
 
-    check_against_robot(scenario, source)
+        check_against_robot(scenario, source)
     check_calibrations(scenario, source, checks)
     return scenario
 

@@ -16,8 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from anat_mj.errors import AnatError
 
@@ -48,6 +46,9 @@ def _jsonable(value: Any) -> Any:
 def write_timeseries(path: Path, columns: Mapping[str, np.ndarray]) -> None:
     """timeseries.parquet, each field with its ``unit`` and ``description`` from the
     data dictionary (docs/data-dictionary.md) in the schema's field metadata."""
+    import pyarrow as pa  # here: a sweep worker that keeps no run never loads it
+    import pyarrow.parquet as pq
+
     from anat_mj.record.dictionary import field_metadata
 
     arrays = {name: pa.array(values) for name, values in columns.items()}
@@ -62,6 +63,8 @@ def write_summary(path: Path, summary: Mapping[str, Any]) -> None:
 
 
 def read_timeseries(path: Path) -> dict[str, np.ndarray]:
+    import pyarrow.parquet as pq
+
     table = pq.read_table(path)
     return {name: table.column(name).to_numpy() for name in table.column_names}
 

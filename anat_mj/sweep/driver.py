@@ -324,15 +324,31 @@ def run_sweep(
     # run id -> [its unit's runs still to come back, that unit's size]: capacity
     # counts units, while outcomes come one per run
     pending: dict[str, list[int]] = {}
+
+    def refill() -> None:
+        nonlocal in_flight
+        while queue and in_flight < executor.capacity:
+            unit = queue.popleft()
+            tasks = unit_tasks(unit)
+            left = [len(tasks), len(tasks)]
+            pending.update((t.run_id, left) for t in tasks)
+            executor.submit(unit)
+            in_flight += 1
+
+    rows: list[dict[str, Any]] = []  # finished, not yet in the store
+
+    def store_rows() -> None:
+        while rows:
+            row = rows[0]
+            store.append(row)
+            del rows[0]  # after the append: an interrupt in between journals it twice, not never
+            progress.update(row["status"])
+            report.ok += row["status"] == "ok"
+            report.failed += row["status"] != "ok"
+
     try:
         while queue or in_flight:
-            while queue and in_flight < executor.capacity:
-                unit = queue.popleft()
-                tasks = unit_tasks(unit)
-                left = [len(tasks), len(tasks)]
-                pending.update((t.run_id, left) for t in tasks)
-                executor.submit(unit)
-                in_flight += 1
+            refill()
             retries: list[RunTask] = []
             for outcome in executor.poll(0.5):
                 task = outcome.task
@@ -347,14 +363,13 @@ def run_sweep(
                     retries.append(_retry(task))
                     report.retried += 1
                     continue
-                row = _row(by_id[task.run_id], outcome)
-                store.append(row)
-                progress.update(row["status"])
-                report.ok += row["status"] == "ok"
-                report.failed += row["status"] != "ok"
+                rows.append(_row(by_id[task.run_id], outcome))
             queue.extendleft(reversed(retries))  # next, in their order
+            refill()  # before the rows: a table rewrite must not leave a worker idle
+            store_rows()
     except KeyboardInterrupt:
         report.interrupted = True
+        store_rows()  # what had come back is kept
         if executor is not None:
             executor.abort()
             executor = None

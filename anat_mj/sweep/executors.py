@@ -25,6 +25,7 @@ import contextlib
 import multiprocessing as mp
 import os
 import signal
+import sys
 import time
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
@@ -88,9 +89,22 @@ def _worker_main(conn: Connection) -> None:
         except EOFError:
             return
         if task is None:
-            return
+            _exit_now(conn)
         conn.send(("start", task.run_id))
         conn.send(("done", run_unit(task)))
+
+
+def _exit_now(conn: Connection) -> None:
+    """End a worker the driver told to stop, without the interpreter's teardown.
+
+    Freeing every module and a run's arrays took 0.1–0.2 s per worker, on the sweep's
+    clock at each close. The worker holds nothing that needs it: its rows went back
+    over the pipe, and the run directories it wrote are closed.
+    """
+    conn.close()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def unit_timeout(timeout: float | None, unit: Unit) -> float | None:

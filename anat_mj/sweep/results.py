@@ -7,9 +7,13 @@ mid-write) is ignored on reading. When a run id appears twice (``--retry-failed`
 the later row wins.
 
 ``results.parquet`` is rewritten from the journal, atomically (a temporary file
-renamed over the old one), every ``flush_every`` seconds and at the end: readers
-never see a half-written table. Rows are in expansion order, whatever the order in
-which runs finished, so the table does not depend on the worker count.
+renamed over the old one), when the first row comes, then every ``flush_every``
+seconds and at the end: readers never see a half-written table. The early first
+rewrite puts a table there to read from the first finished run on, and it moves the
+slowest rewrite (pyarrow loads pandas on its first conversion, about 0.3 s) to while
+the workers run rather than after the last of them. Rows are in expansion order,
+whatever the order in which runs finished, so the table does not depend on the worker
+count.
 """
 
 from __future__ import annotations
@@ -132,7 +136,7 @@ class ResultsStore:
         self._handle = (out / JOURNAL).open("a", encoding="utf-8")
         if self._handle.tell() and not _ends_with_newline(out / JOURNAL):
             self._handle.write("\n")  # end a torn last line, or the next row joins it
-        self._last_flush = time.monotonic()
+        self._last_flush = -math.inf  # the first row rewrites the table (see above)
 
     def finished_ids(self, retry_failed: bool = False) -> set[str]:
         """Run ids with a row (with ``retry_failed``, only those that succeeded)."""
