@@ -272,3 +272,32 @@ def test_incipient_follows_eq_4_7() -> None:
     expected = np.where(r.t >= 0.2 - 1e-9, 1 - np.exp(-rate * np.maximum(r.t - 0.2, 0)), 0)
     assert np.abs(r.beta[:, 0] - expected).max() < 1e-9
     assert math.isclose(r.beta[-1, 0], 1 - math.exp(-rate * 1.3), abs_tol=1e-9)
+
+
+@pytest.mark.parametrize("profile", ["abrupt", "incipient", "ramp", "intermittent"])
+def test_beta_holds_still_over_the_interval_steady_until_claims(profile):
+    """Profile.steady_until(t) is what lets the plant skip re-evaluating the actuators
+    and truth.beta: β must equal β(t) at every sampled t' in [t, steady_until(t)), on
+    both sides of the onset and the end (within TIME_TOL of each too), and the claimed
+    intervals must cover the times outside the fault window."""
+    from anat_mj.faults.profiles import TIME_TOL, Profile
+
+    extra = {"incipient": {"rate": 2.0}, "ramp": {"ramp_time": 0.5}}.get(profile, {})
+    if profile == "intermittent":
+        extra = {"period": 0.2, "duty": 0.5}
+    spec = FaultSpec(
+        target="actuator", joint="q3", type="bias", magnitude=1.0, onset=1.0, end=2.0,
+        profile=profile, **extra,
+    )  # fmt: skip
+    edges = [1.0, 2.0]
+    times = sorted(
+        {*np.linspace(0.0, 3.0, 301), *(e + d for e in edges for d in (-2e-9, -1e-9, 0.0, 1e-9))}
+    )
+    p = Profile(spec, np.random.default_rng(0))
+    for t in times:
+        until = p.steady_until(t)
+        assert until >= t
+        if t < 1.0 - TIME_TOL or t >= 2.0 - TIME_TOL or profile == "abrupt":
+            assert until > t  # outside the window (and over an abrupt one) it holds still
+        later = [x for x in times if t <= x < until]
+        assert all(p.beta(x) == p.beta(t) for x in later), (t, until)

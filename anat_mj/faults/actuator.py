@@ -15,6 +15,7 @@ MuJoCo then clamps τ to ``forcerange``. Everything is a function of ``d.time``,
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -61,6 +62,15 @@ class ActuatorChannel:
     def reset(self) -> None:
         for f in self.faults:
             f.reset()
+
+    def steady_until(self, t: float) -> float:
+        """A time [s] before which :meth:`gain` and :meth:`bias` keep their values at t,
+        whatever the command: the profiles' (:meth:`Profile.steady_until`), where no
+        fault reads the command (``stuck`` captures it, ``saturation`` clips it);
+        t itself otherwise (no interval)."""
+        if self._sat or any(f.kind == "stuck" for f in self.faults):
+            return t
+        return min((f.profile.steady_until(t) for f in self.faults), default=math.inf)
 
     def _capture(self, t: float, c: float) -> None:
         for f in self.faults:

@@ -51,6 +51,21 @@ class Profile:
         """Whether t [s] is at or after the onset."""
         return t >= self.onset - TIME_TOL
 
+    def steady_until(self, t: float) -> float:
+        """A time [s] before which β keeps the value β(t): β(t') = β(t) for every
+        t' in [t, steady_until(t)) (an empty interval where it may change at once).
+
+        β is 0 before the onset and after the end, whatever the profile, and 1 over an
+        abrupt fault's whole window; inside the window of the other profiles it moves
+        (the intermittent jitter is also drawn there, cycle by cycle), so no interval
+        is claimed. The plant uses this to skip re-evaluating what cannot change.
+        """
+        if t < self.onset - TIME_TOL:
+            return self.onset - TIME_TOL
+        if t >= self.end - TIME_TOL:
+            return math.inf
+        return self.end - TIME_TOL if self.kind == "abrupt" else t
+
     def _live(self, t: float) -> bool:
         return self.onset - TIME_TOL <= t < self.end - TIME_TOL
 

@@ -19,6 +19,7 @@ only slower. :func:`native_status` says which and why.
 from __future__ import annotations
 
 import ctypes
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -157,6 +158,9 @@ class NativeWorld:
             _ptr(self._ring_size), _ptr(self.gain), _ptr(self.bias),
         )  # fmt: skip
         self._model_address = model._address
+        #: (t, until): the actuators' gain and bias were evaluated at t and hold still
+        #: before until [s]; none yet
+        self._steady = (math.inf, -math.inf)
 
     def register(self, hooks: _Hooks) -> None:
         """Hand this world to the C hooks (while its plant's with-block runs)."""
@@ -167,9 +171,11 @@ class NativeWorld:
         hooks.lib.anat_unregister(ctypes.c_void_p(self._model_address))
 
     def reset(self) -> None:
-        """Forget the stuck faults' held readings (the plant's reset)."""
+        """Forget the stuck faults' held readings and the actuators' last evaluation
+        (the plant's reset)."""
         self.table[:, F_HOLD] = 0.0
         self.table[:, F_HAS_HOLD] = 0.0
+        self._steady = (math.inf, -math.inf)
 
     def prepare_sensors(self, t: float, k: int) -> None:
         """What the sensor hook reads at time t [s], physics step k: the encoder row and
@@ -186,7 +192,13 @@ class NativeWorld:
             row[F_K0] = f.k0 or 0  # None until a delay's first step
 
     def prepare_actuators(self, t: float) -> None:
-        """Each faulted actuator's gain and bias at time t [s] for the command in ctrl."""
+        """Each faulted actuator's gain and bias at time t [s] for the command in ctrl.
+
+        Where no channel can have changed since the last evaluation (t inside the
+        interval its faults' profiles hold still, :meth:`ActuatorChannel.steady_until`,
+        and not before it), the values in place are those and nothing is evaluated."""
+        if self._steady[0] <= t < self._steady[1]:
+            return
         ctrl = self._ctrl
         for act, ch in self._channels.items():
             c = float(ctrl[act])
@@ -194,3 +206,5 @@ class NativeWorld:
                 self.gain[act] = ch.gain(t, c)
             if ch.needs_bias:
                 self.bias[act] = ch.bias(t, c)
+        until = min((ch.steady_until(t) for ch in self._channels.values()), default=math.inf)
+        self._steady = (t, until)

@@ -12,6 +12,7 @@ sensor lag. Only the recorder and the metrics may read :attr:`Plant.truth`,
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass, field
@@ -145,6 +146,8 @@ class Plant:
         self._components: list[ComponentFault] = []
         per_actuator: dict[int, list[ActuatorFault]] = {}
         self._profiles: list[Profile] = []
+        #: (t, until): truth.beta was evaluated at t and holds still before until [s]
+        self._betas_steady = (math.inf, -math.inf)
         for spec, rng in zip(self._specs, streams, strict=True):
             j = layout.joint_index.get(spec.joint, -1) if spec.joint is not None else -1
             if spec.target == "sensor":
@@ -250,6 +253,7 @@ class Plant:
         d.qpos[:] = q0
         d.qvel[:] = qd0
         self._enc.reset()
+        self._betas_steady = (math.inf, -math.inf)  # truth.beta evaluated afresh
         for f in self._sensor_faults:
             f.reset()
         for ch in self._channels.values():
@@ -372,9 +376,13 @@ class Plant:
     def _update_truth(self, t: float | None = None) -> None:
         truth = self.truth
         truth.t = t = self._d.time if t is None else t
+        since, until = self._betas_steady
+        if since <= t < until:  # no profile can have moved since the last evaluation
+            return
         beta = truth.beta
         for i, p in enumerate(self._profiles):
             beta[i] = p.beta(t)
+        self._betas_steady = (t, min((p.steady_until(t) for p in self._profiles), default=math.inf))
 
     # -- read-only facts ---------------------------------------------------------------
     @property
