@@ -283,3 +283,74 @@ def test_worlds_stepped_in_c_beside_a_world_with_substeps_equal_their_runs():
         assert result.columns.keys() == solo.columns.keys()
         for key, column in solo.columns.items():
             np.testing.assert_array_equal(result.columns[key], column, err_msg=key)
+
+
+def test_encoder_rows_written_for_many_worlds_equal_each_worlds_own():
+    """Worlds whose sensor hook reads only the encoder row and the step (no sensor
+    fault, no bias walk) get them from one table; beside them a world with a sensor
+    fault and one with a bias walk prepare their own. Over 2.2 s (two noise-block
+    refills) every world equals its run alone, and each encoder ends where its run
+    alone leaves it (row, step, noise block)."""
+    from pathlib import Path
+
+    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.loop.batch import run_batch
+    from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.stacked import physics
+    from anat_mj.plant.encoders import Encoders
+    from anat_mj.plant.native import NativeWorld
+
+    path = Path(__file__).resolve().parent.parent / "scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml"
+
+    def scenario(extra_faults=(), **changes):
+        data = read_yaml(path)
+        data["duration"], data["faults"][0]["onset"] = 2.2, 1.1
+        data["faults"] += list(extra_faults)
+        data.update(changes)
+        return parse_scenario(data, path.name, base_dir=path.parent)
+
+    plain = scenario()
+    sensor = {"target": "sensor", "joint": "q2", "type": "bias", "magnitude": 0.01, "onset": 0.7}
+    faulted = scenario([sensor])
+    walking = scenario(sensors={"bias_walk_std": 1e-4})
+    scenarios, seeds = [plain, faulted, walking, plain], [0, 1, 2, 3]
+    tables, made = [], []
+    original_rows, original_enc = physics._EncoderRows.__init__, Encoders.__init__
+
+    def rows_spy(self, *args, **kwargs):
+        original_rows(self, *args, **kwargs)
+        tables.append(self.on.tolist())
+
+    original_native = NativeWorld.__init__
+
+    def enc_spy(self, *args, **kwargs):
+        original_enc(self, *args, **kwargs)
+        made.append(self)
+
+    def native_spy(self, *args, **kwargs):
+        original_native(self, *args, **kwargs)
+        made.append(self)
+
+    physics._EncoderRows.__init__, Encoders.__init__ = rows_spy, enc_spy
+    NativeWorld.__init__ = native_spy
+    try:
+        batch = run_batch(scenarios, seeds)
+        in_batch = list(made)
+        made.clear()
+        solos = [run_scenario(s, seed) for s, seed in zip(scenarios, seeds, strict=True)]
+    finally:
+        physics._EncoderRows.__init__, Encoders.__init__ = original_rows, original_enc
+        NativeWorld.__init__ = original_native
+    assert tables == [[True, False, False, True]]
+    # per plant, in world order: its encoder model, then its registration with the hooks
+    assert len(in_batch) == len(made) == 8
+    for mine, alone in zip(in_batch, made, strict=True):
+        if isinstance(mine, NativeWorld):  # what the C hooks last read: row and step
+            np.testing.assert_array_equal(mine.control, alone.control)
+            continue
+        assert (mine._row, mine._k) == (alone._row, alone._k)
+        np.testing.assert_array_equal(mine.noise_block, alone.noise_block)
+        assert mine._noise_row is mine._noise_rows[mine._row - 1]
+    for result, solo in zip(batch, solos, strict=True):
+        for key, column in solo.columns.items():
+            np.testing.assert_array_equal(result.columns[key], column, err_msg=key)

@@ -373,6 +373,7 @@ def run_batch(
             k += 1
             if progress is not None and k % 1000 == 0:
                 progress(k, longest)
+        physics.close()
     return [
         loop.finish(seed, float(wall))
         for loop, seed, wall in zip(loops, resolved, walls, strict=True)

@@ -98,15 +98,19 @@ class Encoders:
         self.walk[:] = 0.0
         self._k = -1
 
+    def refill(self) -> None:
+        """Draw the next block of rows (white noise and walk steps) from the streams."""
+        if self.has_noise:
+            self._noise_rng.standard_normal(out=self.noise_block)
+            self.noise_block *= self._std
+        if self.has_walk:
+            self._walk_rng.standard_normal(out=self._steps)
+            self._steps *= self._walk_scale
+        self._row = 0
+
     def _advance(self, k: int) -> None:
         if self._row == NOISE_BLOCK:
-            if self.has_noise:
-                self._noise_rng.standard_normal(out=self.noise_block)
-                self.noise_block *= self._std
-            if self.has_walk:
-                self._walk_rng.standard_normal(out=self._steps)
-                self._steps *= self._walk_scale
-            self._row = 0
+            self.refill()
         if self.has_walk and k > 0:
             self.walk += self._step_rows[self._row]
         self._noise_row = self._noise_rows[self._row]
@@ -117,6 +121,19 @@ class Encoders:
         """Draw what step k needs (the C hooks then read :attr:`row` and :attr:`walk`)."""
         if k != self._k:
             self._advance(k)
+
+    @property
+    def next_row(self) -> int:
+        """The row the next step will read before any refill (NOISE_BLOCK: a refill is
+        due); with :meth:`refill` and :meth:`advanced_to`, what a lockstep batch uses to
+        advance many encoders at once."""
+        return self._row
+
+    def advanced_to(self, k: int, next_row: int) -> None:
+        """Record that steps up to k were drawn elsewhere, the next reading row being
+        ``next_row`` (a batch that advanced this encoder's rows without a walk)."""
+        self._row, self._k = next_row, k
+        self._noise_row = self._noise_rows[next_row - 1]
 
     @property
     def row(self) -> int:

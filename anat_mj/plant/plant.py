@@ -296,13 +296,19 @@ class Plant:
         hooks read at its two times."""
         if t is None:
             t = self._d.time
+        self._prepare_faults(t)
+        if self._native_live:
+            t1 = t + self._dt
+            self._native.prepare_sensors(t1, round(t1 / self._dt))  # type: ignore[union-attr]
+
+    def _prepare_faults(self, t: float) -> None:
+        """The component faults, and the faulted actuators' gain and bias for the C
+        hooks, at the step's time t [s] (all of :meth:`_before_physics` but the
+        sensors, which a batch may prepare for many worlds at once)."""
         for c in self._components:
             c.update(t)
         if self._native_live:
-            native = self._native
-            native.prepare_actuators(t)  # type: ignore[union-attr]
-            t1 = t + self._dt
-            native.prepare_sensors(t1, round(t1 / self._dt))  # type: ignore[union-attr]
+            self._native.prepare_actuators(t)  # type: ignore[union-attr]
 
     def _after_step(self, t: float | None = None) -> np.ndarray:
         """The truth at the step's end, time t [s] (None: read it), and the readings

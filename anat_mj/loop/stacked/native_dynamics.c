@@ -126,6 +126,19 @@ void anat_physics(int count, const World* worlds, const unsigned char* live,
   }
 }
 
+/* Encoders.prepare and NativeWorld.prepare_sensors (plant/native.py) for the worlds
+   whose sensor hook reads only the encoder row and the step index (no sensor fault, no
+   bias walk): their int64 control arrays get control[0] = row (C_ROW) and control[1]
+   = k (C_K), for every world marked on. */
+void anat_encoder_rows(int count, long long* const* controls, const unsigned char* on,
+                       long long row, long long k) {
+  for (int w = 0; w < count; w++) {
+    if (!on[w]) continue;
+    controls[w][0] = row;
+    controls[w][1] = k;
+  }
+}
+
 /* One world's single-component sine reference (reference.py _Sines._sample_one). */
 typedef struct {
   long n;

@@ -23,6 +23,7 @@ import numpy as np
 from anat_mj.errors import SimulationDivergedError
 from anat_mj.loop.stacked.copies import RowCopy, row_copies
 from anat_mj.loop.stacked.dynamics import native_dynamics
+from anat_mj.plant.encoders import NOISE_BLOCK
 
 __all__ = ["StackedPhysics"]
 
@@ -31,6 +32,84 @@ class _World(ctypes.Structure):
     """The C ``World``."""
 
     _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
+
+
+class _EncoderRows:
+    """``Encoders.prepare`` and the row part of ``NativeWorld.prepare_sensors`` for the
+    worlds whose sensor hook reads nothing per step but the encoder row and the step
+    index (:attr:`NativeWorld.rows_only`), every such world in one C call.
+
+    Stepped in lockstep from one start, those worlds read the same row of their own
+    noise block at every step and refill their blocks at the same steps, so one
+    counter stands for all of them. Each world's :class:`Encoders` object is told where
+    its rows stand (:meth:`Encoders.advanced_to`) when it leaves the table: when it
+    stops stepping, or at :meth:`close`.
+
+    Args:
+        plants: The batch's plants.
+        stepped: (W,) bool, the worlds stepped in C (:attr:`StackedPhysics.native`).
+        lib: The native_dynamics library.
+    """
+
+    def __init__(self, plants: Sequence[Any], stepped: np.ndarray, lib: ctypes.CDLL):
+        from anat_mj.plant.native import C_K, C_ROW
+
+        if (C_ROW, C_K) != (0, 1):  # the C function's layout
+            raise RuntimeError(f"_EncoderRows: expected C_ROW, C_K = 0, 1, got {C_ROW}, {C_K}")
+        first = next((p for w, p in enumerate(plants) if stepped[w] and p._native.rows_only), None)
+        phase = None if first is None else self._phase(first)
+        #: (W,) bool: the worlds whose rows this table writes (a world leaves on ending)
+        self.on = np.array(
+            [bool(stepped[w] and p._native.rows_only and self._phase(p) == phase)
+             for w, p in enumerate(plants)]
+        )  # fmt: skip
+        self._encoders = [p._native._enc for p in plants]
+        self._dt = None if first is None else first._dt
+        self.next_row = None if first is None else first._native._enc.next_row
+        self._k = None if first is None else first._native._enc._k
+        controls = [p._native.control.ctypes.data if self.on[w] else None
+                    for w, p in enumerate(plants)]  # fmt: skip
+        self._controls = (ctypes.c_void_p * len(plants))(*controls)
+        self._fresh = np.zeros(len(plants), bool)
+        fn = lib.anat_encoder_rows
+        fn.restype = None
+        fn.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_longlong,
+                       ctypes.c_longlong]  # fmt: skip
+        self._call = fn
+
+    @staticmethod
+    def _phase(plant: Any) -> tuple[int, int, float, float]:
+        enc = plant._native._enc
+        return enc.next_row, enc._k, float(plant.data.time), plant._dt
+
+    def advance(self, times: list[float], stepping: np.ndarray) -> None:
+        """The rows of the step from the worlds' common time [s] (``times``, per world),
+        for every world of the table that is ``stepping``; worlds that stopped are told
+        first."""
+        np.logical_and(self.on, stepping, out=self._fresh)
+        if not np.array_equal(self._fresh, self.on):
+            self._release(np.flatnonzero(self.on & ~self._fresh))
+        on = np.flatnonzero(self.on)
+        if not on.size:
+            return
+        if self.next_row == NOISE_BLOCK:
+            for w in on:
+                self._encoders[w].refill()
+            self.next_row = 0
+        t1 = times[on[0]] + self._dt
+        self._k = round(t1 / self._dt)  # NativeWorld's k, from Plant._before_physics
+        self._call(len(self.on), self._controls, self.on.ctypes.data, self.next_row, self._k)
+        self.next_row += 1
+
+    def _release(self, worlds: np.ndarray) -> None:
+        for w in worlds:
+            self._encoders[w].advanced_to(self._k, self.next_row)
+            self.on[w] = False
+            self._controls[w] = None
+
+    def close(self) -> None:
+        """Tell every world still in the table where its encoder's rows stand."""
+        self._release(np.flatnonzero(self.on))
 
 
 class StackedPhysics:
@@ -55,6 +134,7 @@ class StackedPhysics:
         #: each world's simulation time [s], as MuJoCo's data holds it after its step
         self._times = np.array([p.data.time for p in self.plants])
         self._torques = list(torques)
+        self._rows: _EncoderRows | None = None
         if not self.native.any():
             return
         copies = []
@@ -62,6 +142,13 @@ class StackedPhysics:
             if self.native[w]:
                 copies += [RowCopy(tau, p._tau_cmd, w, False), RowCopy(tau, p._ctrl, w, False)]
         self._commands = row_copies(copies, self._stepping)
+        rows = _EncoderRows(self.plants, self.native, lib)
+        self._rows = rows if rows.on.any() else None
+        #: per world, what prepares its step: all of it, or all but the table's rows
+        self._prepare = [
+            p._prepare_faults if self._rows is not None and self._rows.on[w] else p._before_physics
+            for w, p in enumerate(self.plants)
+        ]
         worlds = (_World * len(self.plants))()
         for entry, p in zip(worlds, self.plants, strict=True):
             entry.m, entry.d = p.model._address, p.data._address
@@ -86,18 +173,22 @@ class StackedPhysics:
         plants, stepping = self.plants, self._stepping
         out: list[tuple[int, np.ndarray | SimulationDivergedError]] = []
         np.logical_and(self.live, self.native, out=stepping)
-        if stepping.any():
+        steps = stepping.tolist()
+        if any(steps):
             self._commands()
             times = self._times.tolist()  # Python floats, as d.time reads
+            prepare = self._prepare
             for w in live:
-                if stepping[w]:
-                    plants[w]._before_physics(times[w])
+                if steps[w]:
+                    prepare[w](times[w])
+            if self._rows is not None:
+                self._rows.advance(times, stepping)
             self._call(*self._args)
             times = self._times.tolist()
         for w in live:
             p = plants[w]
             try:
-                if not stepping[w]:
+                if not steps[w]:
                     out.append((w, p.step(self._torques[w])))
                     continue
                 if self._bad[w]:
@@ -106,3 +197,9 @@ class StackedPhysics:
             except SimulationDivergedError as exc:  # the loop decides what it means
                 out.append((w, exc))
         return out
+
+    def close(self) -> None:
+        """After the last step: every plant's own state is whole again (the encoders
+        whose rows a table advanced are told where they stand)."""
+        if self._rows is not None:
+            self._rows.close()
