@@ -9,7 +9,7 @@ ch4 FTC scenario (``scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml``, seeds varie
 raw ``mj_step`` measured in the same process, and -j 2 against -j 1 with batches
 (beside the machine ceiling below):
 
-    .venv/bin/python benchmarks/bench_sweep.py --lockstep [--runs 64] [--batch 16] [--duration 5]
+    .venv/bin/python benchmarks/bench_sweep.py --lockstep [--runs 64] [--batch 32] [--duration 5]
         [--repeats 1]
 
 With ``--repeats R`` each of the three sweeps runs R times, interleaved, and the best
@@ -194,7 +194,7 @@ def main() -> None:
     parser.add_argument("--validate", type=int, default=250, help="random draws to validate")
     parser.add_argument("--lockstep", action="store_true", help="issue 16's batch figures")
     parser.add_argument("--runs", type=int, default=64, help="runs of the --lockstep sweep")
-    parser.add_argument("--batch", type=int, default=16, help="--batch of the --lockstep sweep")
+    parser.add_argument("--batch", type=int, default=32, help="--batch of the --lockstep sweep")
     parser.add_argument(
         "--repeats", type=int, default=1, help="interleaved rounds of the --lockstep sweeps"
     )

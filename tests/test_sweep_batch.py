@@ -393,7 +393,7 @@ def test_cli_batch_default_is_the_drivers_and_is_passed_on(tmp_path, monkeypatch
     from anat_mj.cli import sweep as cli
     from anat_mj.sweep import driver
 
-    assert cli.DEFAULT_BATCH == driver.DEFAULT_BATCH == SweepOptions(out=tmp_path).batch == 16
+    assert cli.DEFAULT_BATCH == driver.DEFAULT_BATCH == SweepOptions(out=tmp_path).batch == 32
     seen = []
     monkeypatch.setattr(
         driver, "run_sweep", lambda s, p, o: seen.append(o.batch) or driver.SweepReport(0, 0)
@@ -402,7 +402,7 @@ def test_cli_batch_default_is_the_drivers_and_is_passed_on(tmp_path, monkeypatch
     sweep_file.write_text(
         json.dumps({"base": str(EXAMPLES / "fault_free.yaml"), "set": {"duration": 0.1}})
     )
-    for extra, expected in (([], 16), (["--batch", "1"], 1)):
+    for extra, expected in (([], 32), (["--batch", "1"], 1)):
         out = tmp_path / f"out{expected}"
         assert main(["sweep", str(sweep_file), "--out", str(out), "--no-progress", *extra]) == 0
         assert seen[-1] == expected

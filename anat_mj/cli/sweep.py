@@ -18,7 +18,7 @@ from anat_mj.sweep.spec import SweepError
 
 #: --batch's default (anat_mj.sweep.driver.DEFAULT_BATCH, kept here so building the
 #: parser imports no more than it did).
-DEFAULT_BATCH = 16
+DEFAULT_BATCH = 32
 
 EXIT_INTERRUPTED = 130
 _LEVELS = ("none", "failed", "all")
@@ -200,7 +200,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
             "step up to N compatible runs (one control period, one robot) in lockstep "
             "in one worker; a batch's timeout is --timeout times its runs, and a "
             "crashed or timed-out batch is retried run by run; --batch 1 runs each "
-            "alone. Default 16, lowered so that every worker gets a batch; the results "
+            "alone. Default 32, lowered so that every worker gets a batch; the results "
             "are the same whatever N (docs/sweeps.md)"
         ),
     )

@@ -40,11 +40,11 @@ __all__ = [
 
 #: Attempts per run when its worker crashes (the first try and one retry).
 MAX_ATTEMPTS = 2
-#: Runs per lockstep batch unless --batch says otherwise: the stacked stages make a
-#: batch of 16 ch4 FTC runs about 1.3× faster than its runs one by one (4 or 8: 1.17×),
-#: with the same results bit for bit (docs/sweeps.md); 16 ch4 FTC worlds of 40 s
-#: record about 270 MB of columns in a worker.
-DEFAULT_BATCH = 16
+#: Runs per lockstep batch unless --batch says otherwise: on 64 ch4 FTC runs a batch
+#: of 32 measured 3.26× the throughput of the runs one by one, 16 2.63× (docs/sweeps.md,
+#: "Default"), with the same results bit for bit; 32 ch4 FTC worlds of 40 s record
+#: about 540 MB of columns in a worker.
+DEFAULT_BATCH = 32
 
 
 @dataclass
