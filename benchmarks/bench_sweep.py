@@ -15,8 +15,11 @@ raw ``mj_step`` measured in the same process, and -j 2 against -j 1 with batches
 With ``--repeats R`` each of the three sweeps runs R times, interleaved, and the best
 of each is kept (this host's speed drifts by tens of percent within minutes).
 
-Target: -j 2 at least 1.8x the throughput of -j 1 (issue 8). Each measurement
-includes starting the worker processes, as a real sweep does. The default run length
+Target: -j 2 at least 1.8x the throughput of -j 1 (issue 8), on the per-run path
+(``--batch 1``, as issue 8 measured it); the same at the default ``--batch`` is printed
+beside it (8 runs are one batch of 8 at -j 1 but two of 4 at -j 2, which are slower
+per run, so that ratio is lower by construction). Each measurement includes starting
+the worker processes, as a real sweep does. The default run length
 is the thesis scenarios' 40 s.
 
 The same run also measures the machine's own ceiling: one run of the same scenario in
@@ -49,14 +52,17 @@ def _sweep(duration: float, count: int):
     return sweep, expand(sweep)[0]
 
 
-def throughput(jobs: int, duration: float) -> float:
-    """Runs per second of wall time for 8 runs with ``jobs`` workers."""
+def throughput(jobs: int, duration: float, batch: int | None = 1) -> float:
+    """Runs per second of wall time for 8 runs with ``jobs`` workers, at ``--batch``
+    ``batch`` (None: the default)."""
     from anat_mj.sweep.driver import SweepOptions, run_sweep
 
     sweep, points = _sweep(duration, 8)
+    extra = {} if batch is None else {"batch": batch}
     with tempfile.TemporaryDirectory() as tmp:
+        options = SweepOptions(out=Path(tmp), jobs=jobs, progress=False, **extra)
         t0 = time.perf_counter()
-        report = run_sweep(sweep, points, SweepOptions(out=Path(tmp), jobs=jobs, progress=False))
+        report = run_sweep(sweep, points, options)
         wall = time.perf_counter() - t0
     assert report.ok == len(points), report
     return len(points) / wall
@@ -207,12 +213,19 @@ def main() -> None:
     two = throughput(2, args.duration)
     ceiling = machine_ceiling(args.duration)
     print(
-        f"8 runs of {args.duration} s: -j 1 {one:.2f} runs/s, -j 2 {two:.2f} runs/s, "
-        f"ratio {two / one:.2f}x (target >= 1.8x)"
+        f"8 runs of {args.duration} s, --batch 1: -j 1 {one:.2f} runs/s, -j 2 {two:.2f} "
+        f"runs/s, ratio {two / one:.2f}x (target >= 1.8x)"
     )
     print(
         f"machine ceiling (the same run in 2 independent processes / 1): {ceiling:.2f}x; "
         f"the sweep reaches {two / one / ceiling:.0%} of it"
+    )
+    # the default --batch is lowered to one batch per worker: 8 runs go as one batch of
+    # 8 at -j 1 and two of 4 at -j 2, and a batch of 8 is faster per run than one of 4
+    one_b, two_b = throughput(1, args.duration, None), throughput(2, args.duration, None)
+    print(
+        f"default --batch: -j 1 {one_b:.2f} runs/s (one batch of 8), -j 2 {two_b:.2f} "
+        f"runs/s (two of 4), ratio {two_b / one_b:.2f}x"
     )
     cached, plain = validation(args.validate)
     print(
