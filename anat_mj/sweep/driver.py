@@ -316,6 +316,8 @@ def run_sweep(
     todo = [p for p in points if p.run_id not in done]
     report = SweepReport(total=len(points), skipped=len(points) - len(todo))
     by_id = {p.run_id: p for p in todo}
+    if todo:
+        _warm_table_writer()
     executor = executor or (make_executor(options) if todo else None)
     size = batch_size(options.batch, len(todo), executor.capacity if executor else 1)
     queue: deque[Unit] = deque(_unit(b, sweep, options) for b in group_batches(todo, size))
@@ -380,6 +382,21 @@ def run_sweep(
         store.close()
     report.wall_time = time.perf_counter() - t0
     return report
+
+
+def _warm_table_writer() -> None:
+    """Let pyarrow load what its first conversion loads (pandas, about 0.3 s) in a
+    background thread while the workers start: at -j 1 on an idle core, at -j N beside
+    the workers' own imports, and not on the sweep's clock when the first rows come
+    (with one batch per worker, near its end)."""
+    import threading
+
+    def convert() -> None:
+        import pyarrow as pa
+
+        pa.array([0.0])
+
+    threading.Thread(target=convert, name="anat-mj-table-warmup").start()
 
 
 def _task(point: RunPoint, sweep: Sweep, options: SweepOptions) -> RunTask:
