@@ -237,3 +237,61 @@ def test_a_worker_told_to_stop_exits_at_once_with_status_0():
     worker.process.join(30)
     assert worker.process.exitcode == 0
     pool.abort()
+
+
+class InProcess:
+    """An executor that runs each unit in this process at its first poll, and logs
+    the driver's calls (``submit``) beside the store's (``append``)."""
+
+    capacity = 1
+
+    def __init__(self, log: list[str]):
+        self.log, self.units = log, []
+
+    def submit(self, unit):
+        self.log.append(f"submit {unit.run_id}")
+        self.units.append(unit)
+
+    def poll(self, timeout):
+        from anat_mj.sweep.executors import Outcome
+        from anat_mj.sweep.worker import run_unit, unit_tasks
+
+        out = []
+        while self.units:
+            unit = self.units.pop(0)
+            rows = run_unit(unit)
+            out += [Outcome(t, "done", row=r) for t, r in zip(unit_tasks(unit), rows, strict=True)]
+        return out
+
+    def close(self):
+        pass
+
+    def abort(self):
+        pass
+
+
+def test_the_next_unit_goes_out_before_the_finished_rows_are_written(tmp_path, monkeypatch):
+    """A worker must not wait while the driver journals rows and rewrites the table:
+    the driver refills every free worker first."""
+    from anat_mj.sweep import results
+
+    sweep, points = small_sweep()
+    log: list[str] = []
+    original = results.ResultsStore.append
+
+    def append(self, row):
+        log.append(f"append {row['run_id']}")
+        original(self, row)
+
+    monkeypatch.setattr(results.ResultsStore, "append", append)
+    report = run_sweep(sweep, points[:3], options(tmp_path / "out"), executor=InProcess(log))
+    assert report.ok == 3
+    ids = [p.run_id for p in points[:3]]
+    assert log == [
+        f"submit {ids[0]}",
+        f"submit {ids[1]}",
+        f"append {ids[0]}",
+        f"submit {ids[2]}",
+        f"append {ids[1]}",
+        f"append {ids[2]}",
+    ]
