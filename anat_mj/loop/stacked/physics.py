@@ -71,6 +71,7 @@ class _EncoderRows:
                     for w, p in enumerate(plants)]  # fmt: skip
         self._controls = (ctypes.c_void_p * len(plants))(*controls)
         self._fresh = np.zeros(len(plants), bool)
+        self._first = self._first_on()
         fn = lib.anat_encoder_rows
         fn.restype = None
         fn.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_longlong,
@@ -89,14 +90,13 @@ class _EncoderRows:
         np.logical_and(self.on, stepping, out=self._fresh)
         if not np.array_equal(self._fresh, self.on):
             self._release(np.flatnonzero(self.on & ~self._fresh))
-        on = np.flatnonzero(self.on)
-        if not on.size:
+        if self._first is None:
             return
         if self.next_row == NOISE_BLOCK:
-            for w in on:
+            for w in np.flatnonzero(self.on):
                 self._encoders[w].refill()
             self.next_row = 0
-        t1 = times[on[0]] + self._dt
+        t1 = times[self._first] + self._dt
         self._k = round(t1 / self._dt)  # NativeWorld's k, from Plant._before_physics
         self._call(len(self.on), self._controls, self.on.ctypes.data, self.next_row, self._k)
         self.next_row += 1
@@ -106,6 +106,12 @@ class _EncoderRows:
             self._encoders[w].advanced_to(self._k, self.next_row)
             self.on[w] = False
             self._controls[w] = None
+        self._first = self._first_on()
+
+    def _first_on(self) -> int | None:
+        """A world still in the table (whose time stands for all), or None."""
+        on = np.flatnonzero(self.on)
+        return int(on[0]) if on.size else None
 
     def close(self) -> None:
         """Tell every world still in the table where its encoder's rows stand."""
