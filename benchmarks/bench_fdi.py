@@ -35,7 +35,7 @@ from anat_mj.config.scenario import parse_scenario, read_yaml  # noqa: E402
 from anat_mj.loop.build import encoder_config, resolved_faults  # noqa: E402
 from anat_mj.loop.registry import instantiate_stages  # noqa: E402
 from anat_mj.loop.runner import _Loop, run_scenario  # noqa: E402
-from anat_mj.loop.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
+from anat_mj.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
 from anat_mj.model.nominal import NominalModel  # noqa: E402
 from anat_mj.plant.plant import Plant  # noqa: E402
 

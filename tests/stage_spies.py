@@ -9,7 +9,7 @@ import types
 import numpy as np
 
 from anat_mj.control.pd import PDController
-from anat_mj.loop.stages import ControlInput
+from anat_mj.stages import ControlInput
 from anat_mj.observers import OBSERVERS
 
 SEEN: list[int] = []

@@ -21,7 +21,7 @@ from anat_mj.loop.stacked.copies import (
     input_arrays,
 )
 from anat_mj.loop.stacked.references import Presampled, StackedReferences
-from anat_mj.loop.stages import ControlInput, ReferenceSample
+from anat_mj.stages import ControlInput, ReferenceSample
 
 
 def test_row_copies_write_row_k_of_live_worlds_only():

@@ -16,7 +16,7 @@ import pytest
 from anat_mj.control import CONTROLLERS
 from anat_mj.control.stw_sosm import STWSOSM, eq432_gains, eq432_k2_bound
 from anat_mj.errors import ScenarioError
-from anat_mj.loop.stages import ControlInput, ReferenceSample
+from anat_mj.stages import ControlInput, ReferenceSample
 from anat_mj.model import build
 from anat_mj.model.nominal import NominalModel
 

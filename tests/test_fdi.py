@@ -19,7 +19,7 @@ from anat_mj.fdi import (
     load_calibration,
     save_calibration,
 )
-from anat_mj.loop.stages import ObserverOutput, ResidualSpec
+from anat_mj.stages import ObserverOutput, ResidualSpec
 from anat_mj.observers import OBSERVERS
 
 ONSET = 1.0

@@ -115,7 +115,7 @@ def test_residual_spec_validates_and_is_frozen():
     import pytest
 
     from anat_mj.errors import ScenarioError
-    from anat_mj.loop.stages import ResidualSpec
+    from anat_mj.stages import ResidualSpec
 
     spec = ResidualSpec(("a", "b"), np.eye(2), "sensor")
     assert spec.signature.dtype == bool and not spec.signature.flags.writeable

@@ -7,7 +7,7 @@ import pytest
 from pydantic import TypeAdapter
 
 from anat_mj.loop.reference import Reference, check_limits
-from anat_mj.loop.stages import ReferenceSample
+from anat_mj.stages import ReferenceSample
 
 JOINTS = ("q1", "q2", "q3")
 Q0 = np.array([0.9, 0.1, -0.2])

@@ -266,7 +266,7 @@ def test_a_guard_undoes_a_correction_whose_residuals_come_back():
     isolated and corrected at 0.52 s; its residuals fire again from 0.85 s, in the
     second half of the 0.5 s guard window, so at 1.02 s the correction is undone."""
     from anat_mj.fdi.supervisor import BankInfo, Supervisor
-    from anat_mj.loop.stages import Decision
+    from anat_mj.stages import Decision
 
     n, dt = 2, 1e-3
     sup = Supervisor(("q1", "q2"), dt, np.full(n, 1e-4), guard_time=0.5)

@@ -23,7 +23,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from anat_mj.loop.stages import ControlInput, Controller
+from anat_mj.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
 
 #: Quantile of |ε| taken as ε̄.

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from anat_mj.config.params import GainLike, broadcast_gain, check_gain
-from anat_mj.loop.stages import ControlInput, Controller
+from anat_mj.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
 
 

@@ -23,7 +23,7 @@ from anat_mj.config.params import (
     check_gain,
 )
 from anat_mj.loop.stacking import StackableState
-from anat_mj.loop.stages import ControlInput, Controller
+from anat_mj.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
 
 #: ε̄, the bound of the STW-TOSM estimation error |(Δ + φ) − ẑ_eq| [rad/s² or m/s²],

@@ -7,7 +7,7 @@ import numpy as np
 from anat_mj.config.params import ParameterError, refuse_booleans
 from anat_mj.control.ftc_common import check_fhat_source_name
 from anat_mj.errors import ScenarioError
-from anat_mj.loop.stages import ControlInput, Controller
+from anat_mj.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
 
 

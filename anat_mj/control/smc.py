@@ -14,7 +14,7 @@ import numpy as np
 
 from anat_mj.config.params import GainLike, broadcast_gain, check_gain
 from anat_mj.control.ftc_common import EPSILON_BAR, GAIN_MARGIN, SlidingSurfaceController
-from anat_mj.loop.stages import ControlInput
+from anat_mj.stages import ControlInput
 
 
 class SMCFTC(SlidingSurfaceController):

@@ -24,7 +24,7 @@ import numpy as np
 from anat_mj.config.params import GainLike, broadcast_gain, check_gain
 from anat_mj.control.ftc_common import EPSILON_BAR, GAIN_MARGIN, SlidingSurfaceController
 from anat_mj.errors import ScenarioError
-from anat_mj.loop.stages import ControlInput
+from anat_mj.stages import ControlInput
 
 
 def eq432_k2_bound(k1: np.ndarray, eps: np.ndarray) -> np.ndarray:

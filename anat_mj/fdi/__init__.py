@@ -14,7 +14,7 @@ from anat_mj.fdi.thresholds import (
     resolve_thresholds,
     save_calibration,
 )
-from anat_mj.loop.stages import Detector
+from anat_mj.stages import Detector
 
 DETECTORS: dict[str, type[Detector]] = {"threshold": ThresholdDetector}
 

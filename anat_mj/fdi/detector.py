@@ -30,7 +30,7 @@ from anat_mj.config.params import nonnegative
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
 from anat_mj.loop.stacking import StackableState
-from anat_mj.loop.stages import Decision, Detector, ObserverOutput, ResidualSpec
+from anat_mj.stages import Decision, Detector, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 
 

@@ -45,7 +45,7 @@ import numpy as np
 
 from anat_mj.fdi.identify import SensorFaultEstimate, identify_sensor_fault
 from anat_mj.fdi.total_failure import TOTAL_DELAY, ActuationMonitor
-from anat_mj.loop.stages import Decision
+from anat_mj.stages import Decision
 
 __all__ = ["BankInfo", "Supervisor"]
 

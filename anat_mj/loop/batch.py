@@ -46,7 +46,7 @@ from anat_mj.loop.stacked.copies import RowCopies, RowCopy, RowSelects, row_copi
 from anat_mj.loop.stacked.physics import StackedPhysics
 from anat_mj.loop.stacked.records import StackedRecords
 from anat_mj.loop.stacked.references import StackedReferences
-from anat_mj.loop.stages import ControlInput
+from anat_mj.stages import ControlInput
 from anat_mj.plant.callbacks import batch_callbacks
 
 __all__ = ["run_batch"]

@@ -284,7 +284,7 @@ def check_task(scenario: Scenario, source: str, nominal: NominalModel, q0: np.nd
             f"{source}: ik.options: expected keyword arguments of the {scenario.ik.solver!r} "
             f"solver (anat_mj/task/ik/), got {sorted(scenario.ik.options)}: {exc}"
         ) from None
-    from anat_mj.loop.stages import ReferenceSample
+    from anat_mj.stages import ReferenceSample
 
     n = nominal.n
     task.sample(0.0, ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n)))

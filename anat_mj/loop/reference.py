@@ -4,7 +4,7 @@ Each reference is a frozen pydantic model with a ``type`` tag (the scenario's
 ``reference.type``). Once the robot is known, ``bind`` turns it into a
 :class:`Trajectory` of plain arrays, checked against the joint limits by
 :func:`check_limits` and evaluated every tick with ``sample`` into a preallocated
-:class:`~anat_mj.loop.stages.ReferenceSample`. Positions are in meters (q1 of the lift)
+:class:`~anat_mj.stages.ReferenceSample`. Positions are in meters (q1 of the lift)
 or radians, times in seconds, frequencies in Hz.
 
 Joint values are given per joint name (``{q2: 0.3}``); joints left out hold their
@@ -19,7 +19,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from anat_mj.loop.stages import ReferenceSample
+from anat_mj.stages import ReferenceSample
 
 JointValues = dict[str, float]
 

@@ -4,7 +4,7 @@ Built-in names: controllers ``pd``, ``computed_torque``, ``smc_ftc``,
 ``stw_sosm_ftc`` and the passive ``smc`` and ``stw_sosm``; observers ``hgo``,
 ``hgo_exp``, ``stw_uio``, ``stw_tosmo``, ``momentum``; detector ``threshold``. A user's class is
 named ``package.module:ClassName`` and must derive from the matching base in
-:mod:`anat_mj.loop.stages` (docs/extending.md). Its module is looked for next to the
+:mod:`anat_mj.stages` (docs/extending.md). Its module is looked for next to the
 scenario file first, then on the Python path.
 """
 
@@ -21,7 +21,7 @@ from typing import Any
 
 from anat_mj.config.suggest import did_you_mean, parameters_of
 from anat_mj.errors import AnatError, ScenarioError
-from anat_mj.loop.stages import Controller, Detector, Observer
+from anat_mj.stages import Controller, Detector, Observer
 from anat_mj.model.nominal import NominalModel
 
 
@@ -126,7 +126,7 @@ def resolve(kind: str, name: str, key: str) -> type:
         cls = known[name]
     if not (isinstance(cls, type) and issubclass(cls, base)):
         raise ScenarioError(
-            f"{key}: {name!r} is not a subclass of anat_mj.loop.stages.{base.__name__}"
+            f"{key}: {name!r} is not a subclass of anat_mj.stages.{base.__name__}"
         )
     return cls
 

@@ -2,7 +2,7 @@
 
 Order of a control tick (DESIGN.md): plant → observer → detector → supervisor →
 controller. The plant object stays in this module: stages receive only y, the
-commanded torque, the reference and the nominal model (anat_mj.loop.stages).
+commanded torque, the reference and the nominal model (anat_mj.stages).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from anat_mj.loop.build import (
     obstacle_names,
 )
 from anat_mj.loop.registry import Stages
-from anat_mj.loop.stages import (
+from anat_mj.stages import (
     ControlInput,
     Decision,
     ObserverOutput,

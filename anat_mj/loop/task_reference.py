@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from anat_mj.loop.reference import Trajectory
-from anat_mj.loop.stages import ReferenceSample
+from anat_mj.stages import ReferenceSample
 from anat_mj.task.ik import IkSolver, make_solver
 from anat_mj.task.path import PathSample, ToolPath, quintic
 

@@ -9,10 +9,18 @@ C(q, q̇)q̇ + G(q) plus the nominal viscous damping.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 
 from anat_mj.errors import ModelParameterError
+
+if TYPE_CHECKING:
+    from anat_mj.model.evaluate import WorldEvaluator
+
+__all__ = ["NominalModel", "NominalStack"]
 
 
 class NominalModel:
@@ -97,3 +105,88 @@ class NominalModel:
         """q̈ = M(q)⁻¹ (τ − C q̇ − G − D q̇), shape (n,), a fresh array."""
         M, h = self.dynamics(q, qd)
         return np.linalg.solve(M, tau - h)
+
+
+class NominalStack:
+    """The nominal models of W worlds stepped together: what every stage receives.
+
+    A single run is W = 1. Each world keeps its own :class:`NominalModel` (its own
+    mismatch draw); the stack adds the per-tick evaluations over the world axis.
+
+    Parameters
+    ----------
+    models : sequence of NominalModel
+        One per world, with one joint set and one control period.
+    active : (W,) bool ndarray, optional
+        The worlds still running, read at every evaluation (the loop owns it and
+        clears a world's flag when it ends); all True when None.
+
+    Attributes
+    ----------
+    W, n : int
+        Worlds and joints.
+    dt : float
+        The control period [s].
+    joint_names : tuple of str
+        ``("q1", ..., "qn")``.
+    torque_limit : (W, n) ndarray
+        Each world's symmetric actuator limit [N or N·m].
+    q_range : (W, n, 2) ndarray
+        Joint limits [m or rad]; ±inf where unlimited.
+    """
+
+    def __init__(self, models: Sequence[NominalModel], active: np.ndarray | None = None) -> None:
+        self.models = tuple(models)
+        if not self.models:
+            raise ModelParameterError("NominalStack: expected at least one nominal model")
+        first = self.models[0]
+        for other in self.models[1:]:
+            if other.joint_names != first.joint_names or other.dt != first.dt:
+                raise ModelParameterError(
+                    f"NominalStack: every world needs joints {first.joint_names} at dt = "
+                    f"{first.dt} s, got {other.joint_names} at {other.dt} s"
+                )
+        self.W, self.n, self.dt = len(self.models), first.n, first.dt
+        self.joint_names = first.joint_names
+        self.active = np.ones(self.W, bool) if active is None else active
+        self.torque_limit = np.stack([m.torque_limit for m in self.models])
+        self.q_range = np.stack([m.q_range for m in self.models])
+        self._evaluator: WorldEvaluator | None = None
+        self._M = np.zeros((self.W, self.n, self.n))
+        self._h = np.zeros((self.W, self.n))
+        self._zeros = np.zeros((self.W, self.n))
+
+    def __len__(self) -> int:
+        return self.W
+
+    def __getitem__(self, w: int) -> NominalModel:
+        return self.models[w]
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The first world's nominal MjModel (the structure every world shares)."""
+        return self.models[0].model
+
+    def evaluator(self) -> WorldEvaluator:
+        """A new :class:`~anat_mj.model.evaluate.WorldEvaluator` of these worlds: one
+        scratch MjData per world, for a stage's own per-tick evaluations."""
+        from anat_mj.model.evaluate import WorldEvaluator
+
+        return WorldEvaluator([m.model for m in self.models], self.active)
+
+    def _shared(self) -> WorldEvaluator:
+        if self._evaluator is None:
+            self._evaluator = self.evaluator()
+        return self._evaluator
+
+    def dynamics(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M(q) (W, n, n), C q̇ + G + D q̇ (W, n)) at (W, n) states; the arrays are
+        reused by the next call."""
+        self._shared().dynamics(q, qd, self._M, self._h)
+        return self._M, self._h
+
+    def bias_forces(self, q: np.ndarray, qd: np.ndarray | None = None) -> np.ndarray:
+        """C(q, q̇)q̇ + G(q) + D q̇ (W, n) [N or N·m] (G alone when ``qd`` is None);
+        reused by the next call."""
+        self._shared().bias_forces(q, self._zeros if qd is None else qd, self._h)
+        return self._h

@@ -6,7 +6,7 @@ generalized-momentum residual (``momentum``, De Luca & Mattone 2003).
 
 from __future__ import annotations
 
-from anat_mj.loop.stages import Observer
+from anat_mj.stages import Observer
 from anat_mj.observers.bank import BankObserver
 from anat_mj.observers.gains import (
     exp_hgo_gain,

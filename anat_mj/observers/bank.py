@@ -25,7 +25,7 @@ import numpy as np
 from anat_mj.config.params import check_choice as _choice
 from anat_mj.config.params import positive
 from anat_mj.errors import ScenarioError
-from anat_mj.loop.stages import Observer, ObserverOutput, ResidualSpec
+from anat_mj.stages import Observer, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 from anat_mj.observers.dynamics import ModelEvaluator
 
@@ -236,7 +236,7 @@ class BankObserver(Observer):
         self, joint: int, scale: float, shift: float, velocity: float | None = None
     ) -> bool:
         """Move the members that read sensor ``joint`` into the new reading
-        coordinates (:meth:`anat_mj.loop.stages.Observer.remap_sensor`); a GOS member that
+        coordinates (:meth:`anat_mj.stages.Observer.remap_sensor`); a GOS member that
         does not read it keeps its own open-loop estimate. Given a ``velocity``, the
         readers' x̂2 takes it and their unknown input of that joint restarts from 0:
         both still carry the transient of the reading's jump, which is not motion."""

@@ -40,7 +40,7 @@ import numpy as np
 
 from anat_mj.config.params import per_joint, positive, refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.loop.stages import Observer, ObserverOutput, ResidualSpec
+from anat_mj.stages import Observer, ObserverOutput, ResidualSpec
 from anat_mj.model.nominal import NominalModel
 from anat_mj.observers.bank import clip_ufunc
 
@@ -221,7 +221,7 @@ class MomentumObserver(Observer):
         self, joint: int, scale: float, shift: float, velocity: float | None = None
     ) -> bool:
         """Follow a corrected reading y' = scale·y + shift of ``joint``
-        (:meth:`anat_mj.loop.stages.Observer.remap_sensor`): the last reading and the
+        (:meth:`anat_mj.stages.Observer.remap_sensor`): the last reading and the
         velocity stages move into the new coordinates (or take ``velocity``), and
         M_(k−1), p_(k−1) are recomputed there, so the correction is no jump in q̇, M or
         Δp (a step of the reading would otherwise enter r as K M Δq̇, and ΔM q̇ / dt

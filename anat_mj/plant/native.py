@@ -11,7 +11,7 @@ each faulted actuator's gain and bias at the step's time and command), and the h
 read it. The readings and forces are bit-identical to the Python callbacks'
 (``tests/test_native_hooks.py`` checks every fault type under every profile).
 
-The library is built by :func:`anat_mj.plant.compiled.load_library`. Without a compiler, or
+The library is built by :func:`anat_mj.native.compiled.load_library`. Without a compiler, or
 with ``ANAT_MJ_NATIVE=0``, plants use the Python callbacks: the results are the same,
 only slower. :func:`native_status` says which and why.
 """
@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from anat_mj.plant.compiled import load_library
+from anat_mj.native.compiled import load_library
 
 if TYPE_CHECKING:
     from anat_mj.faults.actuator import ActuatorChannel

@@ -13,7 +13,7 @@ from anat_mj.control.pd import PDController
 from anat_mj.control.stw_sosm import STWSOSMFTC
 from anat_mj.loop.stacked.copies import InputGather
 from anat_mj.loop.stacked.dynamics import WorldCalls, native_dynamics
-from anat_mj.loop.stages import ControlInput
+from anat_mj.stages import ControlInput
 
 __all__ = [
     "StackedPD",

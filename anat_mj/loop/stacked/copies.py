@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from anat_mj.loop.stacked.dynamics import native_dynamics
-from anat_mj.loop.stages import ControlInput
+from anat_mj.stages import ControlInput
 
 __all__ = [
     "BoundRows",

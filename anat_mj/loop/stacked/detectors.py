@@ -8,7 +8,7 @@ import numpy as np
 
 from anat_mj.fdi.detector import ThresholdDetector
 from anat_mj.loop.stacked.copies import RowCopy, row_copies
-from anat_mj.loop.stages import Decision
+from anat_mj.stages import Decision
 
 __all__ = ["StackedDetectors", "stackable_detectors"]
 

@@ -6,7 +6,7 @@ Each is a chain of about nine MuJoCo calls; from Python that is one binding call
 MuJoCo function per world. ``native_dynamics.c`` runs the same chains, in the same
 order, for all worlds in one call (bit-identical: ``tests/test_batch.py`` compares every
 world with its run alone, which uses the Python chain). Without the C library
-(:mod:`anat_mj.plant.compiled`), the stacks keep their per-world Python calls.
+(:mod:`anat_mj.native.compiled`), the stacks keep their per-world Python calls.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from anat_mj.plant.compiled import load_library
+from anat_mj.native.compiled import load_library
 
 __all__ = ["WorldCalls", "native_dynamics"]
 

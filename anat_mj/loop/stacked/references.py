@@ -20,7 +20,7 @@ import numpy as np
 
 from anat_mj.loop.reference import Trajectory, _Sines
 from anat_mj.loop.stacked.dynamics import native_dynamics
-from anat_mj.loop.stages import ReferenceSample
+from anat_mj.stages import ReferenceSample
 
 __all__ = ["Presampled", "StackedReferences"]
 

@@ -1,31 +1,44 @@
-"""The small typed interfaces of the closed loop's stages.
+"""The stage contract: the typed interfaces of the closed loop's stages, over a world axis.
 
 One control tick runs, in this order (DESIGN.md):
 plant → observer → detector → supervisor → controller.
 
-Every stage sees only what a real controller sees: the measured positions ``y``,
-the torque it commanded, the reference and a :class:`~anat_mj.model.nominal.NominalModel`.
-None of these interfaces carries the plant, its MjData or its true state, which is
-what makes information separation structural: a stage has nothing to reach through.
+Every stage steps W worlds at once: its inputs and outputs carry a leading world
+axis, ``(W, n)`` for joint vectors, ``(W, r)`` for residuals. A single run is W = 1
+through the same code, as a lockstep batch of W scenarios is W (anat_mj.loop). Each
+world has its own nominal model (its own mismatch draw), gathered in a
+:class:`~anat_mj.model.nominal.NominalStack`.
 
-Arrays are NumPy float64. ``n`` is the number of joints, ``r`` the number of
-residuals. Stages preallocate in ``reset`` and may return views of their own arrays
-from ``update``; the runner copies what it records.
+Every stage sees only what a real controller sees: the measured positions ``y``,
+the torque it commanded, the reference and the nominal models. None of these
+interfaces carries the plant, its MjData or its true state, which is what makes
+information separation structural: a stage has nothing to reach through.
+
+Arrays are NumPy float64 (bool where said). ``n`` is the number of joints, ``r`` the
+number of residuals. Stages preallocate in ``reset`` and may return views of their
+own arrays from ``update``; the loop copies what it records. Per-world events that
+are rare by nature (an isolation, the compensation switched on for one joint) are
+handled by the stage for the worlds that flag them.
+
+For use outside the loop (tests, notebooks), ``reset`` also takes one
+:class:`~anat_mj.model.nominal.NominalModel`: the stage then runs W = 1 and takes and
+returns ``(n,)`` arrays (:func:`world_axis`).
 
 A user's own stage is any class deriving from one of these bases, named in a
-scenario as ``module:Class`` (see docs/extending.md).
+scenario as ``module:Class`` (docs/extending.md, docs/stages.md).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
 
 from anat_mj.errors import ScenarioError
-from anat_mj.model.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel, NominalStack
 
 __all__ = [
     "ControlInput",
@@ -38,6 +51,7 @@ __all__ = [
     "ReferenceSample",
     "ResidualSpec",
     "Target",
+    "world_axis",
 ]
 
 #: What a bank's signature isolates: a faulty encoder or a faulty actuator.
@@ -52,11 +66,11 @@ class ObserverOutput:
     """What an observer gives the rest of the loop after one update.
 
     Attributes:
-        qhat: (n,) position estimate [m or rad].
-        qdhat: (n,) velocity estimate [m/s or rad/s].
-        fhat: (n,) estimated unknown input / actuator fault [N or N·m]; zeros if the
+        qhat: (W, n) position estimate [m or rad].
+        qdhat: (W, n) velocity estimate [m/s or rad/s].
+        fhat: (W, n) estimated unknown input / actuator fault [N or N·m]; zeros if the
             observer does not reconstruct one.
-        residuals: (r,) non-negative residual values, ordered as the names of the
+        residuals: (W, r) non-negative residual values, ordered as the names of the
             :class:`ResidualSpec` that ``reset`` returned.
     """
 
@@ -119,32 +133,35 @@ class Observer(ABC):
     """
 
     @abstractmethod
-    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> ResidualSpec:
-        """Prepare for a run: preallocate, set the initial estimate from ``y0`` (n,), and
-        return the residuals' names, signature table and target."""
+    def reset(self, nominal: NominalStack, y0: np.ndarray, tau0: np.ndarray) -> ResidualSpec:
+        """Prepare for a run of W worlds: preallocate, set the initial estimates from
+        ``y0`` (W, n), and return the residuals' names, signature table and target (one
+        spec for every world)."""
 
     @abstractmethod
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
         """Advance one control period.
 
         Args:
-            t: Time of the measurement [s].
-            y: (n,) measured positions at ``t`` [m or rad].
-            tau: (n,) torque commanded over the period ending at ``t`` [N or N·m].
+            t: Time of the measurement [s] (every world's: they step in lockstep).
+            y: (W, n) measured positions at ``t`` [m or rad].
+            tau: (W, n) torque commanded over the period ending at ``t`` [N or N·m].
         """
 
     def remap_sensor(
-        self, joint: int, scale: float, shift: float, velocity: float | None = None
+        self, world: int, joint: int, scale: float, shift: float, velocity: float | None = None
     ) -> bool:
-        """Move the state that tracks sensor ``joint`` into new reading coordinates.
+        """Move the state that tracks sensor ``joint`` of ``world`` into new reading
+        coordinates.
 
         The supervisor calls this when it starts (or changes) correcting a faulty
         reading: from the next update the observer sees ``y' = scale·y + shift`` on
-        that joint, and its estimates of that joint's position and velocity should
+        that joint of that world, and its estimates of that joint's position and velocity should
         follow (``x1 ← scale·x1 + shift``, ``x2 ← scale·x2``), so that the correction
         is no new jump in its innovation.
 
         Args:
+            world: Index of the world.
             joint: Index of the joint.
             scale: Factor on the reading [-].
             shift: Offset added after scaling [m or rad].
@@ -162,10 +179,10 @@ class Observer(ABC):
 
 @dataclass
 class Decision:
-    """A detector's output after one update.
+    """A detector's output for one world after one update.
 
     Attributes:
-        alarms: (r,) bool, residual k is above its threshold (after persistence).
+        alarms: (r,) bool (the world's row of the detector's alarms), residual k is above its threshold (after persistence).
         isolated: ``(target, joint)``, e.g. ``("sensor", "q3")``: the latest isolation
             (the fired residuals matched a column of the signature table); else None.
         magnitude: Estimated fault magnitude for the isolated joint, or None.
@@ -182,21 +199,23 @@ class Decision:
 class Detector(ABC):
     """Turns residuals into alarms and an isolation decision."""
 
-    #: (r,) thresholds in force, recorded as ``threshold.<residual>``.
+    #: (W, r) thresholds in force, recorded as ``threshold.<residual>``.
     thresholds: np.ndarray
 
     @abstractmethod
-    def reset(self, nominal: NominalModel, residuals: ResidualSpec) -> None:
-        """Prepare for a run, from the residuals its observer's reset returned."""
+    def reset(self, nominal: NominalStack, residuals: ResidualSpec) -> None:
+        """Prepare for a run of W worlds, from the residuals its observer's reset
+        returned."""
 
     @abstractmethod
-    def update(self, t: float, output: ObserverOutput) -> Decision:
-        """Evaluate one tick's residuals."""
+    def update(self, t: float, output: ObserverOutput) -> Sequence[Decision]:
+        """Evaluate one tick's residuals (W, r): one decision per world."""
 
 
 @dataclass
 class ReferenceSample:
-    """The reference at one instant: (n,) position, velocity and acceleration."""
+    """The reference at one instant: (W, n) position [m or rad], velocity [m/s or
+    rad/s] and acceleration [m/s² or rad/s²]."""
 
     q: np.ndarray
     qd: np.ndarray
@@ -209,14 +228,14 @@ class ControlInput:
 
     Attributes:
         t: Time [s].
-        q: (n,) position feedback: the measurement, or, for a joint whose sensor the
+        q: (W, n) position feedback: the measurement, or, for a joint whose sensor the
             supervisor has isolated as faulty, the observer's estimate.
-        qd: (n,) velocity estimate (the observer's x̂2, or a filtered difference of y).
-        fhat: (n,) the observer's estimate of the unknown input (faults and model
+        qd: (W, n) velocity estimate (the observer's x̂2, or a filtered difference of y).
+        fhat: (W, n) the observer's estimate of the unknown input (faults and model
             uncertainty) in joint-force units [N or N·m]; zeros without an observer.
         reference: The reference sample at ``t``.
-        sensor_ok: (n,) bool, False where the supervisor reconfigured a sensor.
-        accommodate: (n,) bool, True where the supervisor isolated an actuator fault
+        sensor_ok: (W, n) bool, False where the supervisor reconfigured a sensor.
+        accommodate: (W, n) bool, True where the supervisor isolated an actuator fault
             that the controller should accommodate with ``fhat``.
     """
 
@@ -244,9 +263,26 @@ class Controller(ABC):
     fhat_source: str | None = None
 
     @abstractmethod
-    def reset(self, nominal: NominalModel) -> None:
-        """Prepare for a run."""
+    def reset(self, nominal: NominalStack) -> None:
+        """Prepare for a run of W worlds."""
 
     @abstractmethod
     def compute(self, u: ControlInput) -> np.ndarray:
-        """(n,) commanded torque [N or N·m]."""
+        """(W, n) commanded torque [N or N·m]."""
+
+
+def world_axis(nominal: NominalModel | NominalStack) -> tuple[NominalStack, bool]:
+    """The worlds a stage's ``reset`` received, and whether it was one bare
+    :class:`~anat_mj.model.nominal.NominalModel` (then the stage runs W = 1 and takes
+    and returns ``(n,)`` arrays: its own use outside the loop).
+
+    Raises:
+        ScenarioError: Neither a NominalModel nor a NominalStack.
+    """
+    if isinstance(nominal, NominalStack):
+        return nominal, False
+    if isinstance(nominal, NominalModel):
+        return NominalStack([nominal]), True
+    raise ScenarioError(
+        f"reset: expected a NominalStack (or one NominalModel), got {type(nominal).__name__}"
+    )

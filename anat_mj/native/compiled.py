@@ -22,7 +22,7 @@ from pathlib import Path
 
 import mujoco
 
-__all__ = ["enabled", "load_library"]
+__all__ = ["enabled", "load_library", "mujoco_pointers"]
 
 #: Loaded libraries and why the others are not, by source path.
 _loaded: dict[Path, ctypes.CDLL | str] = {}
@@ -94,3 +94,9 @@ def load_library(source: Path, link_mujoco: bool = False) -> ctypes.CDLL | str:
         except OSError as exc:
             _loaded[source] = str(exc)
     return _loaded[source]
+
+
+def mujoco_pointers(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, int]:
+    """The addresses of ``model``'s mjModel and ``data``'s mjData, for a C library of
+    this package that calls MuJoCo on them (they must outlive its use)."""
+    return model._address, data._address

@@ -1,0 +1,158 @@
+"""Nominal-model evaluations of W worlds at once: (W, n) configurations in, stacks out.
+
+Each stage that needs the nominal model per tick (an observer bank's q̈ and M z, a
+sliding-mode controller's M(q) and h, the momentum observer's M and β) holds one
+:class:`WorldEvaluator`: one scratch ``MjData`` of each world's *nominal* model (never
+the plant's), evaluated by a chain of MuJoCo calls. M(q) comes from ``mj_crb`` (and
+``mj_fullM``, or ``mj_factorM`` for a solve), h = C q̇ + G + D q̇ from ``mj_rne`` minus
+``qfrc_passive``.
+
+Every world's chain runs in one C call (``native_eval.c``) where the library is built,
+else world by world through MuJoCo's Python bindings; the two are the same calls in the
+same order, so the results are bit-identical (``tests/test_evaluate.py``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from anat_mj.native.compiled import load_library, mujoco_pointers
+
+__all__ = ["WorldEvaluator", "native_evaluations"]
+
+_SOURCE = Path(__file__).with_name("native_eval.c")
+
+
+class _World(ctypes.Structure):
+    """The C ``World`` of native_eval.c."""
+
+    _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
+
+
+def native_evaluations() -> ctypes.CDLL | str:
+    """The library of native_eval.c, or why there is none (a one-line reason)."""
+    lib = load_library(_SOURCE, link_mujoco=True)
+    if isinstance(lib, str):
+        return lib
+    if lib.anat_eval_world_size() != ctypes.sizeof(_World):
+        return "native_eval.c: the World layout differs from evaluate.py's"
+    return lib
+
+
+def _ptr(a: np.ndarray) -> ctypes.c_void_p:
+    return ctypes.c_void_p(a.ctypes.data)
+
+
+class WorldEvaluator:
+    """Scratch evaluations of W worlds' nominal models.
+
+    Parameters
+    ----------
+    models : sequence of mujoco.MjModel
+        Each world's nominal model (one joint per DOF, ``nq == nv == n``).
+    active : (W,) bool ndarray
+        The worlds to evaluate, read at every call (the loop clears a world's flag
+        when it ends); the rows of the others are left as they are.
+
+    Notes
+    -----
+    Every output is a C-contiguous float64 stack owned by the caller: ``(W, n)`` rows,
+    ``(W, n, n)`` for M. Units: q [m or rad], q̇ [m/s or rad/s], τ and h [N or N·m],
+    q̈ [m/s² or rad/s²].
+    """
+
+    def __init__(self, models: Sequence[mujoco.MjModel], active: np.ndarray) -> None:
+        self.models = list(models)
+        self.datas = [mujoco.MjData(m) for m in self.models]
+        W, n = len(self.models), self.models[0].nv
+        if active.dtype != np.bool_ or active.shape != (W,):
+            raise ValueError(f"WorldEvaluator.active: expected ({W},) bool, got {active!r}")
+        self.W, self.n, self.active = W, n, active
+        self._h = np.zeros((W, n))
+        self._rhs = np.zeros((W, n))
+        lib = native_evaluations()
+        self.native = not isinstance(lib, str)
+        if self.native:
+            worlds = (_World * W)()
+            for entry, m, d in zip(worlds, self.models, self.datas, strict=True):
+                entry.m, entry.d = mujoco_pointers(m, d)
+            self._lib = lib
+            self._head = (ctypes.c_int(W), worlds, _ptr(active), ctypes.c_int(n))
+        # MjData's array attributes build a new view on every access: keep them
+        self._qpos = [d.qpos for d in self.datas]
+        self._qvel = [d.qvel for d in self.datas]
+        self._passive = [d.qfrc_passive for d in self.datas]
+
+    def _live(self) -> list[int]:
+        return np.flatnonzero(self.active).tolist()
+
+    def _set_state(self, w: int, q: np.ndarray, qd: np.ndarray) -> None:
+        m, d = self.models[w], self.datas[w]
+        np.copyto(self._qpos[w], q)
+        np.copyto(self._qvel[w], qd)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+
+    def _bias(self, w: int, h: np.ndarray) -> None:
+        m, d = self.models[w], self.datas[w]
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_rne(m, d, 0, h)
+        mujoco.mj_passive(m, d)
+        h -= self._passive[w]  # qfrc_passive = −D q̇ (+ springs)
+
+    def accelerations(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, out: np.ndarray):
+        """out ← M(q)⁻¹ (τ − C(q, q̇)q̇ − G(q) − D q̇); M(q) stays factorised for
+        :meth:`mul_m` until the next call."""
+        if self.native:
+            self._lib.anat_accelerations(
+                *self._head, _ptr(q), _ptr(qd), _ptr(tau), _ptr(out), _ptr(self._h),
+                _ptr(self._rhs),
+            )  # fmt: skip
+            return
+        for w in self._live():
+            m, d = self.models[w], self.datas[w]
+            np.copyto(self._qpos[w], q[w])
+            np.copyto(self._qvel[w], qd[w])
+            for fn in (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_crb,
+                       mujoco.mj_factorM, mujoco.mj_comVel):  # fmt: skip
+                fn(m, d)
+            mujoco.mj_rne(m, d, 0, self._h[w])
+            mujoco.mj_passive(m, d)
+            rhs = self._rhs[w]
+            np.subtract(tau[w], self._h[w], out=rhs)
+            rhs += self._passive[w]
+            mujoco.mj_solveM(m, d, out[w].reshape(1, -1), rhs.reshape(1, -1))
+
+    def mul_m(self, z: np.ndarray, out: np.ndarray) -> None:
+        """out ← M(q) z at the configurations of the last :meth:`accelerations`."""
+        if self.native:
+            self._lib.anat_mul_m(*self._head, _ptr(z), _ptr(out))
+            return
+        for w in self._live():
+            mujoco.mj_mulM(self.models[w], self.datas[w], out[w], z[w])
+
+    def dynamics(self, q: np.ndarray, qd: np.ndarray, M: np.ndarray, h: np.ndarray) -> None:
+        """M ← M(q) (W, n, n) and h ← C(q, q̇)q̇ + G(q) + D q̇ (W, n)."""
+        if self.native:
+            self._lib.anat_dynamics(*self._head, _ptr(q), _ptr(qd), _ptr(M), _ptr(h))
+            return
+        for w in self._live():
+            m, d = self.models[w], self.datas[w]
+            self._set_state(w, q[w], qd[w])
+            mujoco.mj_crb(m, d)
+            mujoco.mj_fullM(m, d, M[w])
+            self._bias(w, h[w])
+
+    def bias_forces(self, q: np.ndarray, qd: np.ndarray, h: np.ndarray) -> None:
+        """h ← C(q, q̇)q̇ + G(q) + D q̇ (W, n) [N or N·m]."""
+        if self.native:
+            self._lib.anat_bias(*self._head, _ptr(q), _ptr(qd), _ptr(h))
+            return
+        for w in self._live():
+            self._set_state(w, q[w], qd[w])
+            self._bias(w, h[w])

@@ -1,0 +1,82 @@
+/* The nominal-model evaluations of W worlds in one call (anat_mj/model/evaluate.py).
+   Each function is, world by world, the chain of MuJoCo calls and the arithmetic of its
+   Python original in evaluate.py, in the same order, so the results are bit-identical.
+   Every array argument is a C-contiguous (W, n) stack (M: (W, n, n)); world w reads and
+   writes its row. A world whose flag in `active` is 0 is skipped. Built with
+   -ffp-contract=off, so a·b + c rounds twice, as numpy does. */
+#include <mujoco/mujoco.h>
+
+/* One world: its nominal MjModel and the evaluator's own scratch MjData. */
+typedef struct {
+  const mjModel* m;
+  mjData* d;
+} World;
+
+int anat_eval_world_size(void) { return (int)sizeof(World); }
+
+static void set_state(const World* w, int n, const double* q, const double* qd) {
+  for (int i = 0; i < n; i++) w->d->qpos[i] = q[i];
+  for (int i = 0; i < n; i++) w->d->qvel[i] = qd[i];
+  mj_kinematics(w->m, w->d);
+  mj_comPos(w->m, w->d);
+}
+
+/* h = C q̇ + G + D q̇ (rne minus qfrc_passive), with the kinematics already done. */
+static void bias(const World* w, int n, double* h) {
+  mj_comVel(w->m, w->d);
+  mj_rne(w->m, w->d, 0, h);
+  mj_passive(w->m, w->d);
+  for (int i = 0; i < n; i++) h[i] -= w->d->qfrc_passive[i];
+}
+
+/* acc = M(q)⁻¹ (τ − C q̇ − G − D q̇); M stays factorised for anat_mul_m. */
+void anat_accelerations(int count, const World* worlds, const unsigned char* active, int n,
+                        const double* q, const double* qd, const double* tau, double* acc,
+                        double* h, double* rhs) {
+  for (int w = 0; w < count; w++) {
+    if (!active[w]) continue;
+    const World* e = &worlds[w];
+    int r = w * n;
+    set_state(e, n, q + r, qd + r);
+    mj_crb(e->m, e->d);
+    mj_factorM(e->m, e->d);
+    mj_comVel(e->m, e->d);
+    mj_rne(e->m, e->d, 0, h + r);
+    mj_passive(e->m, e->d);
+    for (int i = 0; i < n; i++) rhs[r + i] = tau[r + i] - h[r + i];
+    for (int i = 0; i < n; i++) rhs[r + i] += e->d->qfrc_passive[i];
+    mj_solveM(e->m, e->d, acc + r, rhs + r, 1);
+  }
+}
+
+/* out = M z at the configuration of the last anat_accelerations. */
+void anat_mul_m(int count, const World* worlds, const unsigned char* active, int n,
+                const double* z, double* out) {
+  for (int w = 0; w < count; w++) {
+    if (!active[w]) continue;
+    mj_mulM(worlds[w].m, worlds[w].d, out + w * n, z + w * n);
+  }
+}
+
+/* M(q) and h = C q̇ + G + D q̇ at (q, q̇). */
+void anat_dynamics(int count, const World* worlds, const unsigned char* active, int n,
+                   const double* q, const double* qd, double* M, double* h) {
+  for (int w = 0; w < count; w++) {
+    if (!active[w]) continue;
+    const World* e = &worlds[w];
+    set_state(e, n, q + w * n, qd + w * n);
+    mj_crb(e->m, e->d);
+    mj_fullM(e->m, e->d, M + w * n * n);
+    bias(e, n, h + w * n);
+  }
+}
+
+/* h = C q̇ + G + D q̇ at (q, q̇). */
+void anat_bias(int count, const World* worlds, const unsigned char* active, int n,
+               const double* q, const double* qd, double* h) {
+  for (int w = 0; w < count; w++) {
+    if (!active[w]) continue;
+    set_state(&worlds[w], n, q + w * n, qd + w * n);
+    bias(&worlds[w], n, h + w * n);
+  }
+}
