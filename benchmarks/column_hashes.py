@@ -1,38 +1,25 @@
 """Bit-identity harness: SHA-256 of every recorded column and of the summary, per run.
 
-Runs a fixed list of short scenarios (every controller, every observer and scheme, the
-sensor and actuator responses, a task-space brake, two banks, a divergence, ``response:
-none``), each alone (``run_scenario``) and all together (``run_batch``, one batch per
-control period), then the batch again in reversed order, and hashes each result.
+Runs a fixed list of short scenarios (every controller, observer and scheme, the sensor
+and actuator responses, task-space brakes, two banks, a divergence, ``response: none``)
+alone (``run_scenario``), together (``run_batch``, one batch per control period) and
+together in reversed order, and hashes every result.
 
 Usage
 -----
-Make the reference on one tree, compare another tree against it::
+::
 
     PYTHONPATH=/path/to/base python benchmarks/column_hashes.py --out FILE
     python benchmarks/column_hashes.py --compare FILE
 
-The ``anat_mj`` imported is whichever Python finds first (``PYTHONPATH``, else the
-installed one); its path is printed first. The scenario files are read from the same
-tree (``--root`` to change it).
-
-Parameters
-----------
---out FILE
-    Write the hashes as JSON: per scenario the solo, batch and reversed-batch columns
-    and summary hashes, the status and each column's own hash.
---compare FILE
-    Compare with a stored JSON and print one line per scenario and hash.
---root DIR
-    The tree whose ``scenarios/`` are run (default: the imported package's parent).
-
-Notes
------
-A column's hash covers its name, dtype, shape and the bytes of
-``np.ascontiguousarray``; a run's hash covers the name-sorted column hashes. The
-summary is hashed as ``json.dumps(summary, sort_keys=True, default=str)`` without its
-wall-clock keys (`TIMING_KEYS`). Exit status 1 on any difference from the reference,
-and on a batch world that differs from its solo run.
+``anat_mj`` is whichever Python finds first (``PYTHONPATH``, else the installed one; its
+path is printed), the scenarios those of its tree (``--root DIR`` for another). ``--out``
+writes per scenario the status, the solo / batch / reversed columns and summary hashes
+and each column's hash; ``--compare`` prints equal/DIFFERENT per scenario and hash. A
+column's hash covers its name, dtype, shape and ``np.ascontiguousarray`` bytes; a run's,
+the name-sorted column hashes; the summary's, ``json.dumps(summary, sort_keys=True,
+default=str)`` without the wall-clock keys (`TIMING_KEYS`). Exit status 1 on a difference
+from the reference, or where a batch world differs from its solo run.
 """
 
 from __future__ import annotations
@@ -53,67 +40,64 @@ from anat_mj.loop.runner import run_scenario
 #: Summary keys holding wall-clock figures, dropped at every depth (ik_timing's times).
 TIMING_KEYS = {"wall_time", "realtime_factor", "mean_solve_time", "share_of_loop"}
 
-_CTRL = "controller"
-#: (name, file under scenarios/, overrides, seed).
+D, ON, AUTO = "duration", "faults[0].onset", {"supervisor.response": "auto"}
+#: (name, file under scenarios/, overrides, seed); what each covers on the line above.
 SCENARIOS: list[tuple[str, str, dict, int]] = [
     # pd, stw_tosmo gos, sensor bias, response auto: jump hold, identification, correction
-    ("sensor_bias_auto", "examples/sensor_bias.yaml",
-     {"duration": 3.5, "faults[0].onset": 2.0}, 2),
+    ("sensor_bias_auto", "examples/sensor_bias.yaml", {D: 3.5, ON: 2.0}, 2),
     # two banks (stw_tosmo gos + momentum), sensor then actuator fault, pd's loop τ − f̂
-    ("mixed_two_banks", "examples/mixed_faults.yaml",
-     {"duration": 5.0, "faults[0].onset": 2.0, "faults[1].onset": 3.5}, 4),
-    # stw_uio dos, loss of effectiveness
-    ("actuator_loss_stw_uio", "examples/actuator_loss.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.0}, 3),
+    ("mixed_two_banks", "examples/mixed_faults.yaml", {D: 5.0, ON: 2.0, "faults[1].onset": 3.5}, 4),
+    # stw_uio dos, loss of effectiveness (undetected by design: below the noise floor)
+    ("actuator_loss_stw_uio", "examples/actuator_loss.yaml", {D: 4.0, ON: 2.0}, 3),
+    # stw_uio dos (filter 0.5 s), actuator bias isolated, pd's loop τ − f̂ (stw_uio f̂)
+    ("stw_uio_actuator_pd_loop", "thesis/ch3_stw_uio_p05_actuator_q3.yaml",
+     {D: 4.5, ON: 2.0, **AUTO}, 3),
     # hgo dos, sensor bias, response none (the file's)
-    ("hgo_sensor_none", "thesis/ch3_hgo_sensor_q2.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.5}, 1),
+    ("hgo_sensor_none", "thesis/ch3_hgo_sensor_q2.yaml", {D: 4.0, ON: 2.5}, 1),
     # hgo_exp dos, sensor bias, response auto
-    ("hgo_exp_sensor_auto", "thesis/ch3_hgo_exp_sensor_q3.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.5, "supervisor.response": "auto"}, 5),
-    # momentum, actuator bias, pd: isolated and accommodated by the loop (τ − f̂)
+    ("hgo_exp_sensor_auto", "thesis/ch3_hgo_exp_sensor_q3.yaml", {D: 4.0, ON: 2.5, **AUTO}, 5),
+    # momentum, actuator bias isolated, pd's loop τ − f̂ (momentum f̂)
     ("momentum_actuator_pd_loop", "thesis/ch3_momentum_actuator_q2.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.0, "supervisor.response": "auto"}, 6),
-    # stw_tosmo gos (residual output), sensor bias
-    ("gos_sensor_q4", "thesis/ch4_gos_sensor_q4.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.5}, 8),
-    # smc_ftc, momentum f̂, compensation isolated, two banks
+     {D: 4.0, ON: 2.0, **AUTO}, 6),
+    # stw_tosmo gos (residual output), sensor bias, response auto (the file has reconfigure)
+    ("gos_sensor_q4_auto", "thesis/ch4_gos_sensor_q4.yaml",
+     {D: 4.0, ON: 2.5, "supervisor": {"response": "auto"}}, 8),
+    # smc_ftc, two banks, momentum f̂, compensation isolated
     ("smc_ftc_momentum_isolated", "thesis/ch4_ftc_smc_ftc_momentum_isolated_q2.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.0}, 7),
-    # stw_sosm_ftc, stw_tosmo dos f̂, compensation always
-    ("stw_sosm_ftc_always", "thesis/ch4_ftc_stw_sosm_ftc_q2.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.0}, 7),
-    # stw_sosm_ftc, momentum f̂, compensation isolated (bumpless switch-on)
+     {D: 4.0, ON: 2.0}, 7),
+    # stw_sosm_ftc, stw_tosmo dos f̂, compensation always (the guard undoes a response)
+    ("stw_sosm_ftc_always", "thesis/ch4_ftc_stw_sosm_ftc_q2.yaml", {D: 4.0, ON: 2.0}, 7),
+    # stw_sosm_ftc, two banks, momentum f̂, compensation isolated (bumpless switch-on)
     ("stw_sosm_ftc_momentum_isolated", "thesis/ch4_ftc_stw_sosm_ftc_momentum_isolated_q3.yaml",
-     {"duration": 4.0, "faults[0].onset": 2.0}, 7),
-    # passive smc and stw_sosm
+     {D: 4.0, ON: 2.0}, 7),
+    # passive smc and stw_sosm (stw_tosmo dos, actuator bias)
     ("smc_passive", "thesis/ch4_ftc_smc_ftc_q1.yaml",
-     {"duration": 3.0, "faults[0].onset": 1.5, _CTRL: {"type": "smc"}}, 9),
+     {D: 3.0, ON: 1.5, "controller": {"type": "smc"}}, 9),
     ("stw_sosm_passive", "thesis/ch4_ftc_stw_sosm_ftc_q4.yaml",
-     {"duration": 3.0, "faults[0].onset": 1.5, _CTRL: {"type": "stw_sosm"}}, 10),
-    # computed torque, sensor bias, response auto
-    ("computed_torque_sensor", "tolerance/sensor_bias_computed_torque.yaml",
-     {"duration": 3.5, "faults[0].onset": 2.0}, 11),
-    # payload (component fault) on a held reference, no FDI
-    ("payload_hold", "examples/payload.yaml", {"duration": 3.0, "faults[0].onset": 1.5}, 12),
+     {D: 3.0, ON: 1.5, "controller": {"type": "stw_sosm"}}, 10),
+    # computed torque, stw_tosmo gos, sensor bias, response auto
+    ("computed_torque_sensor", "tolerance/sensor_bias_computed_torque.yaml", {D: 3.5, ON: 2.0}, 11),
+    # payload (component fault, ramp) on a held reference, no FDI
+    ("payload_hold", "examples/payload.yaml", {D: 3.0, ON: 1.5}, 12),
     # task space: tool_path, IK, float then stuck: total failures, brakes, frozen in the IK
-    ("task_trunk6_brakes", "task/trunk6_two_failures.yaml",
-     {"duration": 9.0, "faults[0].onset": 4.0, "faults[1].onset": 6.5}, 0),
-    # diverges: sensor noise of 1e200 rad on q3 (NaN in the command, BADCTRL)
-    ("diverged_sensor_noise", "examples/sensor_bias.yaml",
-     {"duration": 2.5, "faults[0].type": "noise", "faults[0].magnitude": 1e200,
-      "faults[0].onset": 1.5}, 13),
+    # (the file's onsets: q3 braked at 14.78 s, q6 at 26.82 s; shorter onsets missed q6)
+    ("task_trunk6_brakes", "task/trunk6_two_failures.yaml", {D: 27.5}, 0),
+    # diverges at 1.503 s: 1e200 rad of sensor noise on q2 under stw_sosm_ftc (BADCTRL)
+    ("diverged_sensor_noise", "thesis/ch4_ftc_stw_sosm_ftc_q2.yaml",
+     {D: 2.5, ON: 1.5, "faults[0].target": "sensor", "faults[0].type": "noise",
+      "faults[0].magnitude": 1e200}, 13),
 ]  # fmt: skip
 
-HASHES = ("solo_columns", "solo_summary", "batch_columns", "batch_summary")
+#: The hashes compared with the reference.
+HASHES = [
+    f"{run}_{kind}" for run in ("solo", "batch", "reversed") for kind in ("columns", "summary")
+]
 
 
 def _strip(value: object) -> object:
     if isinstance(value, dict):
         return {k: _strip(v) for k, v in value.items() if k not in TIMING_KEYS}
-    if isinstance(value, list):
-        return [_strip(v) for v in value]
-    return value
+    return [_strip(v) for v in value] if isinstance(value, list) else value
 
 
 def hash_result(result: object) -> tuple[str, str, dict[str, str]]:
@@ -151,8 +135,8 @@ def compute(root: Path) -> dict[str, dict]:
         t = time.perf_counter()
         result = run_scenario(s, seed=seed)
         cols, summ, per_column = hash_result(result)
-        report[name] = {"status": result.status, "solo_columns": cols, "solo_summary": summ}
-        report[name]["columns"] = per_column
+        report[name] = {"status": result.status, "columns": per_column}
+        report[name].update(solo_columns=cols, solo_summary=summ)
         print(f"  {name:32s} {result.status:9s} {time.perf_counter() - t:6.2f} s", flush=True)
     t1 = time.perf_counter()
     forward = _batches(scenarios, seeds, list(range(len(scenarios))))
@@ -179,7 +163,10 @@ def internal_differences(report: dict[str, dict]) -> list[str]:
 
 def compare(report: dict[str, dict], reference: dict[str, dict]) -> int:
     differences = 0
-    print(f"{'scenario':32s} {'status':9s} " + " ".join(f"{h:14s}" for h in HASHES))
+    print(
+        f"{'scenario':32s} {'status':9s} "
+        + " ".join(f"{h.replace('reversed', 'rev'):14s}" for h in HASHES)
+    )
     for name in sorted(set(report) | set(reference)):
         mine, ref = report.get(name), reference.get(name)
         if mine is None or ref is None:

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from anat_mj.config.params import GainLike, broadcast_gain, check_gain
-from anat_mj.stages import ControlInput, Controller
-from anat_mj.model.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel, NominalStack
+from anat_mj.stages import ControlInput, Controller, lift_input, world_axis
 
 
 class ComputedTorqueController(Controller):
@@ -29,16 +29,24 @@ class ComputedTorqueController(Controller):
         self._kp = check_gain(self.name, "kp", kp)
         self._kd = check_gain(self.name, "kd", kd, positive=False)
 
-    def reset(self, nominal: NominalModel) -> None:
-        n = nominal.n
-        self.nominal = nominal
+    def reset(self, nominal: NominalStack | NominalModel) -> None:
+        stack, self._single = world_axis(nominal)
+        W, n = stack.W, stack.n
+        self.nominal = stack
         self.kp = broadcast_gain(self.name, "kp", self._kp, n)
         self.kd = broadcast_gain(self.name, "kd", self._kd, n)
-        self._e = np.zeros(n)
-        self._acc = np.zeros(n)
-        self.tau = np.zeros(n)
+        self._eval = stack.evaluator()
+        self._M, self._h = np.zeros((W, n, n)), np.zeros((W, n))
+        self._e = np.zeros((W, n))
+        self._acc = np.zeros((W, n))
+        self.tau = np.zeros((W, n))
 
     def compute(self, u: ControlInput) -> np.ndarray:
+        if self._single:
+            return self._compute(lift_input(u))[0]
+        return self._compute(u)
+
+    def _compute(self, u: ControlInput) -> np.ndarray:
         ref, e, acc = u.reference, self._e, self._acc
         np.subtract(ref.q, u.q, out=e)
         np.multiply(self.kp, e, out=acc)
@@ -46,7 +54,8 @@ class ComputedTorqueController(Controller):
         e *= self.kd
         acc += e
         acc += ref.qdd
-        M, h = self.nominal.dynamics(u.q, u.qd)
-        np.dot(M, acc, out=self.tau)
-        self.tau += h
+        self._eval.dynamics(u.q, u.qd, self._M, self._h)
+        # numpy's stacked matmul: each world's dgemv, as np.dot (tests/test_evaluate.py)
+        np.matmul(self._M, acc[:, :, None], out=self.tau[:, :, None])
+        self.tau += self._h
         return self.tau

@@ -22,9 +22,8 @@ from anat_mj.config.params import (
     check_choice,
     check_gain,
 )
-from anat_mj.loop.stacking import StackableState
-from anat_mj.stages import ControlInput, Controller
-from anat_mj.model.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel, NominalStack
+from anat_mj.stages import ControlInput, Controller, lift_input, world_axis
 
 #: ε̄, the bound of the STW-TOSM estimation error |(Δ + φ) − ẑ_eq| [rad/s² or m/s²],
 #: measured on ch4_ftc_stw_sosm_ftc_free.yaml, seeds 7–9 (docs/control.md): the max over
@@ -45,7 +44,7 @@ def check_fhat_source_name(owner: str, value: object) -> str | None:
     return value
 
 
-class SlidingSurfaceController(StackableState, Controller):
+class SlidingSurfaceController(Controller):
     """Base of the sliding-mode controllers: surface, u_eq and u_c.
 
     Per tick, with M = M(q), h = C(q, q̂̇)q̂̇ + G(q) + D q̂̇ of the nominal model at the
@@ -84,17 +83,24 @@ class SlidingSurfaceController(StackableState, Controller):
     def fault_compensation(self) -> str:  # type: ignore[override]
         return self.compensation if self.active else "passive"
 
-    def reset(self, nominal: NominalModel) -> None:
-        n = nominal.n
-        self.nominal = nominal
+    def reset(self, nominal: NominalStack | NominalModel) -> None:
+        stack, self._single = world_axis(nominal)
+        W, n = stack.W, stack.n
+        self.nominal = stack
         self.n = n
-        self.dt = nominal.dt
-        self.limit = nominal.torque_limit.copy()
+        self.dt = stack.dt
+        self.limit = stack.torque_limit.copy()  # (W, n) [N or N·m]
         self.lam = broadcast_gain(self.name, "lam", self._lam, n)
-        self._fresh_state()
+        for key, dtype in self.state_fields.items():
+            setattr(self, key, np.zeros((W, n), dtype))
+        self._eval = stack.evaluator()
+        self._M = np.zeros((W, n, n))  # M(q) of every world at this tick
+        self._h = np.zeros((W, n))
+        self._change = np.zeros((W, n), bool)
+        self._any = np.zeros(W, bool)
         self._reset_law(n)
 
-    #: The per-tick arrays (attribute name → dtype); ``_us`` is u_s / (−M), the
+    #: The per-tick (W, n) arrays (attribute name → dtype); ``_us`` is u_s / (−M), the
     #: switching law in acceleration units. Laws add theirs.
     state_fields: ClassVar[dict[str, type]] = {
         "e": float,
@@ -106,11 +112,6 @@ class SlidingSurfaceController(StackableState, Controller):
         "u_c": float,
         "_accommodated": bool,
     }
-    #: Per-joint gains, stacked over the worlds of a batch (anat_mj.loop.stacked).
-    stacked_gains: ClassVar[tuple[str, ...]] = ("lam", "limit")
-
-    def _state_size(self) -> int:
-        return self.n
 
     def _reset_law(self, n: int) -> None:
         """Per-law gains (subclasses)."""
@@ -123,27 +124,26 @@ class SlidingSurfaceController(StackableState, Controller):
         self.s += self.edot
 
     def _switching(self, u: ControlInput) -> np.ndarray:
-        """v with u_s = −M v [rad/s² or m/s²] (subclasses)."""
+        """(W, n) v with u_s = −M v [rad/s² or m/s²] (subclasses)."""
         raise NotImplementedError
 
     def compute(self, u: ControlInput) -> np.ndarray:
+        if self._single:
+            return self._compute(lift_input(u))[0]
+        return self._compute(u)
+
+    def _compute(self, u: ControlInput) -> np.ndarray:
         self._surface(u)
-        M, h = self.nominal.dynamics(u.q, u.qd)
-        self._M = M  # the nominal model's buffer, valid until its next call
+        self._eval.dynamics(u.q, u.qd, self._M, self._h)
         if self.active and self.compensation == "isolated":
-            switched_on = u.accommodate & ~self._accommodated
-            if switched_on.any():
-                self._compensation_switched(u, switched_on, on=True)
-            switched_off = self._accommodated & ~u.accommodate
-            if switched_off.any():  # the supervisor's guard undid the compensation
-                self._compensation_switched(u, switched_off, on=False)
-            np.copyto(self._accommodated, u.accommodate)
+            self._switch_compensation(u)
         acc = self._acc
         np.multiply(self.lam, self.edot, out=acc)
         np.subtract(u.reference.qdd, acc, out=acc)  # q̈_d − λ ė
         acc -= self._switching(u)  # + u_s / M
-        np.dot(M, acc, out=self.tau)
-        self.tau += h
+        # numpy's stacked matmul: each world's dgemv, as np.dot (tests/test_evaluate.py)
+        np.matmul(self._M, acc[:, :, None], out=self.tau[:, :, None])
+        self.tau += self._h
         if self.active:
             np.negative(u.fhat, out=self.u_c)
             if self.compensation == "isolated":
@@ -152,9 +152,28 @@ class SlidingSurfaceController(StackableState, Controller):
         self._after(u)
         return self.tau
 
-    def _compensation_switched(self, u: ControlInput, joints: np.ndarray, *, on: bool) -> None:
-        """Hook when u_c is switched on (or off) for ``joints`` ((n,) bool; ``isolated``
-        mode): a law with an integrator hands the fault over between u_c and itself."""
+    def _switch_compensation(self, u: ControlInput) -> None:
+        # u_c switched on or off for a joint (rare): the hook for those worlds only
+        np.not_equal(u.accommodate, self._accommodated, out=self._change)
+        np.logical_or.reduce(self._change, axis=1, out=self._any)
+        if not self._any.any():
+            return
+        for w in np.flatnonzero(self._any):
+            now, before = u.accommodate[w], self._accommodated[w]
+            on = now & ~before
+            if on.any():
+                self._compensation_switched(u, int(w), on, on=True)
+            off = before & ~now
+            if off.any():  # the supervisor's guard undid the compensation
+                self._compensation_switched(u, int(w), off, on=False)
+            np.copyto(before, now)
+
+    def _compensation_switched(
+        self, u: ControlInput, world: int, joints: np.ndarray, *, on: bool
+    ) -> None:
+        """Hook when u_c is switched on (or off) for ``joints`` ((n,) bool) of ``world``
+        (``isolated`` mode): a law with an integrator hands the fault over between u_c
+        and itself."""
 
     def _after(self, u: ControlInput) -> None:
         """Hook after τ is formed (anti-windup of the STW integrator)."""

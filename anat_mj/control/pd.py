@@ -7,8 +7,8 @@ import numpy as np
 from anat_mj.config.params import ParameterError, refuse_booleans
 from anat_mj.control.ftc_common import check_fhat_source_name
 from anat_mj.errors import ScenarioError
-from anat_mj.stages import ControlInput, Controller
-from anat_mj.model.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel, NominalStack
+from anat_mj.stages import ControlInput, Controller, lift_input, world_axis
 
 
 def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
@@ -58,28 +58,31 @@ class PDController(Controller):
             if not np.isfinite(values).all() or (values < 0).any():
                 raise ScenarioError(f"{name}: expected finite gains >= 0, got {value!r}")
 
-    def reset(self, nominal: NominalModel) -> None:
-        self.nominal = nominal
-        self.kp = gain_vector("kp", self._kp_given, nominal.n)
-        self.kd = gain_vector("kd", self._kd_given, nominal.n)
-        self._zero = np.zeros(nominal.n)
-        self.bind(np.zeros(nominal.n), np.zeros(nominal.n))
-
-    def bind(self, tau: np.ndarray, error: np.ndarray) -> None:
-        """Hold the torque and the error in ``tau`` and ``error`` (n,) (the current
-        values are copied in): a batch binds each world's PD to its rows of one stack."""
-        if hasattr(self, "_tau"):
-            np.copyto(tau, self._tau)
-            np.copyto(error, self._error)
-        self._tau, self._error = tau, error
+    def reset(self, nominal: NominalStack | NominalModel) -> None:
+        stack, self._single = world_axis(nominal)
+        W, n = stack.W, stack.n
+        self.nominal = stack
+        self.kp = gain_vector("kp", self._kp_given, n)
+        self.kd = gain_vector("kd", self._kd_given, n)
+        #: (W, n) the last torque [N or N·m] and a scratch error
+        self.tau, self._error = np.zeros((W, n)), np.zeros((W, n))
+        if self.gravity_compensation:
+            self._eval = stack.evaluator()
+            self._gravity, self._zero = np.zeros((W, n)), np.zeros((W, n))
 
     def compute(self, u: ControlInput) -> np.ndarray:
-        ref, tau, e = u.reference, self._tau, self._error  # in place: runs every tick
+        if self._single:
+            return self._compute(lift_input(u))[0]
+        return self._compute(u)
+
+    def _compute(self, u: ControlInput) -> np.ndarray:
+        ref, tau, e = u.reference, self.tau, self._error  # in place: runs every tick
         np.subtract(ref.q, u.q, out=e)
         np.multiply(self.kp, e, out=tau)
         np.subtract(ref.qd, u.qd, out=e)
         e *= self.kd
         tau += e
         if self.gravity_compensation:
-            tau += self.nominal.bias_forces(u.q, self._zero)
+            self._eval.bias_forces(u.q, self._zero, self._gravity)
+            tau += self._gravity
         return tau

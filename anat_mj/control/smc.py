@@ -50,7 +50,6 @@ class SMCFTC(SlidingSurfaceController):
         **SlidingSurfaceController.state_fields,
         "_sign": float,
     }
-    stacked_gains: ClassVar[tuple[str, ...]] = (*SlidingSurfaceController.stacked_gains, "nu")
 
     def _switching(self, u: ControlInput) -> np.ndarray:
         np.sign(self.s, out=self._sign)

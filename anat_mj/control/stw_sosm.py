@@ -119,6 +119,7 @@ class STWSOSMFTC(SlidingSurfaceController):
             self.k2 = broadcast_gain(self.name, "k2", self._k2, n)
         check_eq432(self.name, self.k1, self.k2, eps)
         self.epsilon_bar = eps
+        self._hold = np.zeros(self.nominal.W, bool)
 
     state_fields: ClassVar[dict[str, type]] = {
         **SlidingSurfaceController.state_fields,
@@ -129,7 +130,6 @@ class STWSOSMFTC(SlidingSurfaceController):
         "_push": bool,
         "_dtau": float,
     }
-    stacked_gains: ClassVar[tuple[str, ...]] = (*SlidingSurfaceController.stacked_gains, "k1", "k2")
 
     def _switching(self, u: ControlInput) -> np.ndarray:
         np.sign(self.s, out=self._sign)
@@ -140,33 +140,40 @@ class STWSOSMFTC(SlidingSurfaceController):
         self._us -= self.z2
         return self._us
 
-    def _compensation_switched(self, u: ControlInput, joints: np.ndarray, *, on: bool) -> None:
+    def _compensation_switched(
+        self, u: ControlInput, world: int, joints: np.ndarray, *, on: bool
+    ) -> None:
         # Bumpless transfer: by the time an actuator fault is isolated, the integrator
         # z2 has absorbed much of it. Switching u_c = −f̂ on on top of it would
         # compensate twice; moving f̂ into z2's coordinates (z2 += M⁻¹ f̂ on that joint)
         # keeps τ continuous, and from then on f̂ carries the fault and z2 only what f̂
         # misses. Switched off (the guard undid it), f̂ goes back into z2 the same way.
         # (Moving only the part z2 had absorbed measured worse on q4.)
-        np.multiply(u.fhat, joints, out=self._dtau)
-        step = np.linalg.solve(self._M, self._dtau)
-        self.z2 += step if on else -step
+        dtau = self._dtau[world]
+        np.multiply(u.fhat[world], joints, out=dtau)
+        step = np.linalg.solve(self._M[world], dtau)
+        self.z2[world] += step if on else -step
 
     def _after(self, u: ControlInput) -> None:
         # z2 enters τ as +M z2, so its increment dz = −k2 sign(s) dt moves τ by M dz.
         # Conditional integration, MIMO: if that move pushes any saturated actuator
         # further out, hold the whole z2 this tick. Per-joint freezing is not enough:
         # through M's coupling the free joints' z2 would wind up against the frozen one.
+        # A world that ended keeps its z2.
         dz = self._dz
         np.multiply(self.k2, self._sign, out=dz)
         dz *= -self.dt
+        hold = self._hold
+        np.logical_not(self.nominal.active, out=hold)
         if self.anti_windup:
             np.greater_equal(np.abs(self.tau), self.limit, out=self._push)
-            if self._push.any():
-                np.dot(self._M, dz, out=self._dtau)
-                self._dtau *= self.tau
-                if (self._dtau[self._push] > 0).any():
-                    return
-        self.z2 += dz
+            np.logical_or.reduce(self._push, axis=1, out=self._any)
+            for w in np.flatnonzero(self._any & ~hold):
+                dtau = self._dtau[w]
+                np.dot(self._M[w], dz[w], out=dtau)
+                dtau *= self.tau[w]
+                hold[w] = bool((dtau[self._push[w]] > 0).any())
+        np.add(self.z2, dz, out=self.z2, where=~hold[:, None])
 
 
 class STWSOSM(STWSOSMFTC):

@@ -29,12 +29,11 @@ import numpy as np
 from anat_mj.config.params import nonnegative
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
-from anat_mj.loop.stacking import StackableState
-from anat_mj.stages import Decision, Detector, ObserverOutput, ResidualSpec
-from anat_mj.model.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel, NominalStack
+from anat_mj.stages import Decision, Detector, ObserverOutput, ResidualSpec, world_axis
 
 
-class ThresholdDetector(StackableState, Detector):
+class ThresholdDetector(Detector):
     """Fixed or calibrated thresholds with persistence and signature-table isolation.
 
     Args:
@@ -69,41 +68,56 @@ class ThresholdDetector(StackableState, Detector):
         self.startup = nonnegative("fdi", "startup", startup, "s")
         self.identification_tau = nonnegative("fdi", "identification_tau", identification_tau, "s")
 
-    def reset(self, nominal: NominalModel, residuals: ResidualSpec) -> None:
+    def reset(self, nominal: NominalStack | NominalModel, residuals: ResidualSpec) -> None:
+        stack, self._one = world_axis(nominal)
         names = residuals.names
-        r = len(names)
+        W, r = stack.W, len(names)
         sig = residuals.signature
-        if sig.shape != (r, nominal.n):
+        if sig.shape != (r, stack.n):
             raise ScenarioError(
-                f"fdi: observer signature has shape {sig.shape}; expected ({r}, {nominal.n})"
+                f"fdi: observer signature has shape {sig.shape}; expected ({r}, {stack.n})"
             )
         if self._calibration is not None:
-            self.thresholds = load_calibration(self._calibration, names)
+            thresholds = load_calibration(self._calibration, names)
         else:
-            self.thresholds = resolve_thresholds(self._threshold, names)
+            thresholds = resolve_thresholds(self._threshold, names)
+        self.thresholds = np.tile(thresholds, (W, 1))  # (W, r)
         self.signature = sig
         self.target = residuals.isolates
-        self.joint_names = nominal.joint_names
-        self.dt = nominal.dt
+        self.joint_names = stack.joint_names
+        self.dt = stack.dt
+        self.active = stack.active
+        self.W = W
         self._need = max(1, math.ceil(self.persistence / self.dt - 1e-9))
-        self._fresh_state()
-        # True while every counter, alarm, run peak, fired flag and peak is zero: a tick
-        # with every residual at or below its threshold then changes nothing
-        self._quiet = True
-        self._fired_idx: np.ndarray | None = None
-        #: The latest isolation (kept after its episode ends) and its joint index.
-        self.isolated: tuple[str, str] | None = None
-        self.isolated_index: int | None = None
-        self.isolation_time: float | None = None
-        self.magnitude: float | None = None
-        self.isolation_count = 0
-        self._kept_peak = 0.0
-        self._episode_isolated = False
-        self._new = False
+        for key, dtype in self.state_fields.items():
+            setattr(self, key, np.zeros((W, r), dtype))
+        #: (W,) True while every counter, alarm, run peak, fired flag and peak of the
+        #: world is zero: a tick with every residual at or below its threshold then
+        #: changes nothing
+        self._quiet = np.ones(W, bool)
+        #: (W,) quiet, past startup, nothing isolated or identified, no new isolation:
+        #: the world's next tick all below its thresholds decides its idle decision
+        self._calm = np.zeros(W, bool)
+        self._episode_isolated = np.zeros(W, bool)
+        self._new = np.zeros(W, bool)
+        self._all_below = np.zeros(W, bool)
+        self._general = np.zeros(W, bool)
+        self._skip = np.zeros(W, bool)
+        #: Per world: the latest isolation (kept after its episode ends), its joint
+        #: index and time [s], the identified magnitude, and the isolations so far.
+        self.isolated: list[tuple[str, str] | None] = [None] * W
+        self.isolated_index: list[int | None] = [None] * W
+        self.isolation_time: list[float | None] = [None] * W
+        self.magnitude: list[float | None] = [None] * W
+        self.isolation_count = [0] * W
+        self._kept_peak = [0.0] * W
+        self._fired_idx: list[np.ndarray | None] = [None] * W
         self._ema_gain = 1.0 if self.identification_tau == 0 else self.dt / self.identification_tau
+        # the decision of a tick that changes nothing, handed out again (no allocation)
+        self._idle = [Decision(self.alarms[w], None, None) for w in range(W)]
 
-    #: The per-tick arrays, one value per residual (``_running``, ``_below`` and
-    #: ``_tmp`` are scratch: no per-tick allocation).
+    #: The per-tick (W, r) arrays, one value per world and residual (``_running``,
+    #: ``_below`` and ``_tmp`` are scratch: no per-tick allocation).
     state_fields: ClassVar[dict[str, type]] = {
         "_count": np.int64,
         "_above": bool,
@@ -116,89 +130,124 @@ class ThresholdDetector(StackableState, Detector):
         "_tmp": float,
     }
 
-    def _state_size(self) -> int:
-        return self.thresholds.shape[0]
+    def update(self, t: float, output: ObserverOutput) -> list[Decision]:
+        if self._one:
+            lifted = ObserverOutput(*(a[None] for a in (output.qhat, output.qdhat, output.fhat)),
+                                    output.residuals[None])  # fmt: skip
+            return self._update(t, lifted)[0]  # type: ignore[return-value]
+        return self._update(t, output)
 
-    def _bound(self) -> None:
-        # the decision of a tick that changes nothing, handed out again (no allocation)
-        self._idle = Decision(self.alarms, None, None)
-
-    def update(self, t: float, output: ObserverOutput) -> Decision:
+    def _update(self, t: float, output: ObserverOutput) -> list[Decision]:
         res = output.residuals
-        self._new = False
+        self._new.fill(False)
         if t < self.startup:
-            return self._decision()
-        # fast path: all residuals at or below threshold (NaN is neither, so it takes
-        # the general path). Residuals are >= 0, so the general path would write zeros
-        # into every counter, alarm and run peak, and _isolate would clear fired/peak.
+            return [self._decision(w) for w in range(self.W)]
+        # a world with every residual at or below its threshold (NaN is neither: it
+        # takes the general path) changes nothing if it is calm, and otherwise only
+        # ends its episode or identifies; the others take the general path
         np.less_equal(res, self.thresholds, out=self._below)
-        if self._below.all():
-            if not self._quiet:  # the episode ends: the next one may isolate anew
-                self._identify(output)
-                self._count.fill(0)
-                self.alarms.fill(False)
-                self._run_peak.fill(0.0)
-                self.fired.fill(False)
-                self._peak.fill(0.0)
-                self._episode_isolated = False
-                self._quiet = True
-            elif self.target == "actuator" and self.isolated is not None:
-                self._identify(output)
-            return self._decision()
-        self._quiet = False
-        np.greater(res, self.thresholds, out=self._above)
-        self._count += 1
-        self._count *= self._above
-        np.greater_equal(self._count, self._need, out=self.alarms)
+        np.logical_and.reduce(self._below, axis=1, out=self._all_below)
+        np.logical_and(self._all_below, self._calm, out=self._skip)
+        decisions = list(self._idle)
+        general = self._general
+        general.fill(False)
+        busy = np.flatnonzero(~self._skip & self.active)
+        for w in busy:
+            if not self._all_below[w]:
+                general[w] = True
+                continue
+            if not self._quiet[w]:  # the episode ends: the next one may isolate anew
+                self._identify(w, output)
+                self._end_episode(w)
+            elif self.target == "actuator" and self.isolated[w] is not None:
+                self._identify(w, output)
+            decisions[w] = self._decision(w)
+        if general.any():
+            self._count_runs(res)
+            for w in np.flatnonzero(general):
+                self._quiet[w] = False
+                if not self._episode_isolated[w]:
+                    self._isolate(w, t, res[w])
+                self._identify(w, output)
+                decisions[w] = self._decision(w)
+        self._recalm(busy)
+        return decisions
+
+    def _count_runs(self, res: np.ndarray) -> None:
+        """Counters, alarms and run peaks of the general path's worlds (a no-op on the
+        others: their state is zero, and stays so)."""
+        above, count, run_peak, tmp = self._above, self._count, self._run_peak, self._tmp
+        np.greater(res, self.thresholds, out=above)
+        above &= self._general[:, None]
+        count += 1
+        count *= above
+        np.greater_equal(count, self._need, out=self.alarms)
         # peak of each residual's current run above threshold (a bias step peaks at once)
-        np.greater(self._count, 1, out=self._running)
-        self._run_peak *= self._running
-        np.multiply(res, self._above, out=self._tmp)
-        np.maximum(self._run_peak, self._tmp, out=self._run_peak)
-        if not self._episode_isolated:
-            self._isolate(t, res)
-        self._identify(output)
-        return self._decision()
+        np.greater(count, 1, out=self._running)
+        run_peak *= self._running
+        np.multiply(res, above, out=tmp)
+        np.maximum(run_peak, tmp, out=run_peak)
 
-    def _decision(self) -> Decision:
-        if self.isolated is None and self.magnitude is None:
-            return self._idle
-        return Decision(self.alarms, self.isolated, self.magnitude, self._new)
+    def _end_episode(self, w: int) -> None:
+        self._count[w] = 0
+        self.alarms[w] = False
+        self._run_peak[w] = 0.0
+        self.fired[w] = False
+        self._peak[w] = 0.0
+        self._episode_isolated[w] = False
+        self._quiet[w] = True
 
-    def _isolate(self, t: float, res: np.ndarray) -> None:
-        if not self.alarms.any():
-            self.fired[:] = False
-            self._peak[:] = 0.0
+    def _recalm(self, worlds: np.ndarray) -> None:
+        for w in worlds:
+            self._calm[w] = (
+                self._quiet[w]
+                and self.isolated[w] is None
+                and self.magnitude[w] is None
+                and not self._new[w]
+            )
+
+    def _decision(self, w: int) -> Decision:
+        if self.isolated[w] is None and self.magnitude[w] is None:
+            return self._idle[w]
+        return Decision(self.alarms[w], self.isolated[w], self.magnitude[w], bool(self._new[w]))
+
+    def _isolate(self, w: int, t: float, res: np.ndarray) -> None:
+        alarms, fired, peak, tmp = self.alarms[w], self.fired[w], self._peak[w], self._tmp[w]
+        if not alarms.any():
+            fired[:] = False
+            peak[:] = 0.0
             return
-        self.fired |= self.alarms
-        np.multiply(self._run_peak, self.fired, out=self._tmp)
-        np.maximum(self._peak, self._tmp, out=self._peak)
-        match = np.flatnonzero((self.signature == self.fired[:, None]).all(axis=0))
+        fired |= alarms
+        np.multiply(self._run_peak[w], fired, out=tmp)
+        np.maximum(peak, tmp, out=peak)
+        match = np.flatnonzero((self.signature == fired[:, None]).all(axis=0))
         if match.size == 1:
             j = int(match[0])
             isolated = (self.target, self.joint_names[j])
-            if isolated != self.isolated:  # another fault: its identification starts afresh
-                self.magnitude = None
-                self._kept_peak = 0.0
-            elif self.magnitude is not None and self.target == "sensor":
-                self._kept_peak = self.magnitude  # the same fault again: keep its peak
-            self.isolated = isolated
-            self.isolated_index = j
-            self.isolation_time = t
-            self.isolation_count += 1
-            self._episode_isolated = True
-            self._new = True
-            self._fired_idx = np.flatnonzero(self.fired)  # fired is fixed for the episode
+            if isolated != self.isolated[w]:  # another fault: its identification afresh
+                self.magnitude[w] = None
+                self._kept_peak[w] = 0.0
+            elif self.magnitude[w] is not None and self.target == "sensor":
+                self._kept_peak[w] = self.magnitude[w]  # the same fault again: its peak
+            self.isolated[w] = isolated
+            self.isolated_index[w] = j
+            self.isolation_time[w] = t
+            self.isolation_count[w] += 1
+            self._episode_isolated[w] = True
+            self._new[w] = True
+            self._fired_idx[w] = np.flatnonzero(fired)  # fired is fixed for the episode
 
-    def _identify(self, output: ObserverOutput) -> None:
-        j = self.isolated_index
+    def _identify(self, w: int, output: ObserverOutput) -> None:
+        j = self.isolated_index[w]
         if j is None:
             return
         if self.target == "actuator":
-            f = float(output.fhat[j])
-            m = self.magnitude
-            self.magnitude = f if m is None else m + self._ema_gain * (f - m)
-        elif self._episode_isolated:  # the peak of the episode; kept once it ends
-            np.multiply(self._run_peak, self.fired, out=self._tmp)
-            np.maximum(self._peak, self._tmp, out=self._peak)
-            self.magnitude = max(self._kept_peak, float(self._peak.take(self._fired_idx).max()))
+            f = float(output.fhat[w, j])
+            m = self.magnitude[w]
+            self.magnitude[w] = f if m is None else m + self._ema_gain * (f - m)
+        elif self._episode_isolated[w]:  # the peak of the episode; kept once it ends
+            tmp, peak = self._tmp[w], self._peak[w]
+            np.multiply(self._run_peak[w], self.fired[w], out=tmp)
+            np.maximum(peak, tmp, out=peak)
+            idx = self._fired_idx[w]
+            self.magnitude[w] = max(self._kept_peak[w], float(peak.take(idx).max()))

@@ -1,7 +1,7 @@
 """The observer bank: schemes (DOS, GOS), model evaluation, residuals and fusion.
 
 Every observer of anat-mj is a bank of ``B`` copies of one per-joint observer,
-held as ``(B, n)`` state arrays and advanced in one vectorised update:
+held as ``(W, B, n)`` state arrays (W worlds) and advanced in one vectorised update:
 
 - ``dos`` (dedicated observer scheme, thesis tables 3.1, 3.2): ``B = 1``; joint i's
   output-injection channel is driven by sensor i only (the block-diagonal gain of
@@ -25,11 +25,10 @@ import numpy as np
 from anat_mj.config.params import check_choice as _choice
 from anat_mj.config.params import positive
 from anat_mj.errors import ScenarioError
-from anat_mj.stages import Observer, ObserverOutput, ResidualSpec
-from anat_mj.model.nominal import NominalModel
-from anat_mj.observers.dynamics import ModelEvaluator
+from anat_mj.model.nominal import NominalModel, NominalStack
+from anat_mj.stages import Observer, ObserverOutput, ResidualSpec, world_axis
 
-__all__ = ["BankObserver", "world_state"]
+__all__ = ["BankObserver"]
 
 try:  # the clip ufunc itself: one call, without np.clip's Python-level dispatch
     from numpy._core.umath import clip as clip_ufunc  # numpy >= 2
@@ -40,12 +39,6 @@ SCHEMES = ("dos", "gos")
 #: Residual kinds: ``output`` = |y − q̂| (isolates sensors), ``fault`` = |Δτ̂| (actuators).
 RESIDUAL_KINDS = ("output", "fault")
 MODEL_EVALS = ("per_observer", "shared")
-
-
-def world_state(state: dict[str, np.ndarray], w: int) -> dict[str, np.ndarray]:
-    """World ``w``'s views of :meth:`BankObserver.state_arrays`."""
-    lead = ("X", "D", "fused")
-    return {key: arr[:, w] if key in lead else arr[w] for key, arr in state.items()}
 
 
 class BankObserver(Observer):
@@ -105,120 +98,90 @@ class BankObserver(Observer):
     def _initial(self, key: str, value: np.ndarray | None, default: np.ndarray) -> np.ndarray:
         if value is None:
             return default
-        if value.shape != default.shape or not np.all(np.isfinite(value)):
+        if value.shape != default.shape[1:] or not np.all(np.isfinite(value)):
             raise ScenarioError(
-                f"{self.name}.{key}: expected {default.size} finite numbers, got {value.tolist()}"
+                f"{self.name}.{key}: expected {default.shape[1]} finite numbers, "
+                f"got {value.tolist()}"
             )
         return value
 
-    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> ResidualSpec:
-        n = nominal.n
-        self.nominal = nominal
-        self.n = n
-        self.dt = nominal.dt
-        self.h = nominal.dt / self.substeps
+    def reset(
+        self, nominal: NominalStack | NominalModel, y0: np.ndarray, tau0: np.ndarray
+    ) -> ResidualSpec:
+        stack, self._one = world_axis(nominal)
+        W, n = stack.W, stack.n
+        self.nominal, self.W, self.n = stack, W, n
+        self.dt = stack.dt
+        self.h = stack.dt / self.substeps
         B = 1 if self.scheme == "dos" else n
         self.B = B
         self.inj = np.ones((1, n)) if B == 1 else 1.0 - np.eye(n)
         self._n_readers = self.inj.sum(axis=0)  # how many bank members read sensor j
-        y0 = np.asarray(y0, dtype=float)
+        y0 = np.asarray(y0, dtype=float).reshape(W, n)
         q0 = self._initial("qhat0", self._qhat0, y0.copy())
-        qd0 = self._initial("qdhat0", self._qdhat0, np.zeros(n))
-        # one model evaluation per tick (DOS, or GOS "shared"): MuJoCo's own factorised
-        # solve, acc (1, n) broadcast over the bank; else one per member, numpy-batched
+        qd0 = self._initial("qdhat0", self._qdhat0, np.zeros((W, n)))
+        # one model evaluation per tick and world (DOS, or GOS "shared"): MuJoCo's own
+        # factorised solve, acc (W, 1, n) broadcast over the bank; else one per member
         self._single = B == 1 or self.model_eval == "shared"
-        self._eval = ModelEvaluator(nominal) if self._single else None
-        self._cfg = np.zeros((1 if self._single else B, n))
-        self._M = np.zeros((B, n, n))
-        self._rhs = np.zeros((B, n))
-        self._state: dict[str, np.ndarray] | None = None
-        self._bind(world_state(self.state_arrays(1), 0))
-        self.x1[:] = q0
-        self.x2[:] = qd0
+        self._eval = stack.evaluator() if self._single else None
+        self._cfg = np.zeros((W, n) if self._single else (W, B, n))
+        self._M = np.zeros((W, B, n, n))
+        self._rhs = np.zeros((W, B, n))
+        self._allocate(W, B, n)
+        self.x1[:] = np.broadcast_to(q0, (W, n))[:, None, :]
+        self.x2[:] = np.broadcast_to(qd0, (W, n))[:, None, :]
         self.qhat[:] = q0
         self.qdhat[:] = qd0
-        self._lo = nominal.q_range[:, 0].copy()
-        self._hi = nominal.q_range[:, 1].copy()
-        self._own = (np.arange(B), np.arange(B))  # GOS: member i's own (unread) joint i
+        self._lo = np.ascontiguousarray(stack.q_range[:, :, 0])  # (W, n)
+        self._hi = np.ascontiguousarray(stack.q_range[:, :, 1])
         self._w = self.inj / self.inj.sum(axis=0)  # fusion weights: mean over readers of j
-        self._wtmp = np.zeros((B, n))
-        self._wtmp2 = np.zeros((2, B, n))
-        self._vmin = np.full(n, -self.VMAX)
-        self._vmax = np.full(n, self.VMAX)
+        self._wtmp = np.zeros((W, B, n))
+        self._wtmp2 = np.zeros((2, W, B, n))
+        vmax = np.full((W, n), self.VMAX)
         # the GOS clamps of x̂1 (joint range) and x̂2 (±VMAX) as one stacked pair, at
         # full shape: a broadcast operand costs about as much as a second call
-        self._clip_lo = self.full(np.stack([self._lo, self._vmin])[:, None, :], 2)
-        self._clip_hi = self.full(np.stack([self._hi, self._vmax])[:, None, :], 2)
+        full = (2, W, B, n)
+        self._clip_lo = np.ascontiguousarray(
+            np.broadcast_to(np.stack([self._lo, -vmax])[:, :, None, :], full)
+        )
+        self._clip_hi = np.ascontiguousarray(
+            np.broadcast_to(np.stack([self._hi, vmax])[:, :, None, :], full)
+        )
         self._w2 = self.full(self._w, 2)  # the fusion weights for (x̂2, z) at once
         self._reset_law(n)
-        return self._residual_spec(nominal)
+        return self._residual_spec(stack)
 
-    def state_arrays(self, worlds: int) -> dict[str, np.ndarray]:
-        """Zeroed per-tick state of ``worlds`` copies of this bank, the world axis after
-        the stacking axis of ``X``, ``D`` (3, W, B, n) and ``fused`` (2, W, n), first in
-        the others: ``e``, ``abs_e`` (W, B, n), ``acc`` (W, 1 or B, n), ``qhat``,
-        ``fhat``, ``residuals`` (W, n). One world is :func:`world_state`'s views."""
-        B, n = self.B, self.n
-        return {
-            "X": np.zeros((3, worlds, B, n)),
-            "D": np.zeros((3, worlds, B, n)),
-            "e": np.zeros((worlds, B, n)),
-            "abs_e": np.zeros((worlds, B, n)),
-            "acc": np.zeros((worlds, 1 if self._single else B, n)),
-            "fused": np.zeros((2, worlds, n)),
-            "qhat": np.zeros((worlds, n)),
-            "fhat": np.zeros((worlds, n)),
-            "residuals": np.zeros((worlds, n)),
-        }
-
-    def _bind(self, state: dict[str, np.ndarray]) -> None:
-        """Hold the per-tick state in ``state``'s arrays (the current values are copied
-        in) and rebuild every view of it: the batch (anat_mj.loop.stacked) binds each
-        world's bank to its slice of one stacked state and advances all at once."""
-        if self._state is not None:
-            for key, arr in state.items():
-                np.copyto(arr, self._state[key])
-        self._state = state
-        X = self._X = state["X"]
+    def _allocate(self, W: int, B: int, n: int) -> None:
+        """The per-tick state of W worlds' banks and its views: ``X``, ``D`` (3, W, B, n)
+        (x̂1, x̂2, z and their increments), ``e``, ``abs_e`` (W, B, n), ``acc`` (W, 1 or
+        B, n), ``fused`` (2, W, n) (q̂̇, ẑ), ``qhat``, ``fhat``, ``residuals`` (W, n)."""
+        X = self._X = np.zeros((3, W, B, n))
         self.x1, self.x2, self.z = X[0], X[1], X[2]
         self._X12, self._X23 = X[:2], X[1:]
-        self._D = state["D"]
-        self.e, self._abs_e, self.acc = state["e"], state["abs_e"], state["acc"]
-        self._fused = state["fused"]  # fused (q̂̇, ẑ): one weighted sum per tick for both
+        self._D = np.zeros((3, W, B, n))
+        self.e, self._abs_e = np.zeros((W, B, n)), np.zeros((W, B, n))
+        self.acc = np.zeros((W, 1 if self._single else B, n))
+        self._fused = np.zeros((2, W, n))  # fused (q̂̇, ẑ): one weighted sum for both
         self.qdhat = self._fused[0]
-        self.qhat, self.fhat, self.residuals = state["qhat"], state["fhat"], state["residuals"]
-        # GOS: x̂1_j^(j), the diagonal of x̂1, as a strided view (no fancy indexing)
-        n = self.x1.shape[-1]
-        self._x1_own = self.x1.reshape(-1)[:: n + 1] if self.x1.ndim == 2 and self.B > 1 else None
+        self.qhat, self.fhat, self.residuals = np.zeros((W, n)), np.zeros((W, n)), np.zeros((W, n))
+        # GOS: x̂1_j^(j), the diagonal of each world's x̂1, as a strided view
+        self._x1_own = self.x1.reshape(W, -1)[:, :: n + 1] if B > 1 else None
         # one output object for the run: its arrays are updated in place every tick
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
+        self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
         self._law_views()
 
     def _law_views(self) -> None:
-        """Rebuild the law's views of the state and increments (subclasses)."""
-
-    def stack_key(self) -> tuple:
-        """What banks must share to be advanced as one stack (anat_mj.loop.stacked)."""
-        return (
-            type(self),
-            self.scheme,
-            self.residual_kind,
-            self.substeps,
-            self.model_eval,
-            self.B,
-            self.n,
-            self.h,
-        )
-
-    #: Per-joint gain arrays of the law and their member axis, stacked over worlds.
-    stacked_gains: ClassVar[dict[str, int]] = {"_clip_lo": 1, "_clip_hi": 1}
+        """Build the law's views of the state and increments (subclasses)."""
 
     def full(self, a: np.ndarray, lead: int | None = None) -> np.ndarray:
-        """``a`` broadcast to a contiguous (B, n) or (lead, B, n) array."""
-        shape = (self.B, self.n) if lead is None else (lead, self.B, self.n)
-        return np.ascontiguousarray(np.broadcast_to(a, shape))
+        """``a`` broadcast to a contiguous (B, n), or (lead, 1, B, n) array (a gain of
+        every world: the world axis broadcasts)."""
+        if lead is None:
+            return np.ascontiguousarray(np.broadcast_to(a, (self.B, self.n)))
+        return np.ascontiguousarray(np.broadcast_to(a, (lead, self.B, self.n))[:, None])
 
-    def _residual_spec(self, nominal: NominalModel) -> ResidualSpec:
+    def _residual_spec(self, nominal: NominalStack) -> ResidualSpec:
         tag = "q" if self.residual_kind == "output" else "tau"
         joints = nominal.joint_names
         # DOS names the joint its channel reads; GOS names the sensor observer i omits.
@@ -233,76 +196,79 @@ class BankObserver(Observer):
         """Per-law preallocation and gains (subclasses)."""
 
     def remap_sensor(
-        self, joint: int, scale: float, shift: float, velocity: float | None = None
+        self, world: int, joint: int, scale: float, shift: float, velocity: float | None = None
     ) -> bool:
-        """Move the members that read sensor ``joint`` into the new reading
+        """Move the members that read sensor ``joint`` of ``world`` into the new reading
         coordinates (:meth:`anat_mj.stages.Observer.remap_sensor`); a GOS member that
         does not read it keeps its own open-loop estimate. Given a ``velocity``, the
         readers' x̂2 takes it and their unknown input of that joint restarts from 0:
         both still carry the transient of the reading's jump, which is not motion."""
         readers = self.inj[:, joint] > 0
-        self.x1[readers, joint] *= scale
-        self.x1[readers, joint] += shift
+        x1, x2, z = self.x1[world], self.x2[world], self.z[world]
+        x1[readers, joint] *= scale
+        x1[readers, joint] += shift
         if velocity is None:
-            self.x2[readers, joint] *= scale
-            self.z[readers, joint] *= scale
+            x2[readers, joint] *= scale
+            z[readers, joint] *= scale
         else:
-            self.x2[readers, joint] = velocity
-            self.z[readers, joint] = 0.0
+            x2[readers, joint] = velocity
+            z[readers, joint] = 0.0
         return True  # the fused outputs follow at the next update
 
     # ---------------------------------------------------------------- update
-    def _clip_into(self, out: np.ndarray, x: np.ndarray) -> None:
-        clip_ufunc(x, self._lo, self._hi, out=out)
-
     def _model(self, y: np.ndarray, tau: np.ndarray) -> None:
-        """acc = M(q_b)⁻¹ (τ − C q̇ − G − D q̇): once (DOS, shared) or per member."""
+        """acc = M(q_b)⁻¹ (τ − C q̇ − G − D q̇): once per world (DOS, shared) or per
+        member. STW: at the measurement y; HGO: at the (fused) estimate."""
         cfg = self._cfg
         if self._single:
-            self._single_configuration(y)
-            self._eval.acceleration_at_qpos(self.qdhat, tau, self.acc)
+            if self.model_at_measurement:
+                clip_ufunc(y, self._lo, self._hi, out=cfg)
+            else:  # HGO: the mean over the readers of each joint (the fused qhat of a
+                np.multiply(self._w, self.x1, out=self._wtmp)  # GOS is open loop)
+                self._wtmp.sum(axis=1, out=cfg)
+                clip_ufunc(cfg, self._lo, self._hi, out=cfg)
+            self._eval.accelerations(cfg, self.qdhat, tau, self.acc.reshape(self.W, self.n))
             return
         if self.model_at_measurement:
-            cfg[:] = y
-            cfg[self._own] = self.x1[self._own]  # the unread joint: the member's own estimate
+            cfg[:] = y[:, None, :]
+            own = np.arange(self.B)  # the unread joint: the member's own estimate
+            cfg[:, own, own] = self.x1[:, own, own]
         else:
             cfg[:] = self.x1
-        self._clip_into(cfg, cfg)
-        for b in range(self.B):
-            M, hb = self.nominal.dynamics(cfg[b], self.x2[b])
-            self._M[b] = M
-            np.subtract(tau, hb, out=self._rhs[b])
+        clip_ufunc(cfg, self._lo[:, None, :], self._hi[:, None, :], out=cfg)
+        for w in np.flatnonzero(self.nominal.active):
+            nominal = self.nominal[w]
+            for b in range(self.B):
+                M, hb = nominal.dynamics(cfg[w, b], self.x2[w, b])
+                self._M[w, b] = M
+                np.subtract(tau[w], hb, out=self._rhs[w, b])
         self.acc[:] = np.linalg.solve(self._M, self._rhs[..., None])[..., 0]
 
-    def _single_configuration(self, y: np.ndarray) -> None:
-        """The configuration of the one shared evaluation, clipped, into the evaluator's
-        qpos. STW: at the measurement y; HGO: at the (fused) estimate."""
-        q = self._eval.qpos
-        if self.model_at_measurement:
-            self._clip_into(q, y)
-        else:  # HGO: the mean over the readers of each joint (the fused qhat of a
-            np.multiply(self._w, self.x1, out=self._wtmp)  # GOS is open loop)
-            self._wtmp.sum(axis=0, out=q)
-            self._clip_into(q, q)
-
-    def qhat_cfg(self, y: np.ndarray) -> np.ndarray:
-        """The configuration of a shared model evaluation."""
-        return y if self.model_at_measurement else self.qhat
-
-    def _innovation(self, y: np.ndarray) -> None:
-        """e = inj ⊙ (y − x̂1) and |e|, which the laws' sub-steps read."""
-        np.subtract(y, self.x1, out=self.e)
+    def _innovation(self, Y: np.ndarray) -> None:
+        """e = inj ⊙ (y − x̂1) and |e|, which the laws' sub-steps read; Y is (W, 1, n)."""
+        np.subtract(Y, self.x1, out=self.e)
         self.e *= self.inj
         np.abs(self.e, out=self._abs_e)
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
-        self._innovation(y)
-        self._output_residuals()
+        if self._one:
+            self._update(y.reshape(1, -1), tau.reshape(1, -1))
+            return self._output1
+        return self._update(y, tau)
+
+    def _update(self, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
+        Y = y[:, None, :]
+        self._innovation(Y)
+        # the a-priori innovation y(t) − x̂1(t⁻): DOS channel j, or GOS member i's worst
+        if self.B == 1:
+            np.copyto(self.residuals, self._abs_e[:, 0])
+        else:
+            np.maximum.reduce(self._abs_e, axis=1, out=self.residuals)
         self._model(y, tau)
         for i in range(self.substeps):
             if i:  # the first sub-step uses the innovation of the residuals
-                self._innovation(y)
-            self._integrate(y)
+                self._innovation(Y)
+            self._integrate(Y)
         if self.B > 1:
             # the unread joint runs open loop: keep it in the joint range and at a
             # physical speed so an unmatched fault cannot drive the model to overflow
@@ -312,35 +278,29 @@ class BankObserver(Observer):
             np.abs(self.fhat, out=self.residuals)
         return self._output
 
-    def _output_residuals(self) -> None:
-        # the a-priori innovation y(t) − x̂1(t⁻): DOS channel j, or GOS member i's worst
-        if self.B == 1:
-            np.copyto(self.residuals, self._abs_e[0])
-        else:
-            np.maximum.reduce(self._abs_e, axis=1, out=self.residuals)
-
-    def _integrate(self, y: np.ndarray) -> None:
+    def _integrate(self, Y: np.ndarray) -> None:
         """One explicit-Euler sub-step of length ``self.h`` (subclasses), from the
         innovation ``self.e`` and ``self._abs_e`` of :meth:`_innovation`."""
         raise NotImplementedError
 
     def _fuse(self, y: np.ndarray) -> None:
-        """Bank → one estimate (see docs/observers.md, "Fusion")."""
+        """Bank → one estimate per world (see docs/observers.md, "Fusion")."""
         if self.B == 1:
-            np.copyto(self.qhat, self.x1[0])
-            np.copyto(self.qdhat, self.x2[0])
-            zf = self.z[0]
+            np.copyto(self.qhat, self.x1[:, 0])
+            np.copyto(self.qdhat, self.x2[:, 0])
+            zf = self.z[:, 0]
         else:
             # position: the member that does not read sensor j (what replaces it when
             # sensor j is isolated); velocity and unknown input: mean of the readers of j
             # (both in one weighted sum over the bank; z stays 0 without an input)
             np.copyto(self.qhat, self._x1_own)
             np.multiply(self._X23, self._w2, out=self._wtmp2)
-            np.add.reduce(self._wtmp2, axis=1, out=self._fused)
+            np.add.reduce(self._wtmp2, axis=2, out=self._fused)
             zf = self._fused[1]
         if not self.reconstructs:
             return
         if self._single:  # M at this tick's configuration (y for the STW observers)
             self._eval.mul_m(zf, self.fhat)
-        else:
-            np.dot(self.nominal.mass_matrix(y), zf, out=self.fhat)
+            return
+        for w in np.flatnonzero(self.nominal.active):
+            np.dot(self.nominal[w].mass_matrix(y[w]), zf[w], out=self.fhat[w])

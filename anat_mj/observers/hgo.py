@@ -85,9 +85,6 @@ class HighGainObserver(BankObserver):
         self._tmp, self._de = self._D[0], self._D[1]  # increments of (x̂1, x̂2): views
         self._D01 = self._D[:2]
 
-    def stack_key(self) -> tuple:
-        return (*super().stack_key(), self._k1, self._k2)  # scalar gains: shared
-
     def _integrate(self, y: np.ndarray) -> None:
         e, tmp, de = self.e, self._tmp, self._de
         np.multiply(e, self._k1, out=tmp)

@@ -33,15 +33,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import ClassVar
-
-import mujoco
 import numpy as np
 
 from anat_mj.config.params import per_joint, positive, refuse_booleans
 from anat_mj.errors import ScenarioError
-from anat_mj.stages import Observer, ObserverOutput, ResidualSpec
-from anat_mj.model.nominal import NominalModel
+from anat_mj.model.nominal import NominalModel, NominalStack
+from anat_mj.stages import Observer, ObserverOutput, ResidualSpec, world_axis
 from anat_mj.observers.bank import clip_ufunc
 
 #: Velocity estimates from the encoder: one first-order low-pass of the difference
@@ -105,9 +102,12 @@ class MomentumObserver(Observer):
         self._qdhat0 = None if qdhat0 is None else np.asarray(qdhat0, dtype=float)
 
     # ----------------------------------------------------------------- reset
-    def reset(self, nominal: NominalModel, y0: np.ndarray, tau0: np.ndarray) -> ResidualSpec:
-        owner, n, dt = self.name, nominal.n, nominal.dt
-        self.nominal, self.n, self.dt = nominal, n, dt
+    def reset(
+        self, nominal: NominalStack | NominalModel, y0: np.ndarray, tau0: np.ndarray
+    ) -> ResidualSpec:
+        stack, self._one = world_axis(nominal)
+        owner, W, n, dt = self.name, stack.W, stack.n, stack.dt
+        self.nominal, self.W, self.n, self.dt = stack, W, n, dt
         self.gain = per_joint(owner, "gain", self._gain_given, n)
         if self.velocity_filter_hz >= 0.5 / dt:
             raise ScenarioError(
@@ -124,114 +124,61 @@ class MomentumObserver(Observer):
         self._1ma = 1.0 - self._a  # a stage's gain on its input
         self._b = self._1ma / dt  # the first stage's gain on the position step
         self._two_stage = self.velocity == "second_order"
-        # MjData's array attributes build a new view on every access: keep them
-        self.m = nominal.model
-        self.d = mujoco.MjData(self.m)
-        self._qpos, self._qvel = self.d.qpos, self.d.qvel
-        self._passive = self.d.qfrc_passive
-        self._lo = nominal.q_range[:, 0].copy()
-        self._hi = nominal.q_range[:, 1].copy()
-        y0 = np.asarray(y0, dtype=float)
+        self._eval = stack.evaluator()
+        self._lo = np.ascontiguousarray(stack.q_range[:, :, 0])
+        self._hi = np.ascontiguousarray(stack.q_range[:, :, 1])
+        y0 = np.asarray(y0, dtype=float).reshape(W, n)
+        zeros = np.zeros((W, n))
         self._y_prev = y0.copy()
         self.qhat = y0.copy()
         # the controller reads qdhat, the first stage: the extra lag of a second stage
         # destabilises the thesis PD (kd/I ~ 80 /s; measured: τ saturates at ±20 N·m)
-        self.qdhat = qd0.copy()
-        self._v2 = qd0.copy()
-        # M at this tick and the last one: two buffers swapped by reference each tick
-        self._M = np.zeros((n, n))
-        self._M_prev = np.zeros((n, n))
-        self._p = np.zeros(n)
-        self._p_prev = np.zeros(n)
-        self._beta = np.zeros(n)
-        self._u = np.zeros(n)
-        self._w = np.zeros(n)
-        # H[w], the balance's known side through the velocity's own stage(s) (matched)
-        self._w1 = np.zeros(n)
-        self._w2 = np.zeros(n)
+        self.qdhat = zeros + qd0
+        self._v2 = zeros + qd0
+        # M and p at this tick and the last one: two slots each, swapped every tick
+        self._MM = np.zeros((2, W, n, n))
+        self._PP = np.zeros((2, W, n))
+        self._cur = 0
+        for key in ("_q", "_beta", "_u", "_w", "_w1", "_w2", "_tmp", "r", "residuals"):
+            setattr(self, key, zeros.copy())
+        self._dM = np.zeros((W, n, n))
         self._k = 0  # ticks seen, up to 2
-        self._tmp = np.zeros(n)
-        self._dM = np.zeros((n, n))
-        self._evaluate(y0, qd0, self._M_prev)
-        np.dot(self._M_prev, qd0, out=self._p_prev)  # p(0)
-        self.r = np.zeros(n)
-        self.residuals = np.zeros(n)
-        self._state = {key: getattr(self, key) for key in self.STATE}
-        self._bound()
-        names = tuple(
-            f"{owner}.tau{j[1:] if j.startswith('q') else j}" for j in nominal.joint_names
-        )
-        return ResidualSpec(names, np.eye(n, dtype=bool), self.isolates)
-
-    #: The per-tick arrays a batch stacks over worlds (anat_mj.loop.stacked).
-    STATE: ClassVar[tuple[str, ...]] = (
-        "qhat",
-        "qdhat",
-        "_v2",
-        "_y_prev",
-        "_M",
-        "_M_prev",
-        "_p",
-        "_p_prev",
-        "_beta",
-        "_u",
-        "_w",
-        "_w1",
-        "_w2",
-        "_tmp",
-        "_dM",
-        "r",
-        "residuals",
-    )
-
-    def _bind(self, state: dict[str, np.ndarray]) -> None:
-        """Hold the per-tick arrays in ``state`` (one world's views; the current values
-        are copied in): a batch binds each world's observer to its slice of a stack."""
-        for key, arr in state.items():
-            np.copyto(arr, getattr(self, key))
-            setattr(self, key, arr)
-        self._state = state
-        self._bound()
-
-    def _bound(self) -> None:
         self._qd = self._v2 if self._two_stage else self.qdhat  # the momentum's q̇
         self._wf = (self._w2 if self._two_stage else self._w1) if self.matched else self._w
         self.fhat = self.r  # r is the estimate of τ_f itself
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
-
-    def stack_key(self) -> tuple:
-        """What momentum observers must share to run as one stack."""
-        return (type(self), self.n, self.dt, self._a, self._b, self._two_stage, self.matched)
+        self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
+        M_prev, p_prev = self._MM[1], self._PP[1]
+        self._evaluate(y0, self._qd, M_prev)
+        _matvec(M_prev, self._qd, p_prev)  # p(0)
+        names = tuple(f"{owner}.tau{j[1:] if j.startswith('q') else j}" for j in stack.joint_names)
+        return ResidualSpec(names, np.eye(n, dtype=bool), self.isolates)
 
     def _evaluate(self, q: np.ndarray, qd: np.ndarray, M: np.ndarray) -> None:
-        """M ← M(q) and self._beta ← C q̇ + G + D q̇ at (clip(q), q̇), one kinematics pass."""
-        m, d = self.m, self.d
-        clip_ufunc(q, self._lo, self._hi, out=self._qpos)
-        np.copyto(self._qvel, qd)
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_crb(m, d)
-        mujoco.mj_fullM(m, d, M)
-        mujoco.mj_comVel(m, d)
-        mujoco.mj_rne(m, d, 0, self._beta)
-        mujoco.mj_passive(m, d)
-        self._beta -= self._passive  # qfrc_passive = −D q̇ (+ springs)
+        """M ← M(q) and self._beta ← C q̇ + G + D q̇ at (clip(q), q̇), every world."""
+        clip_ufunc(q, self._lo, self._hi, out=self._q)
+        self._eval.dynamics(self._q, qd, M, self._beta)
 
     def remap_sensor(
-        self, joint: int, scale: float, shift: float, velocity: float | None = None
+        self, world: int, joint: int, scale: float, shift: float, velocity: float | None = None
     ) -> bool:
-        """Follow a corrected reading y' = scale·y + shift of ``joint``
+        """Follow a corrected reading y' = scale·y + shift of ``joint`` in ``world``
         (:meth:`anat_mj.stages.Observer.remap_sensor`): the last reading and the
         velocity stages move into the new coordinates (or take ``velocity``), and
         M_(k−1), p_(k−1) are recomputed there, so the correction is no jump in q̇, M or
         Δp (a step of the reading would otherwise enter r as K M Δq̇, and ΔM q̇ / dt
         through the matched filter). What r integrated of the reading's jump before
         the correction decays with 1/K (it is not undone)."""
-        self._y_prev[joint] = scale * self._y_prev[joint] + shift
+        w = world
+        self._y_prev[w, joint] = scale * self._y_prev[w, joint] + shift
         for v in (self.qdhat, self._v2):
-            v[joint] = scale * v[joint] if velocity is None else velocity
-        self._evaluate(self._y_prev, self._qd, self._M_prev)  # β is redone by update
-        np.dot(self._M_prev, self._qd, out=self._p_prev)
+            v[w, joint] = scale * v[w, joint] if velocity is None else velocity
+        q = clip_ufunc(self._y_prev[w], self._lo[w], self._hi[w])
+        M, beta = self.nominal[w].dynamics(q, self._qd[w])  # the chain of _evaluate
+        M_prev, p_prev = self._MM[1 - self._cur, w], self._PP[1 - self._cur, w]
+        np.copyto(M_prev, M)
+        self._beta[w] = beta  # β is redone by update
+        np.dot(M_prev, self._qd[w], out=p_prev)
         return True
 
     # ---------------------------------------------------------------- update
@@ -250,15 +197,23 @@ class MomentumObserver(Observer):
             self._v2 += tmp
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
+        if self._one:
+            self._update(y.reshape(1, -1), tau.reshape(1, -1))
+            return self._output1
+        return self._update(y, tau)
+
+    def _update(self, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
         np.copyto(self.qhat, y)
         self._velocity(y)
-        qd, M, u, w = self._qd, self._M, self._u, self._w
+        cur = self._cur
+        qd, u, w = self._qd, self._u, self._w
+        M, M_prev, p, p_prev = self._MM[cur], self._MM[1 - cur], self._PP[cur], self._PP[1 - cur]
         self._evaluate(y, qd, M)
-        np.dot(M, qd, out=self._p)
+        _matvec(M, qd, p)
         # the momentum balance's known side over the period: w = τ − β + Ṁq̇ [N·m]
         np.subtract(tau, self._beta, out=w)
-        np.subtract(M, self._M_prev, out=self._dM)
-        np.dot(self._dM, qd, out=self._tmp)
+        np.subtract(M, M_prev, out=self._dM)
+        _matvec(self._dM, qd, self._tmp)
         self._tmp /= self.dt
         w += self._tmp
         if self._k == 0:
@@ -273,15 +228,14 @@ class MomentumObserver(Observer):
                     self._k = 2
                 self._lowpass(w)
             # r ← r + α ((Δp − dt w)/dt − r): the integral law, differenced between ticks
-            np.subtract(self._p, self._p_prev, out=u)
+            np.subtract(p, p_prev, out=u)
             u /= self.dt
             u -= self._wf
             u -= self.r
             u *= self.alpha
             self.r += u
             np.abs(self.r, out=self.residuals)
-        self._M, self._M_prev = self._M_prev, self._M
-        self._p, self._p_prev = self._p_prev, self._p
+        self._cur = 1 - cur
         return self._output
 
     def _lowpass(self, w: np.ndarray) -> None:
@@ -294,3 +248,9 @@ class MomentumObserver(Observer):
             self._w2 *= a
             np.multiply(self._w1, self._1ma, out=tmp)
             self._w2 += tmp
+
+
+def _matvec(M: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out ← M x for every world: (W, n, n) by (W, n), numpy's stacked matmul (each
+    world's dgemv, as np.dot; tests/test_evaluate.py)."""
+    np.matmul(M, x[:, :, None], out=out[:, :, None])

@@ -10,8 +10,6 @@ The unknown input z (acceleration units) gives Δτ̂ = M(y) z.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import ClassVar
-
 import numpy as np
 
 from anat_mj.config.params import per_joint, positive
@@ -111,13 +109,6 @@ class SuperTwistingUIO(_SlidingBase):
         self._H = self.full(np.stack([h, h, np.full(n, self.h / self.filter_tau)])[:, None], 3)
         self._lam, self._alpha = self.full(self.lam), self.full(self.alpha)  # no broadcast
 
-    stacked_gains: ClassVar[dict[str, int]] = {
-        **_SlidingBase.stacked_gains,
-        "_H": 1,
-        "_lam": 0,
-        "_alpha": 0,
-    }
-
     def _law_views(self) -> None:
         self._s = np.zeros_like(self.x1)
         self._tmp, self._acc_v, self._v = self._D  # views, made once
@@ -197,13 +188,6 @@ class SuperTwistingTOSMO(_SlidingBase):
         h = np.full(n, self.h)
         self._H = self.full(np.stack([h, h, self.alpha0 * self.h])[:, None], 3)
         self._alpha1, self._alpha2 = self.full(self.alpha1), self.full(self.alpha2)
-
-    stacked_gains: ClassVar[dict[str, int]] = {
-        **_SlidingBase.stacked_gains,
-        "_H": 1,
-        "_alpha1": 0,
-        "_alpha2": 0,
-    }
 
     def _law_views(self) -> None:
         self._sig, self._tmp, self._s = self._D  # views, made once

@@ -14,6 +14,7 @@ from anat_mj.stages.contract import (
     ReferenceSample,
     ResidualSpec,
     Target,
+    lift_input,
     world_axis,
 )
 
@@ -29,5 +30,6 @@ __all__ = [
     "ReferenceSample",
     "ResidualSpec",
     "Target",
+    "lift_input",
     "world_axis",
 ]

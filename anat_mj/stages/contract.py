@@ -51,6 +51,7 @@ __all__ = [
     "ReferenceSample",
     "ResidualSpec",
     "Target",
+    "lift_input",
     "world_axis",
 ]
 
@@ -285,4 +286,19 @@ def world_axis(nominal: NominalModel | NominalStack) -> tuple[NominalStack, bool
         return NominalStack([nominal]), True
     raise ScenarioError(
         f"reset: expected a NominalStack (or one NominalModel), got {type(nominal).__name__}"
+    )
+
+
+def lift_input(u: ControlInput) -> ControlInput:
+    """``u`` with (n,) arrays as a one-world input with (1, n) views (a stage's own use
+    outside the loop, :func:`world_axis`)."""
+    r = u.reference
+    return ControlInput(
+        t=u.t,
+        q=u.q[None],
+        qd=u.qd[None],
+        fhat=u.fhat[None],
+        reference=ReferenceSample(r.q[None], r.qd[None], r.qdd[None]),
+        sensor_ok=u.sensor_ok[None],
+        accommodate=u.accommodate[None],
     )

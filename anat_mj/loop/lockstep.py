@@ -1,0 +1,372 @@
+"""The closed loop over a world axis: W runs stepped tick by tick together.
+
+Order of a control tick (DESIGN.md): plant → observer → detector → supervisor →
+controller. Every stage steps every world at once, on the (W, n) stacks this loop
+owns; each world's own objects (:class:`~anat_mj.loop.world.World`: its plant,
+supervisor, hold, reference) hold rows of the same stacks. A single run is W = 1
+through the same code (anat_mj.loop.runner); a batch is W worlds of one structure
+(anat_mj.loop.batch). The plants stay in this module and in their worlds: stages
+receive only y, the commanded torque, the reference and the nominal models.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from anat_mj.config.scenario import Scenario
+from anat_mj.errors import ScenarioError
+from anat_mj.loop.build import build_run
+from anat_mj.loop.world import ROWS, SUPERVISOR_ROWS, World, WorldRows
+from anat_mj.model.nominal import NominalStack
+from anat_mj.plant.callbacks import batch_callbacks
+from anat_mj.record.columns import ColumnRecorder
+from anat_mj.stages import ControlInput, Decision, ObserverOutput, ReferenceSample, ResidualSpec
+
+__all__ = ["Lockstep", "RunResult", "VelocityFilter", "finish"]
+
+
+@dataclass
+class RunResult:
+    """A finished (or diverged) run.
+
+    Attributes:
+        status: ``"ok"`` or ``"diverged"``.
+        columns: The timeseries columns (contract names), one row per tick.
+        summary: The summary.json mapping.
+        model: The plant's MjModel as built (geometry for the recorder).
+        run_dir: Where the files were written, if they were.
+    """
+
+    status: str
+    columns: dict[str, np.ndarray]
+    summary: dict[str, Any]
+    model: mujoco.MjModel
+    run_dir: Path | None = None
+    events: list[dict[str, Any]] = field(default_factory=list)
+
+#: Cut-off of the velocity filter used when no observer provides q̂̇ [Hz].
+VELOCITY_FILTER_HZ = 20.0
+
+
+class VelocityFilter:
+    """First-order filtered difference of y (W, n), for runs without an observer."""
+
+    def __init__(self, y0: np.ndarray, dt: float, cutoff_hz: float = VELOCITY_FILTER_HZ):
+        self.a = math.exp(-2 * math.pi * cutoff_hz * dt)
+        self.dt = dt
+        self.prev = y0.copy()
+        self.v = np.zeros_like(y0)
+
+    def update(self, y: np.ndarray) -> np.ndarray:
+        self.v *= self.a
+        self.v += (1 - self.a) / self.dt * (y - self.prev)
+        self.prev[:] = y
+        return self.v
+
+
+class Lockstep:
+    """W worlds of one structure, stepped together.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        Validated scenarios with one control period, one joint set and the same stages
+        (:func:`anat_mj.loop.batch.structure_key`); faults, references, noise, mismatch,
+        seeds and durations may differ.
+    seeds : sequence of int
+        One per scenario.
+
+    Raises
+    ------
+    ScenarioError
+        No scenario, or scenarios that cannot share the stages' world axis.
+    """
+
+    def __init__(self, scenarios: Sequence[Scenario], seeds: Sequence[int]) -> None:
+        if not scenarios:
+            raise ScenarioError("Lockstep: expected at least one scenario, got none")
+        built = [build_run(s, seed) for s, seed in zip(scenarios, seeds, strict=True)]
+        W, n = len(built), built[0].nominal.n
+        self.W, self.n, self.period = W, n, built[0].period
+        self.stages = built[0].stages  # one instance of each stage steps every world
+        self.banks = self.stages.banks
+        self.live = np.ones(W, bool)  # the worlds still running (the stages read it)
+        self.nominal = NominalStack([b.nominal for b in built], active=self.live)
+        self.stacks = {key: np.zeros((W, n)) for key in ROWS}
+        self.stacks |= {key: np.zeros((W, n), bool) for key in SUPERVISOR_ROWS}
+        st = self.stacks
+        self.worlds = [
+            World(s, seed, b, WorldRows(st, w))
+            for w, (s, seed, b) in enumerate(zip(scenarios, seeds, built, strict=True))
+        ]
+        self.steps = [s.steps for s in scenarios]
+        self.ref = ReferenceSample(st["ref_q"], st["ref_qd"], st["ref_qdd"])
+        self.limit_hi = self.nominal.torque_limit
+        self.limit_lo = -self.nominal.torque_limit
+        self.zeros = np.zeros((W, n))
+        self._comp = np.zeros(n)
+
+    # ----------------------------------------------------------------- start
+    def start(self) -> None:
+        """Reset every plant and stage; bind the supervisors, holds and recorder."""
+        st = self.stacks
+        for w, world in enumerate(self.worlds):
+            st["y"][w] = world.start()
+        y0 = st["y"].copy()
+        controller = self.stages.controller
+        controller.reset(self.nominal)
+        self.specs: list[ResidualSpec] = []
+        self.slices: list[slice] = []
+        names: list[str] = []
+        for bank in self.banks:
+            spec = bank.observer.reset(self.nominal, y0.copy(), self.zeros.copy())
+            if not isinstance(spec, ResidualSpec):
+                raise ScenarioError(
+                    f"{self.worlds[0].scenario.name}: {bank_label(bank)}: Observer.reset "
+                    "must return a ResidualSpec (names, signature, isolates), got "
+                    f"{type(spec).__name__}"
+                )
+            bank.detector.reset(self.nominal, spec)
+            self.specs.append(spec)
+            self.slices.append(slice(len(names), len(names) + spec.size))
+            names.extend(spec.names)
+        self.residual_names = tuple(names)
+        self.fhat_bank = fhat_bank(self.banks, self.specs, getattr(controller, "fhat_source", None))
+        labels = [bank_label(b) for b in self.banks]
+        text = accommodation_text(controller, labels[self.fhat_bank] if labels else "none")
+        lag = fhat_lag(self.banks, self.fhat_bank) if self.banks else None
+        for w, world in enumerate(self.worlds):
+            world.bind(self.specs, labels, self._remapper(w), text, lag)
+            world.residual_names = self.residual_names
+        self.velocity = VelocityFilter(y0, self.period)
+        # without banks, the output is the corrected reading and the filtered velocity
+        none_out = ObserverOutput(st["y_corrected"], self.velocity.v, self.zeros, np.zeros((self.W, 0)))
+        self.outs: list[ObserverOutput] = [none_out] * max(1, len(self.banks))
+        self.decisions: list[list[Decision]] = [[] for _ in self.banks]
+        self.control_input = ControlInput(
+            t=0.0,
+            q=st["q_feedback"],
+            qd=st["qd"],
+            fhat=self.zeros,
+            reference=self.ref,
+            sensor_ok=st["sensor_ok"],
+            accommodate=st["accommodate"],
+        )
+        self.recorder = ColumnRecorder(
+            max(self.steps), self.worlds[0].joints, names,
+            [[str(f.id) for f in world.faults] for world in self.worlds],
+        )  # fmt: skip
+        self._truth_q = [w.plant.truth.q for w in self.worlds]
+        self._truth_qd = [w.plant.truth.qd for w in self.worlds]
+        self._alarm_prev = [np.zeros((self.W, sl.stop - sl.start), bool) for sl in self.slices]
+        self._loop_compensates = controller.fault_compensation == "loop"
+
+    def _remapper(self, w: int) -> Callable[[int, float, float, float | None], None]:
+        def remap(joint: int, scale: float, shift: float, velocity: float | None) -> None:
+            for bank in self.banks:
+                bank.observer.remap_sensor(w, joint, scale, shift, velocity)
+            prev, v = self.velocity.prev, self.velocity.v
+            prev[w, joint] = scale * prev[w, joint] + shift
+            v[w, joint] *= scale
+
+        return remap
+
+    # -------------------------------------------------------------- per tick
+    def tick(self, k: int, live: list[int]) -> None:
+        """Tick k of every live world up to its torque and record row (before the step)."""
+        t = k * self.period
+        st, worlds = self.stacks, self.worlds
+        for w in live:
+            worlds[w].correct()
+        outs, decisions = self.outs, self.decisions
+        if not self.banks:
+            self.velocity.update(st["y_corrected"])  # its velocity is the output's qdhat
+        for b, bank in enumerate(self.banks):
+            outs[b] = out = bank.observer.update(t, st["y_corrected"], st["tau"])
+            decisions[b] = bank.detector.update(t, out)
+        primary, fhat = outs[0], outs[self.fhat_bank].fhat
+        q_feedback = st["q_feedback"]
+        np.copyto(q_feedback, primary.qhat)
+        np.copyto(q_feedback, st["y_corrected"], where=st["sensor_ok"])
+        np.copyto(st["qd"], primary.qdhat)
+        for w in live:
+            worlds[w].decide(t, [d[w] for d in decisions], fhat[w])
+        u = self.control_input  # one object for the run: the per-tick path allocates nothing
+        u.t, u.fhat = t, fhat
+        self._limit(self.stages.controller.compute(u), fhat, live)
+        self._record(k, t, live)
+
+    def _limit(self, tau: np.ndarray, fhat: np.ndarray, live: list[int]) -> None:
+        """The controller's torque through the loop's compensation (the worlds whose
+        supervisor accommodates an actuator fault) and the torque limits."""
+        out = self.stacks["tau"]
+        np.minimum(tau, self.limit_hi, out=out)
+        np.maximum(out, self.limit_lo, out=out)
+        if not self._loop_compensates:
+            return
+        for w in live:
+            sup = self.worlds[w].supervisor
+            if sup.any_accommodation:
+                np.multiply(fhat[w], sup.accommodate, out=self._comp)
+                np.subtract(tau[w], self._comp, out=out[w])
+                np.minimum(out[w], self.limit_hi[w], out=out[w])
+                np.maximum(out[w], self.limit_lo[w], out=out[w])
+
+    def _record(self, k: int, t: float, live: list[int]) -> None:
+        rec, st, worlds = self.recorder, self.stacks, self.worlds
+        rec.t[k] = t
+        block = rec.joint
+        np.stack(self._truth_q, out=block["q"][k])
+        np.stack(self._truth_qd, out=block["qd"][k])
+        block["y"][k] = st["y"]
+        block["qref"][k] = st["ref_q"]
+        block["qhat"][k] = st["q_feedback"]
+        block["tau_cmd"][k] = st["tau"]
+        block["fhat"][k] = self.outs[self.fhat_bank].fhat
+        for w in live:
+            world = worlds[w]
+            rec.fault[w][k] = world.plant.truth.beta
+            if world.task is not None:
+                world.record_task(k)
+        for b, bank in enumerate(self.banks):
+            sl, decisions = self.slices[b], self.decisions[b]
+            rec.residual[k, :, sl] = self.outs[b].residuals
+            rec.threshold[k, :, sl] = bank.detector.thresholds
+            alarms = rec.alarm[k, :, sl]
+            np.stack([d.alarms for d in decisions], out=alarms)
+            prev = self._alarm_prev[b]
+            # the alarm pattern rarely changes: one comparison over every world
+            changed = (alarms != prev).any(axis=1)
+            if changed.any():
+                for w in np.flatnonzero(changed & self.live):
+                    rising = alarms[w] & ~prev[w]
+                    if rising.any():
+                        worlds[w].log_alarms(t, b, rising, decisions[w])
+                prev[:] = alarms
+        for w in live:
+            worlds[w].rows = rec.rows[w] = k + 1
+
+    def step(self, k: int, live: list[int]) -> list[int]:
+        """Every live world's physics over one period; the worlds still live after it."""
+        tau_act = self.recorder.joint["tau_act"][k]
+        still = []
+        for w in live:
+            world = self.worlds[w]
+            if world.step() is None:
+                tau_act[w] = np.nan
+                self.live[w] = False
+                continue
+            tau_act[w] = world.plant.truth.tau_act
+            if k + 1 < self.steps[w]:
+                still.append(w)
+            else:
+                self.live[w] = False
+        return still
+
+    # ------------------------------------------------------------------- run
+    def run(self, progress: Callable[[int, int], None] | None = None) -> list[float]:
+        """Step every world to its end; each world's wall time [s]: a run alone its
+        whole loop, a world of a batch an even share of every tick it was live."""
+        walls = np.zeros(self.W)
+        clock = time.perf_counter
+        wall0 = clock()
+        with self._callbacks():
+            self.start()
+            live = [w for w in range(self.W) if self.steps[w] > 0]
+            self.live[:] = False
+            self.live[live] = True
+            longest, k, shared = max(self.steps), 0, 0.0
+            while live:
+                t0 = clock()
+                self.tick(k, live)
+                still = self.step(k, live)
+                shared += (clock() - t0) / len(live)  # each live world's share of the tick
+                for w in set(live) - set(still):
+                    walls[w] = shared
+                live = still
+                k += 1
+                if progress is not None and k % 1000 == 0:
+                    progress(k, longest)
+        if self.W == 1:
+            walls[0] = clock() - wall0
+        return walls.tolist()
+
+    def _callbacks(self) -> Any:
+        """MuJoCo's global hooks: one plant owns them alone; a batch's dispatchers hand
+        each call to the world whose model it is."""
+        if self.W == 1:
+            return self.worlds[0].plant
+        stack = ExitStack()
+        native = all(w.plant.native_capable for w in self.worlds)
+        stack.enter_context(batch_callbacks(f"run_batch({self.W} worlds)", native))
+        for world in self.worlds:
+            stack.enter_context(world.plant)
+        return stack
+
+
+def bank_label(bank: Any) -> str:
+    observer = bank.observer
+    scheme = getattr(observer, "scheme", None)
+    name = getattr(observer, "name", type(observer).__name__)
+    return f"{name}.{scheme}" if scheme else str(name)
+
+
+def fhat_bank(banks: list[Any], specs: list[ResidualSpec], source: str | None) -> int:
+    """The index of the bank whose f̂ the controller gets (validated in scenario)."""
+    for i, bank in enumerate(banks):
+        if source is not None and getattr(bank.observer, "name", None) == source:
+            return i
+    if source is None:
+        for i, spec in enumerate(specs):
+            if spec.isolates == "actuator":
+                return i
+    return 0
+
+
+def fhat_lag(banks: list[Any], index: int) -> float | np.ndarray:
+    """Time constant [s] of the f̂ source's response to a fault: 1/K of an observer
+    with a residual gain K [1/s] (the momentum observer's), else 0.1 s."""
+    gain = getattr(banks[index].observer, "gain", None) if banks else None
+    if gain is None:
+        return 0.1
+    return 1.0 / np.asarray(gain, float)
+
+
+def accommodation_text(controller: Any, label: str) -> str:
+    """What accommodating an actuator fault does with this controller ({joint})."""
+    mode = controller.fault_compensation
+    name = getattr(controller, "name", type(controller).__name__)
+    if mode == "loop":
+        return f"f̂ of {label} subtracted from the command of {{joint}} by the loop"
+    if mode == "isolated":
+        return f"u_c = −f̂ ({label}) switched on for {{joint}} by {name}"
+    if mode == "always":
+        return f"none: {name} compensates f̂ ({label}) on every joint from t = 0"
+    return f"none: {name} is passive (it uses no fault estimate)"
+
+
+def finish(loop: Lockstep, w: int, wall: float) -> Any:
+    """World w's result from what the loop recorded (after its last step)."""
+    from anat_mj.loop.summary import run_summary, task_columns
+
+    world = loop.worlds[w]
+    columns = loop.recorder.columns(w)
+    if world.task is not None:
+        task_columns(world, columns)
+    summary = run_summary(world, world.seed, columns, wall)
+    return RunResult(
+        status=world.status,
+        columns=columns,
+        summary=summary,
+        model=world.model,
+        events=world.supervisor.events,
+    )

@@ -1,0 +1,151 @@
+"""A finished world's summary.json mapping and its task-space columns, from what its
+loop recorded (anat_mj.loop.lockstep.World)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from anat_mj.analysis.metrics import run_metrics
+from anat_mj.config.scenario import Scenario
+from anat_mj.loop.build import obstacle_names
+
+__all__ = ["run_summary", "task_columns"]
+
+
+def _modules(scenario: Scenario) -> dict[str, Any]:
+    """The robot's module structure (summary ``modules``; ``robot`` is the name the
+    scenario gave, anat5, or the structure's name when it gave modules)."""
+    cfg = scenario.robot.configuration()
+    return {"name": cfg.name, "trunk": cfg.trunk, "prismatic": cfg.prismatic, "wrist": cfg.wrist}
+
+
+def _joint_units(model: mujoco.MjModel, joints: tuple[str, ...]) -> dict[str, str]:
+    """Each joint's position unit: m for a slide (the lift), rad for a hinge."""
+    slide = mujoco.mjtJoint.mjJNT_SLIDE
+    return {j: "m" if model.joint(j).type[0] == slide else "rad" for j in joints}
+
+
+def run_summary(loop: Any, seed: int, columns: dict[str, np.ndarray], wall: float) -> dict[str, Any]:
+    s = loop.scenario
+    status, diverged_at, message = loop.status, loop.diverged_at, loop.message
+    rows = loop.rows
+    sim_time = rows * loop.period
+    summary: dict[str, Any] = {
+        "scenario": s.name,
+        "seed": seed,
+        "status": status,
+        "diverged_at": diverged_at,
+        "error": message,
+        "sim_time": sim_time,
+        "steps": rows,
+        "wall_time": wall,
+        "realtime_factor": sim_time / wall if wall > 0 else None,
+        "robot": s.robot.model or s.robot.configuration().name,
+        "modules": _modules(s),
+        "joints": list(loop.joints),
+        "joint_units": _joint_units(loop.model, loop.joints),
+        "faults": [f.model_dump(mode="json") for f in loop.faults],
+        "residuals": list(loop.residual_names),
+        "residual_signatures": loop.residual_rows(),
+        "detections": loop.alarm_events,
+        "isolations": loop.supervisor.isolations,
+        "responses": loop.supervisor.events,
+        "response": s.supervisor.effective_response,
+    }
+    if loop.task is not None:
+        summary["task"] = _task_summary(loop, columns)
+        summary["brakes"] = loop.brake_log
+        task = loop.task
+        summary["ik_timing"] = {
+            "solves": task.solves,
+            "mean_solve_time": task.solve_time / task.solves if task.solves else None,
+            "share_of_loop": task.solve_time / wall if wall > 0 else None,
+        }
+    summary.update(
+        run_metrics(
+            columns,
+            loop.joints,
+            loop.faults,
+            loop.supervisor.isolations,
+            s.output.settling_time,
+            summary["residual_signatures"],
+        )
+    )
+    return summary
+
+
+def task_columns(loop: Any, columns: dict[str, np.ndarray]) -> None:
+    """``tool.x/y/z`` (the true tool site, from the plant) and ``tool_ref.x/y/z`` (the
+    path's position at each tick), appended to the columns."""
+    task, rows = loop.task, loop.rows
+    assert task is not None
+    ref = np.array([task.path_sample(float(t)).position for t in columns["t"]]).reshape(-1, 3)
+    for i, axis in enumerate("xyz"):
+        columns[f"tool.{axis}"] = loop.tool_trace[:rows, i].copy()
+    for i, axis in enumerate("xyz"):
+        columns[f"tool_ref.{axis}"] = ref[:, i].copy()
+
+
+def _task_summary(loop: Any, columns: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The summary's ``task`` block (units in anat_mj/record/dictionary.py)."""
+    from anat_mj.loop.task_reference import REACHABLE_TOLERANCE
+    from anat_mj.task import metrics
+
+    task = loop.task
+    assert task is not None
+    t = columns["t"]
+    tool = np.stack([columns[f"tool.{a}"] for a in "xyz"], axis=1)
+    ref = np.stack([columns[f"tool_ref.{a}"] for a in "xyz"], axis=1)
+    onsets = [f.onset for f in loop.faults]
+    onset = min(onsets) if onsets else None
+    path = task.path
+    t_path = t - task.start
+    on_path = t_path >= 0
+    out: dict[str, Any] = {
+        "solver": loop.scenario.ik.solver,
+        "ik_rate": loop.scenario.ik.rate,
+        "tool_rmse": metrics.tool_rmse(tool[on_path], ref[on_path]) if on_path.any() else None,
+        "tool_max_error": metrics.tool_max_error(tool[on_path], ref[on_path])
+        if on_path.any()
+        else None,
+        "tool_rmse_post_fault": _finite(metrics.tool_rmse_post_fault(t, tool, ref, onset)),
+        "completion_tolerance": metrics.DEFAULT_COMPLETION_TOLERANCE,
+        "completed": False,
+        "iso_ap": None,
+        "iso_rp": None,
+        "iso_ap_max": None,
+        "iso_rp_max": None,
+        "iso_cycles": path.cycles,
+        "ik_max_error": task.max_position_error,
+        "reachable": task.max_position_error <= REACHABLE_TOLERANCE,
+        "braked": [b["joint"] for b in loop.brake_log],
+        "min_obstacle_distance": None,
+        "obstacle_contact_ticks": loop.obstacle_contact_ticks,
+        "obstacle_contact": loop.obstacle_contact_ticks > 0,
+    }
+    if on_path.any():
+        out["completed"] = metrics.completed(t_path[on_path], tool[on_path], path)
+        attained = metrics.attained_positions(t_path[on_path], tool[on_path], path)
+        stats = metrics.iso9283(path.waypoints, attained)
+        out["iso_ap"] = [_finite(v) for v in stats.ap]
+        out["iso_rp"] = [_finite(v) for v in stats.rp]
+        out["iso_ap_max"] = (
+            _finite(float(np.nanmax(stats.ap))) if np.isfinite(stats.ap).any() else None
+        )
+        out["iso_rp_max"] = (
+            _finite(float(np.nanmax(stats.rp))) if np.isfinite(stats.rp).any() else None
+        )
+    names = obstacle_names(loop.scenario)
+    if names:
+        q = np.stack([columns[f"q.{j}"] for j in loop.joints], axis=1)
+        out["min_obstacle_distance"] = metrics.min_obstacle_distance(loop.model, q, names)
+    return out
+
+
+def _finite(value: float) -> float | None:
+    """JSON has no NaN: None for a figure that does not exist."""
+    return float(value) if math.isfinite(value) else None
