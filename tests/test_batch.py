@@ -138,24 +138,14 @@ def _ftc(name: str, duration: float = 2.5, onset: float = 1.6, magnitude=None, *
 
 
 def _stacking(scenarios, seeds):
-    """Which worlds the batch stacks: bank groups, detector groups, controller groups."""
-    from contextlib import ExitStack
+    """Which worlds the batch steps as one world axis (anat_mj.loop.batch.structure_key):
+    the groups of world indices, in order of their first world."""
+    from anat_mj.loop.batch import structure_key
 
-    from anat_mj.loop.batch import _StackedStages
-    from anat_mj.loop.runner import _Loop
-
-    loops = [_Loop(s, seed) for s, seed in zip(scenarios, seeds, strict=True)]
-    with batch_callbacks("stacking"), ExitStack() as stack:
-        for loop in loops:
-            stack.enter_context(loop.plant)
-        for loop in loops:
-            loop.start()
-        stages = _StackedStages(loops)
-        return (
-            [w for w, _ in stages.banks],
-            [w for w, _, _ in stages.detectors],
-            sorted(w for w, _ in stages.controllers),
-        )
+    groups: dict = {}
+    for w, s in enumerate(scenarios):
+        groups.setdefault(structure_key(s), []).append(w)
+    return list(groups.values())
 
 
 @pytest.mark.slow
@@ -181,11 +171,8 @@ def test_stacked_stages_give_each_world_its_run_one_by_one():
         _scenario(THESIS / "ch4_gos_sensor_q3.yaml", 2.5, onset=1.6),
     ]
     seeds = list(range(len(scenarios)))
-    banks, detectors, controllers = _stacking(scenarios, seeds)
-    # the ten DOS STW-TOSM banks, and the momentum banks beside two of them
-    assert banks == [[0, 1, 2, 3, 4, 5, 6, 7, 8, 9], [5, 6]]
-    assert detectors == banks
-    assert controllers == [[0, 1, 2, 3], [5, 6], [7, 8], [9, 10]]  # anti-windup off: alone
+    # one world axis per stage configuration (gains, compensation, anti-windup, banks)
+    assert _stacking(scenarios, seeds) == [[0, 2, 3], [1], [4], [5, 6], [7], [8], [9], [10]]
     batch = run_batch(scenarios, seeds)
     assert any(r.summary["isolations"] for r in batch[5:7])  # u_c switched on
     for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
@@ -203,7 +190,7 @@ def test_a_world_that_diverges_inside_a_stack_leaves_the_stack_unchanged():
     unstable = _scenario(EXAMPLES / "sensor_bias.yaml", 1.0, onset=0.8, fdi=fdi, controller=nan)
     good = _scenario(EXAMPLES / "sensor_bias.yaml", 1.6, onset=1.1, fdi=fdi)
     scenarios, seeds = [good, unstable, good], [4, 4, 9]
-    assert _stacking(scenarios, seeds)[0] == [[0, 1, 2]]
+    assert _stacking(scenarios, seeds) == [[0, 2], [1]]  # the NaN controller: its own axis
     batch = run_batch(scenarios, seeds)
     assert batch[1].status == "diverged"
     _assert_same(batch[1], run_scenario(unstable, 4))
@@ -230,8 +217,7 @@ def test_stacked_gos_banks_and_pd_follow_each_worlds_sensor_responses():
             fault["magnitude"] = magnitude
         scenarios.append(parse_scenario(data, "sensor_bias.yaml", base_dir=EXAMPLES))
     seeds = list(range(len(scenarios)))
-    banks, _, controllers = _stacking(scenarios, seeds)
-    assert banks == [list(range(6))] and controllers == [list(range(6))]
+    assert _stacking(scenarios, seeds) == [list(range(6))]
     batch = run_batch(scenarios, seeds)
     texts = [" ".join(e["action"] for e in r.events) for r in batch]
     assert "corrected as a bias" in texts[0] and "corrected as a scale" in texts[1]
@@ -262,7 +248,7 @@ def test_stacked_momentum_observers_equal_their_runs_one_by_one():
         }
         scenarios.append(parse_scenario(data, "momentum.yaml", base_dir=THESIS))
     seeds = list(range(len(scenarios)))
-    assert _stacking(scenarios, seeds)[0] == [[0, 1], [2, 3], [4, 5]]
+    assert _stacking(scenarios, seeds) == [[0, 1], [2, 3], [4, 5]]
     batch = run_batch(scenarios, seeds)
     for result, scenario, seed in zip(batch, scenarios, seeds, strict=True):
         _assert_same(result, run_scenario(scenario, seed))

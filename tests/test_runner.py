@@ -185,10 +185,10 @@ def _walk(root: object) -> list[object]:
 
 
 def test_nominal_model_is_mismatched_and_separate():
-    from anat_mj.loop.runner import _Loop
+    from anat_mj.loop.lockstep import Lockstep
 
     scenario = parse_scenario_here(short(FAULT_FREE, 0.1), "s.yaml")
-    loop = _Loop(scenario, seed=5)
+    loop = Lockstep([scenario], [5]).worlds[0]
     truth = build(4, True, False)
     assert loop.nominal.model is not loop.model
     moving = truth.body_dofnum > 0

@@ -263,7 +263,7 @@ class BankObserver(Observer):
         if self.B == 1:
             np.copyto(self.residuals, self._abs_e[:, 0])
         else:
-            np.maximum.reduce(self._abs_e, axis=1, out=self.residuals)
+            np.maximum.reduce(self._abs_e, axis=2, out=self.residuals)  # over joints
         self._model(y, tau)
         for i in range(self.substeps):
             if i:  # the first sub-step uses the innovation of the residuals
