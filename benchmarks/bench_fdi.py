@@ -32,12 +32,12 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from anat_mj.config.scenario import parse_scenario, read_yaml  # noqa: E402
-from anat_mj.loop.build import encoder_config, resolved_faults  # noqa: E402
+from anat_mj.loop.build import BuiltRun, build_run, encoder_config, resolved_faults  # noqa: E402  # noqa: E402
 from anat_mj.loop.registry import instantiate_stages  # noqa: E402
-from anat_mj.loop.runner import _Loop, run_scenario  # noqa: E402
-from anat_mj.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
+from anat_mj.loop.runner import run_scenario  # noqa: E402
 from anat_mj.model.nominal import NominalModel  # noqa: E402
 from anat_mj.plant.plant import Plant  # noqa: E402
+from anat_mj.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "thesis" / "ch4_gos_sensor_q3.yaml"
 MOMENTUM_CALIBRATION = ROOT / "scenarios" / "thesis" / "ch3_momentum_fault_free.calibration.json"
@@ -64,7 +64,7 @@ def raw(model: mujoco.MjModel, tau: np.ndarray) -> float:
     return _us(go, len(tau))
 
 
-def plant(scenario, loop: _Loop, tau: np.ndarray) -> float:
+def plant(scenario, loop: BuiltRun, tau: np.ndarray) -> float:
     """µs per ``Plant.step``: default encoder noise and the scenario's fault."""
     enc = encoder_config(scenario, loop.joints)
     with Plant(loop.model, resolved_faults(scenario), enc, rng=np.random.default_rng(0)) as p:
@@ -77,7 +77,7 @@ def plant(scenario, loop: _Loop, tau: np.ndarray) -> float:
         return _us(go, len(tau))
 
 
-def stages(scenario, loop: _Loop, cols: dict) -> dict[str, float]:
+def stages(scenario, loop: BuiltRun, cols: dict) -> dict[str, float]:
     """µs per observer.update, detector.update and controller.compute, alone."""
     joints = loop.joints
     y = np.stack([cols[f"y.{j}"] for j in joints], axis=1)
@@ -167,7 +167,7 @@ def momentum_variants(path: Path, duration: float) -> dict[str, object]:
     }
 
 
-def fdi_stack(scenario, loop: _Loop, cols: dict) -> float:
+def fdi_stack(scenario, loop: BuiltRun, cols: dict) -> float:
     """µs per tick of every bank's observer.update + detector.update, alone."""
     joints = loop.joints
     y = np.stack([cols[f"y.{j}"] for j in joints], axis=1)
@@ -199,11 +199,11 @@ def main() -> None:
     )
     args = parser.parse_args()
     scenario = _shortened(args.scenario, args.duration)
-    loop = _Loop(scenario, seed=0)
+    loop = build_run(scenario, 0)
     steps = scenario.steps
     best: dict[str, float] = {}
     variants = momentum_variants(args.scenario, args.duration) if args.momentum else {}
-    vloops = {k: _Loop(v, seed=0) for k, v in variants.items()}
+    vloops = {k: build_run(v, 0) for k, v in variants.items()}
     vbest: dict[str, dict[str, float]] = {k: {} for k in variants}
 
     def keep(name: str, value: float) -> None:

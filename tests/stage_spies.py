@@ -9,8 +9,8 @@ import types
 import numpy as np
 
 from anat_mj.control.pd import PDController
-from anat_mj.stages import ControlInput
 from anat_mj.observers import OBSERVERS
+from anat_mj.stages import ControlInput
 
 SEEN: list[int] = []
 

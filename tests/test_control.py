@@ -16,9 +16,9 @@ import pytest
 from anat_mj.control import CONTROLLERS
 from anat_mj.control.stw_sosm import STWSOSM, eq432_gains, eq432_k2_bound
 from anat_mj.errors import ScenarioError
-from anat_mj.stages import ControlInput, ReferenceSample
 from anat_mj.model import build
 from anat_mj.model.nominal import NominalModel
+from anat_mj.stages import ControlInput, ReferenceSample
 
 DT = 0.001
 HOME = np.array([0.9, 0.0, 0.0, 0.0, 0.0])
@@ -93,7 +93,7 @@ def test_computed_torque_matches_designed_second_order_response():
 def test_smc_reaches_the_surface_in_finite_time():
     lam, nu = 5.0, 2.0
     ctrl = CONTROLLERS["smc"](lam=lam, nu=nu)
-    t, err, s = simulate(ctrl, HOME + OFFSET, 1.5, probe=lambda c: c.s)
+    t, err, s = simulate(ctrl, HOME + OFFSET, 1.5, probe=lambda c: c.s[0])  # one world
     s0 = np.abs(lam * OFFSET)
     reach = s0 / nu  # ṡ = −ν sign s exactly with the exact model
     for j in range(5):
@@ -114,7 +114,7 @@ def test_stw_integrator_converges_to_minus_the_disturbance():
     rho = np.linalg.solve(nominal.mass_matrix(HOME).copy(), d_force)  # [m/s², rad/s²]
     eps = 1.5 * np.abs(rho)  # per joint, so each integrator's step fits its ρ
     ctrl = STWSOSM(lam=5.0, epsilon_bar=eps.tolist())
-    t, err, z2 = simulate(ctrl, HOME + 0.2 * OFFSET, 4.0, d_force, lambda c: c.z2)
+    t, err, z2 = simulate(ctrl, HOME + 0.2 * OFFSET, 4.0, d_force, lambda c: c.z2[0])
     tail = t >= 3.0
     # z2 switches by ±k2·dt per tick around −ρ; its mean must sit within 5 % of −ρ
     assert np.all(np.abs(z2[tail].mean(axis=0) + rho) <= 0.05 * np.abs(rho))
@@ -127,7 +127,7 @@ def test_anti_windup_keeps_z2_bounded_under_saturation(anti_windup):
     # −25 N·m on q2 against a 20 N·m limit: the actuator stays saturated.
     d_force = np.array([0.0, -25.0, 0.0, 0.0, 0.0])
     ctrl = STWSOSM(lam=5.0, epsilon_bar=2.0, anti_windup=anti_windup)
-    t, _, z2 = simulate(ctrl, HOME, 3.0, d_force, lambda c: c.z2)
+    t, _, z2 = simulate(ctrl, HOME, 3.0, d_force, lambda c: c.z2[0])
     # q2 rests on its joint limit with τ2 saturated from about 0.3 s on
     growth = np.abs(z2[-1] - z2[np.searchsorted(t, 1.0)])
     k2 = ctrl.k2[1]

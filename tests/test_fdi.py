@@ -19,8 +19,8 @@ from anat_mj.fdi import (
     load_calibration,
     save_calibration,
 )
-from anat_mj.stages import ObserverOutput, ResidualSpec
 from anat_mj.observers import OBSERVERS
+from anat_mj.stages import ObserverOutput, ResidualSpec
 
 ONSET = 1.0
 BIAS = 0.02  # [m or rad], additive sensor bias
@@ -51,9 +51,9 @@ def _signature(obs_factory, fault: str, mags, threshold, persistence):
                 assert run.t[k] >= ONSET, f"false alarm at {run.t[k]} s: {d.alarms}"
                 first = run.t[k] if first is None else first
                 S[:, j] |= d.alarms
-        iso.append(det.isolated)
+        iso.append(det.isolated[0])  # one world
         delays.append(None if first is None else first - ONSET)
-        mag.append(det.magnitude)
+        mag.append(det.magnitude[0])
     return S, iso, delays, mag
 
 
@@ -172,7 +172,7 @@ def test_persistence_suppresses_single_spikes(rng):
     trace[1200:1210, 2] = 5.0  # a real 10 ms excursion still alarms
     det = _detector(persistence=0.005)
     alarms = _feed(det, trace)
-    assert alarms[:, 2].sum() == 10 - 4 and det.isolated == ("sensor", "q3")
+    assert alarms[:, 2].sum() == 10 - 4 and det.isolated[0] == ("sensor", "q3")
 
 
 def test_calibration_hits_its_target_rate(rng, tmp_path):

@@ -52,18 +52,19 @@ SEEN: list[tuple[float, np.ndarray, np.ndarray, float]] = []
 
 
 def _record(u: ControlInput, e3: float) -> None:
-    SEEN.append((u.t, u.q.copy(), u.sensor_ok.copy(), e3))
+    SEEN.append((u.t, u.q[0].copy(), u.sensor_ok[0].copy(), e3))  # the run's one world
 
 
 from anat_mj.control.stw_sosm import STWSOSMFTC  # noqa: E402
 
 
 class RecordingSTW(STWSOSMFTC):
-    """STW-SOSM-FTC that records its position feedback and its own e of q3."""
+    """STW-SOSM-FTC that records its position feedback and its own e of q3 (world 0:
+    a run alone is a world axis of one)."""
 
     def compute(self, u: ControlInput) -> np.ndarray:
         tau = super().compute(u)
-        _record(u, float(self.e[2]))
+        _record(u, float(self.e[0, 2]))
         return tau
 
 

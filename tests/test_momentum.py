@@ -244,7 +244,7 @@ def test_a_corrected_reading_is_no_jump_in_r():
         out = np.zeros((run.t.size - k0, 5))
         for k in range(run.t.size):
             if remap and k == k0:
-                assert obs.remap_sensor(2, 1.0, bias)
+                assert obs.remap_sensor(0, 2, 1.0, bias)  # world 0 of one
             o = obs.update(run.t[k], stepped[k], run.tau[k])
             if k >= k0:
                 out[k - k0] = o.fhat

@@ -34,6 +34,7 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -333,7 +334,7 @@ def write_report(runs: Sequence[RunFigures], out: Path, command: str) -> str:
     return text
 
 
-def add_parsers(sub: argparse._SubParsersAction) -> None:
+def add_parsers(sub: Any) -> None:
     """Add the ``compare`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("compare", help="run the chapter-4 FTC comparison and write a report")
     p.add_argument("scenarios", nargs="+", help="scenario files (ch4_ftc_*.yaml)")

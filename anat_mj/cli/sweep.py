@@ -12,6 +12,7 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from anat_mj.errors import AnatError
 from anat_mj.sweep.spec import SweepError
@@ -167,7 +168,7 @@ def _check_sweep_files(sweep_dir: Path) -> None:
         raise SweepError(f"{sweep_dir / MANIFEST}: expected a JSON object, got {manifest!r}")
 
 
-def add_parsers(sub: argparse._SubParsersAction) -> None:
+def add_parsers(sub: Any) -> None:
     """Add ``sweep`` and ``report`` to anat-mj's subcommands."""
     sweep = sub.add_parser("sweep", help="run a batch of scenarios from a sweep file")
     sweep.add_argument("sweep", help="sweep YAML file (docs/sweeps.md)")

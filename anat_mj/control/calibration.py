@@ -23,8 +23,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from anat_mj.stages import ControlInput, Controller
 from anat_mj.model.nominal import NominalModel
+from anat_mj.stages import ControlInput, Controller
 
 #: Quantile of |ε| taken as ε̄.
 QUANTILE = 0.999

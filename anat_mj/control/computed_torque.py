@@ -40,10 +40,12 @@ class ComputedTorqueController(Controller):
         self._e = np.zeros((W, n))
         self._acc = np.zeros((W, n))
         self.tau = np.zeros((W, n))
+        self._tau1 = self.tau[0]  # one world's torque, outside the loop
 
     def compute(self, u: ControlInput) -> np.ndarray:
         if self._single:
-            return self._compute(lift_input(u))[0]
+            self._compute(lift_input(u))
+            return self._tau1
         return self._compute(u)
 
     def _compute(self, u: ControlInput) -> np.ndarray:

@@ -93,6 +93,7 @@ class SlidingSurfaceController(Controller):
         self.lam = broadcast_gain(self.name, "lam", self._lam, n)
         for key, dtype in self.state_fields.items():
             setattr(self, key, np.zeros((W, n), dtype))
+        self._tau1 = self.tau[0]  # one world's torque, outside the loop
         self._eval = stack.evaluator()
         self._M = np.zeros((W, n, n))  # M(q) of every world at this tick
         self._h = np.zeros((W, n))
@@ -129,7 +130,8 @@ class SlidingSurfaceController(Controller):
 
     def compute(self, u: ControlInput) -> np.ndarray:
         if self._single:
-            return self._compute(lift_input(u))[0]
+            self._compute(lift_input(u))
+            return self._tau1
         return self._compute(u)
 
     def _compute(self, u: ControlInput) -> np.ndarray:

@@ -66,13 +66,15 @@ class PDController(Controller):
         self.kd = gain_vector("kd", self._kd_given, n)
         #: (W, n) the last torque [N or N·m] and a scratch error
         self.tau, self._error = np.zeros((W, n)), np.zeros((W, n))
+        self._tau1 = self.tau[0]  # one world's torque, outside the loop
         if self.gravity_compensation:
             self._eval = stack.evaluator()
             self._gravity, self._zero = np.zeros((W, n)), np.zeros((W, n))
 
     def compute(self, u: ControlInput) -> np.ndarray:
         if self._single:
-            return self._compute(lift_input(u))[0]
+            self._compute(lift_input(u))
+            return self._tau1
         return self._compute(u)
 
     def _compute(self, u: ControlInput) -> np.ndarray:

@@ -30,7 +30,7 @@ from anat_mj.config.params import nonnegative
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
 from anat_mj.model.nominal import NominalModel, NominalStack
-from anat_mj.stages import Decision, Detector, ObserverOutput, ResidualSpec, world_axis
+from anat_mj.stages import Decision, Detector, ObserverOutput, ResidualSpec
 
 
 class ThresholdDetector(Detector):
@@ -69,13 +69,15 @@ class ThresholdDetector(Detector):
         self.identification_tau = nonnegative("fdi", "identification_tau", identification_tau, "s")
 
     def reset(self, nominal: NominalStack | NominalModel, residuals: ResidualSpec) -> None:
-        stack, self._one = world_axis(nominal)
+        # the detector needs only the joints and the period: any nominal of one world
+        # (a NominalModel, or a stand-in with n, joint_names and dt) runs it as W = 1
+        self._one = not isinstance(nominal, NominalStack)
         names = residuals.names
-        W, r = stack.W, len(names)
+        W, r = (1 if self._one else nominal.W), len(names)
         sig = residuals.signature
-        if sig.shape != (r, stack.n):
+        if sig.shape != (r, nominal.n):
             raise ScenarioError(
-                f"fdi: observer signature has shape {sig.shape}; expected ({r}, {stack.n})"
+                f"fdi: observer signature has shape {sig.shape}; expected ({r}, {nominal.n})"
             )
         if self._calibration is not None:
             thresholds = load_calibration(self._calibration, names)
@@ -84,9 +86,9 @@ class ThresholdDetector(Detector):
         self.thresholds = np.tile(thresholds, (W, 1))  # (W, r)
         self.signature = sig
         self.target = residuals.isolates
-        self.joint_names = stack.joint_names
-        self.dt = stack.dt
-        self.active = stack.active
+        self.joint_names = tuple(nominal.joint_names)
+        self.dt = float(nominal.dt)
+        self.active = np.ones(1, bool) if self._one else nominal.active
         self.W = W
         self._need = max(1, math.ceil(self.persistence / self.dt - 1e-9))
         for key, dtype in self.state_fields.items():

@@ -39,8 +39,14 @@ def structure_key(scenario: Scenario) -> Hashable:
         [scenario.controller.model_dump(mode="json"), fdi], sort_keys=True, default=str
     )
     period = round(scenario.timestep * scenario.substeps, 12)
-    return period, robot.name, robot.trunk, robot.prismatic, robot.wrist, stages, is_task_space(
-        scenario
+    return (
+        period,
+        robot.name,
+        robot.trunk,
+        robot.prismatic,
+        robot.wrist,
+        stages,
+        is_task_space(scenario),
     )
 
 

@@ -53,6 +53,7 @@ class RunResult:
     run_dir: Path | None = None
     events: list[dict[str, Any]] = field(default_factory=list)
 
+
 #: Cut-off of the velocity filter used when no observer provides q̂̇ [Hz].
 VELOCITY_FILTER_HZ = 20.0
 
@@ -149,7 +150,9 @@ class Lockstep:
             world.residual_names = self.residual_names
         self.velocity = VelocityFilter(y0, self.period)
         # without banks, the output is the corrected reading and the filtered velocity
-        none_out = ObserverOutput(st["y_corrected"], self.velocity.v, self.zeros, np.zeros((self.W, 0)))
+        none_out = ObserverOutput(
+            st["y_corrected"], self.velocity.v, self.zeros, np.zeros((self.W, 0))
+        )
         self.outs: list[ObserverOutput] = [none_out] * max(1, len(self.banks))
         self.decisions: list[list[Decision]] = [[] for _ in self.banks]
         self.control_input = ControlInput(

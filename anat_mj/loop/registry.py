@@ -21,8 +21,8 @@ from typing import Any
 
 from anat_mj.config.suggest import did_you_mean, parameters_of
 from anat_mj.errors import AnatError, ScenarioError
-from anat_mj.stages import Controller, Detector, Observer
 from anat_mj.model.nominal import NominalModel
+from anat_mj.stages import Controller, Detector, Observer
 
 
 def _builtin(kind: str) -> dict[str, type]:
@@ -125,9 +125,7 @@ def resolve(kind: str, name: str, key: str) -> type:
             )
         cls = known[name]
     if not (isinstance(cls, type) and issubclass(cls, base)):
-        raise ScenarioError(
-            f"{key}: {name!r} is not a subclass of anat_mj.stages.{base.__name__}"
-        )
+        raise ScenarioError(f"{key}: {name!r} is not a subclass of anat_mj.stages.{base.__name__}")
     return cls
 
 

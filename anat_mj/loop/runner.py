@@ -10,6 +10,7 @@ from anat_mj.config.scenario import Scenario
 from anat_mj.loop.lockstep import Lockstep, RunResult, finish
 from anat_mj.record.files import write_run_directory
 
+
 def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = None) -> RunResult:
     """Run one scenario in memory (no files): a lockstep loop of one world. See
     :func:`run_to_directory`.

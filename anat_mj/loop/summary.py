@@ -29,7 +29,9 @@ def _joint_units(model: mujoco.MjModel, joints: tuple[str, ...]) -> dict[str, st
     return {j: "m" if model.joint(j).type[0] == slide else "rad" for j in joints}
 
 
-def run_summary(loop: Any, seed: int, columns: dict[str, np.ndarray], wall: float) -> dict[str, Any]:
+def run_summary(
+    loop: Any, seed: int, columns: dict[str, np.ndarray], wall: float
+) -> dict[str, Any]:
     s = loop.scenario
     status, diverged_at, message = loop.status, loop.diverged_at, loop.message
     rows = loop.rows

@@ -48,6 +48,20 @@ def _ptr(a: np.ndarray) -> ctypes.c_void_p:
     return ctypes.c_void_p(a.ctypes.data)
 
 
+def _args(shape: tuple[int, ...], *arrays: np.ndarray) -> list[ctypes.c_void_p]:
+    """The arrays' addresses, each checked to be a C-contiguous float64 stack of
+    ``shape`` (the C side reads and writes them as such)."""
+    out = []
+    for a in arrays:
+        if a.dtype != np.float64 or a.shape != shape or not a.flags.c_contiguous:
+            raise ValueError(
+                f"WorldEvaluator: expected C-contiguous float64 arrays of shape {shape}, "
+                f"got {a.dtype} {a.shape}" + ("" if a.flags.c_contiguous else " (not contiguous)")
+            )
+        out.append(ctypes.c_void_p(a.ctypes.data))
+    return out
+
+
 class WorldEvaluator:
     """Scratch evaluations of W worlds' nominal models.
 
@@ -83,6 +97,8 @@ class WorldEvaluator:
                 entry.m, entry.d = mujoco_pointers(m, d)
             self._lib = lib
             self._head = (ctypes.c_int(W), worlds, _ptr(active), ctypes.c_int(n))
+            self._rows, self._mass = (W, n), (W, n, n)
+            self._scratch = (_ptr(self._h), _ptr(self._rhs))
         # MjData's array attributes build a new view on every access: keep them
         self._qpos = [d.qpos for d in self.datas]
         self._qvel = [d.qvel for d in self.datas]
@@ -109,10 +125,8 @@ class WorldEvaluator:
         """out ← M(q)⁻¹ (τ − C(q, q̇)q̇ − G(q) − D q̇); M(q) stays factorised for
         :meth:`mul_m` until the next call."""
         if self.native:
-            self._lib.anat_accelerations(
-                *self._head, _ptr(q), _ptr(qd), _ptr(tau), _ptr(out), _ptr(self._h),
-                _ptr(self._rhs),
-            )  # fmt: skip
+            rows = _args(self._rows, q, qd, tau, out)
+            self._lib.anat_accelerations(*self._head, *rows, *self._scratch)
             return
         for w in self._live():
             m, d = self.models[w], self.datas[w]
@@ -131,7 +145,7 @@ class WorldEvaluator:
     def mul_m(self, z: np.ndarray, out: np.ndarray) -> None:
         """out ← M(q) z at the configurations of the last :meth:`accelerations`."""
         if self.native:
-            self._lib.anat_mul_m(*self._head, _ptr(z), _ptr(out))
+            self._lib.anat_mul_m(*self._head, *_args(self._rows, z, out))
             return
         for w in self._live():
             mujoco.mj_mulM(self.models[w], self.datas[w], out[w], z[w])
@@ -139,7 +153,8 @@ class WorldEvaluator:
     def dynamics(self, q: np.ndarray, qd: np.ndarray, M: np.ndarray, h: np.ndarray) -> None:
         """M ← M(q) (W, n, n) and h ← C(q, q̇)q̇ + G(q) + D q̇ (W, n)."""
         if self.native:
-            self._lib.anat_dynamics(*self._head, _ptr(q), _ptr(qd), _ptr(M), _ptr(h))
+            rows = _args(self._rows, q, qd, h)
+            self._lib.anat_dynamics(*self._head, rows[0], rows[1], *_args(self._mass, M), rows[2])
             return
         for w in self._live():
             m, d = self.models[w], self.datas[w]
@@ -151,7 +166,7 @@ class WorldEvaluator:
     def bias_forces(self, q: np.ndarray, qd: np.ndarray, h: np.ndarray) -> None:
         """h ← C(q, q̇)q̇ + G(q) + D q̇ (W, n) [N or N·m]."""
         if self.native:
-            self._lib.anat_bias(*self._head, _ptr(q), _ptr(qd), _ptr(h))
+            self._lib.anat_bias(*self._head, *_args(self._rows, q, qd, h))
             return
         for w in self._live():
             self._set_state(w, q[w], qd[w])

@@ -6,7 +6,6 @@ generalized-momentum residual (``momentum``, De Luca & Mattone 2003).
 
 from __future__ import annotations
 
-from anat_mj.stages import Observer
 from anat_mj.observers.bank import BankObserver
 from anat_mj.observers.gains import (
     exp_hgo_gain,
@@ -17,6 +16,7 @@ from anat_mj.observers.gains import (
 from anat_mj.observers.hgo import ExponentialHighGainObserver, HighGainObserver
 from anat_mj.observers.momentum import MomentumObserver
 from anat_mj.observers.sliding import SuperTwistingTOSMO, SuperTwistingUIO
+from anat_mj.stages import Observer
 
 OBSERVERS: dict[str, type[Observer]] = {
     "hgo": HighGainObserver,

@@ -33,13 +33,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+
 import numpy as np
 
 from anat_mj.config.params import per_joint, positive, refuse_booleans
 from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel, NominalStack
-from anat_mj.stages import Observer, ObserverOutput, ResidualSpec, world_axis
 from anat_mj.observers.bank import clip_ufunc
+from anat_mj.stages import Observer, ObserverOutput, ResidualSpec, world_axis
 
 #: Velocity estimates from the encoder: one first-order low-pass of the difference
 #: (y_k − y_(k−1))/dt, or two in cascade (critically damped, second order).

@@ -10,6 +10,7 @@ The unknown input z (acceleration units) gives Δτ̂ = M(y) z.
 from __future__ import annotations
 
 from collections.abc import Sequence
+
 import numpy as np
 
 from anat_mj.config.params import per_joint, positive

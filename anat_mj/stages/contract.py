@@ -31,8 +31,8 @@ scenario as ``module:Class`` (docs/extending.md, docs/stages.md).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -183,7 +183,8 @@ class Decision:
     """A detector's output for one world after one update.
 
     Attributes:
-        alarms: (r,) bool (the world's row of the detector's alarms), residual k is above its threshold (after persistence).
+        alarms: (r,) bool (the world's row of the detector's alarms): residual k is
+            above its threshold (after persistence).
         isolated: ``(target, joint)``, e.g. ``("sensor", "q3")``: the latest isolation
             (the fired residuals matched a column of the signature table); else None.
         magnitude: Estimated fault magnitude for the isolated joint, or None.
