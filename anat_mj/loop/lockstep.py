@@ -25,9 +25,11 @@ import numpy as np
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.build import build_run
+from anat_mj.loop.reference import SineStack, stackable_sine
 from anat_mj.loop.world import ROWS, SUPERVISOR_ROWS, World, WorldRows
 from anat_mj.model.nominal import NominalStack
 from anat_mj.plant.callbacks import batch_callbacks
+from anat_mj.plant.stack import PlantStack
 from anat_mj.record.columns import ColumnRecorder
 from anat_mj.stages import ControlInput, Decision, ObserverOutput, ReferenceSample, ResidualSpec
 
@@ -168,8 +170,14 @@ class Lockstep:
             max(self.steps), self.worlds[0].joints, names,
             [[str(f.id) for f in world.faults] for world in self.worlds],
         )  # fmt: skip
-        self._truth_q = [w.plant.truth.q for w in self.worlds]
-        self._truth_qd = [w.plant.truth.qd for w in self.worlds]
+        self.plants = PlantStack([w.plant for w in self.worlds], st["tau"], st["y"], self.live)
+        sines = [w for w, world in enumerate(self.worlds) if stackable_sine(world.trajectory)]
+        self._sines = None
+        if sines:  # one-component sine references: sampled over the world axis
+            stack = SineStack([self.worlds[w].trajectory for w in sines])
+            self._sines = (sines if len(sines) < self.W else None, stack)
+            for w in sines:
+                self.worlds[w].sampled = True
         self._alarm_prev = [np.zeros((self.W, sl.stop - sl.start), bool) for sl in self.slices]
         self._loop_compensates = controller.fault_compensation == "loop"
 
@@ -201,12 +209,24 @@ class Lockstep:
         np.copyto(q_feedback, primary.qhat)
         np.copyto(q_feedback, st["y_corrected"], where=st["sensor_ok"])
         np.copyto(st["qd"], primary.qdhat)
+        if self._sines is not None:
+            self._sample_sines(t)
         for w in live:
             worlds[w].decide(t, [d[w] for d in decisions], fhat[w])
         u = self.control_input  # one object for the run: the per-tick path allocates nothing
         u.t, u.fhat = t, fhat
         self._limit(self.stages.controller.compute(u), fhat, live)
         self._record(k, t, live)
+
+    def _sample_sines(self, t: float) -> None:
+        rows, stack = self._sines  # type: ignore[misc]
+        st = self.stacks
+        if rows is None:  # every world
+            stack.sample(t, st["ref_q"], st["ref_qd"], st["ref_qdd"])
+            return
+        q, qd, qdd = (np.zeros((len(rows), self.n)) for _ in range(3))
+        stack.sample(t, q, qd, qdd)
+        st["ref_q"][rows], st["ref_qd"][rows], st["ref_qdd"][rows] = q, qd, qdd
 
     def _limit(self, tau: np.ndarray, fhat: np.ndarray, live: list[int]) -> None:
         """The controller's torque through the loop's compensation (the worlds whose
@@ -228,8 +248,8 @@ class Lockstep:
         rec, st, worlds = self.recorder, self.stacks, self.worlds
         rec.t[k] = t
         block = rec.joint
-        np.stack(self._truth_q, out=block["q"][k])
-        np.stack(self._truth_qd, out=block["qd"][k])
+        block["q"][k] = self.plants.q
+        block["qd"][k] = self.plants.qd
         block["y"][k] = st["y"]
         block["qref"][k] = st["ref_q"]
         block["qhat"][k] = st["q_feedback"]
@@ -245,7 +265,11 @@ class Lockstep:
             rec.residual[k, :, sl] = self.outs[b].residuals
             rec.threshold[k, :, sl] = bank.detector.thresholds
             alarms = rec.alarm[k, :, sl]
-            np.stack([d.alarms for d in decisions], out=alarms)
+            own = getattr(bank.detector, "alarms", None)  # (W, r): each decision's row
+            if isinstance(own, np.ndarray) and own.shape == alarms.shape:
+                alarms[:] = own
+            else:
+                np.stack([d.alarms for d in decisions], out=alarms)
             prev = self._alarm_prev[b]
             # the alarm pattern rarely changes: one comparison over every world
             changed = (alarms != prev).any(axis=1)
@@ -260,15 +284,16 @@ class Lockstep:
 
     def step(self, k: int, live: list[int]) -> list[int]:
         """Every live world's physics over one period; the worlds still live after it."""
+        diverged = self.plants.step(live)
         tau_act = self.recorder.joint["tau_act"][k]
+        tau_act[:] = self.plants.tau_act  # the force applied over the step
         still = []
         for w in live:
-            world = self.worlds[w]
-            if world.step() is None:
+            if w in diverged:
+                self.worlds[w].diverged(diverged[w])
                 tau_act[w] = np.nan
                 self.live[w] = False
                 continue
-            tau_act[w] = world.plant.truth.tau_act
             if k + 1 < self.steps[w]:
                 still.append(w)
             else:

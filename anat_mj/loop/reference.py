@@ -120,6 +120,50 @@ class _Sines(Trajectory):
         return out
 
 
+class SineStack:
+    """The one-component sine references of several worlds, sampled over a world axis.
+
+    Per element the same IEEE operations as ``_Sines._sample_one``, in the same order
+    (numpy's float64 sin and cos are libm's, which math.sin and math.cos call), so the
+    samples are bit-identical.
+
+    Args:
+        sines: One-component sine trajectories (:func:`stackable_sine`), one per row.
+    """
+
+    def __init__(self, sines: list[Trajectory]) -> None:
+        rows = [(s.offset, s.phase[0], s.amp[0], s.amp_omega[0], s.amp_omega2[0]) for s in sines]  # type: ignore[attr-defined]
+        self.offset, self.phase, self.amp, self.ao, self.ao2 = (np.stack(c) for c in zip(*rows))  # noqa: B905
+        self.omega0 = np.array([[float(s.omega[0, 0])] for s in sines])  # type: ignore[attr-defined]
+        # a joint with zero amplitude is its offset with zero velocity and acceleration
+        # (offset + 0·sin = offset exactly unless the offset is −0.0)
+        self.flat = (self.amp == 0) & ~((self.offset == 0) & np.signbit(self.offset))
+        self._wt = np.zeros_like(self.omega0)
+        self._x, self._s = np.zeros_like(self.amp), np.zeros_like(self.amp)
+
+    def sample(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+        """The references at t [s] into the (rows, n) arrays q, qd and qdd."""
+        x, s = self._x, self._s
+        np.multiply(self.omega0, t, out=self._wt)
+        np.add(self._wt, self.phase, out=x)
+        np.sin(x, out=s)
+        np.multiply(self.amp, s, out=q)
+        q += self.offset
+        np.cos(x, out=x)
+        np.multiply(self.ao, x, out=qd)
+        qd += 0.0  # 0.0 + ...: a sum over the components starts from 0 (so −0.0 → 0.0)
+        np.multiply(self.ao2, s, out=qdd)
+        qdd += 0.0
+        np.copyto(q, self.offset, where=self.flat)
+        np.copyto(qd, 0.0, where=self.flat)
+        np.copyto(qdd, 0.0, where=self.flat)
+
+
+def stackable_sine(trajectory: Trajectory) -> bool:
+    """Whether a trajectory is a one-component sine (a row of a :class:`SineStack`)."""
+    return isinstance(trajectory, _Sines) and trajectory.amp.shape[0] == 1
+
+
 class _Quintic(Trajectory):
     def __init__(self, q0: np.ndarray, target: np.ndarray, start: float, duration: float):
         self.q0, self.delta, self.start, self.T = q0, target - q0, start, duration

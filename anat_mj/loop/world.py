@@ -90,6 +90,8 @@ class World:
         self.alarm_events: list[dict[str, Any]] = []
         self.task: Any = None
         self.hold: JumpHold | None = None
+        #: Whether the loop samples the reference over the world axis (SineStack)
+        self.sampled = False
 
     # ----------------------------------------------------------------- start
     def start(self) -> np.ndarray:
@@ -149,7 +151,8 @@ class World:
         at t [s], in its rows (the loop selected the position feedback and copied the
         velocity estimate first)."""
         rows, sup = self.rows_of, self.supervisor
-        self.trajectory.sample(t, rows.ref)
+        if not self.sampled:
+            self.trajectory.sample(t, rows.ref)
         if sup.brakes:
             sup.observe_actuation(rows.tau, fhat, rows.ref_q, rows.q_feedback)
         if decisions:
@@ -205,17 +208,10 @@ class World:
         for i in np.flatnonzero(rising):
             self.alarm_events.append({"time": t, "residual": names[i], "isolated": isolated})
 
-    def step(self) -> np.ndarray | None:
-        """Apply the world's torque over one period: the next readings (into its row),
-        or None once the plant diverged (status and message then set)."""
-        try:
-            y = self.plant.step(self.rows_of.tau)
-        except SimulationDivergedError as exc:
-            self.status, self.message = "diverged", str(exc)
-            self.diverged_at = getattr(exc, "time", None) or self.plant.time
-            return None
-        np.copyto(self.rows_of.y, y)
-        return y
+    def diverged(self, exc: SimulationDivergedError) -> None:
+        """The world's plant diverged: its status, message and time."""
+        self.status, self.message = "diverged", str(exc)
+        self.diverged_at = getattr(exc, "time", None) or self.plant.time
 
     def residual_rows(self) -> dict[str, dict[str, Any]]:
         """Each residual's bank target and signature row (the joints it fires for)."""

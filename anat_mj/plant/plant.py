@@ -316,12 +316,45 @@ class Plant:
         self._update_truth(t)
         return self._y.copy()
 
+    # -- stepping with other plants (anat_mj.plant.stack) ------------------------------
     @property
     def steps_in_batch(self) -> bool:
-        """Whether a lockstep batch may run this plant's physics step in C with other
-        worlds' (:mod:`anat_mj.loop.stacked.physics`): one physics step per control
-        period, and MuJoCo's hooks in C."""
+        """Whether a :class:`~anat_mj.plant.stack.PlantStack` may run this plant's
+        physics step in C with other worlds': one physics step per control period, and
+        MuJoCo's hooks in C."""
         return self._substeps == 1 and self._native_live and self._ready
+
+    @property
+    def command_address(self) -> int:
+        """Index in ``ctrl`` of q1's actuator (the actuators are consecutive)."""
+        return int(self._layout.actuator_of_joint[0])
+
+    @property
+    def encoder_address(self) -> int:
+        """Index in ``sensordata`` of q1's encoder (the encoders are consecutive)."""
+        return int(self._layout.sensor_adr0)
+
+    def share_command(self, row: np.ndarray) -> None:
+        """Hold the commanded torque (``truth.tau_cmd``) in ``row``, a (n,) row of a
+        batch's torque stack that the batch writes before each step."""
+        np.copyto(row, self._tau_cmd)
+        self._tau_cmd = self.truth.tau_cmd = row
+
+    def prepare_step(self, t: float) -> None:
+        """Everything one physics step at time t [s] needs before MuJoCo runs it, once
+        the command is in ``ctrl`` (the first half of :meth:`step`'s loop body)."""
+        self._before_physics(t)
+
+    def finish_step(self, t: float, unstable: bool) -> None:
+        """After MuJoCo stepped to time t [s]: raise as :meth:`step` does where it
+        raised an instability warning, else update the truth.
+
+        Raises:
+            SimulationDivergedError: As :meth:`step`.
+        """
+        if unstable:
+            self._check()
+        self._update_truth(t)
 
     def brake(self, joint: int) -> float:
         """Engage the holding brake of ``joint`` (0-based) at its present position, on the

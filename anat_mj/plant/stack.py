@@ -1,0 +1,141 @@
+"""One control period of W plants stepped together: every world's MuJoCo step in one
+C call.
+
+``Plant.step`` is, per world, the command copied into ``ctrl``, the preparation of what
+MuJoCo's hooks read (the faults' profiles and the encoders' draws, in Python),
+``mj_step2`` and ``mj_step1``, the instability check and the truth's update. For the
+plants that allow it (:attr:`Plant.steps_in_batch`: one physics step per control period
+and the hooks in C), :class:`PlantStack` runs the same sequence with the command copies
+and the MuJoCo calls of all worlds in one C call each (``native_step.c``); the
+preparation and the truth stay each plant's own Python. Each world's MjData goes
+through the same calls in the same order, so the states are bit-identical
+(``tests/test_batch.py``). The other plants step by ``Plant.step``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from anat_mj.errors import SimulationDivergedError
+from anat_mj.native.compiled import load_library, mujoco_pointers
+from anat_mj.plant.plant import Plant
+
+__all__ = ["PlantStack"]
+
+_SOURCE = Path(__file__).with_name("native_step.c")
+
+
+class _World(ctypes.Structure):
+    """The C ``World`` of native_step.c."""
+
+    _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
+
+
+def _library() -> ctypes.CDLL | None:
+    lib = load_library(_SOURCE, link_mujoco=True)
+    if isinstance(lib, str) or lib.anat_step_world_size() != ctypes.sizeof(_World):
+        return None
+    return lib
+
+
+class PlantStack:
+    """W entered, reset plants, stepped one control period at a time.
+
+    Parameters
+    ----------
+    plants : sequence of Plant
+        One per world.
+    tau : (W, n) ndarray
+        The commands [N or N·m], read at every step; each plant's ``truth.tau_cmd``
+        becomes its row.
+    y : (W, n) ndarray
+        Where each step leaves each world's encoder readings [m or rad].
+    live : (W,) bool ndarray
+        The worlds to step, read at every step.
+
+    Attributes
+    ----------
+    q, qd, tau_act : (W, n) ndarray
+        Each world's true positions [m or rad] and velocities [m/s or rad/s] after its
+        last step, and the joint force its actuators applied over it [N or N·m] (truth
+        side: for the recorder only).
+    """
+
+    def __init__(
+        self, plants: Sequence[Plant], tau: np.ndarray, y: np.ndarray, live: np.ndarray
+    ) -> None:
+        self.plants, self.tau, self.y, self.live = list(plants), tau, y, live
+        W = len(self.plants)
+        for w, plant in enumerate(self.plants):
+            plant.share_command(tau[w])
+        self.q = np.stack([p.truth.q for p in self.plants])
+        self.qd = np.stack([p.truth.qd for p in self.plants])
+        self.tau_act = np.stack([p.truth.tau_act for p in self.plants])
+        self._times = np.array([p.time for p in self.plants])
+        self._bad = np.zeros(W, np.uint8)
+        self._stepping = np.zeros(W, bool)
+        lib = _library()
+        first = self.plants[0]
+        same = all(
+            (p.command_address, p.encoder_address) == (first.command_address, first.encoder_address)
+            for p in self.plants
+        )
+        #: (W,) bool: the worlds stepped in C, the others by Plant.step
+        self.native = np.array([lib is not None and same and p.steps_in_batch for p in plants])
+        if not self.native.any():
+            return
+        worlds = (_World * W)()
+        for entry, p in zip(worlds, self.plants, strict=True):
+            entry.m, entry.d = mujoco_pointers(p.model, p.data)
+        n = tau.shape[1]
+        head = (
+            ctypes.c_int(W),
+            worlds,
+            ctypes.c_void_p(self._stepping.ctypes.data),
+            ctypes.c_int(n),
+        )
+        self._commands = (lib.anat_commands, (*head, ctypes.c_int(first.command_address),
+                          ctypes.c_void_p(tau.ctypes.data)))  # fmt: skip
+        self._physics = (lib.anat_physics, (*head, ctypes.c_int(first.encoder_address),
+                         ctypes.c_void_p(y.ctypes.data), ctypes.c_void_p(self._bad.ctypes.data),
+                         ctypes.c_void_p(self._times.ctypes.data),
+                         *(ctypes.c_void_p(a.ctypes.data) for a in (self.q, self.qd, self.tau_act))
+                         ))  # fmt: skip
+
+    def step(self, live: Sequence[int]) -> dict[int, SimulationDivergedError]:
+        """One control period of every world in ``live``; their readings in ``y``.
+
+        Returns
+        -------
+        dict
+            The worlds whose plant diverged, with the exception it raised.
+        """
+        plants, diverged = self.plants, {}
+        stepping = self._stepping
+        np.logical_and(self.live, self.native, out=stepping)
+        in_c = stepping.tolist()
+        if any(in_c):
+            fn, args = self._commands
+            fn(*args)
+            times = self._times.tolist()  # Python floats, as d.time reads
+            for w in live:
+                if in_c[w]:
+                    plants[w].prepare_step(times[w])
+            fn, args = self._physics
+            fn(*args)
+            times = self._times.tolist()
+        for w in live:
+            try:
+                if in_c[w]:
+                    plants[w].finish_step(times[w], bool(self._bad[w]))
+                else:
+                    self.y[w] = plants[w].step(self.tau[w])
+                    truth = plants[w].truth
+                    self.q[w], self.qd[w], self.tau_act[w] = truth.q, truth.qd, truth.tau_act
+            except SimulationDivergedError as exc:
+                diverged[w] = exc
+        return diverged
