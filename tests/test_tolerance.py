@@ -14,7 +14,7 @@ import pytest
 
 from anat_mj.analysis.metrics import fault_metrics
 from anat_mj.config.scenario import load_scenario, parse_scenario, read_yaml
-from anat_mj.fdi.identify import identify_sensor_fault
+from anat_mj.ftc.identify import identify_sensor_fault
 from anat_mj.loop.runner import run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
@@ -265,7 +265,7 @@ def test_a_guard_undoes_a_correction_whose_residuals_come_back():
     """The guard's rule on the supervisor alone: a 0.05 bias on a moving q2 is
     isolated and corrected at 0.52 s; its residuals fire again from 0.85 s, in the
     second half of the 0.5 s guard window, so at 1.02 s the correction is undone."""
-    from anat_mj.fdi.supervisor import BankInfo, Supervisor
+    from anat_mj.ftc.supervisor import BankInfo, Supervisor
     from anat_mj.loop.stages import Decision
 
     n, dt = 2, 1e-3
@@ -559,7 +559,7 @@ def test_the_fed_velocities_during_a_hold_follow_the_nominal_model():
     on by one explicit Euler step of the nominal model's forward dynamics, from last
     tick's feedback under the last period's torque; a braked joint is fed 0. Without
     a model the velocity is held constant; a model without a torque is refused."""
-    from anat_mj.fdi.jump_hold import JumpHold
+    from anat_mj.ftc.jump_hold import JumpHold
     from anat_mj.loop.build import nominal_model
 
     scenario = load_scenario(EXAMPLES / "sensor_bias.yaml")

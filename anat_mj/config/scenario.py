@@ -176,7 +176,7 @@ class FdiConfig(BaseModel):
 
 
 class SupervisorConfig(BaseModel):
-    """What the supervisor does with isolation decisions (anat_mj/fdi/supervisor.py,
+    """What the supervisor does with isolation decisions (anat_mj/ftc/supervisor.py,
     docs/fault-tolerance.md). Times in seconds."""
 
     model_config = _STRICT

@@ -1,4 +1,5 @@
-"""Residual evaluation and decision: thresholds, persistence, isolation, identification.
+"""Residual evaluation and decision: thresholds, persistence, isolation (the response
+to an isolation, identification included, is :mod:`anat_mj.ftc`).
 
 ``DETECTORS`` maps scenario names to detector classes; see docs/observers.md.
 """

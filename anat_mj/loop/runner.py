@@ -19,8 +19,8 @@ import numpy as np
 from anat_mj.analysis.metrics import run_metrics
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError, SimulationDivergedError
-from anat_mj.fdi.jump_hold import JumpHold
-from anat_mj.fdi.supervisor import BankInfo, Supervisor
+from anat_mj.ftc.jump_hold import JumpHold
+from anat_mj.ftc.supervisor import BankInfo, Supervisor
 from anat_mj.loop.build import (
     build_run,
     build_task,

@@ -7,7 +7,7 @@ plant. Each response depends on what was isolated and identified
 
 - **Sensor, offset-like** (bias, scale, the first step of a drift): the reading is
   corrected, ``y_c = (y − c)/g``, with (c, g) identified from the reading's jump at
-  isolation (:mod:`anat_mj.fdi.identify`; where bias and scale cannot be told apart,
+  isolation (:mod:`anat_mj.ftc.identify`; where bias and scale cannot be told apart,
   the mix of the two with the least expected squared error). Every bank's state of
   the joint takes the corrected reading and velocity identified *now*
   (:meth:`Observer.remap_sensor` with factor 0), so neither the correction nor what
@@ -43,8 +43,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from anat_mj.fdi.identify import SensorFaultEstimate, identify_sensor_fault
-from anat_mj.fdi.total_failure import TOTAL_DELAY, ActuationMonitor
+from anat_mj.ftc.identify import SensorFaultEstimate, identify_sensor_fault
+from anat_mj.ftc.total_failure import TOTAL_DELAY, ActuationMonitor
 from anat_mj.loop.stages import Decision
 
 __all__ = ["BankInfo", "Supervisor"]
@@ -154,7 +154,7 @@ class Supervisor:
         #: or refused after repeated corrections): its raw reading is believed.
         self.raw_believed = np.zeros(n, bool)
         #: (n,) bool, joints whose controller feedback the loop holds across a reading's
-        #: jump (:class:`~anat_mj.fdi.jump_hold.JumpHold` binds its array here): while
+        #: jump (:class:`~anat_mj.ftc.jump_hold.JumpHold` binds its array here): while
         #: one is held, an ambiguous identification can wait for more readings.
         self.held = np.zeros(n, bool)
         self._deferred: dict[int, tuple[int, tuple[str, str], float | None, int]] = {}
@@ -577,7 +577,7 @@ class Supervisor:
         """Keep one tick's commanded torque (the one applied over the last step), the f̂
         estimate [N or N·m] and the tracking error q_ref − q_feedback [m or rad], all on
         the controller's side: the evidence the total-failure test reads
-        (:class:`~anat_mj.fdi.total_failure.ActuationMonitor`)."""
+        (:class:`~anat_mj.ftc.total_failure.ActuationMonitor`)."""
         self._monitor.observe(tau_cmd, fhat, q_ref, q_feedback)
 
     def _watch_total(self, t: float) -> None:
