@@ -14,9 +14,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from anat_mj.config.scenario import Scenario, parse_scenario, read_yaml
+from anat_mj.config.scenario import Scenario, read_yaml
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.result import RunResult
+from anat_mj.loop.validate import parse_scenario
 
 __all__ = ["SweepResult", "load", "run", "sweep"]
 

@@ -28,9 +28,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from anat_mj.config.scenario import parse_scenario, read_yaml  # noqa: E402
+from anat_mj.config.scenario import read_yaml  # noqa: E402
 from anat_mj.loop.batch import run_batch  # noqa: E402
 from anat_mj.loop.runner import run_scenario  # noqa: E402
+from anat_mj.loop.validate import parse_scenario  # noqa: E402
 
 SCENARIO = REPO / "scenarios" / "thesis" / "ch4_ftc_stw_sosm_ftc_q3.yaml"
 

@@ -31,11 +31,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from anat_mj.config.scenario import parse_scenario, read_yaml  # noqa: E402
+from anat_mj.config.scenario import read_yaml  # noqa: E402
 from anat_mj.loop.build import encoder_config, resolved_faults  # noqa: E402
+from anat_mj.loop.reference import bind_reference  # noqa: E402
 from anat_mj.loop.registry import instantiate_stages  # noqa: E402
 from anat_mj.loop.runner import _Loop, run_scenario  # noqa: E402
 from anat_mj.loop.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
+from anat_mj.loop.validate import parse_scenario  # noqa: E402
 from anat_mj.model.nominal import NominalModel  # noqa: E402
 from anat_mj.plant.plant import Plant  # noqa: E402
 
@@ -103,7 +105,7 @@ def stages(scenario, loop: _Loop, cols: dict) -> dict[str, float]:
 
     out["detector"] = _us(run_det, len(t))
     ref = ReferenceSample(np.zeros(len(joints)), np.zeros(len(joints)), np.zeros(len(joints)))
-    traj = scenario.reference.bind(joints, y[0])
+    traj = bind_reference(scenario.reference, joints, y[0])
     ok = np.ones(len(joints), dtype=bool)
 
     def run_ctl() -> None:

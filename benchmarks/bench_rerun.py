@@ -69,8 +69,9 @@ def main() -> None:
 
 
 def _runner_baseline(repeats: int) -> None:
-    from anat_mj.config.scenario import load_scenario, parse_scenario, read_yaml
+    from anat_mj.config.scenario import read_yaml
     from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import load_scenario, parse_scenario
 
     path = Path(__file__).resolve().parent.parent / "scenarios/examples/sensor_bias.yaml"
     data = read_yaml(path)

@@ -70,8 +70,8 @@ def throughput(jobs: int, duration: float, batch: int | None = 1) -> float:
 
 def _solo(scenario: dict) -> float:
     """Seconds for one run_scenario of ``scenario`` in this process (no sweep code)."""
-    from anat_mj.config.scenario import parse_scenario
     from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     parsed = parse_scenario(scenario, "bench")
     t0 = time.perf_counter()
@@ -104,7 +104,7 @@ def machine_ceiling(duration: float) -> float:
 def validation(n: int) -> tuple[float, float]:
     """ms per distinct scenario: as the sweep validates (model build cache warm), and
     with the cache cleared before every parse (a compile per scenario)."""
-    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.validate import parse_scenario
     from anat_mj.model.assemble import _compiled
     from anat_mj.sweep.spec import RandomAxis, expand
     from anat_mj.sweep.validate import validate_points
@@ -139,8 +139,9 @@ def _ftc_sweep(duration: float, runs: int):
 def _raw_step_us(steps: int = 20_000) -> float:
     import mujoco
 
-    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.config.scenario import read_yaml
     from anat_mj.loop.build import build_run
+    from anat_mj.loop.validate import parse_scenario
 
     built = build_run(parse_scenario(read_yaml(FTC), FTC.name, base_dir=FTC.parent), 0)
     model = built.plant.model

@@ -27,9 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.config.scenario import read_yaml
 from anat_mj.fdi.thresholds import calibrate_thresholds
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 BASE = ROOT / "scenarios" / "thesis" / "ch3_momentum_fault_free.yaml"

@@ -36,8 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.config.scenario import read_yaml
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "examples" / "sensor_bias.yaml"

@@ -34,8 +34,8 @@ def run(name: str, overrides: dict[str, Any], stale_ok: bool = False) -> dict[st
     """One run's summary (overrides: key path → value)."""
     import anat_mj
     from anat_mj.config.limits import Checks
-    from anat_mj.config.scenario import parse_scenario
     from anat_mj.config.yaml_io import read_yaml
+    from anat_mj.loop.validate import parse_scenario
     from anat_mj.sweep.keypath import set_path
 
     path = TASK / f"{name}.yaml"

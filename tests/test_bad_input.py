@@ -260,7 +260,7 @@ def test_every_line_of_a_multi_error_message_is_prefixed(tmp_path, capsys):
 def test_still_valid_inputs_load(tmp_path):
     """What the stricter checks must not refuse: YAML's ``1e-3`` (a string), a whole
     float for an integer, a merge key overriding a key, a model restating its modules."""
-    from anat_mj.config.scenario import load_scenario
+    from anat_mj.loop.validate import load_scenario
 
     path = tmp_path / "s.yaml"
     path.write_text(

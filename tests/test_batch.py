@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 from conftest import REPO
 
-from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.config.scenario import read_yaml
 from anat_mj.errors import CallbackOwnershipError, ScenarioError
 from anat_mj.loop.batch import run_batch
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 from anat_mj.plant.callbacks import batch_callbacks, installed, live_owner
 
 EXAMPLES = REPO / "scenarios" / "examples"

@@ -252,10 +252,11 @@ def test_worlds_stepped_in_c_beside_a_world_with_substeps_equal_their_runs():
     worlds stepped in the C call; every world equals its run alone."""
     from pathlib import Path
 
-    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.config.scenario import read_yaml
     from anat_mj.loop.batch import run_batch
     from anat_mj.loop.runner import run_scenario
     from anat_mj.loop.stacked.physics import StackedPhysics
+    from anat_mj.loop.validate import parse_scenario
 
     path = Path(__file__).resolve().parent.parent / "scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml"
     data = read_yaml(path)
@@ -293,10 +294,11 @@ def test_encoder_rows_written_for_many_worlds_equal_each_worlds_own():
     alone leaves it (row, step, noise block)."""
     from pathlib import Path
 
-    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.config.scenario import read_yaml
     from anat_mj.loop.batch import run_batch
     from anat_mj.loop.runner import run_scenario
     from anat_mj.loop.stacked import physics
+    from anat_mj.loop.validate import parse_scenario
     from anat_mj.plant.encoders import Encoders
     from anat_mj.plant.native import NativeWorld
 

@@ -12,8 +12,8 @@ import yaml
 
 from anat_mj.analysis.calibrate import calibrate, fault_free_variant
 from anat_mj.cli.main import main
-from anat_mj.config.scenario import load_scenario, parse_scenario
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import load_scenario, parse_scenario
 
 SCENARIO = {
     "name": "cal",

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from anat_mj.config.scenario import parse_scenario
 from anat_mj.loop.runner import run_scenario
 from anat_mj.loop.stages import ControlInput
+from anat_mj.loop.validate import parse_scenario
 
 FDI_ACT = {
     "observer": {"type": "stw_tosmo", "scheme": "dos", "residual": "fault"},

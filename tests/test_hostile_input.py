@@ -258,7 +258,7 @@ def test_calibration_without_fingerprint_is_a_warning(tmp_path, capsys):
 
 def test_defaults_and_whole_numbers_do_not_change_the_fingerprint():
     from anat_mj.config.fingerprint import fingerprint
-    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     def fp(**changes: object) -> str:
         data = short_example(**changes)

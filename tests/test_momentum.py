@@ -13,10 +13,10 @@ import pytest
 from test_observers_sim import DT, NOISE, nominal, run_observer, simulate
 
 from anat_mj.analysis.thesis_fdi import THESIS_DIR, scaled
-from anat_mj.config.scenario import parse_scenario
 from anat_mj.errors import ScenarioError
 from anat_mj.fdi.thresholds import load_calibration
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 from anat_mj.observers import OBSERVERS
 from anat_mj.observers.momentum import MomentumObserver
 

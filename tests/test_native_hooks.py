@@ -14,9 +14,10 @@ import pytest
 from test_fault_helpers import anat5, run
 from test_faults import CASES, STEPS, _component_probe, _spec
 
-from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.config.scenario import read_yaml
 from anat_mj.loop.batch import run_batch
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 from anat_mj.plant import EncoderConfig, Plant
 from anat_mj.plant.callbacks import installed
 from anat_mj.plant.native import native_status

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from pydantic import TypeAdapter
 
-from anat_mj.loop.reference import Reference, check_limits
+from anat_mj.config.reference import Reference
+from anat_mj.loop.reference import bind_reference, check_limits
 from anat_mj.loop.stages import ReferenceSample
 
 JOINTS = ("q1", "q2", "q3")
@@ -16,7 +17,7 @@ RANGE = np.array([[0.57, 1.27], [-np.pi / 2, np.pi / 2], [-np.pi / 2, np.pi / 2]
 
 def make(spec: dict):
     ref = TypeAdapter(Reference).validate_python(spec)
-    return ref.bind(JOINTS, Q0)
+    return bind_reference(ref, JOINTS, Q0)
 
 
 def sample(ref, t):

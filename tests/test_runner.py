@@ -14,8 +14,8 @@ from conftest import REPO
 
 from anat_mj.cli.main import main
 from anat_mj.config.limits import Checks
-from anat_mj.config.scenario import load_scenario, parse_scenario
 from anat_mj.loop.runner import run_scenario, run_to_directory
+from anat_mj.loop.validate import load_scenario, parse_scenario
 from anat_mj.model import build
 from anat_mj.record.columns import JOINT_SIGNALS
 

@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from anat_mj.cli.main import main
-from anat_mj.config.scenario import load_scenario, parse_scenario
 from anat_mj.errors import ScenarioError
+from anat_mj.loop.validate import load_scenario, parse_scenario
 
 BASE = {
     "name": "t",

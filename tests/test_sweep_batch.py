@@ -214,7 +214,8 @@ def test_grouping_never_mixes_control_periods_or_robots():
 def test_control_period_is_the_schemas():
     """The key's period is what the parsed Scenario steps at (its defaults
     included), so the driver never ships run_batch a batch it refuses."""
-    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.config.scenario import read_yaml
+    from anat_mj.loop.validate import parse_scenario
 
     base = read_yaml(EXAMPLES / "fault_free.yaml")
     for changes in ({}, {"timestep": 0.002}, {"control_period": 0.004}, {"timestep": 0.0005}):

@@ -9,8 +9,8 @@ import pytest
 from stage_spies import reachable_ids
 
 from anat_mj.analysis.thesis_fdi import SCHEMES, THESIS_DIR, measure, report, run_one, scaled
-from anat_mj.config.scenario import parse_scenario
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 from anat_mj.observers import OBSERVERS
 
 BY_KEY = {s.key: s for s in SCHEMES}

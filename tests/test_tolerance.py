@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from anat_mj.analysis.metrics import fault_metrics
-from anat_mj.config.scenario import load_scenario, parse_scenario, read_yaml
+from anat_mj.config.scenario import read_yaml
 from anat_mj.ftc.identify import identify_sensor_fault
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import load_scenario, parse_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 
@@ -320,8 +321,8 @@ def test_calibrate_a_scenario_with_one_detector_per_bank(tmp_path):
     """``fdi.detector`` as a list (one per bank): calibrate writes one file with every
     bank's residuals, both detectors load it, and the run isolates with two banks."""
     from anat_mj.analysis.calibrate import calibrate
-    from anat_mj.config.scenario import load_scenario
     from anat_mj.fdi import load_calibration
+    from anat_mj.loop.validate import load_scenario
 
     data = read_yaml(EXAMPLES / "mixed_faults.yaml")
     data.update(duration=2.5, output={"rerun": False})
@@ -350,7 +351,7 @@ def test_mixed_sensor_and_actuator_faults_are_each_isolated_by_their_own_bank():
     alarm of its own signature row rising after its onset, and isolated correctly; the
     momentum residuals the reading's jump kicks trigger no actuator response; each
     response leaves its joint better than response: none on the same seed."""
-    from anat_mj.config.scenario import load_scenario
+    from anat_mj.loop.validate import load_scenario
 
     scenario = load_scenario(EXAMPLES / "mixed_faults.yaml")
     auto = run_scenario(scenario)

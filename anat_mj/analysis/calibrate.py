@@ -24,8 +24,9 @@ import numpy as np
 
 from anat_mj.config.fingerprint import fingerprint
 from anat_mj.config.limits import VALIDATED, Checks
-from anat_mj.config.scenario import Scenario, parse_scenario, read_yaml
+from anat_mj.config.scenario import Scenario, read_yaml
 from anat_mj.errors import ScenarioError, UsageError
+from anat_mj.loop.validate import parse_scenario
 
 __all__ = ["calibrate", "check_resolvable", "fault_free_variant", "pooled_samples"]
 

@@ -133,8 +133,9 @@ def run_one(task: str | tuple[str, str | None] | Task) -> RunFigures:
     """Run one scenario file, optionally under another controller type (same
     parameters) and optionally with ``supervisor: {response: none}``, and keep its
     error and torque columns."""
-    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.config.scenario import read_yaml
     from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     if isinstance(task, str):
         task = (task, None)

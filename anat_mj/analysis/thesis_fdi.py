@@ -24,8 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from anat_mj.config.scenario import parse_scenario, read_yaml
+from anat_mj.config.scenario import read_yaml
 from anat_mj.errors import UsageError
+from anat_mj.loop.validate import parse_scenario
 
 #: The thesis scenarios in a source checkout.
 THESIS_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "thesis"

@@ -73,8 +73,8 @@ def _run_out(args: argparse.Namespace, name: str, source: str, seed: int) -> Pat
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from anat_mj.analysis.report import print_run_table
-    from anat_mj.config.scenario import load_scenario
     from anat_mj.loop.runner import run_to_directory
+    from anat_mj.loop.validate import load_scenario
 
     path = Path(args.scenario)
     scenario = load_scenario(path, checks=checks_from(args))

@@ -1,12 +1,15 @@
-"""Scenario files: YAML → a validated, frozen :class:`Scenario`.
+"""Scenario files: YAML → a frozen :class:`Scenario`, the schema pass of validation.
 
 YAML is read by :func:`anat_mj.config.yaml_io.read_yaml` (a safe loader that also refuses a
 key given twice; re-exported here). Validation happens at this boundary, in two
-passes: the schema (types, ranges, unknown keys, via pydantic), then the checks that
-need the robot (joint names, joint limits, stage parameters, each stage built and reset
-once). Any failure raises :class:`~anat_mj.errors.ScenarioError` whose message names
-the file, the key path (``faults[1].onset``), what was given and what was expected.
-Nothing is run or written before a scenario has passed both.
+passes: the schema (types, ranges, unknown keys, via pydantic; :func:`parse_schema`,
+here), then the checks that need the robot (joint names, joint limits, stage
+parameters, each stage built and reset once; :func:`anat_mj.loop.build.check_against_robot`).
+:func:`anat_mj.loop.validate.parse_scenario` and ``load_scenario`` run both, and are
+what every caller uses to load a scenario. Any failure raises
+:class:`~anat_mj.errors.ScenarioError` whose message names the file, the key path
+(``faults[1].onset``), what was given and what was expected. Nothing is run or written
+before a scenario has passed both.
 
 Every key and its default: docs/scenarios.md.
 """
@@ -26,13 +29,13 @@ from pydantic import (
     model_validator,
 )
 
-from anat_mj.config.fingerprint import check_calibrations
 from anat_mj.config.limits import Checks, check_run_size
+from anat_mj.config.plugins import add_scenario_dir
+from anat_mj.config.reference import Hold, Reference
 from anat_mj.config.suggest import did_you_mean, keys_at
-from anat_mj.config.yaml_io import read_yaml
+from anat_mj.config.yaml_io import read_yaml as read_yaml  # re-exported
 from anat_mj.errors import ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
-from anat_mj.loop.reference import Hold, Reference
 from anat_mj.model import CHECKED_IN, Configuration
 
 _STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -380,21 +383,24 @@ def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:
             raise ScenarioError("\n".join(dict.fromkeys(lines))) from None
 
 
-def parse_scenario(
+def parse_schema(
     data: dict[str, Any],
     source: str = "<scenario>",
     base_dir: Path | None = None,
     checks: Checks | None = None,
 ) -> Scenario:
-    """Validate a scenario mapping (both passes); raise ScenarioError.
+    """The first pass of a scenario's validation: the schema (types, ranges, unknown
+    keys), numbers given as booleans, and the run size; raise ScenarioError.
+
+    The checks against the robot and the calibration files' fingerprints follow in
+    :func:`anat_mj.loop.validate.parse_scenario`, which is what loads a scenario.
 
     Args:
         data: The scenario mapping (not modified).
         source: Named in error messages (the file, or a sweep run).
         base_dir: Directory that relative file names in the scenario (a detector's
             calibration) are relative to; None leaves them as given.
-        checks: Run-size limit and stale-calibration policy (anat_mj.config.limits.Checks);
-            None for the defaults.
+        checks: Run-size limit (anat_mj.config.limits.Checks); None for the defaults.
     """
     checks = Checks() if checks is None else checks
     if base_dir is not None:
@@ -406,11 +412,6 @@ def parse_scenario(
         raise _format_pydantic(source, err) from None
     _bools_for_numbers(source, data)
     check_run_size(scenario, source, checks)  # before anything sized by the run
-    if checks.robot:
-        from anat_mj.loop.build import check_against_robot  # the builder needs the schema
-
-        check_against_robot(scenario, source)
-    check_calibrations(scenario, source, checks)
     return scenario
 
 
@@ -418,8 +419,6 @@ def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
     """Files a scenario names (a detector's calibration) are relative to the scenario,
     and a ``module:Class`` stage's module is looked for next to it first."""
     if _names_a_plugin(data):
-        from anat_mj.loop.registry import add_scenario_dir
-
         add_scenario_dir(base)
     fdi = data.get("fdi")
     detectors = fdi.get("detector") if isinstance(fdi, dict) else None
@@ -438,9 +437,3 @@ def _names_a_plugin(node: Any) -> bool:
             _names_a_plugin(v) for v in node.values()
         )
     return isinstance(node, list) and any(_names_a_plugin(v) for v in node)
-
-
-def load_scenario(path: str | Path, checks: Checks | None = None) -> Scenario:
-    """Read and validate a scenario file (``checks``: see :func:`parse_scenario`)."""
-    path = Path(path)
-    return parse_scenario(read_yaml(path), str(path), base_dir=path.parent, checks=checks)

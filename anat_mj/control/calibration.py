@@ -85,8 +85,8 @@ def measure_epsilon_bar(
         settle: Observer start-up excluded from the statistics [s].
         quantile: The quantile of |ε| reported as ε̄.
     """
-    from anat_mj.config.scenario import parse_scenario
     from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     doc = dict(doc)
     ctrl = dict(doc.get("controller") or {"type": "pd"})

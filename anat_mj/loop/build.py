@@ -2,7 +2,7 @@
 the plant and the stages, built from a validated scenario and a seed.
 
 :func:`build_run` is what the runner steps; :func:`check_against_robot` (called by
-:func:`anat_mj.config.scenario.parse_scenario`) builds the same pieces with the same
+:func:`anat_mj.loop.validate.parse_scenario`) builds the same pieces with the same
 functions to check a scenario against its robot before anything runs or is written.
 """
 
@@ -17,7 +17,7 @@ import numpy as np
 
 from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError
 from anat_mj.faults import FaultSpec
-from anat_mj.loop.reference import check_limits
+from anat_mj.loop.reference import bind_reference, check_limits
 from anat_mj.loop.registry import Stages, instantiate_stages
 from anat_mj.model import build
 from anat_mj.model.model_error import apply_model_error
@@ -222,7 +222,7 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
             f"tool path), got reference.type {scenario.reference.type!r}"
         )
     else:
-        trajectory = scenario.reference.bind(joints, q0)
+        trajectory = bind_reference(scenario.reference, joints, q0)
         try:
             check_limits(trajectory, nominal.q_range, joints)
         except ValueError as exc:

@@ -1,11 +1,10 @@
 """Joint-space reference trajectories.
 
-Each reference is a frozen pydantic model with a ``type`` tag (the scenario's
-``reference.type``). Once the robot is known, ``bind`` turns it into a
-:class:`Trajectory` of plain arrays, checked against the joint limits by
-:func:`check_limits` and evaluated every tick with ``sample`` into a preallocated
-:class:`~anat_mj.loop.stages.ReferenceSample`. Positions are in meters (q1 of the lift)
-or radians, times in seconds, frequencies in Hz.
+The scenario's ``reference`` block is a schema (:mod:`anat_mj.config.reference`). Once
+the robot is known, :func:`bind_reference` turns it into a :class:`Trajectory` of plain arrays,
+checked against the joint limits by :func:`check_limits` and evaluated every tick with
+``sample`` into a preallocated :class:`~anat_mj.loop.stages.ReferenceSample`. Positions
+are in meters (q1 of the lift) or radians, times in seconds, frequencies in Hz.
 
 Joint values are given per joint name (``{q2: 0.3}``); joints left out hold their
 initial position (offsets) or get zero (amplitudes).
@@ -14,14 +13,15 @@ initial position (offsets) or get zero (amplitudes).
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from anat_mj.config.reference import JointValues
 from anat_mj.loop.stages import ReferenceSample
 
-JointValues = dict[str, float]
+if TYPE_CHECKING:
+    from anat_mj.config.reference import Reference as ReferenceConfig
 
 
 class Trajectory:
@@ -135,142 +135,38 @@ class _Quintic(Trajectory):
         return out
 
 
-class _Reference(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+def bind_reference(
+    reference: ReferenceConfig, joint_names: tuple[str, ...], q0: np.ndarray
+) -> Trajectory:
+    """The trajectory of a joint-space ``reference`` (the scenario's block) for a robot
+    with these joints, starting at ``q0`` (n,).
 
-    def joints(self) -> set[str]:
-        """Joint names this reference mentions (checked against the robot)."""
-        names: set[str] = set()
-        for value in self.__dict__.values():
-            if isinstance(value, dict):
-                names |= set(value)
-            elif isinstance(value, list):
-                for item in value:
-                    if isinstance(item, BaseModel):
-                        names |= {
-                            k for v in item.__dict__.values() if isinstance(v, dict) for k in v
-                        }
-        return names
+    Raises:
+        ValueError: For a ``tool_path``, which the IK solves in the loop instead.
+    """
+    index = {name: i for i, name in enumerate(joint_names)}
+    q0 = np.asarray(q0, float).copy()
 
-    def bind(self, joint_names: tuple[str, ...], q0: np.ndarray) -> Trajectory:
-        """The trajectory for a robot with these joints, starting at ``q0`` (n,)."""
-        index = {name: i for i, name in enumerate(joint_names)}
-        q0 = np.asarray(q0, float).copy()
+    def vector(values: JointValues, fill: np.ndarray | float) -> np.ndarray:
+        out = np.array(np.broadcast_to(fill, q0.shape), dtype=float)
+        for name, value in values.items():
+            out[index[name]] = value
+        return out
 
-        def vector(values: JointValues, fill: np.ndarray | float) -> np.ndarray:
-            out = np.array(np.broadcast_to(fill, q0.shape), dtype=float)
-            for name, value in values.items():
-                out[index[name]] = value
-            return out
-
-        return self._trajectory(vector, q0)
-
-    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
-        raise NotImplementedError
-
-
-class Hold(_Reference):
-    """Hold a position: ``q`` per joint, the initial position elsewhere."""
-
-    type: Literal["hold"] = "hold"
-    q: JointValues = Field(default_factory=dict)
-
-    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
-        target = vector(self.q, q0)
+    r: Any = reference
+    if r.type == "hold":
+        target = vector(r.q, q0)
         return _Constant(target, target, 0.0)
-
-
-class Step(_Reference):
-    """Jump from the initial position to ``q`` at ``time`` [s]."""
-
-    type: Literal["step"] = "step"
-    q: JointValues
-    time: float = Field(1.0, ge=0)
-
-    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
-        return _Constant(q0, vector(self.q, q0), self.time)
-
-
-class SineComponent(BaseModel):
-    """One sinusoid: amplitude [m or rad], frequency [Hz], phase [rad] per joint."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
-    amplitude: JointValues
-    frequency: float = Field(gt=0)
-    phase: JointValues = Field(default_factory=dict)
-
-
-class MultiSine(_Reference):
-    """offset + Σ_k A_k sin(2π f_k t + φ_k); the offset defaults to the initial position."""
-
-    type: Literal["multisine"] = "multisine"
-    components: list[SineComponent] = Field(min_length=1)
-    offset: JointValues = Field(default_factory=dict)
-
-    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
-        amp = np.stack([vector(c.amplitude, 0.0) for c in self.components])
-        phase = np.stack([vector(c.phase, 0.0) for c in self.components])
-        omega = np.array([2 * math.pi * c.frequency for c in self.components])[:, None]
-        return _Sines(vector(self.offset, q0), amp, omega, phase)
-
-
-class Sine(MultiSine):
-    """One sinusoid per joint: offset + A sin(2π f t + φ)."""
-
-    type: Literal["sine"] = "sine"  # type: ignore[assignment]
-    components: list[SineComponent] = Field(default_factory=list)
-    amplitude: JointValues = Field(default_factory=dict)
-    frequency: float = Field(0.1, gt=0)
-    phase: JointValues = Field(default_factory=dict)
-
-    @model_validator(mode="after")
-    def _one_component(self) -> Sine:
-        if self.components:
-            raise ValueError("a sine reference takes amplitude/frequency/phase, not components")
-        comp = SineComponent(amplitude=self.amplitude, frequency=self.frequency, phase=self.phase)
-        object.__setattr__(self, "components", [comp])
-        return self
-
-
-class Quintic(_Reference):
-    """Smooth point-to-point motion from the initial position to ``q``, starting at
-    ``start`` [s] and lasting ``duration`` [s], with zero velocity and acceleration at
-    both ends (the quintic 10s³ − 15s⁴ + 6s⁵)."""
-
-    type: Literal["quintic"] = "quintic"
-    q: JointValues
-    start: float = Field(0.0, ge=0)
-    duration: float = Field(2.0, gt=0)
-
-    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
-        return _Quintic(q0, vector(self.q, q0), self.start, self.duration)
-
-
-class ToolPathReference(_Reference):
-    """A task-space reference: the ``tool`` site through ``waypoints`` (world frame,
-    [m]) at mean speed ``speed`` [m/s], ``cycles`` times (a closed polygon), holding
-    ``orientation`` (unit quaternion w, x, y, z) when given. It holds the initial pose
-    until ``start`` [s]. The scenario's ``ik`` block solves it into joint references
-    inside the loop (:mod:`anat_mj.loop.task_reference`); :meth:`bind` alone cannot."""
-
-    type: Literal["tool_path"] = "tool_path"
-    waypoints: list[Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(min_length=2)
-    speed: float = Field(gt=0)
-    cycles: int = Field(1, ge=1)
-    orientation: Annotated[list[float], Field(min_length=4, max_length=4)] | None = None
-    closed: bool = True
-    start: float = Field(0.0, ge=0)
-
-    def joints(self) -> set[str]:
-        return set()
-
-    def _trajectory(self, vector: Any, q0: np.ndarray) -> Trajectory:
-        raise ValueError("a tool_path reference is solved by the IK (ik block), not bound")
-
-
-Reference = Annotated[
-    Hold | Step | Sine | MultiSine | Quintic | ToolPathReference, Field(discriminator="type")
-]
+    if r.type == "step":
+        return _Constant(q0, vector(r.q, q0), r.time)
+    if r.type in ("sine", "multisine"):
+        amp = np.stack([vector(c.amplitude, 0.0) for c in r.components])
+        phase = np.stack([vector(c.phase, 0.0) for c in r.components])
+        omega = np.array([2 * math.pi * c.frequency for c in r.components])[:, None]
+        return _Sines(vector(r.offset, q0), amp, omega, phase)
+    if r.type == "quintic":
+        return _Quintic(q0, vector(r.q, q0), r.start, r.duration)
+    raise ValueError("a tool_path reference is solved by the IK (ik block), not bound")
 
 
 def check_limits(ref: Trajectory, q_range: np.ndarray, joint_names: tuple[str, ...]) -> None:

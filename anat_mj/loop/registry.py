@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import importlib
 import importlib.machinery
-import os
 import re
 import sys
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
+from anat_mj.config.plugins import PLUGIN_PATH_ENV, add_scenario_dir, scenario_dirs
 from anat_mj.config.suggest import did_you_mean, parameters_of
 from anat_mj.errors import AnatError, ScenarioError
 from anat_mj.loop.stages import Controller, Detector, Observer
@@ -50,31 +49,6 @@ __all__ = [
 ]
 
 _BASES: dict[str, type] = {"controller": Controller, "observer": Observer, "detector": Detector}
-
-
-#: Folders of the scenarios that name a ``module:Class`` stage, most recent first,
-#: separated by os.pathsep. An environment variable, so that worker processes (spawned
-#: by sweeps, calibrate, compare) look where their parent did; users may set it too.
-PLUGIN_PATH_ENV = "ANAT_MJ_PLUGIN_PATH"
-
-
-def scenario_dirs() -> list[str]:
-    """The folders searched for a stage's module before the Python path."""
-    return [d for d in os.environ.get(PLUGIN_PATH_ENV, "").split(os.pathsep) if d]
-
-
-#: The folders the user (or a parent process) set before this process loaded any
-#: scenario: kept for every scenario, where earlier scenarios' folders are not (a
-#: plugin must not be found next to another scenario than the one naming it).
-_INHERITED_DIRS = scenario_dirs()
-
-
-def add_scenario_dir(folder: str | Path) -> None:
-    """Look for ``module:Class`` stages in ``folder`` first (the scenario's folder),
-    then in the inherited folders; the previous scenario's folder is dropped."""
-    here = str(Path(folder).resolve())
-    others = [d for d in _INHERITED_DIRS if d != here]
-    os.environ[PLUGIN_PATH_ENV] = os.pathsep.join([here, *others])
 
 
 def _import(module_name: str, key: str) -> Any:

@@ -29,6 +29,7 @@ from anat_mj.loop.build import (
     is_task_space,
     obstacle_names,
 )
+from anat_mj.loop.reference import bind_reference
 from anat_mj.loop.registry import Stages
 from anat_mj.loop.stages import (
     ControlInput,
@@ -131,7 +132,7 @@ class _Loop:
             self.obstacle_contact_ticks = 0
             self.brake_log: list[dict[str, Any]] = []
         else:
-            self.trajectory = s.reference.bind(self.joints, q0)
+            self.trajectory = bind_reference(s.reference, self.joints, q0)
         controller = self.stages.controller
         controller.reset(self.nominal)
         infos, names, self._slices = [], [], []

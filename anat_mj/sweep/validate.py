@@ -46,7 +46,7 @@ def validate_points(
         SweepError: The first bad run, named by its id and swept values, with the
             scenario's own message (key path, what was given and expected).
     """
-    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     t0 = time.perf_counter()
     done: set[str] = set()

@@ -228,8 +228,8 @@ def _keep(task: RunTask, row: dict[str, Any], scenario: Any, result: Any, tb: st
 def execute(task: RunTask) -> dict[str, Any]:
     """Run one task; return ``{status, error, wall_time, metrics: {...}}``."""
     from anat_mj.config.limits import VALIDATED
-    from anat_mj.config.scenario import parse_scenario
     from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     t0 = time.perf_counter()
     scenario = result = tb = None
@@ -273,8 +273,8 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
         ``{status, error, wall_time, metrics}`` per task, in the batch's order.
     """
     from anat_mj.config.limits import VALIDATED
-    from anat_mj.config.scenario import parse_scenario
     from anat_mj.loop.batch import run_batch
+    from anat_mj.loop.validate import parse_scenario
 
     rows: list[dict[str, Any] | None] = [None] * len(batch.tasks)
     parsed: list[tuple[int, Any, float]] = []  # (position, scenario, parse seconds)
