@@ -10,9 +10,10 @@ import pytest
 from test_fault_helpers import CLEAN, Q0, anat5
 
 from anat_mj.errors import CallbackOwnershipError
-from anat_mj.faults import FaultSpec, installed, live_owner
+from anat_mj.faults import FaultSpec
 from anat_mj.model import build
 from anat_mj.plant import EncoderConfig, Plant
+from anat_mj.plant.callbacks import installed, live_owner
 
 BIAS = FaultSpec(target="sensor", joint="q2", type="bias", magnitude=0.5, onset=0.0)
 

@@ -1,5 +1,6 @@
-"""Fault injection: definitions, time profiles, sensor/actuator/component faults and
-the owner of MuJoCo's callbacks. See docs/faults.md."""
+"""Fault injection: definitions, time profiles, sensor/actuator/component faults. The
+owner of MuJoCo's callbacks that applies them is :mod:`anat_mj.plant.callbacks`. See
+docs/faults.md."""
 
 from anat_mj.faults.profiles import TIME_TOL, Profile
 from anat_mj.faults.spec import (
@@ -10,7 +11,6 @@ from anat_mj.faults.spec import (
     fault_error,
     resolved_id,
 )
-from anat_mj.plant.callbacks import installed, live_owner, owned_callbacks
 
 __all__ = [
     "MENU",
@@ -20,8 +20,5 @@ __all__ = [
     "FaultSpec",
     "Profile",
     "fault_error",
-    "installed",
-    "live_owner",
-    "owned_callbacks",
     "resolved_id",
 ]
