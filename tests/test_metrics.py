@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from anat_mj.analysis.metrics import run_metrics
 from anat_mj.faults import FaultSpec
+from anat_mj.record.metrics import run_metrics
 
 
 def columns(alarm: np.ndarray, beta: np.ndarray, t: np.ndarray) -> dict[str, np.ndarray]:

@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from anat_mj.analysis.metrics import fault_metrics
 from anat_mj.config.scenario import read_yaml
 from anat_mj.ftc.identify import identify_sensor_fault
 from anat_mj.loop.runner import run_scenario
 from anat_mj.loop.validate import load_scenario, parse_scenario
+from anat_mj.record.metrics import fault_metrics
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 

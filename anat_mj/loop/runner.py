@@ -16,7 +16,6 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from anat_mj.analysis.metrics import run_metrics
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError, SimulationDivergedError
 from anat_mj.ftc.jump_hold import JumpHold
@@ -42,6 +41,7 @@ from anat_mj.plant.encoders import EncoderConfig, encoder_arrays
 from anat_mj.plant.layout import ModelLayout
 from anat_mj.record.columns import ColumnRecorder
 from anat_mj.record.files import write_run_directory
+from anat_mj.record.metrics import run_metrics
 
 #: Cut-off of the velocity filter used when no observer provides q̂̇ [Hz].
 VELOCITY_FILTER_HZ = 20.0
