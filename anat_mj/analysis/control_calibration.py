@@ -13,7 +13,7 @@ controller unchanged). ε̄ per joint is a high quantile of |ε| after the obser
 start-up: a max would be set by the single ticks where Coulomb friction flips sign,
 which no observer with bounded gains follows.
 
-Run: ``python -m anat_mj.control.calibration SCENARIO.yaml [--seeds N]``.
+Run: ``python -m anat_mj.analysis.control_calibration SCENARIO.yaml [--seeds N]``.
 """
 
 from __future__ import annotations
