@@ -10,8 +10,9 @@ The Python API (numpydoc in each function)::
     s = anat_mj.sweep("scenarios/sweeps/ci_small.yaml", jobs=2); s.to_pandas()
 
 The names are imported on first use, so ``import anat_mj`` (and the CLI) stays light.
-``anat_mj.sweep`` is the sweep package, which can be called: ``anat_mj.sweep(path)``
-is :func:`anat_mj.api.sweep`.
+``anat_mj.sweep`` is :func:`anat_mj.api.sweep`; the sweep machinery is the package
+:mod:`anat_mj.sweeps` (a subpackage named ``sweep`` would replace the function: Python
+sets a package's attribute to its subpackage when that is imported).
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ __all__ = [
 _LAZY = {
     "load": "anat_mj.api",
     "run": "anat_mj.api",
+    "sweep": "anat_mj.api",
     "SweepResult": "anat_mj.api",
     "RunResult": "anat_mj.loop.result",
     "Summary": "anat_mj.loop.result",
@@ -45,17 +47,13 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:  # pragma: no cover
-    from anat_mj.api import SweepResult, load, run
+    from anat_mj.api import SweepResult, load, run, sweep
     from anat_mj.config.scenario import Scenario
     from anat_mj.errors import ScenarioError
     from anat_mj.loop.result import FaultOutcome, RunResult, Summary
 
 
 def __getattr__(name: str) -> Any:
-    if name == "sweep":  # the callable package (anat_mj/sweep/__init__.py)
-        import importlib
-
-        return importlib.import_module("anat_mj.sweep")
     if name in _LAZY:
         import importlib
 

@@ -25,7 +25,7 @@ __all__ = ["SweepResult", "load", "run", "sweep"]
 def _with_overrides(
     data: dict[str, Any], overrides: Mapping[str, Any] | None, source: str
 ) -> dict[str, Any]:
-    from anat_mj.sweep.keypath import KeyPathError, set_path
+    from anat_mj.sweeps.keypath import KeyPathError, set_path
 
     if not overrides:
         return data
@@ -185,9 +185,9 @@ def sweep(
     -------
     SweepResult
     """
-    from anat_mj.sweep.driver import DEFAULT_BATCH, SweepOptions, run_sweep
-    from anat_mj.sweep.spec import expand, load_sweep
-    from anat_mj.sweep.validate import validate_points
+    from anat_mj.sweeps.driver import DEFAULT_BATCH, SweepOptions, run_sweep
+    from anat_mj.sweeps.spec import expand, load_sweep
+    from anat_mj.sweeps.validate import validate_points
 
     spec = load_sweep(path)
     target = Path(out) if out is not None else Path("sweeps") / spec.name

@@ -40,7 +40,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def _sweep(duration: float, count: int):
-    from anat_mj.sweep.spec import expand, parse_sweep
+    from anat_mj.sweeps.spec import expand, parse_sweep
 
     data = {
         "base": str(REPO / "scenarios/examples/sensor_bias.yaml"),
@@ -55,7 +55,7 @@ def _sweep(duration: float, count: int):
 def throughput(jobs: int, duration: float, batch: int | None = 1) -> float:
     """Runs per second of wall time for 8 runs with ``jobs`` workers, at ``--batch``
     ``batch`` (None: the default)."""
-    from anat_mj.sweep.driver import SweepOptions, run_sweep
+    from anat_mj.sweeps.driver import SweepOptions, run_sweep
 
     sweep, points = _sweep(duration, 8)
     extra = {} if batch is None else {"batch": batch}
@@ -106,8 +106,8 @@ def validation(n: int) -> tuple[float, float]:
     with the cache cleared before every parse (a compile per scenario)."""
     from anat_mj.loop.validate import parse_scenario
     from anat_mj.model.assemble import _compiled
-    from anat_mj.sweep.spec import RandomAxis, expand
-    from anat_mj.sweep.validate import validate_points
+    from anat_mj.sweeps.spec import RandomAxis, expand
+    from anat_mj.sweeps.validate import validate_points
 
     sweep, _ = _sweep(1.0, 4)
     sweep.random, sweep.count = [RandomAxis("faults[0].magnitude", "uniform", (0.01, 0.1))], n
@@ -125,7 +125,7 @@ FTC = REPO / "scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml"
 
 
 def _ftc_sweep(duration: float, runs: int):
-    from anat_mj.sweep.spec import expand, parse_sweep
+    from anat_mj.sweeps.spec import expand, parse_sweep
 
     data = {
         "base": str(FTC),
@@ -154,7 +154,7 @@ def _raw_step_us(steps: int = 20_000) -> float:
 
 def lockstep(runs: int, batch: int, duration: float, repeats: int = 1) -> None:
     """Issue 16's figures: --batch 1 against --batch N at -j 1, and -j 2 against -j 1."""
-    from anat_mj.sweep.driver import SweepOptions, run_sweep
+    from anat_mj.sweeps.driver import SweepOptions, run_sweep
 
     sweep, points = _ftc_sweep(duration, runs)
     steps = round(duration / 0.001)

@@ -36,7 +36,7 @@ def run(name: str, overrides: dict[str, Any], stale_ok: bool = False) -> dict[st
     from anat_mj.config.limits import Checks
     from anat_mj.config.yaml_io import read_yaml
     from anat_mj.loop.validate import parse_scenario
-    from anat_mj.sweep.keypath import set_path
+    from anat_mj.sweeps.keypath import set_path
 
     path = TASK / f"{name}.yaml"
     data = read_yaml(path)

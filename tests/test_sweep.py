@@ -10,10 +10,10 @@ import pytest
 import yaml
 
 from anat_mj.cli.sweep import main
-from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
-from anat_mj.sweep.spec import SweepError, expand, load_sweep, parse_sweep, run_id_of
-from anat_mj.sweep.validate import validate_points
-from anat_mj.sweep.worker import flatten
+from anat_mj.sweeps.keypath import KeyPathError, parse_key_path, set_path
+from anat_mj.sweeps.spec import SweepError, expand, load_sweep, parse_sweep, run_id_of
+from anat_mj.sweeps.validate import validate_points
+from anat_mj.sweeps.worker import flatten
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLES = REPO / "scenarios" / "examples"
@@ -123,7 +123,7 @@ def test_flatten():
 def test_fault_columns_are_keyed_by_position_not_by_id():
     """A fault whose id embeds a joint (bias_q3) swept onto q2 keeps one set of
     columns, fault0.*, with its id as a value; lists are list values."""
-    from anat_mj.sweep.worker import metric_columns
+    from anat_mj.sweeps.worker import metric_columns
 
     summary = {
         "faults": [{"id": "bias_q3", "target": "sensor", "joint": "q2", "type": "bias",
@@ -194,7 +194,7 @@ def test_base_path_missing(tmp_path, capsys):
 def test_signature_tables_from_result_rows():
     """The measured signature table: rows are true faults, entries the share of runs in
     which each residual fired; list columns may come back as JSON text."""
-    from anat_mj.sweep.summary import signature_tables
+    from anat_mj.sweeps.summary import signature_tables
 
     names = ["obs.gos.q1", "obs.gos.q2"]
 
@@ -212,8 +212,8 @@ def test_signature_tables_from_result_rows():
 
 
 def test_differently_tuned_observers_get_their_own_signature_table():
-    from anat_mj.sweep.driver import observer_label
-    from anat_mj.sweep.summary import signature_tables
+    from anat_mj.sweeps.driver import observer_label
+    from anat_mj.sweeps.summary import signature_tables
 
     def scenario(**observer) -> dict:
         return {"fdi": {"observer": {"type": "stw_uio", "scheme": "dos", **observer}}}

@@ -12,18 +12,18 @@ import pyarrow.parquet as pq
 import pytest
 
 from anat_mj.cli.sweep import main
-from anat_mj.sweep.driver import (
+from anat_mj.sweeps.driver import (
     SweepOptions,
     control_period,
     group_batches,
     run_sweep,
     structure_key,
 )
-from anat_mj.sweep.executors import LocalPool
-from anat_mj.sweep.results import read_journal
-from anat_mj.sweep.spec import RunPoint, SweepError, expand, parse_sweep
-from anat_mj.sweep.validate import validate_points
-from anat_mj.sweep.worker import BatchTask, RunTask, execute, execute_batch
+from anat_mj.sweeps.executors import LocalPool
+from anat_mj.sweeps.results import read_journal
+from anat_mj.sweeps.spec import RunPoint, SweepError, expand, parse_sweep
+from anat_mj.sweeps.validate import validate_points
+from anat_mj.sweeps.worker import BatchTask, RunTask, execute, execute_batch
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLES = REPO / "scenarios" / "examples"
@@ -392,7 +392,7 @@ def test_batch_below_1_is_refused_naming_the_flag(tmp_path, capsys):
 
 def test_cli_batch_default_is_the_drivers_and_is_passed_on(tmp_path, monkeypatch):
     from anat_mj.cli import sweep as cli
-    from anat_mj.sweep import driver
+    from anat_mj.sweeps import driver
 
     assert cli.DEFAULT_BATCH == driver.DEFAULT_BATCH == SweepOptions(out=tmp_path).batch == 32
     seen = []
@@ -411,7 +411,7 @@ def test_cli_batch_default_is_the_drivers_and_is_passed_on(tmp_path, monkeypatch
 
 def test_the_batch_size_leaves_no_worker_idle():
     """--batch is lowered so that the runs still make one batch per worker."""
-    from anat_mj.sweep.driver import batch_size
+    from anat_mj.sweeps.driver import batch_size
 
     assert batch_size(8, 64, 2) == 8
     assert batch_size(8, 5, 2) == 3

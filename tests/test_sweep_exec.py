@@ -10,11 +10,11 @@ import pyarrow.parquet as pq
 import pytest
 
 from anat_mj.cli.sweep import main
-from anat_mj.sweep.driver import SweepOptions, run_sweep
-from anat_mj.sweep.executors import LocalPool
-from anat_mj.sweep.results import read_journal
-from anat_mj.sweep.spec import expand, parse_sweep
-from anat_mj.sweep.validate import validate_points
+from anat_mj.sweeps.driver import SweepOptions, run_sweep
+from anat_mj.sweeps.executors import LocalPool
+from anat_mj.sweeps.results import read_journal
+from anat_mj.sweeps.spec import expand, parse_sweep
+from anat_mj.sweeps.validate import validate_points
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLES = REPO / "scenarios" / "examples"
@@ -181,7 +181,7 @@ def test_workers_start_with_one_thread_numeric_pools_user_values_kept(tmp_path, 
     import multiprocessing as mp
     import os
 
-    from anat_mj.sweep.executors import _single_threaded_numerics
+    from anat_mj.sweeps.executors import _single_threaded_numerics
 
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     monkeypatch.setenv("OMP_NUM_THREADS", "3")
@@ -198,7 +198,7 @@ def test_workers_start_with_one_thread_numeric_pools_user_values_kept(tmp_path, 
 def test_the_table_is_written_when_the_first_row_comes(tmp_path):
     """The first row rewrites results.parquet at once (then every flush_every), so the
     table is there to read from the first finished run on."""
-    from anat_mj.sweep.results import ResultsStore
+    from anat_mj.sweeps.results import ResultsStore
 
     store = ResultsStore(tmp_path, ["a", "b"], ["run_id"], flush_every=3600.0)
     store.append({"run_id": "b", "status": "ok", "x": 1.0})
@@ -210,20 +210,20 @@ def test_the_table_is_written_when_the_first_row_comes(tmp_path):
 
 
 def test_a_worker_imports_neither_the_driver_nor_pyarrow():
-    """What a spawned worker imports to run units (anat_mj.sweep.executors, the parser,
+    """What a spawned worker imports to run units (anat_mj.sweeps.executors, the parser,
     the runners): the sweep package names its driver lazily, and the run files import
     pyarrow only to write, so a worker that keeps no run starts without them."""
     import subprocess
     import sys
 
     code = (
-        "import sys, anat_mj.sweep.executors, anat_mj.config.scenario, anat_mj.loop.batch, "
+        "import sys, anat_mj.sweeps.executors, anat_mj.config.scenario, anat_mj.loop.batch, "
         "anat_mj.loop.runner; print(sorted(m for m in ('pyarrow', 'pandas', "
-        "'anat_mj.sweep.driver', 'anat_mj.sweep.results') if m in sys.modules))"
+        "'anat_mj.sweeps.driver', 'anat_mj.sweeps.results') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
-    import anat_mj.sweep as package
+    import anat_mj.sweeps as package
 
     assert package.run_sweep is run_sweep and "run_sweep" in dir(package)
 
@@ -253,8 +253,8 @@ class InProcess:
         self.units.append(unit)
 
     def poll(self, timeout):
-        from anat_mj.sweep.executors import Outcome
-        from anat_mj.sweep.worker import run_unit, unit_tasks
+        from anat_mj.sweeps.executors import Outcome
+        from anat_mj.sweeps.worker import run_unit, unit_tasks
 
         out = []
         while self.units:
@@ -273,7 +273,7 @@ class InProcess:
 def test_the_next_unit_goes_out_before_the_finished_rows_are_written(tmp_path, monkeypatch):
     """A worker must not wait while the driver journals rows and rewrites the table:
     the driver refills every free worker first."""
-    from anat_mj.sweep import results
+    from anat_mj.sweeps import results
 
     sweep, points = small_sweep()
     log: list[str] = []

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from anat_mj.sweep import report
-from anat_mj.sweep.intervals import t_interval, wilson_interval
-from anat_mj.sweep.report import (
+from anat_mj.sweeps import report
+from anat_mj.sweeps.intervals import t_interval, wilson_interval
+from anat_mj.sweeps.report import (
     confusion_fractions,
     magnitude_table,
     magnitude_unit,
@@ -21,7 +21,7 @@ from anat_mj.sweep.report import (
     threshold_unit,
     write_report,
 )
-from anat_mj.sweep.summary import confusion_matrix
+from anat_mj.sweeps.summary import confusion_matrix
 
 THRESHOLD = "fdi.detector.threshold"
 

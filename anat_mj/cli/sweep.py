@@ -14,9 +14,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from anat_mj.errors import AnatError
-from anat_mj.sweep.spec import SweepError
+from anat_mj.sweeps.spec import SweepError
 
-#: --batch's default (anat_mj.sweep.driver.DEFAULT_BATCH, kept here so building the
+#: --batch's default (anat_mj.sweeps.driver.DEFAULT_BATCH, kept here so building the
 #: parser imports no more than it did).
 DEFAULT_BATCH = 32
 
@@ -52,7 +52,7 @@ def check_out(out: Path, name: str, resume: bool) -> None:
     Raises:
         SweepError: Naming ``--out`` and what it holds.
     """
-    from anat_mj.sweep.results import JOURNAL, MANIFEST
+    from anat_mj.sweeps.results import JOURNAL, MANIFEST
 
     if not out.is_dir():
         return  # missing: created; a file: refused by the driver
@@ -75,10 +75,10 @@ def check_out(out: Path, name: str, resume: bool) -> None:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Expand, validate every run, execute, and print the summary."""
     from anat_mj.cli.common import checks_from, default_out
-    from anat_mj.sweep.driver import SweepOptions, run_sweep
-    from anat_mj.sweep.results import read_results
-    from anat_mj.sweep.spec import expand, load_sweep
-    from anat_mj.sweep.validate import validate_points
+    from anat_mj.sweeps.driver import SweepOptions, run_sweep
+    from anat_mj.sweeps.results import read_results
+    from anat_mj.sweeps.spec import expand, load_sweep
+    from anat_mj.sweeps.validate import validate_points
 
     sweep = load_sweep(args.sweep)
     by = _group_by(args.group_by) or sweep.default_group_by
@@ -117,7 +117,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _print_summary(rows: list[dict], by: list[str]) -> None:
-    from anat_mj.sweep.summary import (
+    from anat_mj.sweeps.summary import (
         format_confusion,
         format_table,
         group_table,
@@ -136,7 +136,7 @@ def _print_summary(rows: list[dict], by: list[str]) -> None:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Markdown tables and PNG plots of a sweep directory."""
-    from anat_mj.sweep.report import write_report
+    from anat_mj.sweeps.report import write_report
 
     sweep_dir = Path(args.sweep_dir)
     out = Path(args.out) if args.out else None
@@ -151,7 +151,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def _check_sweep_files(sweep_dir: Path) -> None:
     """The results table and manifest of a sweep directory are readable, or SweepError."""
-    from anat_mj.sweep.results import MANIFEST, TABLE, read_manifest, read_results
+    from anat_mj.sweeps.results import MANIFEST, TABLE, read_manifest, read_results
 
     try:
         read_results(sweep_dir)

@@ -37,7 +37,7 @@ import numpy as np
 from anat_mj.config.scenario import read_yaml, resolve_relative_files
 from anat_mj.config.suggest import did_you_mean
 from anat_mj.errors import ScenarioError
-from anat_mj.sweep.keypath import KeyPathError, parse_key_path, set_path
+from anat_mj.sweeps.keypath import KeyPathError, parse_key_path, set_path
 
 _TOP_KEYS = {"name", "description", "base", "set", "grid", "zip", "random", "seeds", "seed"}
 _TOP_KEYS |= {"group_by"}

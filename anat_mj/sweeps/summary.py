@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from anat_mj.sweep.spec import SweepError
+from anat_mj.sweeps.spec import SweepError
 
 _FAULT_COLUMN = re.compile(r"^fault\d+\.")
 _DETECTED = re.compile(r"^(fault\d+)\.detected$")

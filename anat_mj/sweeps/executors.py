@@ -1,9 +1,9 @@
-"""Executors: where runs execute. One driver (anat_mj.sweep.driver) talks to both
+"""Executors: where runs execute. One driver (anat_mj.sweeps.driver) talks to both
 through the same three calls: ``submit(unit)``, ``poll(timeout) -> [Outcome]`` and
 ``close()``/``abort()``; ``capacity`` says how many units to keep in flight.
 
-A unit is a :class:`~anat_mj.sweep.worker.RunTask` (one run) or a
-:class:`~anat_mj.sweep.worker.BatchTask` (``--batch``: several runs in lockstep in one
+A unit is a :class:`~anat_mj.sweeps.worker.RunTask` (one run) or a
+:class:`~anat_mj.sweeps.worker.BatchTask` (``--batch``: several runs in lockstep in one
 worker); either way ``poll`` returns one :class:`Outcome` per run, all of a unit's
 together. A unit's time limit is ``timeout`` times its number of runs. A batch that
 crashes or times out gives each of its runs that outcome; the driver then retries them
@@ -32,7 +32,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
 from anat_mj.errors import AnatError
-from anat_mj.sweep.worker import RunTask, Unit, run_unit, unit_tasks
+from anat_mj.sweeps.worker import RunTask, Unit, run_unit, unit_tasks
 
 __all__ = [
     "START_GRACE",

@@ -103,7 +103,7 @@ class RunTask:
 class BatchTask:
     """Several runs shipped to one worker as one unit and stepped in lockstep.
 
-    The driver groups only compatible runs (:func:`anat_mj.sweep.driver.structure_key`:
+    The driver groups only compatible runs (:func:`anat_mj.sweeps.driver.structure_key`:
     one control period, one robot); every task is on its first attempt, since a
     crashed or timed-out batch is retried run by run as single tasks.
 

@@ -2,7 +2,7 @@
 executor busy, retries crashed runs once, journals every finished row, shows
 progress, and stops cleanly on Ctrl-C.
 
-The same loop serves the local pool and Dask (anat_mj.sweep.executors).
+The same loop serves the local pool and Dask (anat_mj.sweeps.executors).
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from anat_mj.sweep.executors import Executor, LocalPool, Outcome, default_jobs
-from anat_mj.sweep.results import ResultsStore, read_journal, write_manifest
-from anat_mj.sweep.spec import RunPoint, Sweep, SweepError
-from anat_mj.sweep.worker import BatchTask, RunTask, Unit, unit_tasks
+from anat_mj.sweeps.executors import Executor, LocalPool, Outcome, default_jobs
+from anat_mj.sweeps.results import ResultsStore, read_journal, write_manifest
+from anat_mj.sweeps.spec import RunPoint, Sweep, SweepError
+from anat_mj.sweeps.worker import BatchTask, RunTask, Unit, unit_tasks
 
 __all__ = [
     "DEFAULT_BATCH",
@@ -101,7 +101,7 @@ class SweepReport:
 def make_executor(options: SweepOptions) -> Executor:
     """The local pool, or Dask when a scheduler is given."""
     if options.scheduler:
-        from anat_mj.sweep.dask_pool import DaskPool
+        from anat_mj.sweeps.dask_pool import DaskPool
 
         return DaskPool(options.scheduler, timeout=options.timeout)
     jobs = options.jobs or default_jobs()
@@ -297,7 +297,7 @@ def run_sweep(
 ) -> SweepReport:
     """Run every point not yet done; rows go to ``options.out`` as runs finish.
 
-    Points must already be validated (anat_mj.sweep.validate).
+    Points must already be validated (anat_mj.sweeps.validate).
     """
     t0 = time.perf_counter()
     _prepare_out(sweep, points, options)

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from anat_mj.sweep.intervals import t_interval, wilson_interval
-from anat_mj.sweep.results import read_manifest, read_results
-from anat_mj.sweep.spec import SweepError
-from anat_mj.sweep.summary import (
+from anat_mj.sweeps.intervals import t_interval, wilson_interval
+from anat_mj.sweeps.results import read_manifest, read_results
+from anat_mj.sweeps.spec import SweepError
+from anat_mj.sweeps.summary import (
     _as_list,
     confusion_matrix,
     fault_records,

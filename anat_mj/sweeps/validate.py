@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 from anat_mj.config.limits import Checks
 from anat_mj.errors import ScenarioError
-from anat_mj.sweep.spec import RunPoint, SweepError, canonical_json
+from anat_mj.sweeps.spec import RunPoint, SweepError, canonical_json
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,8 @@ import logging
 import time
 from typing import Any
 
-from anat_mj.sweep.executors import ExecutorError, Outcome, _outcomes, _timed_out, unit_timeout
-from anat_mj.sweep.worker import Unit, run_unit, unit_tasks
+from anat_mj.sweeps.executors import ExecutorError, Outcome, _outcomes, _timed_out, unit_timeout
+from anat_mj.sweeps.worker import Unit, run_unit, unit_tasks
 
 __all__ = ["DaskPool"]
 
@@ -74,7 +74,7 @@ class DaskPool:
 
     @staticmethod
     def _local_workers(address: str) -> int:
-        from anat_mj.sweep.executors import default_jobs
+        from anat_mj.sweeps.executors import default_jobs
 
         _, _, count = address.partition(":")
         if not count:
