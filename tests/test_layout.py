@@ -1,5 +1,6 @@
-"""The package layout (docs/architecture.md): a small top level, no import cycles (imports
-inside functions included) and nothing that points outside the repository."""
+"""The package layout (docs/architecture.md): a small top level, no import cycles among
+modules or among packages (imports inside functions and under ``if TYPE_CHECKING:``
+included) and nothing that points outside the repository."""
 
 from __future__ import annotations
 
@@ -11,8 +12,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "anat_mj"
 
 
-def _module_name(path: Path) -> str:
-    parts = path.relative_to(ROOT).with_suffix("").parts
+def _module_name(path: Path, root: Path = ROOT) -> str:
+    parts = path.relative_to(root).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
@@ -20,20 +21,23 @@ def _modules() -> dict[str, Path]:
     return {_module_name(p): p for p in PACKAGE.rglob("*.py")}
 
 
-def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
+def _imports(path: Path, modules: dict[str, Path], root: Path = ROOT) -> set[str]:
     """Every anat_mj module ``path`` imports, at any depth of the file (a function-level
-    import hides a cycle only until that function runs)."""
+    import hides a cycle only until that function runs), under ``if TYPE_CHECKING:``
+    too (a type checker follows it, and the layers must hold for readers as well), and
+    relative imports resolved."""
     found: set[str] = set()
-    tree = ast.parse(path.read_text())
-    for block in ast.walk(tree):
-        # imports only a type checker follows are never executed
-        if isinstance(block, ast.If) and ast.unparse(block.test) == "TYPE_CHECKING":
-            block.body = []
-    for node in ast.walk(tree):
+    here = _module_name(path, root)
+    package = here if path.name == "__init__.py" else here.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
             names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [f"{node.module}.{a.name}" for a in node.names] + [node.module]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parent = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                base = ".".join([*parent, *([node.module] if node.module else [])])
+            names = [f"{base}.{a.name}" for a in node.names] + [base]
         else:
             continue
         for name in names:
@@ -42,6 +46,41 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
             if name.startswith("anat_mj.") or name == "anat_mj":
                 found.add(name)
     return found
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Module → the anat_mj modules it imports; the package root's lazy API names
+    (anat_mj/__init__.py) only point into the package, so it is left out."""
+    modules = _modules()
+    graph = {m: _imports(p, modules) - {m} for m, p in modules.items() if m != "anat_mj"}
+    return {m: {w for w in ws if w != "anat_mj"} for m, ws in graph.items()}
+
+
+#: Modules of loop/ that issue 24 moves into a package of their own below the stages
+#: (the stage protocols and value types, and the arrays a stack binds): until then the
+#: imports of them from other packages are left out of the package graph, where they
+#: make a circle with the loop that wires those packages. The last test fails once one
+#: of them is gone, so that this set is emptied with the move.
+LEAVING_LOOP = frozenset({"anat_mj.loop.stages", "anat_mj.loop.stacking"})
+
+
+def _package(module: str) -> str:
+    """The top-level part of anat_mj a module belongs to: a subpackage (``loop``) or a
+    top-level module (``api``, ``errors``)."""
+    return module.split(".")[1]
+
+
+def _package_graph(graph: dict[str, set[str]], leaving: frozenset[str] = LEAVING_LOOP):
+    """Package → the packages its modules import (any subpackage, by its name)."""
+    out: dict[str, set[str]] = {}
+    for module, imported in graph.items():
+        here = _package(module)
+        edges = out.setdefault(here, set())
+        for w in imported:
+            there = _package(w)
+            if there != here and w not in leaving:
+                edges.add(there)
+    return out
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -84,16 +123,58 @@ def test_top_level_has_at_most_three_modules():
     assert len(top) <= 3, top
 
 
-def test_no_import_cycles_even_through_function_level_imports():
-    modules = _modules()
-    graph = {m: _imports(p, modules) - {m} for m, p in modules.items()}
-    # the package root's lazy API names only point into the package: leave it out
-    graph = {m: {w for w in ws if w != "anat_mj"} for m, ws in graph.items()}
+def test_no_import_cycles_among_modules_even_through_function_level_imports():
+    assert _cycles(_module_graph()) == []
+
+
+def test_no_import_cycles_among_packages():
+    """The top-level packages (config, model, plant, faults, observers, fdi, ftc,
+    control, loop, record, analysis, task, sweeps, cli, any new one) and modules (api,
+    errors) form layers: no package imports, at any depth, one that imports it back."""
+    graph = _package_graph(_module_graph())
+    assert {"config", "loop", "ftc", "api"} <= set(graph)
     assert _cycles(graph) == []
+
+
+def test_config_imports_nothing_of_the_loop():
+    """config/ parses the schema; the checks against the robot are the loop's."""
+    graph = _package_graph(_module_graph(), leaving=frozenset())
+    assert "loop" not in graph["config"]
 
 
 def test_the_checker_finds_a_cycle():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_imports_seen_include_type_checking_and_relative_ones(tmp_path):
+    package = tmp_path / "anat_mj" / "pkg"
+    package.mkdir(parents=True)
+    source = package / "mod.py"
+    source.write_text(
+        "from typing import TYPE_CHECKING\n"
+        "if TYPE_CHECKING:\n    from anat_mj.a import X\n"
+        "from . import sibling\nfrom ..b import Y\n"
+        "def f():\n    import anat_mj.c.d\n"
+    )
+    names = ["anat_mj.a", "anat_mj.pkg.sibling", "anat_mj.b", "anat_mj.c", "anat_mj.pkg.mod"]
+    found = _imports(source, {m: Path() for m in names}, root=tmp_path)
+    assert found == {"anat_mj.a", "anat_mj.pkg.sibling", "anat_mj.b", "anat_mj.c"}
+
+
+def test_the_package_graph_joins_modules_by_their_top_level_package():
+    graph = {
+        "anat_mj.x.a": {"anat_mj.x.b", "anat_mj.y.c"},
+        "anat_mj.x.b": set(),
+        "anat_mj.y.c": {"anat_mj.loop.stages", "anat_mj.errors"},
+        "anat_mj.errors": set(),
+    }
+    assert _package_graph(graph) == {"x": {"y"}, "y": {"errors"}, "errors": set()}
+    assert _package_graph(graph, frozenset())["y"] == {"loop", "errors"}
+
+
+def test_every_module_leaving_the_loop_is_still_there():
+    """Empty LEAVING_LOOP as the stage contracts leave loop/ (issue 24)."""
+    assert set(_modules()) >= LEAVING_LOOP, sorted(LEAVING_LOOP - set(_modules()))
 
 
 def test_no_file_points_outside_the_repository():
