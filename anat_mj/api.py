@@ -14,9 +14,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from anat_mj.config.scenario import Scenario, parse_scenario, read_yaml
+from anat_mj.config.scenario import Scenario, read_yaml
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.result import RunResult
+from anat_mj.loop.validate import parse_scenario
 
 __all__ = ["SweepResult", "load", "run", "sweep"]
 
@@ -24,7 +25,7 @@ __all__ = ["SweepResult", "load", "run", "sweep"]
 def _with_overrides(
     data: dict[str, Any], overrides: Mapping[str, Any] | None, source: str
 ) -> dict[str, Any]:
-    from anat_mj.sweep.keypath import KeyPathError, set_path
+    from anat_mj.sweeps.keypath import KeyPathError, set_path
 
     if not overrides:
         return data
@@ -184,9 +185,9 @@ def sweep(
     -------
     SweepResult
     """
-    from anat_mj.sweep.driver import DEFAULT_BATCH, SweepOptions, run_sweep
-    from anat_mj.sweep.spec import expand, load_sweep
-    from anat_mj.sweep.validate import validate_points
+    from anat_mj.sweeps.driver import DEFAULT_BATCH, SweepOptions, run_sweep
+    from anat_mj.sweeps.spec import expand, load_sweep
+    from anat_mj.sweeps.validate import validate_points
 
     spec = load_sweep(path)
     target = Path(out) if out is not None else Path("sweeps") / spec.name

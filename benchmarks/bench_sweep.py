@@ -40,7 +40,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def _sweep(duration: float, count: int):
-    from anat_mj.sweep.spec import expand, parse_sweep
+    from anat_mj.sweeps.spec import expand, parse_sweep
 
     data = {
         "base": str(REPO / "scenarios/examples/sensor_bias.yaml"),
@@ -55,7 +55,7 @@ def _sweep(duration: float, count: int):
 def throughput(jobs: int, duration: float, batch: int | None = 1) -> float:
     """Runs per second of wall time for 8 runs with ``jobs`` workers, at ``--batch``
     ``batch`` (None: the default)."""
-    from anat_mj.sweep.driver import SweepOptions, run_sweep
+    from anat_mj.sweeps.driver import SweepOptions, run_sweep
 
     sweep, points = _sweep(duration, 8)
     extra = {} if batch is None else {"batch": batch}
@@ -70,8 +70,8 @@ def throughput(jobs: int, duration: float, batch: int | None = 1) -> float:
 
 def _solo(scenario: dict) -> float:
     """Seconds for one run_scenario of ``scenario`` in this process (no sweep code)."""
-    from anat_mj.config.scenario import parse_scenario
     from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     parsed = parse_scenario(scenario, "bench")
     t0 = time.perf_counter()
@@ -104,10 +104,10 @@ def machine_ceiling(duration: float) -> float:
 def validation(n: int) -> tuple[float, float]:
     """ms per distinct scenario: as the sweep validates (model build cache warm), and
     with the cache cleared before every parse (a compile per scenario)."""
-    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.validate import parse_scenario
     from anat_mj.model.assemble import _compiled
-    from anat_mj.sweep.spec import RandomAxis, expand
-    from anat_mj.sweep.validate import validate_points
+    from anat_mj.sweeps.spec import RandomAxis, expand
+    from anat_mj.sweeps.validate import validate_points
 
     sweep, _ = _sweep(1.0, 4)
     sweep.random, sweep.count = [RandomAxis("faults[0].magnitude", "uniform", (0.01, 0.1))], n
@@ -125,7 +125,7 @@ FTC = REPO / "scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml"
 
 
 def _ftc_sweep(duration: float, runs: int):
-    from anat_mj.sweep.spec import expand, parse_sweep
+    from anat_mj.sweeps.spec import expand, parse_sweep
 
     data = {
         "base": str(FTC),
@@ -139,8 +139,9 @@ def _ftc_sweep(duration: float, runs: int):
 def _raw_step_us(steps: int = 20_000) -> float:
     import mujoco
 
-    from anat_mj.config.scenario import parse_scenario, read_yaml
+    from anat_mj.config.scenario import read_yaml
     from anat_mj.loop.build import build_run
+    from anat_mj.loop.validate import parse_scenario
 
     built = build_run(parse_scenario(read_yaml(FTC), FTC.name, base_dir=FTC.parent), 0)
     model = built.plant.model
@@ -153,7 +154,7 @@ def _raw_step_us(steps: int = 20_000) -> float:
 
 def lockstep(runs: int, batch: int, duration: float, repeats: int = 1) -> None:
     """Issue 16's figures: --batch 1 against --batch N at -j 1, and -j 2 against -j 1."""
-    from anat_mj.sweep.driver import SweepOptions, run_sweep
+    from anat_mj.sweeps.driver import SweepOptions, run_sweep
 
     sweep, points = _ftc_sweep(duration, runs)
     steps = round(duration / 0.001)

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from anat_mj.config.scenario import parse_scenario
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 from anat_mj.stages import ControlInput
 
 FDI_ACT = {

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from anat_mj.config.scenario import parse_scenario
 from anat_mj.config.yaml_io import read_yaml
 from anat_mj.loop.batch import run_batch, structure_key
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "docs" / "examples"

@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from anat_mj.analysis.metrics import fault_metrics
-from anat_mj.config.scenario import load_scenario, parse_scenario, read_yaml
-from anat_mj.fdi.identify import identify_sensor_fault
+from anat_mj.config.scenario import read_yaml
+from anat_mj.ftc.identify import identify_sensor_fault
 from anat_mj.loop.runner import run_scenario
+from anat_mj.loop.validate import load_scenario, parse_scenario
+from anat_mj.record.metrics import fault_metrics
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 
@@ -265,7 +266,7 @@ def test_a_guard_undoes_a_correction_whose_residuals_come_back():
     """The guard's rule on the supervisor alone: a 0.05 bias on a moving q2 is
     isolated and corrected at 0.52 s; its residuals fire again from 0.85 s, in the
     second half of the 0.5 s guard window, so at 1.02 s the correction is undone."""
-    from anat_mj.fdi.supervisor import BankInfo, Supervisor
+    from anat_mj.ftc.supervisor import BankInfo, Supervisor
     from anat_mj.stages import Decision
 
     n, dt = 2, 1e-3
@@ -320,8 +321,8 @@ def test_calibrate_a_scenario_with_one_detector_per_bank(tmp_path):
     """``fdi.detector`` as a list (one per bank): calibrate writes one file with every
     bank's residuals, both detectors load it, and the run isolates with two banks."""
     from anat_mj.analysis.calibrate import calibrate
-    from anat_mj.config.scenario import load_scenario
     from anat_mj.fdi import load_calibration
+    from anat_mj.loop.validate import load_scenario
 
     data = read_yaml(EXAMPLES / "mixed_faults.yaml")
     data.update(duration=2.5, output={"rerun": False})
@@ -350,7 +351,7 @@ def test_mixed_sensor_and_actuator_faults_are_each_isolated_by_their_own_bank():
     alarm of its own signature row rising after its onset, and isolated correctly; the
     momentum residuals the reading's jump kicks trigger no actuator response; each
     response leaves its joint better than response: none on the same seed."""
-    from anat_mj.config.scenario import load_scenario
+    from anat_mj.loop.validate import load_scenario
 
     scenario = load_scenario(EXAMPLES / "mixed_faults.yaml")
     auto = run_scenario(scenario)
@@ -559,7 +560,7 @@ def test_the_fed_velocities_during_a_hold_follow_the_nominal_model():
     on by one explicit Euler step of the nominal model's forward dynamics, from last
     tick's feedback under the last period's torque; a braked joint is fed 0. Without
     a model the velocity is held constant; a model without a torque is refused."""
-    from anat_mj.fdi.jump_hold import JumpHold
+    from anat_mj.ftc.jump_hold import JumpHold
     from anat_mj.loop.build import nominal_model
 
     scenario = load_scenario(EXAMPLES / "sensor_bias.yaml")

@@ -9,7 +9,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from anat_mj.analysis.metrics import run_metrics
+from anat_mj.record.metrics import run_metrics
 from anat_mj.config.scenario import Scenario
 from anat_mj.loop.build import obstacle_names
 

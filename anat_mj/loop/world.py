@@ -17,8 +17,8 @@ import numpy as np
 
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import SimulationDivergedError
-from anat_mj.fdi.jump_hold import JumpHold
-from anat_mj.fdi.supervisor import BankInfo, Supervisor
+from anat_mj.ftc.jump_hold import JumpHold
+from anat_mj.ftc.supervisor import BankInfo, Supervisor
 from anat_mj.loop.build import (
     BuiltRun,
     build_task,
@@ -27,6 +27,7 @@ from anat_mj.loop.build import (
     is_task_space,
     obstacle_names,
 )
+from anat_mj.loop.reference import bind_reference
 from anat_mj.plant.encoders import EncoderConfig, encoder_arrays
 from anat_mj.plant.layout import ModelLayout
 from anat_mj.stages import Decision, ReferenceSample, ResidualSpec
@@ -110,7 +111,7 @@ class World:
             self.obstacle_contact_ticks = 0
             self.brake_log: list[dict[str, Any]] = []
         else:
-            self.trajectory = s.reference.bind(self.joints, q0)
+            self.trajectory = bind_reference(s.reference, self.joints, q0)
         return y
 
     def bind(

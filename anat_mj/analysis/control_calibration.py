@@ -13,7 +13,7 @@ controller unchanged). ε̄ per joint is a high quantile of |ε| after the obser
 start-up: a max would be set by the single ticks where Coulomb friction flips sign,
 which no observer with bounded gains follows.
 
-Run: ``python -m anat_mj.control.calibration SCENARIO.yaml [--seeds N]``.
+Run: ``python -m anat_mj.analysis.control_calibration SCENARIO.yaml [--seeds N]``.
 """
 
 from __future__ import annotations
@@ -85,8 +85,8 @@ def measure_epsilon_bar(
         settle: Observer start-up excluded from the statistics [s].
         quantile: The quantile of |ε| reported as ε̄.
     """
-    from anat_mj.config.scenario import parse_scenario
     from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     doc = dict(doc)
     ctrl = dict(doc.get("controller") or {"type": "pd"})

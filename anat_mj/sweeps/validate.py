@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 from anat_mj.config.limits import Checks
 from anat_mj.errors import ScenarioError
-from anat_mj.sweep.spec import RunPoint, SweepError, canonical_json
+from anat_mj.sweeps.spec import RunPoint, SweepError, canonical_json
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ def validate_points(
         SweepError: The first bad run, named by its id and swept values, with the
             scenario's own message (key path, what was given and expected).
     """
-    from anat_mj.config.scenario import parse_scenario
+    from anat_mj.loop.validate import parse_scenario
 
     t0 = time.perf_counter()
     done: set[str] = set()
