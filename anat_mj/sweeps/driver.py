@@ -237,10 +237,10 @@ def structure_key(scenario: dict[str, Any]) -> Hashable:
     Today ``(control period, robot)``: :func:`~anat_mj.loop.batch.run_batch` needs one
     control period (:func:`control_period`), and one robot (the ``robot`` mapping,
     the schema's default robot when it is left out) keeps a batch's worlds the same
-    model. Inside a batch the stages that can be stacked over the world axis group
-    themselves by their own keys (anat_mj.loop.stacked); anything the key leaves out
-    may differ within a batch (faults, stages, gains, seeds, references, noise,
-    durations).
+    model. Inside a batch, :func:`~anat_mj.loop.batch.run_batch` steps the worlds of one
+    :func:`anat_mj.loop.batch.structure_key` (the same stages with the same parameters)
+    as one world axis, one such group after another; anything the key leaves out may
+    differ within a batch (faults, stages, gains, seeds, references, noise, durations).
 
     Parameters
     ----------
