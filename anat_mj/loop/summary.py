@@ -9,9 +9,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from anat_mj.record.metrics import run_metrics
 from anat_mj.config.scenario import Scenario
 from anat_mj.loop.build import obstacle_names
+from anat_mj.record.metrics import run_metrics
 
 __all__ = ["run_summary", "task_columns"]
 
