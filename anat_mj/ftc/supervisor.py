@@ -43,6 +43,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from anat_mj.ftc.history import ReadingHistory
 from anat_mj.ftc.identify import SensorFaultEstimate, identify_sensor_fault
 from anat_mj.ftc.total_failure import TOTAL_DELAY, ActuationMonitor
 from anat_mj.stages import Decision
@@ -141,9 +142,9 @@ class Supervisor:
         self.events: list[dict[str, Any]] = []
         #: Every isolation the banks announced (summary ``isolations``).
         self.isolations: list[dict[str, Any]] = []
-        self._H = max(16, math.ceil(HISTORY / dt))
-        self._hist = np.zeros((self._H, n))
-        self._k = 0
+        #: The raw readings kept for identification (:meth:`share_history`).
+        self.history = ReadingHistory(self.history_size(dt), 1, n)
+        self._world = 0
         # EMA of the squared tracking error, time constant guard_time / 4 (actuator guard)
         self._track = np.zeros(n)
         self._track_gain = min(1.0, dt / max(0.25 * guard_time, dt))
@@ -190,12 +191,25 @@ class Supervisor:
         self._remap = remap
         self._accommodation = accommodation
 
+    @staticmethod
+    def history_size(dt: float) -> int:
+        """Ticks of raw readings kept for identification at period dt [s]."""
+        return max(16, math.ceil(HISTORY / dt))
+
+    def share_history(self, history: ReadingHistory, world: int) -> None:
+        """Read the raw readings from row ``world`` of ``history``, which the loop
+        pushes for every world at once (then :meth:`apply` instead of :meth:`correct`)."""
+        self.history, self._world = history, world
+
+    @property
+    def _k(self) -> int:
+        return self.history.k
+
     # ------------------------------------------------------------ per tick
     def correct(self, y: np.ndarray, out: np.ndarray) -> np.ndarray:
         """out ← the corrected readings (y where nothing is corrected); the raw
         readings are kept for identification."""
-        self._hist[self._k % self._H] = y
-        self._k += 1
+        self.history.push(y)
         return self.apply(y, out)
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -305,8 +319,7 @@ class Supervisor:
     def _window(self, start: int) -> tuple[np.ndarray, int]:
         """The raw readings from absolute tick ``start`` (or the oldest kept) to now,
         (m, n), and the absolute tick of their first row."""
-        start = max(start, self._k - self._H, 0)
-        return self._hist[np.arange(start, self._k) % self._H], start
+        return self.history.window(self._world, start)
 
     def _identify(self, j: int, start: int) -> tuple[SensorFaultEstimate, int]:
         window, first = self._window(start)

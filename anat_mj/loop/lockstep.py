@@ -24,6 +24,8 @@ import numpy as np
 
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError
+from anat_mj.ftc.history import ReadingHistory
+from anat_mj.ftc.supervisor import Supervisor
 from anat_mj.loop.build import build_run
 from anat_mj.loop.reference import SineStack, stackable_sine
 from anat_mj.loop.world import ROWS, SUPERVISOR_ROWS, World, WorldRows
@@ -147,9 +149,11 @@ class Lockstep:
         labels = [bank_label(b) for b in self.banks]
         text = accommodation_text(controller, labels[self.fhat_bank] if labels else "none")
         lag = fhat_lag(self.banks, self.fhat_bank) if self.banks else None
+        self.history = ReadingHistory(Supervisor.history_size(self.period), self.W, self.n)
         for w, world in enumerate(self.worlds):
             world.bind(self.specs, labels, self._remapper(w), text, lag)
             world.residual_names = self.residual_names
+            world.supervisor.share_history(self.history, w)
         self.velocity = VelocityFilter(y0, self.period)
         # without banks, the output is the corrected reading and the filtered velocity
         none_out = ObserverOutput(
@@ -196,7 +200,9 @@ class Lockstep:
         """Tick k of every live world up to its torque and record row (before the step)."""
         t = k * self.period
         st, worlds = self.stacks, self.worlds
-        for w in live:
+        self.history.push(st["y"])  # the raw readings, kept for identification
+        np.copyto(st["y_corrected"], st["y"])
+        for w in live:  # the identified sensor faults' corrections
             worlds[w].correct()
         outs, decisions = self.outs, self.decisions
         if not self.banks:

@@ -144,8 +144,10 @@ class World:
 
     # -------------------------------------------------------------- per tick
     def correct(self) -> None:
-        """The supervisor's corrected reading into the world's row."""
-        self.supervisor.correct(self.rows_of.y, self.rows_of.y_corrected)
+        """The supervisor's correction of the reading in the world's row (the loop
+        kept the raw readings and copied them uncorrected)."""
+        if self.supervisor.any_correction:
+            self.supervisor.apply(self.rows_of.y, self.rows_of.y_corrected)
 
     def decide(self, t: float, decisions: list[Decision], fhat: np.ndarray) -> None:
         """Reference, the supervisor and the hold: the controller's input of this world
