@@ -33,9 +33,11 @@ def _no_mujoco_callback_left():
         "sensor": mujoco.get_mjcb_sensor(),
         "act_gain": mujoco.get_mjcb_act_gain(),
         "act_bias": mujoco.get_mjcb_act_bias(),
+        "passive": mujoco.get_mjcb_passive(),  # mujoco_pointers borrows it for one call
     }
     mujoco.set_mjcb_sensor(None)  # so one leak fails one test, not every later one
     mujoco.set_mjcb_act_gain(None)
     mujoco.set_mjcb_act_bias(None)
+    mujoco.set_mjcb_passive(None)
     leaked = {k: v for k, v in left.items() if v is not None}
     assert not leaked and live_owner() is None, f"callback left installed: {leaked}"

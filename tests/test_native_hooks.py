@@ -1,7 +1,8 @@
 """The C hooks (anat_mj.plant.native) give bit for bit the readings, forces and profiles
 of the Python callbacks: every fault type under every profile, on noisy, quantized,
 drifting encoders, with several faults on one channel, with substeps, in a batch,
-and on a whole closed-loop run. The C hooks must build on this machine (CI has cc)."""
+and on a whole closed-loop run; their pointers come from MuJoCo. The C hooks must build
+on this machine (CI has cc)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from anat_mj.loop.batch import run_batch
 from anat_mj.loop.runner import run_scenario
 from anat_mj.plant import EncoderConfig, Plant
 from anat_mj.plant.callbacks import installed
+from anat_mj.plant.compiled import mujoco_pointers
 from anat_mj.plant.native import native_status
 
 REPO = Path(__file__).resolve().parent.parent
@@ -48,6 +50,37 @@ def test_the_c_hooks_are_built_and_serve_a_plant():
     with Plant(anat5(), [], NOISY, rng=np.random.default_rng(0)) as plant:
         assert plant._native_live and installed()["sensor"] is not None
     assert all(v is None for v in installed().values())  # restored on exit
+
+
+def test_mujoco_pointers_come_from_mujoco_and_leave_everything_as_it_was():
+    """Any model (no user sensor, no actuator, springs and dampers disabled): the same
+    mjModel* for each of its MjData, a different mjData* per MjData, the same answer
+    twice; the passive callback, the flags and every array of the data unchanged."""
+    xml = """<mujoco><option><flag spring="disable" damper="disable"/></option>
+      <worldbody><body><joint type="hinge" damping="0.3"/><geom size=".1" mass="1"/></body>
+      </worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d1, d2 = mujoco.MjData(m), mujoco.MjData(m)
+    d1.qpos[:], d1.qvel[:] = 0.4, -1.0
+    mujoco.mj_forward(m, d1)
+    seen = []
+    mujoco.set_mjcb_passive(lambda m, d: seen.append(d))  # someone's callback, kept
+    flags = m.opt.disableflags
+    before = {
+        k: np.copy(getattr(d1, k)) for k in dir(d1) if isinstance(getattr(d1, k, None), np.ndarray)
+    }
+    try:
+        (m1, p1), (m2, p2) = mujoco_pointers(m, d1), mujoco_pointers(m, d2)
+        assert m1 == m2 and p1 != p2 and 0 not in (m1, p1, p2)
+        assert mujoco_pointers(m, d1) == (m1, p1)
+        other = anat5()
+        assert mujoco_pointers(other, mujoco.MjData(other))[0] != m1
+    finally:
+        kept = mujoco.get_mjcb_passive()
+        mujoco.set_mjcb_passive(None)
+    assert kept is not None and not seen and m.opt.disableflags == flags
+    for key, value in before.items():
+        np.testing.assert_array_equal(getattr(d1, key), value, err_msg=key)
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: "-".join(c))

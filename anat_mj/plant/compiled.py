@@ -1,13 +1,16 @@
 """Small C libraries of anat-mj, compiled on first use with the system C compiler.
 
-Two libraries use it: the plant's MuJoCo hooks (``plant/native_hooks.c``) and the
-lockstep batch's nominal-model evaluations (``loop/stacked/native_dynamics.c``). Each
-is compiled once per source and MuJoCo version against the headers in the mujoco wheel
-(and, where it calls MuJoCo, linked to the wheel's ``libmujoco``), with ``$CC``, else
+The plant's MuJoCo hooks (``plant/native_hooks.c``), the pointer capture below
+(``plant/native_pointers.c``) and the lockstep batch's nominal-model evaluations use it.
+Each is compiled once per source and MuJoCo version against the headers in the mujoco
+wheel (and, where it calls MuJoCo, linked to the wheel's ``libmujoco``), with ``$CC``, else
 ``cc``, into ``$ANAT_MJ_CACHE`` (default ``~/.cache/anat-mj``). Without ``-ffp-contract``
 a compiler may fuse a·b + c into one rounding; it is off, so the C arithmetic rounds as
 numpy's does. ``ANAT_MJ_NATIVE=0`` turns every library off: the Python paths give the
 same results, only slower.
+
+C code gets the ``mjModel*`` and ``mjData*`` of a model and data from
+:func:`mujoco_pointers`, which asks MuJoCo itself (no private attribute of the bindings).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from pathlib import Path
 
 import mujoco
 
-__all__ = ["enabled", "load_library"]
+__all__ = ["enabled", "load_library", "mujoco_pointers"]
 
 #: Loaded libraries and why the others are not, by source path.
 _loaded: dict[Path, ctypes.CDLL | str] = {}
@@ -94,3 +97,65 @@ def load_library(source: Path, link_mujoco: bool = False) -> ctypes.CDLL | str:
         except OSError as exc:
             _loaded[source] = str(exc)
     return _loaded[source]
+
+
+_POINTERS = Path(__file__).with_name("native_pointers.c")
+_CAPTURE_T = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
+#: The capture library's entry points, once loaded.
+_capture: dict[str, object] = {}
+#: What mj_passive writes (and mujoco_pointers restores).
+_PASSIVE_OUT = (
+    "qfrc_spring", "qfrc_damper", "qfrc_gravcomp", "qfrc_fluid", "qfrc_adhesion", "qfrc_passive",
+    "plugin_state",
+)  # fmt: skip
+_SPRING_DAMPER = int(mujoco.mjtDisableBit.mjDSBL_SPRING) | int(mujoco.mjtDisableBit.mjDSBL_DAMPER)
+
+
+def mujoco_pointers(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, int]:
+    """The addresses of the ``mjModel`` and ``mjData`` behind ``model`` and ``data``, for C
+    code that calls MuJoCo on them or compares them with the ones its callbacks get.
+
+    MuJoCo passes (m, d) to every callback; the bindings have no public accessor. So a
+    C function of ``native_pointers.c`` is installed as ``mjcb_passive`` for one
+    ``mj_passive(model, data)`` and records the two pointers; then the previous
+    ``mjcb_passive`` and every array ``mj_passive`` writes (the passive forces and
+    ``plugin_state``) are put back, as are the model's spring and damper disable flags,
+    which are cleared for the call (``mj_passive`` skips the callback when both are
+    set). ``data`` need not be current: nothing is read from what ``mj_passive``
+    computes. Any model works, with or without a ``user`` sensor or actuator. It costs
+    about 10-30 µs: call it once per model and data (the addresses are fixed for an
+    object's life), not per step. Like the callbacks it swaps, it is process-global:
+    not for two threads at once.
+
+    Raises:
+        OSError: The capture library is not built (``ANAT_MJ_NATIVE=0``, no compiler:
+            the reason), or MuJoCo made no callback.
+    """
+    if not _capture:
+        lib = load_library(_POINTERS)
+        if isinstance(lib, str):
+            raise OSError(f"mujoco_pointers: {lib}")
+        for name in ("anat_captured_model", "anat_captured_data"):
+            getattr(lib, name).restype = ctypes.c_void_p
+        _capture.update(
+            lib=lib, fn=_CAPTURE_T(ctypes.cast(lib.anat_capture, ctypes.c_void_p).value)
+        )
+    lib = _capture["lib"]
+    prev = mujoco.get_mjcb_passive()
+    flags = model.opt.disableflags
+    saved = [(getattr(data, f), getattr(data, f).copy()) for f in _PASSIVE_OUT]
+    lib.anat_capture_clear()  # type: ignore[attr-defined]
+    try:
+        model.opt.disableflags = flags & ~_SPRING_DAMPER
+        mujoco.set_mjcb_passive(_capture["fn"])
+        mujoco.mj_passive(model, data)
+    finally:
+        mujoco.set_mjcb_passive(prev)
+        model.opt.disableflags = flags
+        for live, copy in saved:
+            live[...] = copy
+    m = lib.anat_captured_model()  # type: ignore[attr-defined]
+    d = lib.anat_captured_data()  # type: ignore[attr-defined]
+    if not m or not d:
+        raise OSError("mujoco_pointers: MuJoCo made no mjcb_passive call")
+    return int(m), int(d)

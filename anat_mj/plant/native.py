@@ -14,6 +14,10 @@ read it. The readings and forces are bit-identical to the Python callbacks'
 The library is built by :func:`anat_mj.plant.compiled.load_library`. Without a compiler, or
 with ``ANAT_MJ_NATIVE=0``, plants use the Python callbacks: the results are the same,
 only slower. :func:`native_status` says which and why.
+
+A world's ``mjModel*`` / ``mjData*`` come from
+:func:`anat_mj.plant.compiled.mujoco_pointers` (MuJoCo's own callbacks, no private
+attribute of the bindings).
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from anat_mj.plant.compiled import load_library
+from anat_mj.plant.compiled import load_library, mujoco_pointers
 
 if TYPE_CHECKING:
     from anat_mj.faults.actuator import ActuatorChannel
@@ -151,13 +155,13 @@ class NativeWorld:
         self.gain = model.actuator_gainprm[:, 0].copy()
         self.bias = np.zeros(model.nu)
         self._rows = [self.table[j] for j in range(len(sensor_faults))]
+        self._model_address, data_address = mujoco_pointers(model, data)
         self._world = _World(
-            model._address, data._address, n, adr, len(sensor_faults),
+            self._model_address, data_address, n, adr, len(sensor_faults),
             _ptr(self.control), _ptr(encoders.noise_block), _ptr(encoders.walk),
             _ptr(encoders.res), _ptr(self._mask), _ptr(self.table), _ptr(self._ring_ptrs),
             _ptr(self._ring_size), _ptr(self.gain), _ptr(self.bias),
         )  # fmt: skip
-        self._model_address = model._address
         #: (t, until): the actuators' gain and bias were evaluated at t and hold still
         #: before until [s]; none yet
         self._steady = (math.inf, -math.inf)
