@@ -1,12 +1,13 @@
 """The C hooks (anat_mj.plant.native) give bit for bit the readings, forces and profiles
 of the Python callbacks: every fault type under every profile, on noisy, quantized,
 drifting encoders, with several faults on one channel, with substeps, in a batch,
-and on a whole closed-loop run; their pointers come from MuJoCo. The C hooks must build
-on this machine (CI has cc)."""
+and on a whole closed-loop run. Their layouts match the ctypes mirrors, and their
+pointers come from MuJoCo. The C hooks must build on this machine (CI has cc)."""
 
 from __future__ import annotations
 
 import copy
+import ctypes
 from pathlib import Path
 
 import mujoco
@@ -21,7 +22,14 @@ from anat_mj.loop.runner import run_scenario
 from anat_mj.plant import EncoderConfig, Plant
 from anat_mj.plant.callbacks import installed
 from anat_mj.plant.compiled import mujoco_pointers
-from anat_mj.plant.native import native_status
+from anat_mj.plant.native import (
+    _World,
+    c_layout,
+    layout_mismatches,
+    native_hooks,
+    native_status,
+    python_layout,
+)
 
 REPO = Path(__file__).resolve().parent.parent
 #: Every part of the encoder model at once: noise, a bias walk, quantization on 4 of 5.
@@ -50,6 +58,28 @@ def test_the_c_hooks_are_built_and_serve_a_plant():
     with Plant(anat5(), [], NOISY, rng=np.random.default_rng(0)) as plant:
         assert plant._native_live and installed()["sensor"] is not None
     assert all(v is None for v in installed().values())  # restored on exit
+
+
+def test_the_ctypes_mirrors_match_the_c_layouts():
+    """native_hooks.c declares the World and the enums once and reports them; the
+    mirrors in native.py agree field by field (name, offset, size, in order) and value
+    by value. A field moved on either side, or a constant renumbered, is caught."""
+    c = c_layout(native_hooks().lib)
+    assert layout_mismatches(c) == []
+    assert [name for name, *_ in c["world"]] == [name for name, _ in _World._fields_]
+    assert {"FAULT_COLS", "CONTROL_LEN", "F_K0", "C_QUANT_ALL", "DELAY"} <= set(c["constants"])
+
+    fields = list(_World._fields_)
+    swapped = type(
+        "Swapped",
+        (ctypes.Structure,),
+        {"_fields_": [fields[3], fields[2], *fields[:2], *fields[4:]]},
+    )
+    assert any("World field" in w for w in layout_mismatches(c, python_layout(swapped)))
+    c_moved = dict(c, world=[c["world"][1], c["world"][0], *c["world"][2:]])
+    assert any("World field" in w for w in layout_mismatches(c_moved))
+    c_renumbered = dict(c, constants=dict(c["constants"], F_LAG=99))
+    assert layout_mismatches(c_renumbered) == ["F_LAG: C 99, Python 8"]
 
 
 def test_mujoco_pointers_come_from_mujoco_and_leave_everything_as_it_was():

@@ -15,7 +15,9 @@ The library is built by :func:`anat_mj.plant.compiled.load_library`. Without a c
 with ``ANAT_MJ_NATIVE=0``, plants use the Python callbacks: the results are the same,
 only slower. :func:`native_status` says which and why.
 
-A world's ``mjModel*`` / ``mjData*`` come from
+The C ``World`` and the enums are declared once, in ``native_hooks.c``; the library
+reports their layout (:func:`c_layout`), and the mirrors here are checked against it when
+it loads and in ``tests/test_native_hooks.py``. A world's ``mjModel*`` / ``mjData*`` come from
 :func:`anat_mj.plant.compiled.mujoco_pointers` (MuJoCo's own callbacks, no private
 attribute of the bindings).
 """
@@ -37,7 +39,7 @@ if TYPE_CHECKING:
     from anat_mj.faults.sensor import SensorFault
     from anat_mj.plant.encoders import Encoders
 
-__all__ = ["NativeWorld", "native_hooks", "native_status"]
+__all__ = ["NativeWorld", "c_layout", "layout_mismatches", "native_hooks", "native_status"]
 
 _SOURCE = Path(__file__).with_name("native_hooks.c")
 #: The fault kinds, in the order of the C enum.
@@ -84,11 +86,68 @@ class _Hooks:
         lib.anat_register.restype = ctypes.c_int
         lib.anat_unregister.argtypes = [ctypes.c_void_p]
         lib.anat_unregister.restype = None
-        if lib.anat_world_size() != ctypes.sizeof(_World):
-            raise OSError("native_hooks: the C World and its ctypes mirror differ in size")
+        wrong = layout_mismatches(c_layout(lib))
+        if wrong:
+            raise OSError(f"native_hooks: the Python mirrors differ from the C layout: {wrong}")
         self.sensor = _SENSOR_T(ctypes.cast(lib.anat_sensor, ctypes.c_void_p).value)
         self.gain = _ACT_T(ctypes.cast(lib.anat_gain, ctypes.c_void_p).value)
         self.bias = _ACT_T(ctypes.cast(lib.anat_bias, ctypes.c_void_p).value)
+
+
+def c_layout(lib: ctypes.CDLL) -> dict[str, object]:
+    """The layouts ``native_hooks.c`` declares, as the library reports them.
+
+    Returns:
+        ``{"world": [(name, offset, size), ...] in declaration order, "world_size": int,
+        "constants": {name: value}}`` (sizes and offsets in bytes).
+    """
+    lib.anat_field_name.restype = lib.anat_constant_name.restype = ctypes.c_char_p
+    lib.anat_field_offset.restype = lib.anat_field_size.restype = ctypes.c_longlong
+    lib.anat_constant_value.restype = ctypes.c_longlong
+    fields = [
+        (lib.anat_field_name(i).decode(), lib.anat_field_offset(i), lib.anat_field_size(i))
+        for i in range(lib.anat_field_count())
+    ]
+    constants = {
+        lib.anat_constant_name(i).decode(): lib.anat_constant_value(i)
+        for i in range(lib.anat_constant_count())
+    }
+    return {"world": fields, "world_size": lib.anat_world_size(), "constants": constants}
+
+
+def python_layout(world: type[ctypes.Structure] = _World) -> dict[str, object]:
+    """The same layouts as this module mirrors them (``world``: the ctypes mirror)."""
+    fields = [
+        (name, getattr(world, name).offset, getattr(world, name).size)
+        for name, *_ in world._fields_
+    ]
+    constants = {kind.upper(): i for i, kind in enumerate(_KINDS)}
+    constants.update(
+        {name: value for name, value in globals().items() if name.startswith(("F_", "C_"))}
+    )
+    constants.update(FAULT_COLS=FAULT_COLS, CONTROL_LEN=CONTROL_LEN)
+    return {"world": fields, "world_size": ctypes.sizeof(world), "constants": constants}
+
+
+def layout_mismatches(c: dict[str, object], py: dict[str, object] | None = None) -> list[str]:
+    """Where the Python mirrors (``py``, default :func:`python_layout`) differ from the C
+    layout ``c`` (:func:`c_layout`): one line per difference, none when they agree."""
+    py = python_layout() if py is None else py
+    wrong = []
+    c_fields, py_fields = c["world"], py["world"]
+    for i in range(max(len(c_fields), len(py_fields))):  # type: ignore[arg-type]
+        cf = c_fields[i] if i < len(c_fields) else None  # type: ignore[index, arg-type]
+        pf = py_fields[i] if i < len(py_fields) else None  # type: ignore[index, arg-type]
+        if cf != pf:
+            wrong.append(f"World field {i}: C (name, offset, size) {cf}, ctypes {pf}")
+    if c["world_size"] != py["world_size"]:
+        wrong.append(f"sizeof(World): C {c['world_size']}, ctypes {py['world_size']}")
+    c_const, py_const = c["constants"], py["constants"]
+    for name in sorted(set(c_const) | set(py_const)):  # type: ignore[arg-type]
+        if c_const.get(name) != py_const.get(name):  # type: ignore[attr-defined]
+            got = (c_const.get(name), py_const.get(name))  # type: ignore[attr-defined]
+            wrong.append(f"{name}: C {got[0]}, Python {got[1]}")
+    return wrong
 
 
 _state: dict[str, object] = {"hooks": None}

@@ -6,7 +6,8 @@
    number or evaluates a profile beta(t) stays in Python: the plant prepares it before
    each physics step (anat_mj/plant/native.py) and these hooks only read it. The
    actuator hooks return the gain and bias Python computed for the step's time and
-   command. Built with -ffp-contract=off: no fused multiply-add, as in numpy.
+   command. Built with -ffp-contract=off: no fused multiply-add, as in numpy. The model
+   and data pointers a World holds come from anat_mj.plant.compiled.mujoco_pointers.
 
    A call for a model that is not registered (a controller's nominal model) is
    ignored (sensor) or answered 0 (gain, bias), as the Python dispatchers do when no
@@ -23,21 +24,64 @@ enum { F_KIND = 0, F_INDEX, F_M, F_BETA, F_DRAW, F_STARTED, F_HOLD, F_HAS_HOLD, 
 /* Entries of a world's int64 control array. */
 enum { C_ROW = 0, C_K, C_HAS_NOISE, C_HAS_WALK, C_QUANT_ANY, C_QUANT_ALL, CONTROL_LEN };
 
+/* The World: one plant's model, data and the arrays its hooks read. Declared once, here:
+   the struct and the layout table that anat_mj/plant/native.py's ctypes mirror is checked
+   against (tests/test_native_hooks.py) both come from this list. */
+#define WORLD_FIELDS(X)                                                                    \
+  X(const mjModel*, m)                                                                     \
+  X(const mjData*, d)                                                                      \
+  X(int, n)                                                                                \
+  X(int, adr)                                                                              \
+  X(int, nfault)                                                                           \
+  X(const long long*, control)    /* CONTROL_LEN entries */                                \
+  X(const double*, noise)         /* (rows, n) white-noise block; the row is control[C_ROW] */ \
+  X(const double*, walk)          /* (n,) bias walk */                                     \
+  X(const double*, res)           /* (n,) quantization step (1 where off) */               \
+  X(const unsigned char*, mask)   /* (n,) quantized channels */                            \
+  X(double*, faults)              /* (nfault, FAULT_COLS) */                               \
+  X(double* const*, rings)        /* one delay ring per fault (NULL if none) */            \
+  X(const long long*, ring_size)  /* (nfault,) */                                          \
+  X(const double*, gain)          /* (nu,) gain of each actuator for this step */          \
+  X(const double*, bias)          /* (nu,) bias of each actuator for this step [N or N·m] */
+
 typedef struct {
-  const mjModel* m;
-  const mjData* d;
-  int n, adr, nfault;
-  const long long* control;   /* CONTROL_LEN entries */
-  const double* noise;        /* (rows, n) white-noise block; the row is control[C_ROW] */
-  const double* walk;         /* (n,) bias walk */
-  const double* res;          /* (n,) quantization step (1 where off) */
-  const unsigned char* mask;  /* (n,) quantized channels */
-  double* faults;             /* (nfault, FAULT_COLS) */
-  double* const* rings;       /* one delay ring per fault (NULL if none) */
-  const long long* ring_size; /* (nfault,) */
-  const double* gain;         /* (nu,) gain of each actuator for this step */
-  const double* bias;         /* (nu,) bias of each actuator for this step [N or N·m] */
+#define DECLARE(type, name) type name;
+  WORLD_FIELDS(DECLARE)
+#undef DECLARE
 } World;
+
+/* The layouts the Python side mirrors, read through plain functions (no struct to mirror):
+   the World's fields in declaration order (name, offset, size) and the enums' values by
+   name. */
+#define FIELD_NAME(type, name) #name,
+#define FIELD_OFFSET(type, name) (long long)offsetof(World, name),
+#define FIELD_SIZE(type, name) (long long)sizeof(type),
+static const char* const field_names[] = {WORLD_FIELDS(FIELD_NAME)};
+static const long long field_offsets[] = {WORLD_FIELDS(FIELD_OFFSET)};
+static const long long field_sizes[] = {WORLD_FIELDS(FIELD_SIZE)};
+#define NFIELDS (int)(sizeof field_names / sizeof field_names[0])
+
+#define CONSTANTS(X)                                                                       \
+  X(BIAS) X(SCALE) X(STUCK) X(CONSTANT) X(NOISE) X(GARBAGE) X(DELAY)                      \
+  X(F_KIND) X(F_INDEX) X(F_M) X(F_BETA) X(F_DRAW) X(F_STARTED) X(F_HOLD) X(F_HAS_HOLD)     \
+  X(F_LAG) X(F_K0) X(FAULT_COLS)                                                           \
+  X(C_ROW) X(C_K) X(C_HAS_NOISE) X(C_HAS_WALK) X(C_QUANT_ANY) X(C_QUANT_ALL) X(CONTROL_LEN)
+#define CONSTANT_NAME(name) #name,
+#define CONSTANT_VALUE(name) (long long)(name),
+static const char* const constant_names[] = {CONSTANTS(CONSTANT_NAME)};
+static const long long constant_values[] = {CONSTANTS(CONSTANT_VALUE)};
+#define NCONSTANTS (int)(sizeof constant_names / sizeof constant_names[0])
+
+int anat_world_size(void) { return (int)sizeof(World); }
+int anat_field_count(void) { return NFIELDS; }
+const char* anat_field_name(int i) { return i >= 0 && i < NFIELDS ? field_names[i] : NULL; }
+long long anat_field_offset(int i) { return i >= 0 && i < NFIELDS ? field_offsets[i] : -1; }
+long long anat_field_size(int i) { return i >= 0 && i < NFIELDS ? field_sizes[i] : -1; }
+int anat_constant_count(void) { return NCONSTANTS; }
+const char* anat_constant_name(int i) {
+  return i >= 0 && i < NCONSTANTS ? constant_names[i] : NULL;
+}
+long long anat_constant_value(int i) { return i >= 0 && i < NCONSTANTS ? constant_values[i] : -1; }
 
 #define MAX_WORLDS 4096
 static World worlds[MAX_WORLDS];
@@ -59,8 +103,6 @@ void anat_unregister(const mjModel* m) {
 }
 
 int anat_world_count(void) { return nworlds; }
-
-int anat_world_size(void) { return (int)sizeof(World); }
 
 static const World* find(const mjModel* m) {
   for (int i = 0; i < nworlds; i++)
