@@ -2,7 +2,9 @@
 of the Python callbacks: every fault type under every profile, on noisy, quantized,
 drifting encoders, with several faults on one channel, with substeps, in a batch,
 and on a whole closed-loop run. Their layouts match the ctypes mirrors, and their
-pointers come from MuJoCo. The C hooks must build on this machine (CI has cc)."""
+pointers come from MuJoCo. The tests of the C build are skipped, with the reason, where
+no C compiler is found (tests/c_build.py), except under CI=true; without one, plants and
+``anat-mj run`` take the Python callbacks and say so."""
 
 from __future__ import annotations
 
@@ -13,23 +15,28 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from c_build import needs_c_build
 from test_fault_helpers import anat5, run
 from test_faults import CASES, STEPS, _component_probe, _spec
 
 from anat_mj.config.scenario import parse_scenario, read_yaml
 from anat_mj.loop.batch import run_batch
 from anat_mj.loop.runner import run_scenario
-from anat_mj.plant import EncoderConfig, Plant
+from anat_mj.plant import EncoderConfig, Plant, compiled
 from anat_mj.plant.callbacks import installed
-from anat_mj.plant.compiled import mujoco_pointers
+from anat_mj.plant.compiled import compiler, mujoco_pointers
 from anat_mj.plant.native import (
     _World,
     c_layout,
+    callbacks_line,
     layout_mismatches,
     native_hooks,
     native_status,
     python_layout,
 )
+
+#: Marks a test of the C build: skipped where no compiler is found (outside CI).
+C_BUILD = needs_c_build()
 
 REPO = Path(__file__).resolve().parent.parent
 #: Every part of the encoder model at once: noise, a bias walk, quantization on 4 of 5.
@@ -53,13 +60,16 @@ def _assert_same(a, b, label: str) -> None:
         np.testing.assert_array_equal(got, want, err_msg=f"{label}: {name}")
 
 
+@C_BUILD
 def test_the_c_hooks_are_built_and_serve_a_plant():
     assert native_status().startswith("native"), native_status()
+    assert callbacks_line().startswith("plant callbacks in C")
     with Plant(anat5(), [], NOISY, rng=np.random.default_rng(0)) as plant:
         assert plant._native_live and installed()["sensor"] is not None
     assert all(v is None for v in installed().values())  # restored on exit
 
 
+@C_BUILD
 def test_the_ctypes_mirrors_match_the_c_layouts():
     """native_hooks.c declares the World and the enums once and reports them; the
     mirrors in native.py agree field by field (name, offset, size, in order) and value
@@ -82,6 +92,7 @@ def test_the_ctypes_mirrors_match_the_c_layouts():
     assert layout_mismatches(c_renumbered) == ["F_LAG: C 99, Python 8"]
 
 
+@C_BUILD
 def test_mujoco_pointers_come_from_mujoco_and_leave_everything_as_it_was():
     """Any model (no user sensor, no actuator, springs and dampers disabled): the same
     mjModel* for each of its MjData, a different mjData* per MjData, the same answer
@@ -113,6 +124,7 @@ def test_mujoco_pointers_come_from_mujoco_and_leave_everything_as_it_was():
         np.testing.assert_array_equal(getattr(d1, key), value, err_msg=key)
 
 
+@C_BUILD
 @pytest.mark.parametrize("case", CASES, ids=lambda c: "-".join(c))
 def test_every_fault_and_profile_is_bit_identical_in_c(monkeypatch, case):
     spec = _spec(*case)
@@ -122,6 +134,7 @@ def test_every_fault_and_profile_is_bit_identical_in_c(monkeypatch, case):
     assert not np.array_equal(native.y, native.q)  # the encoder model did act
 
 
+@C_BUILD
 def test_several_faults_on_one_channel_compose_alike_in_c(monkeypatch):
     kinds = [
         ("sensor", "bias", "ramp"), ("sensor", "noise", "intermittent"),
@@ -135,6 +148,7 @@ def test_several_faults_on_one_channel_compose_alike_in_c(monkeypatch):
     _assert_same(python, native, "composed")
 
 
+@C_BUILD
 def test_substeps_and_a_batch_are_bit_identical_in_c(monkeypatch):
     specs = [_spec("sensor", "garbage", "intermittent"), _spec("actuator", "float", "ramp")]
 
@@ -161,7 +175,8 @@ def test_substeps_and_a_batch_are_bit_identical_in_c(monkeypatch):
         np.testing.assert_array_equal(alone.columns[key], native[1].columns[key], err_msg=key)
 
 
-def test_a_plant_falls_back_to_python_where_c_cannot_follow(monkeypatch):
+@C_BUILD
+def test_a_plant_falls_back_to_python_where_c_cannot_follow():
     model = anat5()
     rk4 = copy.deepcopy(model)
     rk4.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
@@ -174,7 +189,43 @@ def test_a_plant_falls_back_to_python_where_c_cannot_follow(monkeypatch):
             assert plant.native_capable and not plant._native_live
     finally:
         mujoco.set_mjcb_sensor(previous)
+
+
+def test_anat_mj_native_0_turns_the_c_hooks_off(monkeypatch):
     monkeypatch.setenv("ANAT_MJ_NATIVE", "0")
     assert native_status() == "python: ANAT_MJ_NATIVE=0"
-    with Plant(model, [], NOISY) as plant:
+    with Plant(anat5(), [], NOISY) as plant:
         assert not plant.native_capable
+
+
+def test_without_a_compiler_plants_run_in_python_and_anat_mj_run_says_so(
+    monkeypatch, tmp_path, capsys
+):
+    """CC=false and an empty cache: no compiler, the reason names it, plants take the
+    Python callbacks, and ``anat-mj run`` says so in one line on stderr."""
+    from anat_mj.cli.main import main
+
+    monkeypatch.setenv("CC", "false")
+    monkeypatch.setenv("ANAT_MJ_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(compiled, "_loaded", {})  # this process's libraries, forgotten
+    monkeypatch.setattr(compiled, "_compilers", {})
+    monkeypatch.setattr(compiled, "_capture", {})
+    cc, why = compiler()
+    assert cc is None and why.startswith("no C compiler: $CC=false"), why
+    assert native_status() == f"python: {why}"
+    with pytest.raises(OSError, match="no C compiler"):
+        mujoco_pointers(anat5(), mujoco.MjData(anat5()))
+    with Plant(anat5(), [_spec("actuator", "bias", "abrupt")], NOISY) as plant:
+        assert not plant.native_capable and not plant._native_live
+        plant.reset(np.zeros(5))
+        plant.step(np.zeros(5))
+    text = (REPO / "scenarios" / "examples" / "fault_free.yaml").read_text()
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(text.replace("duration: 10.0", "duration: 0.3"))
+    capsys.readouterr()
+    assert main(["run", str(scenario), "--no-rerun", "--out", str(tmp_path / "run")]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if "callbacks" in line]
+    assert lines == [
+        f"anat-mj: plant callbacks in Python ({why}): the same results as the C hooks, slower"
+    ]
+    assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").iterdir())

@@ -3,9 +3,10 @@
 The plant's MuJoCo hooks (``plant/native_hooks.c``), the pointer capture below
 (``plant/native_pointers.c``) and the lockstep batch's nominal-model evaluations use it.
 Each is compiled once per source and MuJoCo version against the headers in the mujoco
-wheel (and, where it calls MuJoCo, linked to the wheel's ``libmujoco``), with ``$CC``, else
-``cc``, into ``$ANAT_MJ_CACHE`` (default ``~/.cache/anat-mj``). Without ``-ffp-contract``
-a compiler may fuse a·b + c into one rounding; it is off, so the C arithmetic rounds as
+wheel (and, where it calls MuJoCo, linked to the wheel's ``libmujoco``), with ``$CC``,
+else ``cc``, else ``gcc``, into ``$ANAT_MJ_CACHE`` (default
+``$XDG_CACHE_HOME/anat-mj``, else ``~/.cache/anat-mj``). Without ``-ffp-contract`` a
+compiler may fuse a·b + c into one rounding; it is off, so the C arithmetic rounds as
 numpy's does. ``ANAT_MJ_NATIVE=0`` turns every library off: the Python paths give the
 same results, only slower.
 
@@ -25,7 +26,7 @@ from pathlib import Path
 
 import mujoco
 
-__all__ = ["enabled", "load_library", "mujoco_pointers"]
+__all__ = ["cache_dir", "compiler", "enabled", "load_library", "mujoco_pointers"]
 
 #: Loaded libraries and why the others are not, by source path.
 _loaded: dict[Path, ctypes.CDLL | str] = {}
@@ -36,12 +37,53 @@ def enabled() -> bool:
     return os.environ.get("ANAT_MJ_NATIVE", "1") != "0"
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
+    """Where the libraries are built and kept."""
     root = os.environ.get("ANAT_MJ_CACHE")
     if root:
         return Path(root)
     xdg = os.environ.get("XDG_CACHE_HOME")
     return (Path(xdg) if xdg else Path.home() / ".cache") / "anat-mj"
+
+
+#: The compiler found, or why there is none, by the $CC it was looked up for.
+_compilers: dict[str | None, tuple[str | None, str]] = {}
+
+
+def compiler() -> tuple[str | None, str]:
+    """The C compiler the libraries are built with, or None and why there is none.
+
+    ``$CC``, else ``cc``, else ``gcc`` on the PATH; found only if ``<it> --version``
+    runs and exits 0 (so ``CC=false`` means no compiler).
+
+    Returns:
+        (path, "") or (None, a one-line reason naming what was looked for).
+    """
+    env = os.environ.get("CC") or None
+    if env not in _compilers:
+        if env is not None:
+            cc, name = shutil.which(env), f"$CC={env}"
+        else:
+            cc, name = shutil.which("cc") or shutil.which("gcc"), "cc"
+        why = ""
+        if cc is None:
+            why = (
+                f"no C compiler: {env} not found ($CC)"
+                if env is not None
+                else "no C compiler: neither cc nor gcc on the PATH (install gcc or set $CC)"
+            )
+        else:
+            try:
+                proc = subprocess.run(
+                    [cc, "--version"], capture_output=True, text=True, timeout=30, check=False
+                )
+                ok = proc.returncode == 0
+            except (OSError, subprocess.TimeoutExpired):
+                ok = False
+            if not ok:
+                why, cc = f"no C compiler: {name} ({cc}) does not run `--version`", None
+        _compilers[env] = (cc, why)
+    return _compilers[env]
 
 
 def _build(source: Path, link_mujoco: bool) -> Path:
@@ -51,12 +93,12 @@ def _build(source: Path, link_mujoco: bool) -> Path:
     key = hashlib.sha256(
         source.read_bytes() + mujoco.__version__.encode() + str(wheel).encode()
     ).hexdigest()[:16]
-    target = _cache_dir() / f"{source.stem}-{key}.so"
+    target = cache_dir() / f"{source.stem}-{key}.so"
     if target.exists():
         return target
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    cc, why = compiler()
     if cc is None:
-        raise OSError("no C compiler (set $CC or install cc)")
+        raise OSError(why)
     cmd = [cc, "-O2", "-shared", "-fPIC", "-ffp-contract=off", f"-I{include}", str(source)]
     if link_mujoco:
         if not libs:

@@ -17,8 +17,8 @@ only slower. :func:`native_status` says which and why.
 
 The C ``World`` and the enums are declared once, in ``native_hooks.c``; the library
 reports their layout (:func:`c_layout`), and the mirrors here are checked against it when
-it loads and in ``tests/test_native_hooks.py``. A world's ``mjModel*`` / ``mjData*`` come from
-:func:`anat_mj.plant.compiled.mujoco_pointers` (MuJoCo's own callbacks, no private
+it loads and in ``tests/test_native_hooks.py``. A world's ``mjModel*`` / ``mjData*`` come
+from :func:`anat_mj.plant.compiled.mujoco_pointers` (MuJoCo's own callbacks, no private
 attribute of the bindings).
 """
 
@@ -32,14 +32,21 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from anat_mj.plant.compiled import load_library, mujoco_pointers
+from anat_mj.plant.compiled import cache_dir, load_library, mujoco_pointers
 
 if TYPE_CHECKING:
     from anat_mj.faults.actuator import ActuatorChannel
     from anat_mj.faults.sensor import SensorFault
     from anat_mj.plant.encoders import Encoders
 
-__all__ = ["NativeWorld", "c_layout", "layout_mismatches", "native_hooks", "native_status"]
+__all__ = [
+    "NativeWorld",
+    "c_layout",
+    "callbacks_line",
+    "layout_mismatches",
+    "native_hooks",
+    "native_status",
+]
 
 _SOURCE = Path(__file__).with_name("native_hooks.c")
 #: The fault kinds, in the order of the C enum.
@@ -165,9 +172,19 @@ def native_hooks() -> _Hooks | None:
 
 
 def native_status() -> str:
-    """Which callbacks plants use (``native: …`` or ``python: <why>``)."""
+    """Which callbacks plants use (``native: …`` or ``python: <why>``), building the C
+    hooks if they are not yet."""
     lib = load_library(_SOURCE)
-    return f"python: {lib}" if isinstance(lib, str) else "native: C hooks loaded"
+    return f"python: {lib}" if isinstance(lib, str) else f"native: C hooks, built in {cache_dir()}"
+
+
+def callbacks_line() -> str:
+    """:func:`native_status` in one line for a user (``anat-mj run`` prints it once)."""
+    status = native_status()
+    if status.startswith("native"):
+        return f"plant callbacks in C ({status.split(': ', 1)[1]})"
+    why = status.split(": ", 1)[1]
+    return f"plant callbacks in Python ({why}): the same results as the C hooks, slower"
 
 
 def _ptr(a: np.ndarray) -> int:
