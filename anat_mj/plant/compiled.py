@@ -165,7 +165,7 @@ def mujoco_pointers(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, in
     which are cleared for the call (``mj_passive`` skips the callback when both are
     set). ``data`` need not be current: nothing is read from what ``mj_passive``
     computes. Any model works, with or without a ``user`` sensor or actuator. It costs
-    about 10-30 µs: call it once per model and data (the addresses are fixed for an
+    about 17 µs (anat5): call it once per model and data (the addresses are fixed for an
     object's life), not per step. Like the callbacks it swaps, it is process-global:
     not for two threads at once.
 
