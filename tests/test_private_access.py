@@ -16,6 +16,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / "anat_mj"
 #: Documented public names that start with an underscore: os._exit is the documented
 #: exit without cleanup (a sweep worker told to stop), not a private attribute.
 PUBLIC = {"os._exit"}
+#: Documented public attributes of that form on any object: a ctypes Structure's
+#: ``_fields_`` (its layout, which the C-layout checks compare).
+PUBLIC_ATTRIBUTES = {"_fields_"}
 
 
 def private_reads(root: Path) -> list[str]:
@@ -26,6 +29,8 @@ def private_reads(root: Path) -> list[str]:
             if not isinstance(node, ast.Attribute):
                 continue
             if not node.attr.startswith("_") or node.attr.startswith("__"):
+                continue
+            if node.attr in PUBLIC_ATTRIBUTES:
                 continue
             owner = node.value
             if isinstance(owner, ast.Name) and owner.id in ("self", "cls"):

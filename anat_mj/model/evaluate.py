@@ -90,11 +90,15 @@ class WorldEvaluator:
         self._h = np.zeros((W, n))
         self._rhs = np.zeros((W, n))
         lib = native_evaluations()
+        worlds = (_World * W)()
+        try:
+            if not isinstance(lib, str):
+                for entry, m, d in zip(worlds, self.models, self.datas, strict=True):
+                    entry.m, entry.d = mujoco_pointers(m, d)
+        except OSError:  # no pointer capture: the Python path, with the same bits
+            lib = "mujoco_pointers unavailable"
         self.native = not isinstance(lib, str)
         if self.native:
-            worlds = (_World * W)()
-            for entry, m, d in zip(worlds, self.models, self.datas, strict=True):
-                entry.m, entry.d = mujoco_pointers(m, d)
             self._lib = lib
             self._head = (ctypes.c_int(W), worlds, _ptr(active), ctypes.c_int(n))
             self._rows, self._mass = (W, n), (W, n, n)

@@ -89,8 +89,12 @@ class PlantStack:
         if not self.native.any():
             return
         worlds = (_World * W)()
-        for entry, p in zip(worlds, self.plants, strict=True):
-            entry.m, entry.d = mujoco_pointers(p.model, p.data)
+        try:
+            for entry, p in zip(worlds, self.plants, strict=True):
+                entry.m, entry.d = mujoco_pointers(p.model, p.data)
+        except OSError:  # no pointer capture: every plant steps by Plant.step
+            self.native[:] = False
+            return
         n = tau.shape[1]
         head = (
             ctypes.c_int(W),
