@@ -73,9 +73,8 @@ def _run_out(args: argparse.Namespace, name: str, source: str, seed: int) -> Pat
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from anat_mj.analysis.report import print_run_table
-    from anat_mj.loop.runner import run_to_directory
+    from anat_mj.loop.runner import native_line, run_to_directory
     from anat_mj.loop.validate import load_scenario
-    from anat_mj.plant.native import callbacks_line
 
     path = Path(args.scenario)
     scenario = load_scenario(path, checks=checks_from(args))
@@ -83,7 +82,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise ScenarioError(f"--seed: expected an integer >= 0, got {args.seed}")
     seed = scenario.seed if args.seed is None else args.seed
     out = _run_out(args, scenario.name, str(path), seed)
-    print(f"anat-mj: {callbacks_line()}", file=sys.stderr)  # once: which hooks, and why
+    print(f"anat-mj: {native_line()}", file=sys.stderr)  # once: C or Python, and why
     progress = progress_bar(scenario.name)
     try:
         result = run_to_directory(

@@ -11,6 +11,19 @@ from anat_mj.loop.lockstep import Lockstep, RunResult, finish
 from anat_mj.record.files import write_run_directory
 
 
+def native_line() -> str:
+    """Which paths a run takes, C or Python, and why, in one line (``anat-mj run``
+    prints it once): MuJoCo's hooks, the nominal-model evaluations, the physics step."""
+    from anat_mj.model.evaluate import native_evaluations
+    from anat_mj.plant.native import callbacks_line
+    from anat_mj.plant.stack import native_physics
+
+    reasons = [r for r in (native_evaluations(), native_physics()) if isinstance(r, str)]
+    if not reasons:
+        return f"{callbacks_line()}; nominal models and physics steps in C"
+    return f"{callbacks_line()}; nominal models and physics steps in Python ({reasons[0]})"
+
+
 def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = None) -> RunResult:
     """Run one scenario in memory (no files): a lockstep loop of one world. See
     :func:`run_to_directory`.

@@ -24,7 +24,7 @@ from anat_mj.errors import SimulationDivergedError
 from anat_mj.native.compiled import load_library, mujoco_pointers
 from anat_mj.plant.plant import Plant
 
-__all__ = ["PlantStack"]
+__all__ = ["PlantStack", "native_physics"]
 
 _SOURCE = Path(__file__).with_name("native_step.c")
 
@@ -35,10 +35,13 @@ class _World(ctypes.Structure):
     _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
 
 
-def _library() -> ctypes.CDLL | None:
+def native_physics() -> ctypes.CDLL | str:
+    """The library of native_step.c, or why there is none (a one-line reason)."""
     lib = load_library(_SOURCE, link_mujoco=True)
-    if isinstance(lib, str) or lib.anat_step_world_size() != ctypes.sizeof(_World):
-        return None
+    if isinstance(lib, str):
+        return lib
+    if lib.anat_step_world_size() != ctypes.sizeof(_World):
+        return "native_step.c: the World layout differs from stack.py's"
     return lib
 
 
@@ -78,7 +81,8 @@ class PlantStack:
         self._times = np.array([p.time for p in self.plants])
         self._bad = np.zeros(W, np.uint8)
         self._stepping = np.zeros(W, bool)
-        lib = _library()
+        lib = native_physics()
+        lib = None if isinstance(lib, str) else lib
         first = self.plants[0]
         same = all(
             (p.command_address, p.encoder_address) == (first.command_address, first.encoder_address)
