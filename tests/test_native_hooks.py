@@ -228,6 +228,7 @@ def test_without_a_compiler_plants_run_in_python_and_anat_mj_run_says_so(
     assert main(["run", str(scenario), "--no-rerun", "--out", str(tmp_path / "run")]) == 0
     lines = [line for line in capsys.readouterr().err.splitlines() if "callbacks" in line]
     assert lines == [
-        f"anat-mj: plant callbacks in Python ({why}): the same results as the C hooks, slower"
+        f"anat-mj: plant callbacks, nominal models and physics steps in Python ({why}): "
+        "the same results as in C, slower"
     ]
     assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").iterdir())

@@ -15,12 +15,19 @@ def native_line() -> str:
     """Which paths a run takes, C or Python, and why, in one line (``anat-mj run``
     prints it once): MuJoCo's hooks, the nominal-model evaluations, the physics step."""
     from anat_mj.model.evaluate import native_evaluations
-    from anat_mj.plant.native import callbacks_line
+    from anat_mj.plant.native import callbacks_line, native_status
     from anat_mj.plant.stack import native_physics
 
+    hooks = native_status()
     reasons = [r for r in (native_evaluations(), native_physics()) if isinstance(r, str)]
     if not reasons:
-        return f"{callbacks_line()}; nominal models and physics steps in C"
+        return f"{callbacks_line()}; nominal models and physics steps in C too"
+    why = hooks.split(": ", 1)[1]
+    if hooks.startswith("python") and set(reasons) == {why}:  # one reason for all
+        return (
+            f"plant callbacks, nominal models and physics steps in Python ({why}): "
+            "the same results as in C, slower"
+        )
     return f"{callbacks_line()}; nominal models and physics steps in Python ({reasons[0]})"
 
 
