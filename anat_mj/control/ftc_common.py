@@ -94,6 +94,7 @@ class SlidingSurfaceController(Controller):
         for key, dtype in self.state_fields.items():
             setattr(self, key, np.zeros((W, n), dtype))
         self._tau1 = self.tau[0]  # one world's torque, outside the loop
+        self._one_world = W == 1
         self._eval = stack.evaluator()
         self._M = np.zeros((W, n, n))  # M(q) of every world at this tick
         self._h = np.zeros((W, n))
@@ -143,8 +144,12 @@ class SlidingSurfaceController(Controller):
         np.multiply(self.lam, self.edot, out=acc)
         np.subtract(u.reference.qdd, acc, out=acc)  # q̈_d − λ ė
         acc -= self._switching(u)  # + u_s / M
-        # numpy's stacked matmul: each world's dgemv, as np.dot (tests/test_evaluate.py)
-        np.matmul(self._M, acc[:, :, None], out=self.tau[:, :, None])
+        # numpy's stacked matmul: each world's dgemv, as np.dot (tests/test_evaluate.py);
+        # one world's is cheaper as np.dot itself
+        if self._one_world:
+            np.dot(self._M[0], acc[0], out=self._tau1)
+        else:
+            np.matmul(self._M, acc[:, :, None], out=self.tau[:, :, None])
         self.tau += self._h
         if self.active:
             np.negative(u.fhat, out=self.u_c)
@@ -158,7 +163,7 @@ class SlidingSurfaceController(Controller):
         # u_c switched on or off for a joint (rare): the hook for those worlds only
         np.not_equal(u.accommodate, self._accommodated, out=self._change)
         np.logical_or.reduce(self._change, axis=1, out=self._any)
-        if not self._any.any():
+        if not np.count_nonzero(self._any):
             return
         for w in np.flatnonzero(self._any):
             now, before = u.accommodate[w], self._accommodated[w]

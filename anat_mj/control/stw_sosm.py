@@ -163,17 +163,28 @@ class STWSOSMFTC(SlidingSurfaceController):
         dz = self._dz
         np.multiply(self.k2, self._sign, out=dz)
         dz *= -self.dt
-        hold = self._hold
-        np.logical_not(self.nominal.active, out=hold)
+        active = self.nominal.active
+        saturated = False
         if self.anti_windup:
             np.greater_equal(np.abs(self.tau), self.limit, out=self._push)
-            np.logical_or.reduce(self._push, axis=1, out=self._any)
-            for w in np.flatnonzero(self._any & ~hold):
-                dtau = self._dtau[w]
+            saturated = np.count_nonzero(self._push) > 0  # a C count: .any() costs 3x
+        if not saturated and np.count_nonzero(active) == active.size:  # every z2 integrates
+            self.z2 += dz
+            return
+        hold = self._hold
+        np.logical_not(active, out=hold)
+        if saturated:
+            for w in np.flatnonzero(self._push.any(axis=1)).tolist():
+                if hold[w]:
+                    continue
+                dtau, push = self._dtau[w], self._push[w]
                 np.dot(self._M[w], dz[w], out=dtau)
                 dtau *= self.tau[w]
-                hold[w] = bool((dtau[self._push[w]] > 0).any())
-        np.add(self.z2, dz, out=self.z2, where=~hold[:, None])
+                hold[w] = bool((dtau[push] > 0).any())
+        if np.count_nonzero(hold):
+            np.add(self.z2, dz, out=self.z2, where=~hold[:, None])
+        else:
+            self.z2 += dz
 
 
 class STWSOSM(STWSOSMFTC):

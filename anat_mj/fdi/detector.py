@@ -96,12 +96,12 @@ class ThresholdDetector(Detector):
         #: (W,) True while every counter, alarm, run peak, fired flag and peak of the
         #: world is zero: a tick with every residual at or below its threshold then
         #: changes nothing
-        self._quiet = np.ones(W, bool)
+        self._quiet = [True] * W
         #: (W,) quiet, past startup, nothing isolated or identified, no new isolation:
         #: the world's next tick all below its thresholds decides its idle decision
         self._calm = np.zeros(W, bool)
-        self._episode_isolated = np.zeros(W, bool)
-        self._new = np.zeros(W, bool)
+        self._episode_isolated = [False] * W
+        self._new = [False] * W  # per world, in Python: read and set one world at a time
         self._all_below = np.zeros(W, bool)
         self._general = np.zeros(W, bool)
         self._skip = np.zeros(W, bool)
@@ -115,7 +115,8 @@ class ThresholdDetector(Detector):
         self._kept_peak = [0.0] * W
         self._fired_idx: list[np.ndarray | None] = [None] * W
         self._ema_gain = 1.0 if self.identification_tau == 0 else self.dt / self.identification_tau
-        # the decision of a tick that changes nothing, handed out again (no allocation)
+        # the decisions of a tick that changes nothing, handed out again (no allocation;
+        # the loop reads them, never edits the list)
         self._idle = [Decision(self.alarms[w], None, None) for w in range(W)]
 
     #: The per-tick (W, r) arrays, one value per world and residual (``_running``,
@@ -141,19 +142,25 @@ class ThresholdDetector(Detector):
 
     def _update(self, t: float, output: ObserverOutput) -> list[Decision]:
         res = output.residuals
-        self._new.fill(False)
+        self._new = [False] * self.W
         if t < self.startup:
             return [self._decision(w) for w in range(self.W)]
         # a world with every residual at or below its threshold (NaN is neither: it
         # takes the general path) changes nothing if it is calm, and otherwise only
         # ends its episode or identifies; the others take the general path
         np.less_equal(res, self.thresholds, out=self._below)
-        np.logical_and.reduce(self._below, axis=1, out=self._all_below)
+        if self.W == 1:  # one world: a C count beats the reduction
+            self._all_below[0] = np.count_nonzero(self._below) == self._below.size
+        else:
+            np.logical_and.reduce(self._below, axis=1, out=self._all_below)
         np.logical_and(self._all_below, self._calm, out=self._skip)
+        if np.count_nonzero(self._skip) == self.W:  # every world calm and below
+            return self._idle
         decisions = list(self._idle)
         general = self._general
         general.fill(False)
-        busy = np.flatnonzero(~self._skip & self.active)
+        skip, active = self._skip.tolist(), self.active.tolist()
+        busy = [w for w in range(self.W) if active[w] and not skip[w]]
         for w in busy:
             if not self._all_below[w]:
                 general[w] = True
@@ -164,9 +171,10 @@ class ThresholdDetector(Detector):
             elif self.target == "actuator" and self.isolated[w] is not None:
                 self._identify(w, output)
             decisions[w] = self._decision(w)
-        if general.any():
-            self._count_runs(res)
-            for w in np.flatnonzero(general):
+        n_general = np.count_nonzero(general)
+        if n_general:
+            self._count_runs(res, n_general < self.W)
+            for w in np.flatnonzero(general).tolist():
                 self._quiet[w] = False
                 if not self._episode_isolated[w]:
                     self._isolate(w, t, res[w])
@@ -175,12 +183,13 @@ class ThresholdDetector(Detector):
         self._recalm(busy)
         return decisions
 
-    def _count_runs(self, res: np.ndarray) -> None:
-        """Counters, alarms and run peaks of the general path's worlds (a no-op on the
-        others: their state is zero, and stays so)."""
+    def _count_runs(self, res: np.ndarray, some: bool) -> None:
+        """Counters, alarms and run peaks of the general path's worlds (``some``: not
+        every world; a no-op on the others: their state is zero, and stays so)."""
         above, count, run_peak, tmp = self._above, self._count, self._run_peak, self._tmp
         np.greater(res, self.thresholds, out=above)
-        above &= self._general[:, None]
+        if some:
+            above &= self._general[:, None]
         count += 1
         count *= above
         np.greater_equal(count, self._need, out=self.alarms)
@@ -199,7 +208,7 @@ class ThresholdDetector(Detector):
         self._episode_isolated[w] = False
         self._quiet[w] = True
 
-    def _recalm(self, worlds: np.ndarray) -> None:
+    def _recalm(self, worlds: list[int]) -> None:
         for w in worlds:
             self._calm[w] = (
                 self._quiet[w]
@@ -211,7 +220,7 @@ class ThresholdDetector(Detector):
     def _decision(self, w: int) -> Decision:
         if self.isolated[w] is None and self.magnitude[w] is None:
             return self._idle[w]
-        return Decision(self.alarms[w], self.isolated[w], self.magnitude[w], bool(self._new[w]))
+        return Decision(self.alarms[w], self.isolated[w], self.magnitude[w], self._new[w])
 
     def _isolate(self, w: int, t: float, res: np.ndarray) -> None:
         alarms, fired, peak, tmp = self.alarms[w], self.fired[w], self._peak[w], self._tmp[w]

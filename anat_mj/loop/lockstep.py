@@ -58,6 +58,9 @@ class RunResult:
     events: list[dict[str, Any]] = field(default_factory=list)
 
 
+#: The fewest one-component sine references sampled as one SineStack (measured: one
+#: world's sample in Python floats costs less than the stack's ten numpy calls).
+SINE_STACK_MIN = 4
 #: Cut-off of the velocity filter used when no observer provides q̂̇ [Hz].
 VELOCITY_FILTER_HZ = 20.0
 
@@ -177,12 +180,20 @@ class Lockstep:
         self.plants = PlantStack([w.plant for w in self.worlds], st["tau"], st["y"], self.live)
         sines = [w for w, world in enumerate(self.worlds) if stackable_sine(world.trajectory)]
         self._sines = None
-        if sines:  # one-component sine references: sampled over the world axis
+        # one-component sine references, sampled over the world axis where there are
+        # enough of them to pay (a few worlds sample faster one by one, in Python floats)
+        if len(sines) >= SINE_STACK_MIN:
             stack = SineStack([self.worlds[w].trajectory for w in sines])
             self._sines = (sines if len(sines) < self.W else None, stack)
             for w in sines:
                 self.worlds[w].sampled = True
         self._alarm_prev = [np.zeros((self.W, sl.stop - sl.start), bool) for sl in self.slices]
+        self._alarm_key = [prev.tobytes() for prev in self._alarm_prev]
+        self._own_alarms = [
+            isinstance(getattr(bank.detector, "alarms", None), np.ndarray)
+            and bank.detector.alarms.shape == prev.shape
+            for bank, prev in zip(self.banks, self._alarm_prev, strict=True)
+        ]
         self._loop_compensates = controller.fault_compensation == "loop"
 
     def _remapper(self, w: int) -> Callable[[int, float, float, float | None], None]:
@@ -263,7 +274,8 @@ class Lockstep:
         block["fhat"][k] = self.outs[self.fhat_bank].fhat
         for w in live:
             world = worlds[w]
-            rec.fault[w][k] = world.plant.truth.beta
+            if world.faults:
+                rec.fault[w][k] = world.plant.truth.beta
             if world.task is not None:
                 world.record_task(k)
         for b, bank in enumerate(self.banks):
@@ -271,22 +283,27 @@ class Lockstep:
             rec.residual[k, :, sl] = self.outs[b].residuals
             rec.threshold[k, :, sl] = bank.detector.thresholds
             alarms = rec.alarm[k, :, sl]
-            own = getattr(bank.detector, "alarms", None)  # (W, r): each decision's row
-            if isinstance(own, np.ndarray) and own.shape == alarms.shape:
-                alarms[:] = own
+            if self._own_alarms[b]:  # the detector's (W, r) alarms: each decision's row
+                alarms[:] = bank.detector.alarms
             else:
                 np.stack([d.alarms for d in decisions], out=alarms)
-            prev = self._alarm_prev[b]
-            # the alarm pattern rarely changes: one comparison over every world
-            changed = (alarms != prev).any(axis=1)
-            if changed.any():
-                for w in np.flatnonzero(changed & self.live):
-                    rising = alarms[w] & ~prev[w]
-                    if rising.any():
-                        worlds[w].log_alarms(t, b, rising, decisions[w])
-                prev[:] = alarms
+            # the alarm pattern rarely changes: comparing its bytes costs a twentieth
+            # of an array comparison, which is worth it on the per-tick path
+            key = alarms.tobytes()
+            if key != self._alarm_key[b]:
+                self._log_rising(t, b, alarms)
+                self._alarm_key[b] = key
         for w in live:
             worlds[w].rows = rec.rows[w] = k + 1
+
+    def _log_rising(self, t: float, b: int, alarms: np.ndarray) -> None:
+        """Each live world's alarms that rose at t [s] into its log (bank b)."""
+        prev = self._alarm_prev[b]
+        for w in np.flatnonzero((alarms != prev).any(axis=1) & self.live):
+            rising = alarms[w] & ~prev[w]
+            if rising.any():
+                self.worlds[w].log_alarms(t, b, rising, self.decisions[b][w])
+        prev[:] = alarms
 
     def step(self, k: int, live: list[int]) -> list[int]:
         """Every live world's physics over one period; the worlds still live after it."""

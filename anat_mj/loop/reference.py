@@ -135,9 +135,10 @@ class SineStack:
         rows = [(s.offset, s.phase[0], s.amp[0], s.amp_omega[0], s.amp_omega2[0]) for s in sines]  # type: ignore[attr-defined]
         self.offset, self.phase, self.amp, self.ao, self.ao2 = (np.stack(c) for c in zip(*rows))  # noqa: B905
         self.omega0 = np.array([[float(s.omega[0, 0])] for s in sines])  # type: ignore[attr-defined]
-        # a joint with zero amplitude is its offset with zero velocity and acceleration
-        # (offset + 0·sin = offset exactly unless the offset is −0.0)
+        # _sample_one's flat joints (zero amplitude, offset not −0.0): sampled as the others
         self.flat = (self.amp == 0) & ~((self.offset == 0) & np.signbit(self.offset))
+        if not np.isfinite(self.omega0).all() or not np.isfinite(self.phase).all():
+            raise ValueError("SineStack: expected finite frequencies and phases")
         self._wt = np.zeros_like(self.omega0)
         self._x, self._s = np.zeros_like(self.amp), np.zeros_like(self.amp)
 
@@ -154,9 +155,8 @@ class SineStack:
         qd += 0.0  # 0.0 + ...: a sum over the components starts from 0 (so −0.0 → 0.0)
         np.multiply(self.ao2, s, out=qdd)
         qdd += 0.0
-        np.copyto(q, self.offset, where=self.flat)
-        np.copyto(qd, 0.0, where=self.flat)
-        np.copyto(qdd, 0.0, where=self.flat)
+        # A flat joint needs no overwrite: with a zero amplitude the same operations
+        # give its offset (+0·sin, the offset not −0.0), 0.0 and 0.0 exactly.
 
 
 def stackable_sine(trajectory: Trajectory) -> bool:

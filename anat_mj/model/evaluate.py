@@ -17,6 +17,7 @@ from __future__ import annotations
 import ctypes
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -34,32 +35,67 @@ class _World(ctypes.Structure):
     _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
 
 
+class _Call(ctypes.Structure):
+    """The C ``Call`` of native_eval.c: one call's worlds and arrays."""
+
+    _fields_ = [
+        ("count", ctypes.c_int),
+        ("n", ctypes.c_int),
+        ("worlds", ctypes.c_void_p),
+        ("active", ctypes.c_void_p),
+        ("a", ctypes.c_void_p * 6),
+    ]
+
+
 def native_evaluations() -> ctypes.CDLL | str:
     """The library of native_eval.c, or why there is none (a one-line reason)."""
     lib = load_library(_SOURCE, link_mujoco=True)
     if isinstance(lib, str):
         return lib
-    if lib.anat_eval_world_size() != ctypes.sizeof(_World):
-        return "native_eval.c: the World layout differs from evaluate.py's"
+    if (lib.anat_eval_world_size(), lib.anat_eval_call_size()) != (
+        ctypes.sizeof(_World),
+        ctypes.sizeof(_Call),
+    ):
+        return "native_eval.c: the World or Call layout differs from evaluate.py's"
     return lib
 
 
-def _ptr(a: np.ndarray) -> ctypes.c_void_p:
+def _address(shape: tuple[int, ...], a: np.ndarray) -> ctypes.c_void_p:
+    """The array's address, checked to be a C-contiguous float64 stack of ``shape``
+    (the C side reads and writes it as such)."""
+    if a.dtype != np.float64 or a.shape != shape or not a.flags.c_contiguous:
+        raise ValueError(
+            f"WorldEvaluator: expected C-contiguous float64 arrays of shape {shape}, "
+            f"got {a.dtype} {a.shape}" + ("" if a.flags.c_contiguous else " (not contiguous)")
+        )
     return ctypes.c_void_p(a.ctypes.data)
 
 
-def _args(shape: tuple[int, ...], *arrays: np.ndarray) -> list[ctypes.c_void_p]:
-    """The arrays' addresses, each checked to be a C-contiguous float64 stack of
-    ``shape`` (the C side reads and writes them as such)."""
-    out = []
-    for a in arrays:
-        if a.dtype != np.float64 or a.shape != shape or not a.flags.c_contiguous:
-            raise ValueError(
-                f"WorldEvaluator: expected C-contiguous float64 arrays of shape {shape}, "
-                f"got {a.dtype} {a.shape}" + ("" if a.flags.c_contiguous else " (not contiguous)")
-            )
-        out.append(ctypes.c_void_p(a.ctypes.data))
-    return out
+class _Calls:
+    """One C function's calls, kept by the identity of the arrays a stage hands in: a
+    stage passes the same arrays every tick, so each is checked and the call's
+    ``Call`` built once. A kept entry holds its arrays, so their ids cannot be reused
+    while it is kept (at most ``size``: arrays made per call are checked each time)."""
+
+    def __init__(self, fn: Any, worlds: Any, active: np.ndarray, n: int, *tail: np.ndarray):
+        self.fn, self.worlds, self.active, self.n, self.tail = fn, worlds, active, n, tail
+        self.fn.argtypes, self.fn.restype = [ctypes.c_void_p], None
+        self._kept: dict[tuple[int, ...], tuple[tuple[np.ndarray, ...], Any, _Call]] = {}
+
+    def __call__(self, shapes: tuple[tuple[int, ...], ...], *arrays: np.ndarray) -> None:
+        key = tuple(map(id, arrays))
+        hit = self._kept.get(key)
+        if hit is None:
+            call = _Call(len(self.worlds), self.n, ctypes.addressof(self.worlds))
+            call.active = self.active.ctypes.data
+            for i, (shape, a) in enumerate(zip(shapes, arrays, strict=True)):
+                call.a[i] = _address(shape, a).value
+            for i, a in enumerate(self.tail, start=len(arrays)):
+                call.a[i] = a.ctypes.data
+            if len(self._kept) >= 16:
+                self._kept.clear()
+            hit = self._kept[key] = (arrays, ctypes.addressof(call), call)
+        self.fn(hit[1])
 
 
 class WorldEvaluator:
@@ -99,10 +135,15 @@ class WorldEvaluator:
             lib = "mujoco_pointers unavailable"
         self.native = not isinstance(lib, str)
         if self.native:
-            self._lib = lib
-            self._head = (ctypes.c_int(W), worlds, _ptr(active), ctypes.c_int(n))
-            self._rows, self._mass = (W, n), (W, n, n)
-            self._scratch = (_ptr(self._h), _ptr(self._rhs))
+            rows, mass = (W, n), (W, n, n)
+            self._shapes = {"rows4": (rows,) * 4, "rows3": (rows,) * 3, "rows2": (rows,) * 2}
+            self._shapes["dynamics"] = (rows, rows, mass, rows)
+            self._worlds = worlds
+            head = (worlds, active, n)
+            self._accelerations = _Calls(lib.anat_accelerations, *head, self._h, self._rhs)
+            self._mul_m = _Calls(lib.anat_mul_m, *head)
+            self._dynamics = _Calls(lib.anat_dynamics, *head)
+            self._bias_forces = _Calls(lib.anat_bias, *head)
         # MjData's array attributes build a new view on every access: keep them
         self._qpos = [d.qpos for d in self.datas]
         self._qvel = [d.qvel for d in self.datas]
@@ -129,8 +170,7 @@ class WorldEvaluator:
         """out ← M(q)⁻¹ (τ − C(q, q̇)q̇ − G(q) − D q̇); M(q) stays factorised for
         :meth:`mul_m` until the next call."""
         if self.native:
-            rows = _args(self._rows, q, qd, tau, out)
-            self._lib.anat_accelerations(*self._head, *rows, *self._scratch)
+            self._accelerations(self._shapes["rows4"], q, qd, tau, out)
             return
         for w in self._live():
             m, d = self.models[w], self.datas[w]
@@ -149,7 +189,7 @@ class WorldEvaluator:
     def mul_m(self, z: np.ndarray, out: np.ndarray) -> None:
         """out ← M(q) z at the configurations of the last :meth:`accelerations`."""
         if self.native:
-            self._lib.anat_mul_m(*self._head, *_args(self._rows, z, out))
+            self._mul_m(self._shapes["rows2"], z, out)
             return
         for w in self._live():
             mujoco.mj_mulM(self.models[w], self.datas[w], out[w], z[w])
@@ -157,8 +197,7 @@ class WorldEvaluator:
     def dynamics(self, q: np.ndarray, qd: np.ndarray, M: np.ndarray, h: np.ndarray) -> None:
         """M ← M(q) (W, n, n) and h ← C(q, q̇)q̇ + G(q) + D q̇ (W, n)."""
         if self.native:
-            rows = _args(self._rows, q, qd, h)
-            self._lib.anat_dynamics(*self._head, rows[0], rows[1], *_args(self._mass, M), rows[2])
+            self._dynamics(self._shapes["dynamics"], q, qd, M, h)
             return
         for w in self._live():
             m, d = self.models[w], self.datas[w]
@@ -170,7 +209,7 @@ class WorldEvaluator:
     def bias_forces(self, q: np.ndarray, qd: np.ndarray, h: np.ndarray) -> None:
         """h ← C(q, q̇)q̇ + G(q) + D q̇ (W, n) [N or N·m]."""
         if self.native:
-            self._lib.anat_bias(*self._head, *_args(self._rows, q, qd, h))
+            self._bias_forces(self._shapes["rows3"], q, qd, h)
             return
         for w in self._live():
             self._set_state(w, q[w], qd[w])

@@ -12,7 +12,18 @@ typedef struct {
   mjData* d;
 } World;
 
+/* One call: the worlds and the arrays it reads and writes, in the function's order
+   (one argument, so that a call from Python costs one conversion). */
+typedef struct {
+  int count;
+  int n;
+  const World* worlds;
+  const unsigned char* active;
+  double* a[6];
+} Call;
+
 int anat_eval_world_size(void) { return (int)sizeof(World); }
+int anat_eval_call_size(void) { return (int)sizeof(Call); }
 
 static void set_state(const World* w, int n, const double* q, const double* qd) {
   for (int i = 0; i < n; i++) w->d->qpos[i] = q[i];
@@ -30,9 +41,13 @@ static void bias(const World* w, int n, double* h) {
 }
 
 /* acc = M(q)⁻¹ (τ − C q̇ − G − D q̇); M stays factorised for anat_mul_m. */
-void anat_accelerations(int count, const World* worlds, const unsigned char* active, int n,
-                        const double* q, const double* qd, const double* tau, double* acc,
-                        double* h, double* rhs) {
+/* a: q, qd, tau, acc, h (scratch), rhs (scratch). */
+void anat_accelerations(const Call* c) {
+  const World* worlds = c->worlds;
+  const unsigned char* active = c->active;
+  int count = c->count, n = c->n;
+  const double *q = c->a[0], *qd = c->a[1], *tau = c->a[2];
+  double *acc = c->a[3], *h = c->a[4], *rhs = c->a[5];
   for (int w = 0; w < count; w++) {
     if (!active[w]) continue;
     const World* e = &worlds[w];
@@ -50,8 +65,13 @@ void anat_accelerations(int count, const World* worlds, const unsigned char* act
 }
 
 /* out = M z at the configuration of the last anat_accelerations. */
-void anat_mul_m(int count, const World* worlds, const unsigned char* active, int n,
-                const double* z, double* out) {
+/* a: z, out. */
+void anat_mul_m(const Call* c) {
+  const World* worlds = c->worlds;
+  const unsigned char* active = c->active;
+  int count = c->count, n = c->n;
+  const double* z = c->a[0];
+  double* out = c->a[1];
   for (int w = 0; w < count; w++) {
     if (!active[w]) continue;
     mj_mulM(worlds[w].m, worlds[w].d, out + w * n, z + w * n);
@@ -59,8 +79,13 @@ void anat_mul_m(int count, const World* worlds, const unsigned char* active, int
 }
 
 /* M(q) and h = C q̇ + G + D q̇ at (q, q̇). */
-void anat_dynamics(int count, const World* worlds, const unsigned char* active, int n,
-                   const double* q, const double* qd, double* M, double* h) {
+/* a: q, qd, M, h. */
+void anat_dynamics(const Call* c) {
+  const World* worlds = c->worlds;
+  const unsigned char* active = c->active;
+  int count = c->count, n = c->n;
+  const double *q = c->a[0], *qd = c->a[1];
+  double *M = c->a[2], *h = c->a[3];
   for (int w = 0; w < count; w++) {
     if (!active[w]) continue;
     const World* e = &worlds[w];
@@ -72,8 +97,13 @@ void anat_dynamics(int count, const World* worlds, const unsigned char* active, 
 }
 
 /* h = C q̇ + G + D q̇ at (q, q̇). */
-void anat_bias(int count, const World* worlds, const unsigned char* active, int n,
-               const double* q, const double* qd, double* h) {
+/* a: q, qd, h. */
+void anat_bias(const Call* c) {
+  const World* worlds = c->worlds;
+  const unsigned char* active = c->active;
+  int count = c->count, n = c->n;
+  const double *q = c->a[0], *qd = c->a[1];
+  double* h = c->a[2];
   for (int w = 0; w < count; w++) {
     if (!active[w]) continue;
     set_state(&worlds[w], n, q + w * n, qd + w * n);

@@ -161,11 +161,14 @@ class BankObserver(Observer):
         self._D = np.zeros((3, W, B, n))
         self.e, self._abs_e = np.zeros((W, B, n)), np.zeros((W, B, n))
         self.acc = np.zeros((W, 1 if self._single else B, n))
+        self._acc2 = self.acc.reshape(W, -1)  # (W, n) when single: the evaluator's rows
         self._fused = np.zeros((2, W, n))  # fused (q̂̇, ẑ): one weighted sum for both
         self.qdhat = self._fused[0]
         self.qhat, self.fhat, self.residuals = np.zeros((W, n)), np.zeros((W, n)), np.zeros((W, n))
         # GOS: x̂1_j^(j), the diagonal of each world's x̂1, as a strided view
         self._x1_own = self.x1.reshape(W, -1)[:, :: n + 1] if B > 1 else None
+        # the fused unknown input (z of the one member, or the readers' mean): one view
+        self._zf = self.z[:, 0] if B == 1 else self._fused[1]
         # one output object for the run: its arrays are updated in place every tick
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
         self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
@@ -227,7 +230,7 @@ class BankObserver(Observer):
                 np.multiply(self._w, self.x1, out=self._wtmp)  # GOS is open loop)
                 self._wtmp.sum(axis=1, out=cfg)
                 clip_ufunc(cfg, self._lo, self._hi, out=cfg)
-            self._eval.accelerations(cfg, self.qdhat, tau, self.acc.reshape(self.W, self.n))
+            self._eval.accelerations(cfg, self.qdhat, tau, self._acc2)
             return
         if self.model_at_measurement:
             cfg[:] = y[:, None, :]
@@ -288,7 +291,6 @@ class BankObserver(Observer):
         if self.B == 1:
             np.copyto(self.qhat, self.x1[:, 0])
             np.copyto(self.qdhat, self.x2[:, 0])
-            zf = self.z[:, 0]
         else:
             # position: the member that does not read sensor j (what replaces it when
             # sensor j is isolated); velocity and unknown input: mean of the readers of j
@@ -296,7 +298,7 @@ class BankObserver(Observer):
             np.copyto(self.qhat, self._x1_own)
             np.multiply(self._X23, self._w2, out=self._wtmp2)
             np.add.reduce(self._wtmp2, axis=2, out=self._fused)
-            zf = self._fused[1]
+        zf = self._zf
         if not self.reconstructs:
             return
         if self._single:  # M at this tick's configuration (y for the STW observers)

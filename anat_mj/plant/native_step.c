@@ -12,15 +12,34 @@ typedef struct {
   mjData* d;
 } World;
 
+/* The worlds and the stacks of one PlantStack (one argument: one conversion per call
+   from Python). */
+typedef struct {
+  int count;
+  int n;
+  int ctrl_adr; /* ctrl index of q1's actuator */
+  int adr;      /* sensordata index of q1's encoder */
+  const World* worlds;
+  const unsigned char* live;
+  const double* tau;
+  double* y;
+  unsigned char* bad;
+  double* times;
+  double* q;
+  double* qd;
+  double* tau_act;
+} Stack;
+
 int anat_step_world_size(void) { return (int)sizeof(World); }
+int anat_step_stack_size(void) { return (int)sizeof(Stack); }
 
 /* ctrl[ctrl_adr + i] = tau[w, i]. */
-void anat_commands(int count, const World* worlds, const unsigned char* live, int n,
-                   int ctrl_adr, const double* tau) {
-  for (int w = 0; w < count; w++) {
-    if (!live[w]) continue;
-    double* ctrl = worlds[w].d->ctrl + ctrl_adr;
-    for (int i = 0; i < n; i++) ctrl[i] = tau[w * n + i];
+void anat_commands(const Stack* s) {
+  int n = s->n;
+  for (int w = 0; w < s->count; w++) {
+    if (!s->live[w]) continue;
+    double* ctrl = s->worlds[w].d->ctrl + s->ctrl_adr;
+    for (int i = 0; i < n; i++) ctrl[i] = s->tau[w * n + i];
   }
 }
 
@@ -28,13 +47,14 @@ void anat_commands(int count, const World* worlds, const unsigned char* live, in
    Plant._check tests), else y[w] = the encoder readings sensordata[adr .. adr + n);
    times[w] = d->time either way; the truth rows q[w] = qpos, qd[w] = qvel and
    tau_act[w] = qfrc_actuator (nq = nv = n). */
-void anat_physics(int count, const World* worlds, const unsigned char* live, int n, int adr,
-                  double* y, unsigned char* bad, double* times, double* q, double* qd,
-                  double* tau_act) {
-  for (int w = 0; w < count; w++) {
-    if (!live[w]) continue;
-    const mjModel* m = worlds[w].m;
-    mjData* d = worlds[w].d;
+void anat_physics(const Stack* s) {
+  int n = s->n, adr = s->adr;
+  double *y = s->y, *times = s->times, *q = s->q, *qd = s->qd, *tau_act = s->tau_act;
+  unsigned char* bad = s->bad;
+  for (int w = 0; w < s->count; w++) {
+    if (!s->live[w]) continue;
+    const mjModel* m = s->worlds[w].m;
+    mjData* d = s->worlds[w].d;
     mj_step2(m, d);
     mj_step1(m, d);
     bad[w] = d->warning[mjWARN_BADQPOS].number || d->warning[mjWARN_BADQVEL].number ||

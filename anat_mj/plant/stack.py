@@ -35,13 +35,27 @@ class _World(ctypes.Structure):
     _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
 
 
+class _Stack(ctypes.Structure):
+    """The C ``Stack`` of native_step.c: the worlds and the stacks of one PlantStack."""
+
+    _fields_ = [
+        ("count", ctypes.c_int),
+        ("n", ctypes.c_int),
+        ("ctrl_adr", ctypes.c_int),
+        ("adr", ctypes.c_int),
+        *((name, ctypes.c_void_p) for name in ("worlds", "live", "tau", "y", "bad", "times")),
+        *((name, ctypes.c_void_p) for name in ("q", "qd", "tau_act")),
+    ]
+
+
 def native_physics() -> ctypes.CDLL | str:
     """The library of native_step.c, or why there is none (a one-line reason)."""
     lib = load_library(_SOURCE, link_mujoco=True)
     if isinstance(lib, str):
         return lib
-    if lib.anat_step_world_size() != ctypes.sizeof(_World):
-        return "native_step.c: the World layout differs from stack.py's"
+    sizes = (lib.anat_step_world_size(), lib.anat_step_stack_size())
+    if sizes != (ctypes.sizeof(_World), ctypes.sizeof(_Stack)):
+        return "native_step.c: the World or Stack layout differs from stack.py's"
     return lib
 
 
@@ -99,20 +113,16 @@ class PlantStack:
         except OSError:  # no pointer capture: every plant steps by Plant.step
             self.native[:] = False
             return
-        n = tau.shape[1]
-        head = (
-            ctypes.c_int(W),
-            worlds,
-            ctypes.c_void_p(self._stepping.ctypes.data),
-            ctypes.c_int(n),
-        )
-        self._commands = (lib.anat_commands, (*head, ctypes.c_int(first.command_address),
-                          ctypes.c_void_p(tau.ctypes.data)))  # fmt: skip
-        self._physics = (lib.anat_physics, (*head, ctypes.c_int(first.encoder_address),
-                         ctypes.c_void_p(y.ctypes.data), ctypes.c_void_p(self._bad.ctypes.data),
-                         ctypes.c_void_p(self._times.ctypes.data),
-                         *(ctypes.c_void_p(a.ctypes.data) for a in (self.q, self.qd, self.tau_act))
-                         ))  # fmt: skip
+        self._worlds = worlds
+        data = {k: a.ctypes.data for k, a in (("live", self._stepping), ("tau", tau), ("y", y),
+                ("bad", self._bad), ("times", self._times), ("q", self.q), ("qd", self.qd),
+                ("tau_act", self.tau_act))}  # fmt: skip
+        self._stack = _Stack(W, tau.shape[1], first.command_address, first.encoder_address,
+                             ctypes.addressof(worlds), **data)  # fmt: skip
+        for fn in (lib.anat_commands, lib.anat_physics):
+            fn.argtypes, fn.restype = [ctypes.c_void_p], None
+        self._commands, self._physics = lib.anat_commands, lib.anat_physics
+        self._arg = ctypes.addressof(self._stack)
 
     def step(self, live: Sequence[int]) -> dict[int, SimulationDivergedError]:
         """One control period of every world in ``live``; their readings in ``y``.
@@ -127,14 +137,12 @@ class PlantStack:
         np.logical_and(self.live, self.native, out=stepping)
         in_c = stepping.tolist()
         if any(in_c):
-            fn, args = self._commands
-            fn(*args)
+            self._commands(self._arg)
             times = self._times.tolist()  # Python floats, as d.time reads
             for w in live:
                 if in_c[w]:
                     plants[w].prepare_step(times[w])
-            fn, args = self._physics
-            fn(*args)
+            self._physics(self._arg)
             times = self._times.tolist()
         for w in live:
             try:
