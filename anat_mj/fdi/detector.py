@@ -99,12 +99,11 @@ class ThresholdDetector(Detector):
         self._quiet = [True] * W
         #: (W,) quiet, past startup, nothing isolated or identified, no new isolation:
         #: the world's next tick all below its thresholds decides its idle decision
-        self._calm = np.zeros(W, bool)
+        self._calm = [False] * W
         self._episode_isolated = [False] * W
         self._new = [False] * W  # per world, in Python: read and set one world at a time
         self._all_below = np.zeros(W, bool)
         self._general = np.zeros(W, bool)
-        self._skip = np.zeros(W, bool)
         #: Per world: the latest isolation (kept after its episode ends), its joint
         #: index and time [s], the identified magnitude, and the isolations so far.
         self.isolated: list[tuple[str, str] | None] = [None] * W
@@ -149,20 +148,23 @@ class ThresholdDetector(Detector):
         # takes the general path) changes nothing if it is calm, and otherwise only
         # ends its episode or identifies; the others take the general path
         np.less_equal(res, self.thresholds, out=self._below)
-        if self.W == 1:  # one world: a C count beats the reduction
-            self._all_below[0] = np.count_nonzero(self._below) == self._below.size
+        W = self.W
+        if np.count_nonzero(self._below) == self._below.size:  # every world below
+            if all(self._calm):
+                return self._idle
+            all_below = [True] * W
+        elif W == 1:
+            all_below = [False]
         else:
             np.logical_and.reduce(self._below, axis=1, out=self._all_below)
-        np.logical_and(self._all_below, self._calm, out=self._skip)
-        if np.count_nonzero(self._skip) == self.W:  # every world calm and below
-            return self._idle
+            all_below = self._all_below.tolist()
+        calm, active = self._calm, self.active.tolist()
+        busy = [w for w in range(W) if active[w] and not (all_below[w] and calm[w])]
         decisions = list(self._idle)
         general = self._general
         general.fill(False)
-        skip, active = self._skip.tolist(), self.active.tolist()
-        busy = [w for w in range(self.W) if active[w] and not skip[w]]
         for w in busy:
-            if not self._all_below[w]:
+            if not all_below[w]:
                 general[w] = True
                 continue
             if not self._quiet[w]:  # the episode ends: the next one may isolate anew
