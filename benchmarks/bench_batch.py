@@ -6,10 +6,10 @@ one by one, both against raw ``mj_step`` on the same model, in one run.
 The worlds are the heaviest thesis loop, ``scenarios/thesis/ch4_ftc_stw_sosm_ftc_q3.yaml``
 (STW-TOSM bank, detector, supervisor, STW-SOSM-FTC), with seeds 0…W−1 and the fault at
 half the duration. Issue 16's targets: per world-step ≤ 5× raw, throughput ≥ 3× the runs one by
-one. The batch stacks the worlds' STW-TOSM banks, detectors and STW-SOSM-FTC controllers
-(anat_mj.loop.stacked), evaluates their nominal models in one C call per stack, and runs
-the per-tick copies, the sine references and the physics steps of all worlds in one C
-call each (docs/sweeps.md); each plant's step preparation stays per world in Python.
+one. The batch steps the worlds as one world axis (anat_mj.loop.lockstep: one instance of
+each stage for all worlds), evaluates their nominal models in one C call per stage and steps
+their physics in one C call per tick (docs/sweeps.md); each plant's step preparation stays per
+world in Python.
 ``ANAT_MJ_NATIVE=0`` measures the same without the C libraries. The rounds are
 interleaved and the best of each kept: this host's speed drifts by tens of percent
 within minutes.

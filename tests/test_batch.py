@@ -152,7 +152,7 @@ def _stacking(scenarios, seeds):
 @pytest.mark.slow
 def test_stacked_stages_give_each_world_its_run_one_by_one():
     """Chapter-4 FTC worlds whose STW-TOSM banks, threshold detectors and sliding-mode
-    controllers are advanced as stacks over the world axis (anat_mj.loop.stacked):
+    controllers step their world axes (anat_mj.loop.lockstep, a group per structure_key):
     different faults (a q1 fault that saturates the lift, a wrist fault of 15 N·m),
     onsets, gains, compensation modes (always, isolated with the momentum bank's f̂,
     which switches u_c on and off), anti-windup on and off, beside a PD world and a
