@@ -123,19 +123,6 @@ class Encoders:
             self._advance(k)
 
     @property
-    def next_row(self) -> int:
-        """The row the next step will read before any refill (NOISE_BLOCK: a refill is
-        due); with :meth:`refill` and :meth:`advanced_to`, what a lockstep batch uses to
-        advance many encoders at once."""
-        return self._row
-
-    def advanced_to(self, k: int, next_row: int) -> None:
-        """Record that steps up to k were drawn elsewhere, the next reading row being
-        ``next_row`` (a batch that advanced this encoder's rows without a walk)."""
-        self._row, self._k = next_row, k
-        self._noise_row = self._noise_rows[next_row - 1]
-
-    @property
     def row(self) -> int:
         """The row of :attr:`noise_block` the present step reads."""
         return self._row - 1

@@ -257,12 +257,6 @@ class NativeWorld:
         self.table[:, F_HAS_HOLD] = 0.0
         self._steady = (math.inf, -math.inf)
 
-    @property
-    def rows_only(self) -> bool:
-        """Whether the sensor hook needs nothing per step but the encoder row and the
-        step index (no sensor fault, no bias walk): a batch may then write them."""
-        return not self._faults and not self._enc.has_walk
-
     def prepare_sensors(self, t: float, k: int) -> None:
         """What the sensor hook reads at time t [s], physics step k: the encoder row and
         each sensor fault's β, draw, lag and onset state, drawn in the Python order."""
