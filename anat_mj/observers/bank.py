@@ -128,8 +128,8 @@ class BankObserver(Observer):
         self._M = np.zeros((W, B, n, n))
         self._rhs = np.zeros((W, B, n))
         self._allocate(W, B, n)
-        self.x1[:] = np.broadcast_to(q0, (W, n))[:, None, :]
-        self.x2[:] = np.broadcast_to(qd0, (W, n))[:, None, :]
+        self.x1[:] = self._members(np.broadcast_to(q0, (W, n)))
+        self.x2[:] = self._members(np.broadcast_to(qd0, (W, n)))
         self.qhat[:] = q0
         self.qdhat[:] = qd0
         self._lo = np.ascontiguousarray(stack.q_range[:, :, 0])  # (W, n)
@@ -140,27 +140,35 @@ class BankObserver(Observer):
         vmax = np.full((W, n), self.VMAX)
         # the GOS clamps of x̂1 (joint range) and x̂2 (±VMAX) as one stacked pair, at
         # full shape: a broadcast operand costs about as much as a second call
-        full = (2, W, B, n)
-        self._clip_lo = np.ascontiguousarray(
-            np.broadcast_to(np.stack([self._lo, -vmax])[:, :, None, :], full)
-        )
-        self._clip_hi = np.ascontiguousarray(
-            np.broadcast_to(np.stack([self._hi, vmax])[:, :, None, :], full)
-        )
-        self._w2 = self.full(self._w, 2)  # the fusion weights for (x̂2, z) at once
+        if B > 1:
+            full = (2, W, B, n)
+            self._clip_lo = np.ascontiguousarray(
+                np.broadcast_to(np.stack([self._lo, -vmax])[:, :, None, :], full)
+            )
+            self._clip_hi = np.ascontiguousarray(
+                np.broadcast_to(np.stack([self._hi, vmax])[:, :, None, :], full)
+            )
+            self._w2 = self.full(self._w, 2)  # the fusion weights for (x̂2, z) at once
         self._reset_law(n)
         return self._residual_spec(stack)
+
+    def _members(self, rows: np.ndarray) -> np.ndarray:
+        """(W, n) rows as the members' (W, B, n) operand: a DOS bank has no member
+        axis (B = 1: its state is (W, n), one fewer dimension for every call)."""
+        return rows if self.B == 1 else rows[:, None, :]
 
     def _allocate(self, W: int, B: int, n: int) -> None:
         """The per-tick state of W worlds' banks and its views: ``X``, ``D`` (3, W, B, n)
         (x̂1, x̂2, z and their increments), ``e``, ``abs_e`` (W, B, n), ``acc`` (W, 1 or
-        B, n), ``fused`` (2, W, n) (q̂̇, ẑ), ``qhat``, ``fhat``, ``residuals`` (W, n)."""
-        X = self._X = np.zeros((3, W, B, n))
+        B, n), ``fused`` (2, W, n) (q̂̇, ẑ), ``qhat``, ``fhat``, ``residuals`` (W, n); a
+        DOS bank (B = 1) drops the member axis: (3, W, n), (W, n)."""
+        members = (W, n) if B == 1 else (W, B, n)
+        X = self._X = np.zeros((3, *members))
         self.x1, self.x2, self.z = X[0], X[1], X[2]
         self._X12, self._X23 = X[:2], X[1:]
-        self._D = np.zeros((3, W, B, n))
-        self.e, self._abs_e = np.zeros((W, B, n)), np.zeros((W, B, n))
-        self.acc = np.zeros((W, 1 if self._single else B, n))
+        self._D = np.zeros((3, *members))
+        self.e, self._abs_e = np.zeros(members), np.zeros(members)
+        self.acc = np.zeros((W, n) if B == 1 else (W, 1 if self._single else B, n))
         self._acc2 = self.acc.reshape(W, -1)  # (W, n) when single: the evaluator's rows
         self._fused = np.zeros((2, W, n))  # fused (q̂̇, ẑ): one weighted sum for both
         self.qdhat = self._fused[0]
@@ -168,7 +176,7 @@ class BankObserver(Observer):
         # GOS: x̂1_j^(j), the diagonal of each world's x̂1, as a strided view
         self._x1_own = self.x1.reshape(W, -1)[:, :: n + 1] if B > 1 else None
         # the fused unknown input (z of the one member, or the readers' mean): one view
-        self._zf = self.z[:, 0] if B == 1 else self._fused[1]
+        self._zf = self.z if B == 1 else self._fused[1]
         # one output object for the run: its arrays are updated in place every tick
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
         self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
@@ -179,10 +187,11 @@ class BankObserver(Observer):
 
     def full(self, a: np.ndarray, lead: int | None = None) -> np.ndarray:
         """``a`` broadcast to a contiguous (B, n), or (lead, 1, B, n) array (a gain of
-        every world: the world axis broadcasts)."""
+        every world: the world axis broadcasts; (lead, 1, n) for a DOS bank)."""
         if lead is None:
             return np.ascontiguousarray(np.broadcast_to(a, (self.B, self.n)))
-        return np.ascontiguousarray(np.broadcast_to(a, (lead, self.B, self.n))[:, None])
+        stacked = np.broadcast_to(a, (lead, self.B, self.n))
+        return np.ascontiguousarray(stacked if self.B == 1 else stacked[:, None])
 
     def _residual_spec(self, nominal: NominalStack) -> ResidualSpec:
         tag = "q" if self.residual_kind == "output" else "tau"
@@ -207,7 +216,7 @@ class BankObserver(Observer):
         readers' x̂2 takes it and their unknown input of that joint restarts from 0:
         both still carry the transient of the reading's jump, which is not motion."""
         readers = self.inj[:, joint] > 0
-        x1, x2, z = self.x1[world], self.x2[world], self.z[world]
+        x1, x2, z = (a[world].reshape(self.B, -1) for a in (self.x1, self.x2, self.z))
         x1[readers, joint] *= scale
         x1[readers, joint] += shift
         if velocity is None:
@@ -248,7 +257,8 @@ class BankObserver(Observer):
         self.acc[:] = np.linalg.solve(self._M, self._rhs[..., None])[..., 0]
 
     def _innovation(self, Y: np.ndarray) -> None:
-        """e = inj ⊙ (y − x̂1) and |e|, which the laws' sub-steps read; Y is (W, 1, n)."""
+        """e = inj ⊙ (y − x̂1) and |e|, which the laws' sub-steps read; Y is y as the
+        members' operand (:meth:`_members`)."""
         np.subtract(Y, self.x1, out=self.e)
         self.e *= self.inj
         np.abs(self.e, out=self._abs_e)
@@ -260,11 +270,11 @@ class BankObserver(Observer):
         return self._update(y, tau)
 
     def _update(self, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
-        Y = y[:, None, :]
+        Y = self._members(y)
         self._innovation(Y)
         # the a-priori innovation y(t) − x̂1(t⁻): DOS channel j, or GOS member i's worst
         if self.B == 1:
-            np.copyto(self.residuals, self._abs_e[:, 0])
+            np.copyto(self.residuals, self._abs_e)
         else:
             np.maximum.reduce(self._abs_e, axis=2, out=self.residuals)  # over joints
         self._model(y, tau)
@@ -289,8 +299,8 @@ class BankObserver(Observer):
     def _fuse(self, y: np.ndarray) -> None:
         """Bank → one estimate per world (see docs/observers.md, "Fusion")."""
         if self.B == 1:
-            np.copyto(self.qhat, self.x1[:, 0])
-            np.copyto(self.qdhat, self.x2[:, 0])
+            np.copyto(self.qhat, self.x1)
+            np.copyto(self.qdhat, self.x2)
         else:
             # position: the member that does not read sensor j (what replaces it when
             # sensor j is isolated); velocity and unknown input: mean of the readers of j
