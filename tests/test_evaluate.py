@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from c_build import needs_c_build
 
 from anat_mj.model import build
 from anat_mj.model.evaluate import WorldEvaluator, native_evaluations
@@ -59,13 +60,13 @@ def test_the_stacked_matmul_is_each_worlds_dot():
         assert np.array_equal(one, stacked)
 
 
-@pytest.mark.skipif(isinstance(native_evaluations(), str), reason="native_eval.c not built")
+@needs_c_build()
 def test_the_c_evaluations_are_the_python_chain_bit_for_bit():
     nominal = stack()
     q, qd, tau, z = states()
     native, python = nominal.evaluator(), nominal.evaluator()
     python.native = False  # the same worlds through the Python bindings
-    assert native.native
+    assert native.native, native_evaluations()
     a, b = evaluate(native, q, qd, tau, z), evaluate(python, q, qd, tau, z)
     for key in a:
         assert np.array_equal(a[key], b[key]), key
@@ -92,11 +93,11 @@ def test_a_world_that_ended_is_not_evaluated():
         active[2] = True
 
 
+@needs_c_build()
 def test_the_evaluator_refuses_arrays_it_cannot_hand_to_c():
     nominal = stack()
     ev = nominal.evaluator()
-    if not ev.native:
-        pytest.skip("native_eval.c not built: the Python path takes any layout")
+    assert ev.native, native_evaluations()
     q, qd, _, _ = states()
     h = np.zeros((W, 5))
     with pytest.raises(ValueError, match=r"\(4, 5\).*not contiguous"):
