@@ -180,6 +180,7 @@ class BankObserver(Observer):
         # one output object for the run: its arrays are updated in place every tick
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
         self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
+        self._inputs1 = np.zeros((2, 1, n))  # one world's (y, τ), outside the loop
         self._law_views()
 
     def _law_views(self) -> None:
@@ -265,7 +266,8 @@ class BankObserver(Observer):
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
         if self._one:
-            self._update(y.reshape(1, -1), tau.reshape(1, -1))
+            self._inputs1[0, 0], self._inputs1[1, 0] = y, tau  # stable (1, n) rows
+            self._update(self._inputs1[0], self._inputs1[1])
             return self._output1
         return self._update(y, tau)
 

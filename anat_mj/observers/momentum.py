@@ -149,6 +149,7 @@ class MomentumObserver(Observer):
         self.fhat = self.r  # r is the estimate of τ_f itself
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
         self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
+        self._inputs1 = np.zeros((2, 1, n))  # one world's (y, τ), outside the loop
         M_prev, p_prev = self._MM[1], self._PP[1]
         self._evaluate(y0, self._qd, M_prev)
         _matvec(M_prev, self._qd, p_prev)  # p(0)
@@ -199,7 +200,8 @@ class MomentumObserver(Observer):
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
         if self._one:
-            self._update(y.reshape(1, -1), tau.reshape(1, -1))
+            self._inputs1[0, 0], self._inputs1[1, 0] = y, tau  # stable (1, n) rows
+            self._update(self._inputs1[0], self._inputs1[1])
             return self._output1
         return self._update(y, tau)
 
