@@ -117,6 +117,7 @@ class ThresholdDetector(Detector):
         # the decisions of a tick that changes nothing, handed out again (no allocation;
         # the loop reads them, never edits the list)
         self._idle = [Decision(self.alarms[w], None, None) for w in range(W)]
+        self._last: list[Decision | None] = [None] * W  # each world's last other decision
 
     #: The per-tick (W, r) arrays, one value per world and residual (``_running``,
     #: ``_below`` and ``_tmp`` are scratch: no per-tick allocation).
@@ -148,24 +149,26 @@ class ThresholdDetector(Detector):
         # takes the general path) changes nothing if it is calm, and otherwise only
         # ends its episode or identifies; the others take the general path
         np.less_equal(res, self.thresholds, out=self._below)
-        W = self.W
+        W, calm = self.W, self._calm
         if np.count_nonzero(self._below) == self._below.size:  # every world below
-            if all(self._calm):
+            if all(calm):
                 return self._idle
-            all_below = [True] * W
+            all_below = None
         elif W == 1:
             all_below = [False]
         else:
             np.logical_and.reduce(self._below, axis=1, out=self._all_below)
             all_below = self._all_below.tolist()
-        calm, active = self._calm, self.active.tolist()
-        busy = [w for w in range(W) if active[w] and not (all_below[w] and calm[w])]
+        active = self.active.tolist()
+        if all_below is None:
+            busy = [w for w in range(W) if active[w] and not calm[w]]
+        else:
+            busy = [w for w in range(W) if active[w] and not (all_below[w] and calm[w])]
         decisions = list(self._idle)
-        general = self._general
-        general.fill(False)
+        general = []
         for w in busy:
-            if not all_below[w]:
-                general[w] = True
+            if all_below is not None and not all_below[w]:
+                general.append(w)
                 continue
             if not self._quiet[w]:  # the episode ends: the next one may isolate anew
                 self._identify(w, output)
@@ -173,10 +176,11 @@ class ThresholdDetector(Detector):
             elif self.target == "actuator" and self.isolated[w] is not None:
                 self._identify(w, output)
             decisions[w] = self._decision(w)
-        n_general = np.count_nonzero(general)
-        if n_general:
-            self._count_runs(res, n_general < self.W)
-            for w in np.flatnonzero(general).tolist():
+        if general:
+            self._general.fill(False)
+            self._general[general] = True
+            self._count_runs(res, len(general) < W)
+            for w in general:
                 self._quiet[w] = False
                 if not self._episode_isolated[w]:
                     self._isolate(w, t, res[w])
@@ -220,9 +224,19 @@ class ThresholdDetector(Detector):
             )
 
     def _decision(self, w: int) -> Decision:
-        if self.isolated[w] is None and self.magnitude[w] is None:
+        isolated, magnitude, new = self.isolated[w], self.magnitude[w], self._new[w]
+        if isolated is None and magnitude is None:
             return self._idle[w]
-        return Decision(self.alarms[w], self.isolated[w], self.magnitude[w], self._new[w])
+        last = self._last[w]  # a quiet isolated world decides the same tick after tick
+        if (
+            last is not None
+            and last.isolated is isolated
+            and last.magnitude == magnitude
+            and last.new_isolation == new
+        ):
+            return last
+        self._last[w] = decision = Decision(self.alarms[w], isolated, magnitude, new)
+        return decision
 
     def _isolate(self, w: int, t: float, res: np.ndarray) -> None:
         alarms, fired, peak, tmp = self.alarms[w], self.fired[w], self._peak[w], self._tmp[w]
