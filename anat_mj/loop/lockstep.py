@@ -293,8 +293,7 @@ class Lockstep:
             if key != self._alarm_key[b]:
                 self._log_rising(t, b, alarms)
                 self._alarm_key[b] = key
-        for w in live:
-            worlds[w].rows = rec.rows[w] = k + 1
+        self._row = k + 1  # the rows of every world live at this tick
 
     def _log_rising(self, t: float, b: int, alarms: np.ndarray) -> None:
         """Each live world's alarms that rose at t [s] into its log (bank b)."""
@@ -315,12 +314,11 @@ class Lockstep:
             if w in diverged:
                 self.worlds[w].diverged(diverged[w])
                 tau_act[w] = np.nan
-                self.live[w] = False
-                continue
-            if k + 1 < self.steps[w]:
+            elif k + 1 < self.steps[w]:
                 still.append(w)
-            else:
-                self.live[w] = False
+                continue
+            self.live[w] = False  # the world ends: its rows are the ticks recorded
+            self.worlds[w].rows = self.recorder.rows[w] = self._row
         return still
 
     # ------------------------------------------------------------------- run

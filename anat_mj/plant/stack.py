@@ -104,6 +104,8 @@ class PlantStack:
         )
         #: (W,) bool: the worlds stepped in C, the others by Plant.step
         self.native = np.array([lib is not None and same and p.steps_in_batch for p in plants])
+        self.native_list = self.native.tolist()
+        self._all_native = False
         if not self.native.any():
             return
         worlds = (_World * W)()
@@ -112,9 +114,13 @@ class PlantStack:
                 entry.m, entry.d = mujoco_pointers(p.model, p.data)
         except OSError:  # no pointer capture: every plant steps by Plant.step
             self.native[:] = False
+            self.native_list = self.native.tolist()
             return
         self._worlds = worlds
-        data = {k: a.ctypes.data for k, a in (("live", self._stepping), ("tau", tau), ("y", y),
+        #: every plant in C: the C side reads the loop's live flags themselves
+        self._all_native = bool(self.native.all())
+        flags = self.live if self._all_native else self._stepping
+        data = {k: a.ctypes.data for k, a in (("live", flags), ("tau", tau), ("y", y),
                 ("bad", self._bad), ("times", self._times), ("q", self.q), ("qd", self.qd),
                 ("tau_act", self.tau_act))}  # fmt: skip
         self._stack = _Stack(W, tau.shape[1], first.command_address, first.encoder_address,
@@ -133,9 +139,11 @@ class PlantStack:
             The worlds whose plant diverged, with the exception it raised.
         """
         plants, diverged = self.plants, {}
-        stepping = self._stepping
-        np.logical_and(self.live, self.native, out=stepping)
-        in_c = stepping.tolist()
+        if self._all_native:
+            in_c = self.native_list
+        else:
+            np.logical_and(self.live, self.native, out=self._stepping)
+            in_c = self._stepping.tolist()
         if any(in_c):
             self._commands(self._arg)
             times = self._times.tolist()  # Python floats, as d.time reads
@@ -143,11 +151,11 @@ class PlantStack:
                 if in_c[w]:
                     plants[w].prepare_step(times[w])
             self._physics(self._arg)
-            times = self._times.tolist()
+            times, bad = self._times.tolist(), self._bad.tolist()
         for w in live:
             try:
                 if in_c[w]:
-                    plants[w].finish_step(times[w], bool(self._bad[w]))
+                    plants[w].finish_step(times[w], bad[w])
                 else:
                     self.y[w] = plants[w].step(self.tau[w])
                     truth = plants[w].truth
