@@ -91,6 +91,7 @@ class ThresholdDetector(Detector):
         self.active = np.ones(1, bool) if self._one else nominal.active
         self.W = W
         self._need = max(1, math.ceil(self.persistence / self.dt - 1e-9))
+        self._cells = W * r  # residuals of every world
         for key, dtype in self.state_fields.items():
             setattr(self, key, np.zeros((W, r), dtype))
         #: (W,) True while every counter, alarm, run peak, fired flag and peak of the
@@ -150,7 +151,7 @@ class ThresholdDetector(Detector):
         # ends its episode or identifies; the others take the general path
         np.less_equal(res, self.thresholds, out=self._below)
         W, calm = self.W, self._calm
-        if np.count_nonzero(self._below) == self._below.size:  # every world below
+        if np.count_nonzero(self._below) == self._cells:  # every world below
             if all(calm):
                 return self._idle
             all_below = None
@@ -177,9 +178,11 @@ class ThresholdDetector(Detector):
                 self._identify(w, output)
             decisions[w] = self._decision(w)
         if general:
-            self._general.fill(False)
-            self._general[general] = True
-            self._count_runs(res, len(general) < W)
+            some = len(general) < W
+            if some:  # the general path's arithmetic is masked to these worlds
+                self._general.fill(False)
+                self._general[general] = True
+            self._count_runs(res, some)
             for w in general:
                 self._quiet[w] = False
                 if not self._episode_isolated[w]:

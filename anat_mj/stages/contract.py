@@ -178,7 +178,7 @@ class Observer(ABC):
         return False
 
 
-@dataclass
+@dataclass(slots=True)
 class Decision:
     """A detector's output for one world after one update.
 
