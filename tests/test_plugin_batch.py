@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from anat_mj.config.yaml_io import read_yaml
+from anat_mj.errors import ScenarioError
 from anat_mj.loop.batch import run_batch, structure_key
 from anat_mj.loop.runner import run_scenario
 from anat_mj.loop.validate import parse_scenario
@@ -62,3 +63,23 @@ def test_a_plugin_observer_steps_a_batch_of_32_like_a_builtin():
         late = result.columns["t"] >= fault.onset + 0.4  # four time constants 1/K
         fhat = np.median(result.columns[f"fhat.{fault.joint}"][late])
         assert abs(fhat - fault.magnitude) < 0.2 * abs(fault.magnitude), (fault, fhat)
+
+
+def test_a_stage_without_the_world_axis_is_refused_at_the_first_tick(tmp_path):
+    """A controller written for one world's (n,) arrays would be broadcast over every
+    world of a batch: the loop refuses it, naming the stage and the shape expected."""
+    (tmp_path / "one_world.py").write_text(
+        "import numpy as np\nfrom anat_mj.stages import Controller\n\n\n"
+        "class OneWorldPD(Controller):\n"
+        "    def reset(self, nominal):\n        self.n = nominal.n\n\n"
+        "    def compute(self, u):\n        return np.zeros(self.n)\n"
+    )
+    data = read_yaml(ROOT / "scenarios" / "examples" / "fault_free.yaml")
+    data.update(duration=0.1, controller={"type": "one_world:OneWorldPD"})
+    scenario = parse_scenario(data, "one_world.yaml", base_dir=tmp_path)
+    with pytest.raises(
+        ScenarioError, match=r"controller: compute must return torque .*\(1, 5\).*got \(5,\)"
+    ):
+        run_scenario(scenario)
+    with pytest.raises(ScenarioError, match=r"\(2, 5\)"):
+        run_batch([scenario, scenario], [1, 2])

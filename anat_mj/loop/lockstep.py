@@ -221,6 +221,8 @@ class Lockstep:
         for b, bank in enumerate(self.banks):
             outs[b] = out = bank.observer.update(t, st["y_corrected"], st["tau"])
             decisions[b] = bank.detector.update(t, out)
+            if k == 0:
+                self._check_bank(b, out, decisions[b])
         primary, fhat = outs[0], outs[self.fhat_bank].fhat
         q_feedback = st["q_feedback"]
         np.copyto(q_feedback, primary.qhat)
@@ -232,8 +234,33 @@ class Lockstep:
             worlds[w].decide(t, [d[w] for d in decisions], fhat[w])
         u = self.control_input  # one object for the run: the per-tick path allocates nothing
         u.t, u.fhat = t, fhat
-        self._limit(self.stages.controller.compute(u), fhat, live)
+        tau = self.stages.controller.compute(u)
+        if k == 0:
+            self._check_shape("controller", "compute", "torque", tau, (self.W, self.n))
+        self._limit(tau, fhat, live)
         self._record(k, t, live)
+
+    def _check_bank(self, b: int, out: ObserverOutput, decisions: Any) -> None:
+        """A stage written for one world's (n,) arrays would be broadcast over every
+        world: refuse it at the first tick, naming what was expected (docs/stages.md)."""
+        label = bank_label(self.banks[b])
+        W, n, r = self.W, self.n, self.specs[b].size
+        for name, shape in (("qhat", (W, n)), ("qdhat", (W, n)), ("fhat", (W, n)),
+                            ("residuals", (W, r))):  # fmt: skip
+            self._check_shape(label, "update", name, getattr(out, name), shape)
+        if not isinstance(decisions, (list, tuple)) or len(decisions) != W:
+            raise ScenarioError(
+                f"{self.worlds[0].scenario.name}: {label}: Detector.update must return one "
+                f"Decision per world ({W}), got {type(decisions).__name__}"
+            )
+
+    def _check_shape(self, stage: str, method: str, name: str, a: Any, shape: tuple) -> None:
+        if not isinstance(a, np.ndarray) or a.shape != shape:
+            got = a.shape if isinstance(a, np.ndarray) else type(a).__name__
+            raise ScenarioError(
+                f"{self.worlds[0].scenario.name}: {stage}: {method} must return {name} with "
+                f"a world axis, shape {shape} (docs/stages.md), got {got}"
+            )
 
     def _sample_sines(self, t: float) -> None:
         rows, stack = self._sines  # type: ignore[misc]
