@@ -263,7 +263,8 @@ class Lockstep:
             )
 
     def _sample_sines(self, t: float) -> None:
-        rows, stack = self._sines  # type: ignore[misc]
+        assert self._sines is not None
+        rows, stack = self._sines
         st = self.stacks
         if rows is None:  # every world
             stack.sample(t, st["ref_q"], st["ref_qd"], st["ref_qdd"])

@@ -132,9 +132,15 @@ class SineStack:
     """
 
     def __init__(self, sines: list[Trajectory]) -> None:
-        rows = [(s.offset, s.phase[0], s.amp[0], s.amp_omega[0], s.amp_omega2[0]) for s in sines]  # type: ignore[attr-defined]
-        self.offset, self.phase, self.amp, self.ao, self.ao2 = (np.stack(c) for c in zip(*rows))  # noqa: B905
-        self.omega0 = np.array([[float(s.omega[0, 0])] for s in sines])  # type: ignore[attr-defined]
+        one = [s for s in sines if isinstance(s, _Sines)]
+        if len(one) != len(sines):
+            raise TypeError("SineStack: expected one-component sine trajectories")
+        self.offset = np.stack([s.offset for s in one])
+        self.phase = np.stack([s.phase[0] for s in one])
+        self.amp = np.stack([s.amp[0] for s in one])
+        self.ao = np.stack([s.amp_omega[0] for s in one])
+        self.ao2 = np.stack([s.amp_omega2[0] for s in one])
+        self.omega0 = np.array([[float(s.omega[0, 0])] for s in one])
         # _sample_one's flat joints (zero amplitude, offset not −0.0): sampled as the others
         self.flat = (self.amp == 0) & ~((self.offset == 0) & np.signbit(self.offset))
         if not np.isfinite(self.omega0).all() or not np.isfinite(self.phase).all():

@@ -124,7 +124,8 @@ class World:
     ) -> None:
         """After the stages' reset: the supervisor and the hold bound to the run."""
         self.specs = specs
-        infos = [BankInfo(lab, sp.isolates, sp.signature) for lab, sp in zip(labels, specs)]  # noqa: B905
+        pairs = zip(labels, specs, strict=True)
+        infos = [BankInfo(label, spec.isolates, spec.signature) for label, spec in pairs]
         sup = self.supervisor
         sup.reset(infos, remap, accommodation)
         sensor_bank = any(spec.isolates == "sensor" for spec in specs)
