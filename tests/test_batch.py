@@ -115,9 +115,10 @@ def test_the_batch_owns_the_callbacks_and_refuses_a_plant_outside_it():
 
     from anat_mj.plant import Plant
 
+    models = anat5(), anat5()  # compiled before the batch's callbacks are installed
     with batch_callbacks("test batch"):
         assert live_owner() == "test batch"
-        with Plant(anat5(), [], CLEAN), Plant(anat5(), [], CLEAN):
+        with Plant(models[0], [], CLEAN), Plant(models[1], [], CLEAN):
             assert mujoco.get_mjcb_act_gain() is not None  # two live plants, one owner
         refused = pytest.raises(CallbackOwnershipError, match="already owned by test batch")
         with refused, batch_callbacks("another"):
