@@ -122,9 +122,8 @@ def run(
         text = Path(path).read_text(encoding="utf-8") if path is not None else ""
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise ScenarioError(f"anat_mj.run: seed: expected an integer >= 0, got {seed!r}")
-    result = RunResult(
-        run_scenario(scenario, seed=seed), text, body_rate_hz=scenario.output.body_rate_hz
-    )
+    result = run_scenario(scenario, seed=seed)
+    result.scenario_yaml = text
     if record is not False:
         out = Path("runs") / scenario.name if record is True else Path(record)
         result.save(out, record=True)

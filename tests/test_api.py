@@ -54,6 +54,15 @@ def test_save_plot_and_the_cli_plot(tmp_path):
     assert png.stat().st_size > 10_000 and len(fig.axes) == 2 * 5
     assert main(["plot", str(run_dir)]) == 0 and (run_dir / "quicklook.png").is_file()
     assert main(["plot", str(tmp_path / "nothing")]) == 2
+    # One result type, whose typed summary is what summary.json holds.
+    import json
+
+    from anat_mj.loop.batch import run_batch
+
+    assert type(r) is type(run_batch([anat_mj.load(EXAMPLE, overrides={"duration": 6.0})])[0])
+    written = json.loads((run_dir / "summary.json").read_text())
+    assert written == json.loads(json.dumps(r.summary.to_dict())) and r.summary == written
+    assert r.summary["metrics"]["bias_q3"]["detected"] == r.summary.fault("bias_q3").detected
 
 
 def test_the_quickstart_notebook_runs(capsys):

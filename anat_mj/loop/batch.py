@@ -25,7 +25,8 @@ from collections.abc import Callable, Hashable, Sequence
 from anat_mj.config.scenario import Scenario
 from anat_mj.errors import ScenarioError
 from anat_mj.loop.build import is_task_space
-from anat_mj.loop.lockstep import Lockstep, RunResult, finish
+from anat_mj.loop.lockstep import Lockstep, finish
+from anat_mj.loop.result import RunResult
 
 __all__ = ["run_batch", "structure_key"]
 

@@ -15,11 +15,8 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from anat_mj.config.scenario import Scenario
@@ -28,6 +25,7 @@ from anat_mj.ftc.history import ReadingHistory
 from anat_mj.ftc.supervisor import Supervisor
 from anat_mj.loop.build import build_run
 from anat_mj.loop.reference import SineStack, stackable_sine
+from anat_mj.loop.result import RunResult
 from anat_mj.loop.world import ROWS, SUPERVISOR_ROWS, World, WorldRows
 from anat_mj.model.nominal import NominalStack
 from anat_mj.plant.callbacks import batch_callbacks
@@ -35,27 +33,7 @@ from anat_mj.plant.stack import PlantStack
 from anat_mj.record.columns import ColumnRecorder
 from anat_mj.stages import ControlInput, Decision, ObserverOutput, ReferenceSample, ResidualSpec
 
-__all__ = ["Lockstep", "RunResult", "VelocityFilter", "finish"]
-
-
-@dataclass
-class RunResult:
-    """A finished (or diverged) run.
-
-    Attributes:
-        status: ``"ok"`` or ``"diverged"``.
-        columns: The timeseries columns (contract names), one row per tick.
-        summary: The summary.json mapping.
-        model: The plant's MjModel as built (geometry for the recorder).
-        run_dir: Where the files were written, if they were.
-    """
-
-    status: str
-    columns: dict[str, np.ndarray]
-    summary: dict[str, Any]
-    model: mujoco.MjModel
-    run_dir: Path | None = None
-    events: list[dict[str, Any]] = field(default_factory=list)
+__all__ = ["Lockstep", "VelocityFilter", "finish"]
 
 
 #: The fewest one-component sine references sampled as one SineStack (measured: one
@@ -431,7 +409,7 @@ def accommodation_text(controller: Any, label: str) -> str:
     return f"none: {name} is passive (it uses no fault estimate)"
 
 
-def finish(loop: Lockstep, w: int, wall: float) -> Any:
+def finish(loop: Lockstep, w: int, wall: float) -> RunResult:
     """World w's result from what the loop recorded (after its last step)."""
     from anat_mj.loop.summary import run_summary, task_columns
 
@@ -440,10 +418,5 @@ def finish(loop: Lockstep, w: int, wall: float) -> Any:
     if world.task is not None:
         task_columns(world, columns)
     summary = run_summary(world, world.seed, columns, wall)
-    return RunResult(
-        status=world.status,
-        columns=columns,
-        summary=summary,
-        model=world.model,
-        events=world.supervisor.events,
-    )
+    body_rate_hz = world.scenario.output.body_rate_hz
+    return RunResult(summary, columns, world.model, body_rate_hz=body_rate_hz)

@@ -8,7 +8,7 @@ directory (docs/architecture.md), ``plot`` draws a quick look, ``show`` opens re
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,9 +55,11 @@ class FaultOutcome:
     residuals_fired: tuple[str, ...]
 
 
-@dataclass(frozen=True)
-class Summary:
-    """A run's summary (the typed view of summary.json; ``to_dict`` gives the file).
+@dataclass(frozen=True, eq=False)
+class Summary(Mapping[str, Any]):
+    """A run's summary: typed fields, and every summary.json key by item
+    (``summary["metrics"]``, ``summary.get("error")``); ``to_dict`` gives the file.
+    It compares as that mapping does.
 
     Attributes:
         scenario: The scenario's name.
@@ -134,6 +136,15 @@ class Summary:
             _raw=dict(data),
         )
 
+    def __getitem__(self, key: str) -> Any:
+        return self._raw[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._raw)
+
+    def __len__(self) -> int:
+        return len(self._raw)
+
     def to_dict(self) -> dict[str, Any]:
         """The summary.json mapping (every key, including those not typed here)."""
         return dict(self._raw)
@@ -147,24 +158,44 @@ class Summary:
 
 
 class RunResult:
-    """A finished (or diverged) run, as :func:`anat_mj.run` returns it.
+    """A finished (or diverged) run: what :func:`anat_mj.run`, ``run_scenario`` and
+    ``run_batch`` return, the one result type of the package.
 
     Attributes:
-        summary: The typed summary.
+        summary: The typed summary; it also reads as the summary.json mapping
+            (``summary["metrics"]``), and summary.json is written from it.
         columns: The recorded columns, contract names → (T,) arrays.
+        model: The plant's MjModel as built (geometry for the recorder).
         run_dir: The run directory once written (``record=True`` or :meth:`save`).
+        scenario_yaml: The scenario's text, stored in a recording ("" if unknown).
+        body_rate_hz: Rate of the recorded body transforms [Hz].
     """
 
-    def __init__(self, raw: Any, scenario_yaml: str = "", body_rate_hz: float = 50.0) -> None:
-        self._raw = raw
-        self._yaml = scenario_yaml
-        self._body_rate_hz = body_rate_hz
-        self.summary = Summary.from_dict(raw.summary)
-        self.columns: dict[str, np.ndarray] = raw.columns
+    def __init__(
+        self,
+        summary: Mapping[str, Any],
+        columns: dict[str, np.ndarray],
+        model: Any,
+        *,
+        scenario_yaml: str = "",
+        body_rate_hz: float = 50.0,
+    ) -> None:
+        self.summary = summary if isinstance(summary, Summary) else Summary.from_dict(summary)
+        self.columns = columns
+        self.model = model
+        self.run_dir: Path | None = None
+        self.scenario_yaml = scenario_yaml
+        self.body_rate_hz = body_rate_hz
 
     @property
-    def run_dir(self) -> Path | None:
-        return self._raw.run_dir
+    def status(self) -> str:
+        """``ok`` or ``diverged``."""
+        return self.summary.status
+
+    @property
+    def events(self) -> tuple[Mapping[str, Any], ...]:
+        """The supervisor's event log, in order (summary ``responses``)."""
+        return self.summary.responses
 
     @property
     def t(self) -> np.ndarray:
@@ -198,11 +229,11 @@ class RunResult:
         from anat_mj.loop.runner import write_result
 
         return write_result(
-            self._raw,
+            self,
             Path(directory),
             record=record,
-            scenario_yaml=self._yaml,
-            body_rate_hz=self._body_rate_hz,
+            scenario_yaml=self.scenario_yaml,
+            body_rate_hz=self.body_rate_hz,
         )
 
     def plot(self, path: str | Path | None = None) -> Any:
@@ -231,7 +262,7 @@ class RunResult:
         from anat_mj.record.rerun import APPLICATION_ID, log_run
 
         rec = rr.RecordingStream(APPLICATION_ID)
-        log_run(rec, self._raw.model, self.columns, self.summary.to_dict(), self._yaml)
+        log_run(rec, self.model, self.columns, self.summary.to_dict(), self.scenario_yaml)
         rr.notebook_show(recording=rec)
 
     def __repr__(self) -> str:

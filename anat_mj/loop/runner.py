@@ -7,7 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from anat_mj.config.scenario import Scenario
-from anat_mj.loop.lockstep import Lockstep, RunResult, finish
+from anat_mj.loop.lockstep import Lockstep, finish
+from anat_mj.loop.result import RunResult
 from anat_mj.record.files import write_run_directory
 
 
@@ -99,12 +100,12 @@ def write_result(
             directory,
             result.model,
             result.columns,
-            result.summary,
+            result.summary.to_dict(),
             scenario_yaml,
             body_rate_hz=body_rate_hz,
         )
 
     result.run_dir = write_run_directory(
-        out, result.columns, result.summary, extra=write_rrd if record else None
+        out, result.columns, result.summary.to_dict(), extra=write_rrd if record else None
     )
     return result.run_dir
