@@ -29,6 +29,7 @@ import hashlib
 import json
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -95,7 +96,7 @@ HASHES = [
 
 
 def _strip(value: object) -> object:
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):  # a dict, or the typed Summary that reads as one
         return {k: _strip(v) for k, v in value.items() if k not in TIMING_KEYS}
     return [_strip(v) for v in value] if isinstance(value, list) else value
 

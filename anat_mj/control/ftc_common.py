@@ -173,7 +173,7 @@ class SlidingSurfaceController(Controller):
             off = before & ~now
             if off.any():  # the supervisor's guard undid the compensation
                 self._compensation_switched(u, int(w), off, on=False)
-            np.copyto(before, now)
+            before[...] = now
 
     def _compensation_switched(
         self, u: ControlInput, world: int, joints: np.ndarray, *, on: bool

@@ -190,7 +190,7 @@ class Lockstep:
         t = k * self.period
         st, worlds = self.stacks, self.worlds
         self.history.push(st["y"])  # the raw readings, kept for identification
-        np.copyto(st["y_corrected"], st["y"])
+        st["y_corrected"][...] = st["y"]
         for w in live:  # the identified sensor faults' corrections
             worlds[w].correct()
         outs, decisions = self.outs, self.decisions
@@ -203,9 +203,9 @@ class Lockstep:
                 self._check_bank(b, out, decisions[b])
         primary, fhat = outs[0], outs[self.fhat_bank].fhat
         q_feedback = st["q_feedback"]
-        np.copyto(q_feedback, primary.qhat)
+        q_feedback[...] = primary.qhat
         np.copyto(q_feedback, st["y_corrected"], where=st["sensor_ok"])
-        np.copyto(st["qd"], primary.qdhat)
+        st["qd"][...] = primary.qdhat
         if self._sines is not None:
             self._sample_sines(t)
         for w in live:

@@ -82,7 +82,7 @@ class World:
         )
         for key in SUPERVISOR_ROWS:  # the supervisor's flags live in the loop's stacks
             row = getattr(rows, key)
-            np.copyto(row, getattr(self.supervisor, key))
+            row[...] = getattr(self.supervisor, key)
             setattr(self.supervisor, key, row)
         self.status: str = "ok"
         self.diverged_at: float | None = None
@@ -179,7 +179,7 @@ class World:
                 sup.raw_believed,
             )
             if qd is not rows.qd:
-                np.copyto(rows.qd, qd)
+                rows.qd[...] = qd
 
     def _brake(self, t: float) -> None:
         """Pass the supervisor's brake commands to the plant, and freeze each braked

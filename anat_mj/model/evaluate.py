@@ -154,8 +154,8 @@ class WorldEvaluator:
 
     def _set_state(self, w: int, q: np.ndarray, qd: np.ndarray) -> None:
         m, d = self.models[w], self.datas[w]
-        np.copyto(self._qpos[w], q)
-        np.copyto(self._qvel[w], qd)
+        self._qpos[w][...] = q
+        self._qvel[w][...] = qd
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
 
@@ -174,8 +174,8 @@ class WorldEvaluator:
             return
         for w in self._live():
             m, d = self.models[w], self.datas[w]
-            np.copyto(self._qpos[w], q[w])
-            np.copyto(self._qvel[w], qd[w])
+            self._qpos[w][...] = q[w]
+            self._qvel[w][...] = qd[w]
             for fn in (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_crb,
                        mujoco.mj_factorM, mujoco.mj_comVel):  # fmt: skip
                 fn(m, d)

@@ -66,8 +66,8 @@ class NominalModel:
 
     def _set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
         d = self._data
-        np.copyto(self._qpos, q)
-        np.copyto(self._qvel, qd)
+        self._qpos[...] = q
+        self._qvel[...] = qd
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_comPos(self.model, d)
 

@@ -276,7 +276,7 @@ class BankObserver(Observer):
         self._innovation(Y)
         # the a-priori innovation y(t) − x̂1(t⁻): DOS channel j, or GOS member i's worst
         if self.B == 1:
-            np.copyto(self.residuals, self._abs_e)
+            self.residuals[...] = self._abs_e
         else:
             np.maximum.reduce(self._abs_e, axis=2, out=self.residuals)  # over joints
         self._model(y, tau)
@@ -301,13 +301,13 @@ class BankObserver(Observer):
     def _fuse(self, y: np.ndarray) -> None:
         """Bank → one estimate per world (see docs/observers.md, "Fusion")."""
         if self.B == 1:
-            np.copyto(self.qhat, self.x1)
-            np.copyto(self.qdhat, self.x2)
+            self.qhat[...] = self.x1
+            self.qdhat[...] = self.x2
         else:
             # position: the member that does not read sensor j (what replaces it when
             # sensor j is isolated); velocity and unknown input: mean of the readers of j
             # (both in one weighted sum over the bank; z stays 0 without an input)
-            np.copyto(self.qhat, self._x1_own)
+            self.qhat[...] = self._x1_own
             np.multiply(self._X23, self._w2, out=self._wtmp2)
             np.add.reduce(self._wtmp2, axis=2, out=self._fused)
         zf = self._zf

@@ -178,7 +178,7 @@ class MomentumObserver(Observer):
         q = clip_ufunc(self._y_prev[w], self._lo[w], self._hi[w])
         M, beta = self.nominal[w].dynamics(q, self._qd[w])  # the chain of _evaluate
         M_prev, p_prev = self._MM[1 - self._cur, w], self._PP[1 - self._cur, w]
-        np.copyto(M_prev, M)
+        M_prev[...] = M
         self._beta[w] = beta  # β is redone by update
         np.dot(M_prev, self._qd[w], out=p_prev)
         return True
@@ -190,7 +190,7 @@ class MomentumObserver(Observer):
         tmp, a = self._tmp, self._a
         np.subtract(y, self._y_prev, out=tmp)
         tmp *= self._b  # (1 − a) (y_k − y_(k−1)) / dt
-        np.copyto(self._y_prev, y)
+        self._y_prev[...] = y
         self.qdhat *= a
         self.qdhat += tmp
         if self._two_stage:
@@ -206,7 +206,7 @@ class MomentumObserver(Observer):
         return self._update(y, tau)
 
     def _update(self, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
-        np.copyto(self.qhat, y)
+        self.qhat[...] = y
         self._velocity(y)
         cur = self._cur
         qd, u, w = self._qd, self._u, self._w

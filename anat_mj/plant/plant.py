@@ -337,7 +337,7 @@ class Plant:
     def share_command(self, row: np.ndarray) -> None:
         """Hold the commanded torque (``truth.tau_cmd``) in ``row``, a (n,) row of a
         batch's torque stack that the batch writes before each step."""
-        np.copyto(row, self._tau_cmd)
+        row[...] = self._tau_cmd
         self._tau_cmd = self.truth.tau_cmd = row
 
     def prepare_step(self, t: float) -> None:
