@@ -38,6 +38,11 @@ from anat_mj.loop.registry import instantiate_stages  # noqa: E402
 from anat_mj.loop.runner import run_scenario  # noqa: E402
 from anat_mj.loop.validate import parse_scenario  # noqa: E402
 from anat_mj.model.nominal import NominalModel  # noqa: E402
+
+try:  # the stage contract's world axis (issue 24); absent in older trees
+    from anat_mj.model.nominal import NominalStack
+except ImportError:
+    NominalStack = None
 from anat_mj.plant.plant import Plant  # noqa: E402
 from anat_mj.stages import ControlInput, ObserverOutput, ReferenceSample  # noqa: E402
 
@@ -79,22 +84,40 @@ def plant(scenario, loop: BuiltRun, tau: np.ndarray) -> float:
         return _us(go, len(tau))
 
 
+def _world_axis(nominal: NominalModel, *columns: np.ndarray):
+    """One world's stack and a (1, n) buffer per column: the stages are fed as the loop
+    feeds them (the same arrays every tick, rows copied in), where the stages have a
+    world axis; the (n,) rows themselves where they have none (older trees)."""
+    if NominalStack is None:
+        return nominal, [lambda k, c=c: c[k] for c in columns]
+    feeds = []
+    for c in columns:
+        buf = np.zeros((1, c.shape[1]))
+
+        def feed(k: int, c: np.ndarray = c, buf: np.ndarray = buf) -> np.ndarray:
+            buf[0] = c[k]
+            return buf
+
+        feeds.append(feed)
+    return NominalStack([nominal]), feeds
+
+
 def stages(scenario, loop: BuiltRun, cols: dict) -> dict[str, float]:
     """µs per observer.update, detector.update and controller.compute, alone."""
     joints = loop.joints
     y = np.stack([cols[f"y.{j}"] for j in joints], axis=1)
     tau = np.stack([cols[f"tau_cmd.{j}"] for j in joints], axis=1)
     t = cols["t"]
-    nominal = NominalModel(loop.nominal.model, loop.period)
+    nominal, (y_at, tau_at) = _world_axis(NominalModel(loop.nominal.model, loop.period), y, tau)
     st = instantiate_stages(scenario, scenario.name, nominal)
     obs, det, ctl = st.observer, st.detector, st.controller
-    det.reset(nominal, obs.reset(nominal, y[0], tau[0]))
+    det.reset(nominal, obs.reset(nominal, y_at(0), tau_at(0)))
     ctl.reset(nominal)
     outs: list[ObserverOutput] = []
 
     def run_obs() -> None:
         for k in range(len(t)):
-            o = obs.update(t[k], y[k], tau[k])
+            o = obs.update(t[k], y_at(k), tau_at(k))
             outs.append(ObserverOutput(o.qhat.copy(), o.qdhat.copy(), o.fhat, o.residuals.copy()))
 
     out = {"observer": _us(run_obs, len(t))}
@@ -104,14 +127,16 @@ def stages(scenario, loop: BuiltRun, cols: dict) -> dict[str, float]:
             det.update(t[k], outs[k])
 
     out["detector"] = _us(run_det, len(t))
-    ref = ReferenceSample(np.zeros(len(joints)), np.zeros(len(joints)), np.zeros(len(joints)))
+    shape = y_at(0).shape
+    ref = ReferenceSample(np.zeros(shape), np.zeros(shape), np.zeros(shape))
     traj = bind_reference(scenario.reference, joints, y[0])
-    ok = np.ones(len(joints), dtype=bool)
+    ok = np.ones(shape, dtype=bool)
+    one = ReferenceSample(ref.q.reshape(-1), ref.qd.reshape(-1), ref.qdd.reshape(-1))
 
     def run_ctl() -> None:
         for k in range(len(t)):
-            traj.sample(t[k], ref)
-            u = ControlInput(t[k], y[k], outs[k].qdhat, outs[k].fhat, ref, ok, ~ok)
+            traj.sample(t[k], one)
+            u = ControlInput(t[k], y_at(k), outs[k].qdhat, outs[k].fhat, ref, ok, ~ok)
             ctl.compute(u)
 
     out["controller+reference"] = _us(run_ctl, len(t))
@@ -175,15 +200,16 @@ def fdi_stack(scenario, loop: BuiltRun, cols: dict) -> float:
     y = np.stack([cols[f"y.{j}"] for j in joints], axis=1)
     tau = np.stack([cols[f"tau_cmd.{j}"] for j in joints], axis=1)
     t = cols["t"]
-    nominal = NominalModel(loop.nominal.model, loop.period)
+    nominal, (y_at, tau_at) = _world_axis(NominalModel(loop.nominal.model, loop.period), y, tau)
     banks = instantiate_stages(scenario, scenario.name, nominal).banks
     for b in banks:
-        b.detector.reset(nominal, b.observer.reset(nominal, y[0], tau[0]))
+        b.detector.reset(nominal, b.observer.reset(nominal, y_at(0), tau_at(0)))
 
     def go() -> None:
         for k in range(len(t)):
+            yk, tauk = y_at(k), tau_at(k)
             for b in banks:
-                b.detector.update(t[k], b.observer.update(t[k], y[k], tau[k]))
+                b.detector.update(t[k], b.observer.update(t[k], yk, tauk))
 
     return _us(go, len(t))
 

@@ -156,6 +156,10 @@ class Lockstep:
             [[str(f.id) for f in world.faults] for world in self.worlds],
         )  # fmt: skip
         self.plants = PlantStack([w.plant for w in self.worlds], st["tau"], st["y"], self.live)
+        block = self.recorder.joint  # each recorded (W, n) stack, held for the whole run
+        pairs = (("y", "y"), ("qref", "ref_q"), ("qhat", "q_feedback"), ("tau_cmd", "tau"))
+        self._joint_rows = [(block["q"], self.plants.q), (block["qd"], self.plants.qd)]
+        self._joint_rows += [(block[name], st[key]) for name, key in pairs]
         sines = [w for w, world in enumerate(self.worlds) if stackable_sine(world.trajectory)]
         self._sines = None
         # one-component sine references, sampled over the world axis where there are
@@ -268,16 +272,11 @@ class Lockstep:
                 np.maximum(out[w], self.limit_lo[w], out=out[w])
 
     def _record(self, k: int, t: float, live: list[int]) -> None:
-        rec, st, worlds = self.recorder, self.stacks, self.worlds
+        rec, worlds = self.recorder, self.worlds
         rec.t[k] = t
-        block = rec.joint
-        block["q"][k] = self.plants.q
-        block["qd"][k] = self.plants.qd
-        block["y"][k] = st["y"]
-        block["qref"][k] = st["ref_q"]
-        block["qhat"][k] = st["q_feedback"]
-        block["tau_cmd"][k] = st["tau"]
-        block["fhat"][k] = self.outs[self.fhat_bank].fhat
+        for block, row in self._joint_rows:
+            block[k] = row
+        rec.joint["fhat"][k] = self.outs[self.fhat_bank].fhat
         for w in live:
             world = worlds[w]
             if world.faults:
@@ -345,8 +344,9 @@ class Lockstep:
                 self.tick(k, live)
                 still = self.step(k, live)
                 shared += (clock() - t0) / len(live)  # each live world's share of the tick
-                for w in set(live) - set(still):
-                    walls[w] = shared
+                if len(still) != len(live):
+                    for w in set(live) - set(still):
+                        walls[w] = shared
                 live = still
                 k += 1
                 if progress is not None and k % 1000 == 0:
