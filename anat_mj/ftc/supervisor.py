@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, Literal
 
 import numpy as np
@@ -251,29 +252,17 @@ class Supervisor:
             self._watch_total(t)
 
     # ------------------------------------------------------------- decisions
+    def _entry(self, t: float, key: tuple[str, str], bank: int, **extra: Any) -> dict[str, Any]:
+        bank_name = self.banks[bank].name if self.banks else None
+        return {"time": t, "target": key[0], "joint": key[1], "bank": bank_name, **extra}
+
     def _event(self, t: float, key: tuple[str, str], bank: int, action: str, **extra: Any) -> None:
-        event = {
-            "time": t,
-            "target": key[0],
-            "joint": key[1],
-            "bank": self.banks[bank].name if self.banks else None,
-            "action": action,
-        }
-        event.update(extra)
-        self.events.append(event)
+        self.events.append(self._entry(t, key, bank, action=action, **extra))
 
     def _isolated(self, t: float, bank: int, decision: Decision) -> None:
         key = decision.isolated
         assert key is not None
-        self.isolations.append(
-            {
-                "time": t,
-                "target": key[0],
-                "joint": key[1],
-                "bank": self.banks[bank].name if self.banks else None,
-                "magnitude": decision.magnitude,
-            }
-        )
+        self.isolations.append(self._entry(t, key, bank, magnitude=decision.magnitude))
         j = self.index.get(key[1])
         if j is None:
             return
@@ -316,39 +305,24 @@ class Supervisor:
         self._pending = keep
 
     # ---------------------------------------------------------------- sensor
-    def _window(self, start: int) -> tuple[np.ndarray, int]:
-        """The raw readings from absolute tick ``start`` (or the oldest kept) to now,
-        (m, n), and the absolute tick of their first row."""
-        return self.history.window(self._world, start)
+    def _window_start(self, j: int) -> int:
+        """The first tick an identification of j reads: 0.15 s back, and after the last
+        jump already corrected for (that jump is not this isolation's)."""
+        return max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
 
     def _identify(self, j: int, start: int) -> tuple[SensorFaultEstimate, int]:
-        window, first = self._window(start)
+        """Identify j's fault from the raw readings since absolute tick ``start`` (or the
+        oldest kept); also returns the absolute tick of the first reading after the jump."""
+        window, first = self.history.window(self._world, start)
         estimate = identify_sensor_fault(window[:, j], self.dt, noise_floor=self.noise_floor[j])
         return estimate, first + estimate.jump_index
-
-    def _set_total(
-        self,
-        j: int,
-        offset: float,
-        gain: float,
-        velocity: float | None = None,
-        position: float | None = None,
-    ) -> None:
-        """Make the total correction of j ``y_c = (y − offset)/gain``; ``velocity`` and
-        ``position`` are the joint's velocity and reading now, identified from the
-        readings after the jump (raw units), if known."""
-        g_cur, c_cur = self.gain[j], self.offset[j]
-        v = None if velocity is None else velocity / gain
-        p = None if position is None else (position - offset) / gain
-        self._compose(j, (offset - c_cur) / g_cur, gain / g_cur, v, p)
 
     def _due_identifications(self, t: float) -> None:
         """Re-identify the deferred sensors; correct one once its slopes tell bias from
         scale, once it has :data:`DEFER_TICKS` readings after its jump, or once its
         feedback is no longer held."""
         for j, (bank, key, magnitude, jump_tick) in list(self._deferred.items()):
-            start = max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
-            estimate, _ = self._identify(j, start)
+            estimate, _ = self._identify(j, self._window_start(j))
             ripe = self._k - jump_tick >= DEFER_TICKS or not self.held[j]
             if ripe or estimate.gain_resolved or estimate.kind != "offset":
                 del self._deferred[j]
@@ -364,26 +338,24 @@ class Supervisor:
         final: bool = False,
     ) -> str:
         """Identify and correct (or refuse, or defer); returns the identified kind."""
+        log = partial(self._event, t, key, bank)
         if key in self._refused:
-            self._event(t, key, bank, "none: this response was undone by the guard before")
+            log("none: this response was undone by the guard before")
             return "refused"
-        # a jump already corrected for is not this isolation's: look after it
-        start = max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
+        start = self._window_start(j)
         if self._k - start < _MIN_READINGS:
             if j in self._regime:  # another bank, or the same episode, a few ticks on
-                self._event(t, key, bank, "none: the jump of this sensor is corrected already")
+                log("none: the jump of this sensor is corrected already")
                 return "offset"
-            self._event(t, key, bank, "none: too few readings yet to identify the fault")
+            log("none: too few readings yet to identify the fault")
             return "none"
         estimate, jump_tick = self._identify(j, start)
         info = {"magnitude": magnitude, "identified": estimate.kind}
         if estimate.kind == "none":
-            self._event(
-                t, key, bank, "none: no jump in the reading, so no sensor fault to correct", **info
-            )
+            log("none: no jump in the reading, so no sensor fault to correct", **info)
             return "none"
         if estimate.kind in ("frozen", "erratic"):
-            self._replacement(t, bank, key, j, estimate, info)
+            log(self._replacement(j, key, estimate.kind), **info)
             return estimate.kind
         if (
             not final
@@ -395,10 +367,7 @@ class Supervisor:
             # the controller does not see the jump while it is held: waiting costs
             # nothing, and more readings after the jump may tell bias from scale
             self._deferred[j] = (bank, key, magnitude, jump_tick)
-            self._event(
-                t,
-                key,
-                bank,
+            log(
                 "identification deferred: bias and scale not told apart yet; the "
                 f"feedback stays held for up to {DEFER_TICKS * self.dt:g} s after the jump",
                 **info,
@@ -411,37 +380,33 @@ class Supervisor:
         offset = estimate.offset + estimate.gain * c0
         info.update(offset=offset, gain=gain)
         if self.response == "none":
-            self._event(t, key, bank, "none (response: none)", **info)
+            log("none (response: none)", **info)
             return estimate.kind
         if not _GAIN_RANGE[0] <= gain <= _GAIN_RANGE[1]:
-            self._event(
-                t, key, bank, f"none: an identified gain of {gain:.4g} is implausible", **info
-            )
+            log(f"none: an identified gain of {gain:.4g} is implausible", **info)
             return estimate.kind
         recent = [c for c in self._corrected_at.get(j, []) if t - c < self.guard_time]
         if len(recent) >= _MAX_CORRECTIONS - 1:
             # the fault changes faster than identification follows: stop chasing it
             self._refuse(key)
-            if self.corrected[j]:
-                self._compose(j, -self.offset[j] / self.gain[j], 1.0 / self.gain[j])
-            self._guards = [g for g in self._guards if g.key != key]
-            self._event(
-                t,
-                key,
-                bank,
+            self._back_to_raw(j)
+            self._drop_guards(key)
+            log(
                 f"guard: response undone ({_MAX_CORRECTIONS} corrections of {key[1]} within "
                 f"{self.guard_time:g} s: the fault changes faster than identification follows)",
                 **info,
             )
             return estimate.kind
         self._corrected_at[j] = [*recent, t]
-        self._set_total(
-            j, offset, gain, velocity=estimate.velocity_now, position=estimate.position_now
-        )
+        # the total correction y_c = (y − offset)/gain, on top of (c0, g0); the velocity
+        # and reading now, identified after the jump (raw units), into its coordinates
+        velocity = estimate.velocity_now / gain
+        position = (estimate.position_now - offset) / gain
+        self._compose(j, (offset - c0) / g0, gain / g0, velocity, position)
         self._regime[j] = jump_tick
         # the new guard judges the composed correction; an earlier one of this sensor
         # would take the fault's change (what this correction answers) for a failure
-        self._guards = [g for g in self._guards if g.key != key]
+        self._drop_guards(key)
         self._guards.append(_Guard(key, j, t + self.guard_time, bank))
         if estimate.gain == 1.0:
             kind = "bias"
@@ -451,45 +416,34 @@ class Supervisor:
             lam = 1.0 - estimate.offset / estimate.jump
             kind = f"mix of bias and scale (scale weight {lam:.2f})"
         told = "" if estimate.gain_resolved else " (bias and scale not told apart)"
-        self._event(
-            t,
-            key,
-            bank,
+        log(
             f"reading of {key[1]} corrected as a {kind}: (y − ({offset:+.6g})) / {gain:.6g}{told}",
             **info,
         )
         return estimate.kind
 
-    def _replacement(
-        self,
-        t: float,
-        bank: int,
-        key: tuple[str, str],
-        j: int,
-        estimate: SensorFaultEstimate,
-        info: dict[str, Any],
-    ) -> None:
+    def _replacement(self, j: int, key: tuple[str, str], kind: str) -> str:
+        """The response to a frozen or erratic reading of j, and its log entry."""
         if self.response == "none":
-            self._event(t, key, bank, "none (response: none)", **info)
-        elif self.stuck == "refuse":
-            self._event(
-                t,
-                key,
-                bank,
-                f"none: the reading is {estimate.kind} and no estimate of {key[1]} stays "
-                "bounded without its own encoder (docs/fault-tolerance.md); response refused",
-                **info,
+            return "none (response: none)"
+        if self.stuck == "refuse":
+            return (
+                f"none: the reading is {kind} and no estimate of {key[1]} stays "
+                "bounded without its own encoder (docs/fault-tolerance.md); response refused"
             )
-        else:
-            self.sensor_ok[j] = False
-            self._event(
-                t,
-                key,
-                bank,
-                f"position feedback of {key[1]} switched to the bank's estimate "
-                "(stuck: substitute; unbounded drift, docs/fault-tolerance.md)",
-                **info,
-            )
+        self.sensor_ok[j] = False
+        return (
+            f"position feedback of {key[1]} switched to the bank's estimate "
+            "(stuck: substitute; unbounded drift, docs/fault-tolerance.md)"
+        )
+
+    def _back_to_raw(self, j: int) -> None:
+        """Undo j's correction, if any: back to the raw reading, y = g·y_c + c."""
+        if self.corrected[j]:
+            self._compose(j, -self.offset[j] / self.gain[j], 1.0 / self.gain[j])
+
+    def _drop_guards(self, key: tuple[str, str]) -> None:
+        self._guards = [g for g in self._guards if g.key != key]
 
     def _compose(
         self,
@@ -533,38 +487,33 @@ class Supervisor:
     ) -> None:
         if info is None:
             info = {"magnitude": magnitude}
+        log = partial(self._event, t, key, bank)
         if self.brakes and not self.braked[j] and not tested and not self.accommodate[j]:
             # is the actuator still responding? Tested once f̂ and the loop have settled
             # (during the transient the loop's own reaction mimics a dead actuator)
             if j not in self._watch:
                 self._watch[j] = (t + TOTAL_DELAY, key, bank, magnitude, t + self.guard_time)
-                self._event(
-                    t,
-                    key,
-                    bank,
+                log(
                     f"pending: is the {key[1]} actuator still responding? (tested in "
                     f"{TOTAL_DELAY:g} s, before any compensation)",
                     **info,
                 )
             return
         if self.response == "none":
-            self._event(t, key, bank, "none (response: none)", **info)
-            return
-        if self.braked[j]:
-            self._event(t, key, bank, f"none: {key[1]} is braked already", **info)
-            return
-        if key in self._refused:
-            self._event(t, key, bank, "none: this response was undone by the guard before")
-            return
-        if self.accommodate[j]:
-            self._event(t, key, bank, "none: already compensated", **info)
-            return
-        self.accommodate[j] = True
-        self._n_accommodated += 1
-        self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=-1.0))
-        self._track[j] = 0.0  # warms up over the guard's first half (time constant T/4)
-        self._tracking += 1
-        self._event(t, key, bank, self._accommodation.format(joint=key[1]), **info)
+            log("none (response: none)", **info)
+        elif self.braked[j]:
+            log(f"none: {key[1]} is braked already", **info)
+        elif key in self._refused:
+            log("none: this response was undone by the guard before")
+        elif self.accommodate[j]:
+            log("none: already compensated", **info)
+        else:
+            self.accommodate[j] = True
+            self._n_accommodated += 1
+            self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=-1.0))
+            self._track[j] = 0.0  # warms up over the guard's first half (time constant T/4)
+            self._tracking += 1
+            log(self._accommodation.format(joint=key[1]), **info)
 
     # ------------------------------------------------------------ total failure
     def enable_brakes(self, lag: float | np.ndarray = 0.1) -> None:
@@ -609,8 +558,7 @@ class Supervisor:
             else:
                 self._watch[j] = (t + TOTAL_DELAY, key, bank, magnitude, last)
             verdict = "total" if total else "partial"
-            first = j not in self._verdict
-            if not first and verdict == self._verdict[j]:
+            if self._verdict.get(j) == verdict:
                 continue  # the same verdict again: nothing to do or log
             self._verdict[j] = verdict
             info: dict[str, Any] = {"magnitude": magnitude}
@@ -625,22 +573,19 @@ class Supervisor:
             if self.accommodate[j]:
                 self.accommodate[j] = False
                 self._n_accommodated -= 1
-                self._guards = [g for g in self._guards if g.key != key]
+                self._drop_guards(key)
                 self._tracking = sum(g.key[0] == "actuator" for g in self._guards)
-            self._brake(t, bank, key, j, info)
-
-    def _brake(self, t: float, bank: int, key: tuple[str, str], j: int, info: dict) -> None:
-        self.braked[j] = True
-        self.brake_requests.append(j)
-        self._event(
-            t,
-            key,
-            bank,
-            f"total failure of the {key[1]} actuator (delivered/commanded torque gain "
-            f"{info['actuation_gain']:.3g}): {key[1]} braked and frozen in the IK, the "
-            "other joints carry the task",
-            **info,
-        )
+            self.braked[j] = True
+            self.brake_requests.append(j)
+            self._event(
+                t,
+                key,
+                bank,
+                f"total failure of the {key[1]} actuator (delivered/commanded torque gain "
+                f"{gain:.3g}): {key[1]} braked and frozen in the IK, the other joints carry "
+                "the task",
+                **info,
+            )
 
     # ----------------------------------------------------------------- guard
     def _check_guards(self, t: float, decisions: Sequence[Decision | None]) -> None:
@@ -649,18 +594,15 @@ class Supervisor:
             if g.key in self._refused:  # undone already (an earlier guard of the same fault)
                 self._tracking -= g.key[0] == "actuator"
                 continue
-            if g.key[0] == "sensor" and t + 1e-12 >= g.due - 0.5 * self.guard_time:
+            second_half = t + 1e-12 >= g.due - 0.5 * self.guard_time
+            if g.key[0] == "sensor" and second_half:
                 # the second half of the guard window: the fault's residuals must have
                 # come back below threshold and stayed there
                 decision = decisions[g.bank]
                 column = self.banks[g.bank].signature[:, g.joint]
                 if decision is not None and decision.alarms[column].any():
                     g.cleared = False
-            if (
-                g.key[0] == "actuator"
-                and g.baseline < 0
-                and t + 1e-12 >= g.due - 0.5 * self.guard_time
-            ):
+            if g.key[0] == "actuator" and g.baseline < 0 and second_half:
                 g.baseline = float(self._track[g.joint])  # the error at mid-window
             if t + 1e-12 < g.due:
                 keep.append(g)
@@ -685,10 +627,7 @@ class Supervisor:
         self._refuse(g.key)
         j = g.joint
         if g.key[0] == "sensor":
-            if self.corrected[j]:
-                gain, offset = self.gain[j], self.offset[j]
-                # back to the raw reading: y = g·y_c + c
-                self._compose(j, -offset / gain, 1.0 / gain)
+            self._back_to_raw(j)
             why = (
                 "its residuals were above threshold again between "
                 f"{0.5 * self.guard_time:g} and {self.guard_time:g} s after it"
