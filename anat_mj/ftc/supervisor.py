@@ -202,10 +202,6 @@ class Supervisor:
         pushes for every world at once (then :meth:`apply` instead of :meth:`correct`)."""
         self.history, self._world = history, world
 
-    @property
-    def _k(self) -> int:
-        return self.history.k
-
     # ------------------------------------------------------------ per tick
     def correct(self, y: np.ndarray, out: np.ndarray) -> np.ndarray:
         """out ← the corrected readings (y where nothing is corrected); the raw
@@ -271,15 +267,12 @@ class Supervisor:
             if kind == "none":
                 return  # no jump in the reading: no sensor fault to explain anything
             self._last_sensor[j] = t
+            explained = (
+                f"none: the sensor fault on {key[1]} isolated within {self.arbitration:g} s "
+                "explains this torque residual"
+            )
             for _, pending_key, pending_bank, magnitude in self._pending:
-                self._event(
-                    t,
-                    pending_key,
-                    pending_bank,
-                    f"none: the sensor fault on {key[1]} isolated within {self.arbitration:g} s "
-                    "explains this torque residual",
-                    magnitude=magnitude,
-                )
+                self._event(t, pending_key, pending_bank, explained, magnitude=magnitude)
             self._pending = []
         elif key[0] == "actuator":
             recent = [s for s in self._last_sensor.values() if t - s <= self.arbitration]
@@ -296,19 +289,16 @@ class Supervisor:
             self._pending.append((t + self.arbitration, key, bank, decision.magnitude))
 
     def _due_actuators(self, t: float) -> None:
-        keep = []
-        for due, key, bank, magnitude in self._pending:
-            if t + 1e-12 < due:
-                keep.append((due, key, bank, magnitude))
-                continue
+        due = [p for p in self._pending if t + 1e-12 >= p[0]]
+        self._pending = [p for p in self._pending if t + 1e-12 < p[0]]
+        for _, key, bank, magnitude in due:
             self._actuator(t, bank, key, self.index[key[1]], magnitude)
-        self._pending = keep
 
     # ---------------------------------------------------------------- sensor
     def _window_start(self, j: int) -> int:
         """The first tick an identification of j reads: 0.15 s back, and after the last
         jump already corrected for (that jump is not this isolation's)."""
-        return max(self._k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
+        return max(self.history.k - round(0.15 / self.dt), self._regime.get(j, -1) + 4)
 
     def _identify(self, j: int, start: int) -> tuple[SensorFaultEstimate, int]:
         """Identify j's fault from the raw readings since absolute tick ``start`` (or the
@@ -323,7 +313,7 @@ class Supervisor:
         feedback is no longer held."""
         for j, (bank, key, magnitude, jump_tick) in list(self._deferred.items()):
             estimate, _ = self._identify(j, self._window_start(j))
-            ripe = self._k - jump_tick >= DEFER_TICKS or not self.held[j]
+            ripe = self.history.k - jump_tick >= DEFER_TICKS or not self.held[j]
             if ripe or estimate.gain_resolved or estimate.kind != "offset":
                 del self._deferred[j]
                 self._sensor(t, bank, key, j, magnitude, final=True)
@@ -343,7 +333,7 @@ class Supervisor:
             log("none: this response was undone by the guard before")
             return "refused"
         start = self._window_start(j)
-        if self._k - start < _MIN_READINGS:
+        if self.history.k - start < _MIN_READINGS:
             if j in self._regime:  # another bank, or the same episode, a few ticks on
                 log("none: the jump of this sensor is corrected already")
                 return "offset"
@@ -362,7 +352,7 @@ class Supervisor:
             and not estimate.gain_resolved
             and self.response == "auto"
             and self.held[j]
-            and self._k - jump_tick < DEFER_TICKS
+            and self.history.k - jump_tick < DEFER_TICKS
         ):
             # the controller does not see the jump while it is held: waiting costs
             # nothing, and more readings after the jump may tell bias from scale
@@ -564,8 +554,9 @@ class Supervisor:
             info: dict[str, Any] = {"magnitude": magnitude}
             info.update(identified=verdict, actuation_gain=gain)
             info.update(command_std=spread, error_growth=growth)
+            log = partial(self._event, t, key, bank)
             if self.response == "none":
-                self._event(t, key, bank, "none (response: none)", **info)
+                log("none (response: none)", **info)
                 continue
             if not total:  # a partial fault: the usual response
                 self._actuator(t, bank, key, j, magnitude, tested=True, info=info)
@@ -577,10 +568,7 @@ class Supervisor:
                 self._tracking = sum(g.key[0] == "actuator" for g in self._guards)
             self.braked[j] = True
             self.brake_requests.append(j)
-            self._event(
-                t,
-                key,
-                bank,
+            log(
                 f"total failure of the {key[1]} actuator (delivered/commanded torque gain "
                 f"{gain:.3g}): {key[1]} braked and frozen in the IK, the other joints carry "
                 "the task",
