@@ -14,19 +14,13 @@ __all__ = ["ReadingHistory"]
 class ReadingHistory:
     """The last ``size`` ticks of W worlds' raw readings.
 
-    Parameters
-    ----------
-    size : int
-        Ticks kept.
-    worlds, n : int
-        Worlds and joints.
+    Args:
+        size: Ticks kept.
+        worlds, n: Worlds and joints.
 
-    Attributes
-    ----------
-    ring : (size, W, n) ndarray
-        Row ``k % size`` holds tick k's readings [m or rad].
-    k : int
-        Ticks pushed so far (the absolute tick of the next push).
+    Attributes:
+        ring: (size, W, n); row ``k % size`` holds tick k's readings [m or rad].
+        k: Ticks pushed so far (the absolute tick of the next push).
     """
 
     def __init__(self, size: int, worlds: int, n: int) -> None:

@@ -48,26 +48,21 @@ ACCELERATION_BOUND = 1.0e4
 class JumpHold:
     """Per-joint hold of position and velocity feedback across a reading's jump.
 
-    Parameters
-    ----------
-    joint_names : sequence of str
-        Joint names, in model order (for the event log).
-    dt : float
-        Control period [s].
-    noise_floor : ndarray, shape (n,)
-        Encoder noise std [m or rad] (the datasheet figure the supervisor knows).
-    hold_time : float
-        Longest hold [s]; after it the reading is believed again.
-    nominal : NominalModel, optional
-        The controller's model. With it, the velocities fed during a hold are
-        integrated from the tick before the jump with its forward dynamics under the
-        torque applied (``torque``), so that they follow the arm; without it they are
-        held constant.
-    torque : ndarray, shape (n,), optional
-        The loop's applied-torque array [N or N·m] (read, never written: the torque of
-        the last control period when :meth:`update` runs). Required with ``nominal``.
-    braked : ndarray of bool, shape (n,), optional
-        The supervisor's braked joints (read, never written): their fed velocity is 0.
+    Args:
+        joint_names: Joint names, in model order (for the event log).
+        dt: Control period [s].
+        noise_floor: (n,) encoder noise std [m or rad] (the datasheet figure the
+            supervisor knows).
+        hold_time: Longest hold [s]; after it the reading is believed again.
+        nominal: The controller's model, optional. With it, the velocities fed during a
+            hold are integrated from the tick before the jump with its forward dynamics
+            under the torque applied (``torque``), so that they follow the arm; without
+            it they are held constant.
+        torque: (n,) the loop's applied-torque array [N or N·m], optional (read, never
+            written: the torque of the last control period when :meth:`update` runs).
+            Required with ``nominal``.
+        braked: (n,) bool, optional: the supervisor's braked joints (read, never
+            written); their fed velocity is 0.
     """
 
     def __init__(
@@ -116,31 +111,24 @@ class JumpHold:
     ) -> np.ndarray:
         """Hold jumping joints' feedback; ``q`` is edited in place.
 
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        y : ndarray, shape (n,)
-            The corrected readings [m or rad] (the supervisor's correction applied).
-        q : ndarray, shape (n,)
-            Position feedback [m or rad]; held joints are overwritten with their
-            prediction.
-        qd : ndarray, shape (n,)
-            Velocity feedback [m/s or rad/s] (not edited).
-        sensor_ok : ndarray of bool, shape (n,)
-            Joints fed by their (corrected) reading; only these are held.
-        raw_believed : ndarray of bool, shape (n,), optional
-            Joints whose sensor response the supervisor gave up on: never held (their
-            reading is believed, as without a response).
-        correction : (offset, gain) arrays, shape (n,) each
-            The supervisor's sensor corrections in force.
-        events : list
-            The supervisor's event log; a hold's start and end are appended.
+        Args:
+            t: Time [s].
+            y: (n,) the corrected readings [m or rad] (the supervisor's correction
+                applied).
+            q: (n,) position feedback [m or rad]; held joints are overwritten with their
+                prediction.
+            qd: (n,) velocity feedback [m/s or rad/s] (not edited).
+            sensor_ok: (n,) bool, joints fed by their (corrected) reading; only these
+                are held.
+            raw_believed: (n,) bool, optional: joints whose sensor response the
+                supervisor gave up on: never held (their reading is believed, as
+                without a response).
+            correction: (offset, gain), (n,) each: the supervisor's sensor corrections
+                in force.
+            events: The supervisor's event log; a hold's start and end are appended.
 
-        Returns
-        -------
-        ndarray, shape (n,)
-            The velocity feedback to use: ``qd``, or, while any joint is held, the
+        Returns:
+            (n,) the velocity feedback to use: ``qd``, or, while any joint is held, the
             velocities of the tick before the first jump, moved on by the nominal
             model's acceleration under the applied torque (held, without a model).
         """

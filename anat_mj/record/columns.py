@@ -16,29 +16,19 @@ JOINT_SIGNALS = ("q", "qd", "y", "qref", "qhat", "tau_cmd", "tau_act", "fhat")
 class ColumnRecorder:
     """Fixed-size blocks, one row per control tick and a world axis, filled in place.
 
-    Parameters
-    ----------
-    steps : int
-        Number of ticks (rows): the longest world's.
-    joints : sequence of str
-        Joint names ``q1..qn`` (every world's).
-    residuals : sequence of str
-        Residual names (may be empty; every world's).
-    fault_ids : sequence of sequence of str
-        Each world's fault ids (may be empty).
+    Args:
+        steps: Number of ticks (rows): the longest world's.
+        joints: Joint names ``q1..qn`` (every world's).
+        residuals: Residual names (may be empty; every world's).
+        fault_ids: Each world's fault ids (may be empty).
 
-    Attributes
-    ----------
-    t : (steps,) ndarray
-        Tick times [s] (every world's: they step in lockstep).
-    joint : dict of (steps, W, n) ndarray
-        One block per :data:`JOINT_SIGNALS`.
-    residual, threshold : (steps, W, r) ndarray
-    alarm : (steps, W, r) bool ndarray
-    fault : list of (steps, faults) ndarray
-        Each world's fault profiles β ∈ [0, 1].
-    rows : list of int
-        Each world's rows recorded.
+    Attributes:
+        t: (steps,) tick times [s] (every world's: they step in lockstep).
+        joint: Signal → (steps, W, n) block, one per :data:`JOINT_SIGNALS`.
+        residual, threshold: (steps, W, r).
+        alarm: (steps, W, r) bool.
+        fault: Each world's (steps, faults) fault profiles β ∈ [0, 1].
+        rows: Each world's rows recorded.
     """
 
     def __init__(
