@@ -19,8 +19,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from anat_mj.errors import AnatError
+from anat_mj.record.files import RECORDING, SUMMARY
 
-RRD_NAME = "run.rrd"
 #: Ports of the web viewer (HTTP) and of its gRPC proxy when none is given.
 DEFAULT_WEB_PORT, DEFAULT_GRPC_PORT = 9090, 9876
 
@@ -32,9 +32,9 @@ class ReplayError(AnatError, ValueError):
 def newest_run(path: Path) -> Path:
     """``runs/<name>`` (the folder of a scenario's runs) → its newest run folder; any
     other path as it is. Run folders are named by UTC time, so the newest sorts last."""
-    if not path.is_dir() or (path / "summary.json").exists():
+    if not path.is_dir() or (path / SUMMARY).exists():
         return path
-    runs = sorted(p for p in path.iterdir() if p.is_dir() and (p / "summary.json").exists())
+    runs = sorted(p for p in path.iterdir() if p.is_dir() and (p / SUMMARY).exists())
     return runs[-1] if runs else path
 
 
@@ -46,10 +46,10 @@ def resolve(path: Path) -> Path:
     """
     path = newest_run(Path(path))
     if path.is_dir():
-        rrd = path / RRD_NAME
+        rrd = path / RECORDING
         if not rrd.is_file():
             raise ReplayError(
-                f"{path}: expected a run directory with {RRD_NAME} (was the run made with "
+                f"{path}: expected a run directory with {RECORDING} (was the run made with "
                 "--no-rerun?), found none"
             )
         return rrd

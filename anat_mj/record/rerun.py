@@ -37,10 +37,10 @@ from anat_mj.errors import AnatError
 from anat_mj.record import rerun_events as ev
 from anat_mj.record import rerun_geometry as geo
 from anat_mj.record import rerun_task
+from anat_mj.record.files import RECORDING
 from anat_mj.record.rerun_blueprint import default_blueprint
 
 APPLICATION_ID = "anat-mj"
-RRD_NAME = "run.rrd"
 TIMELINE = "sim_time"
 #: (column prefix, series name, colour) of each joint panel's signals.
 SIGNALS = (
@@ -96,6 +96,12 @@ def _send_scalars(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
     )
 
 
+def _send_block(rec, path: str, t: np.ndarray, names, colours, values) -> None:
+    """Several dense series in one entity: one time column, one series per column."""
+    _series(rec, path, names, colours)
+    _send_scalars(rec, path, t, np.column_stack([np.asarray(v, float) for v in values]))
+
+
 def send_series(rec, path: str, t: np.ndarray, value: np.ndarray, name: str, colour) -> None:
     """One scalar series, sent at its change rows only if it is piecewise constant."""
     value = np.asarray(value, dtype=float)
@@ -118,10 +124,9 @@ def log_joint_signals(rec, t, columns, faults: Sequence[Mapping[str, Any]]) -> N
     (one time column for all of them); the injected faults at their change rows."""
     for j in _joints(columns):
         present = joint_signals(columns, j)
-        path = f"joints/{j}/signals"
-        _series(rec, path, [s[1] for s in present], [s[2] for s in present])
-        values = np.column_stack([np.asarray(columns[f"{s[0]}.{j}"], float) for s in present])
-        _send_scalars(rec, path, t, values)
+        names, colours = [s[1] for s in present], [s[2] for s in present]
+        values = [columns[f"{s[0]}.{j}"] for s in present]
+        _send_block(rec, f"joints/{j}/signals", t, names, colours, values)
     for fault in faults:
         beta = columns.get(f"fault.{fault['id']}")
         if beta is None:
@@ -151,9 +156,8 @@ def log_residuals(rec, t, columns) -> dict[str, str]:
     names = _residuals(columns)
     if not names:
         return {}
-    _series(rec, "residuals/values", names, [(31, 119, 180)] * len(names))
-    values = np.column_stack([np.asarray(columns[f"residual.{r}"], float) for r in names])
-    _send_scalars(rec, "residuals/values", t, values)
+    values = [columns[f"residual.{r}"] for r in names]
+    _send_block(rec, "residuals/values", t, names, [(31, 119, 180)] * len(names), values)
     where, dense = {}, []
     for r in names:
         thr = columns.get(f"threshold.{r}")
@@ -167,14 +171,9 @@ def log_residuals(rec, t, columns) -> dict[str, str]:
             dense.append(r)
             where[r] = "dense"
     if dense:
-        _series(
-            rec,
-            "residuals/thresholds",
-            [f"threshold {r}" for r in dense],
-            [(214, 39, 40)] * len(dense),
-        )
-        thr = np.column_stack([np.asarray(columns[f"threshold.{r}"], float) for r in dense])
-        _send_scalars(rec, "residuals/thresholds", t, thr)
+        names = [f"threshold {r}" for r in dense]
+        values = [columns[f"threshold.{r}"] for r in dense]
+        _send_block(rec, "residuals/thresholds", t, names, [(214, 39, 40)] * len(dense), values)
     return where
 
 
@@ -187,14 +186,14 @@ def _markdown_faults(faults: Sequence[Mapping[str, Any]]) -> str:
 
 def log_documents(rec, summary: Mapping[str, Any], scenario_yaml: str) -> None:
     """The scenario YAML, the fault list and the summary, as static documents."""
-    md = rr.MediaType.MARKDOWN
-    yaml_doc = f"```yaml\n{scenario_yaml}\n```"
-    rr.log("scenario/yaml", rr.TextDocument(yaml_doc, media_type=md), static=True, recording=rec)
-    faults = _markdown_faults(summary.get("faults") or [])
-    rr.log("scenario/faults", rr.TextDocument(faults, media_type=md), static=True, recording=rec)
     body = json.dumps(summary, indent=2, default=str)
-    doc = rr.TextDocument(f"```json\n{body}\n```", media_type=md)
-    rr.log("run/summary", doc, static=True, recording=rec)
+    for path, text in (
+        ("scenario/yaml", f"```yaml\n{scenario_yaml}\n```"),
+        ("scenario/faults", _markdown_faults(summary.get("faults") or [])),
+        ("run/summary", f"```json\n{body}\n```"),
+    ):
+        doc = rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN)
+        rr.log(path, doc, static=True, recording=rec)
 
 
 def _scalar(v: Any) -> Any:
@@ -230,11 +229,12 @@ def log_arm(rec, model: mujoco.MjModel, t, columns, summary, body_rate_hz: float
     geoms = geo.log_geometry(model, rec)
     q = {j: np.asarray(columns[f"q.{j}"], float) for j in _joints(columns)}
     q = {j: v for j, v in q.items() if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) >= 0}
-    geo.log_body_transforms(model, rec, t, q, _pose_rows(t, body_rate_hz))
+    rows = _pose_rows(t, body_rate_hz)
+    geo.log_body_transforms(model, rec, t, q, rows)
     faults, detections = summary.get("faults") or [], summary.get("detections") or []
     states = ev.module_states(model, t, columns, faults, detections, summary.get("brakes"))
     ev.log_module_colours(rec, t, geoms, states)
-    rerun_task.log_task(rec, t, columns, summary, _pose_rows(t, body_rate_hz))
+    rerun_task.log_task(rec, t, columns, summary, rows)
 
 
 def log_run(
@@ -299,7 +299,7 @@ def write_recording(
     _check(columns)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    path = run_dir / RRD_NAME
+    path = run_dir / RECORDING
     rec = rr.RecordingStream(APPLICATION_ID, send_properties=True)
     try:
         rec.save(path)

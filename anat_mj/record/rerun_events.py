@@ -37,7 +37,8 @@ def change_rows(x: np.ndarray) -> np.ndarray:
     return np.concatenate([head, rows, tail]).astype(np.int64)
 
 
-def _send_log(rec: rr.RecordingStream, path: str, rows: Sequence[tuple[float, str, str]]) -> None:
+def send_log(rec: rr.RecordingStream, path: str, rows: Sequence[tuple[float, str, str]]) -> None:
+    """A TextLog entity from (time [s], text, level) rows, in time order."""
     if not rows:
         return
     order = sorted(range(len(rows)), key=lambda i: rows[i][0])
@@ -72,7 +73,7 @@ def log_fault_events(rec, t: np.ndarray, columns, faults: Sequence[Mapping[str, 
             (t[i], f"fault {fault['id']} active: {_describe_fault(fault)}", "WARN") for i in on
         ]
         rows += [(t[i], f"fault {fault['id']} inactive", "INFO") for i in off]
-    _send_log(rec, "events/faults", rows)
+    send_log(rec, "events/faults", rows)
 
 
 def log_alarm_events(rec, t: np.ndarray, columns, residuals: Sequence[str]) -> None:
@@ -88,7 +89,7 @@ def log_alarm_events(rec, t: np.ndarray, columns, residuals: Sequence[str]) -> N
             limit = "" if thr is None else f" > threshold {thr[i]:.4g}"
             rows.append((t[i], f"alarm {r}: residual {value[i]:.4g}{limit}", "WARN"))
         rows += [(t[i], f"alarm {r} cleared", "DEBUG") for i in off]
-    _send_log(rec, "events/alarms", rows)
+    send_log(rec, "events/alarms", rows)
 
 
 def log_decisions(
@@ -111,7 +112,7 @@ def log_decisions(
         rows.append((float(r["time"]), text, level))
     level = "INFO" if status == "ok" else "CRITICAL"
     rows.append((end, f"run ended: status {status}", level))
-    _send_log(rec, "events/decisions", rows)
+    send_log(rec, "events/decisions", rows)
 
 
 def module_states(
@@ -126,31 +127,21 @@ def module_states(
     2 isolated, 3 braked (from the brake's time on; ``brakes``: the summary's)."""
     states: dict[int, np.ndarray] = {}
 
-    def body_of(joint: str | None) -> int | None:
+    def mark(joint: str | None, rows: np.ndarray, state: int) -> None:
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint) if joint else -1
-        return None if jid < 0 else int(model.jnt_bodyid[jid])
+        if jid >= 0:
+            body = int(model.jnt_bodyid[jid])
+            states.setdefault(body, np.zeros(len(t), dtype=np.int8))[rows] = state
 
     for fault in faults:
-        b, beta = body_of(fault.get("joint")), columns.get(f"fault.{fault['id']}")
-        if b is not None and beta is not None:
-            s = states.setdefault(b, np.zeros(len(t), dtype=np.int8))
-            s[np.asarray(beta) > 0] = 1
+        beta = columns.get(f"fault.{fault['id']}")
+        if beta is not None:
+            mark(fault.get("joint"), np.asarray(beta) > 0, 1)
     for d in detections:
-        iso = d.get("isolated") or {}
-        b = body_of(iso.get("joint"))
-        if b is not None:
-            s = states.setdefault(b, np.zeros(len(t), dtype=np.int8))
-            s[t >= float(d["time"])] = 2
+        mark((d.get("isolated") or {}).get("joint"), t >= float(d["time"]), 2)
     for brake in brakes or []:
-        b = body_of(brake.get("joint"))
-        if b is not None:
-            s = states.setdefault(b, np.zeros(len(t), dtype=np.int8))
-            s[t >= float(brake["time"])] = 3
+        mark(brake.get("joint"), t >= float(brake["time"]), 3)
     return states
-
-
-def _colour_field(archetype: type) -> str:
-    return "albedo_factor" if archetype is rr.Mesh3D else "colors"
 
 
 def log_module_colours(
@@ -166,9 +157,10 @@ def log_module_colours(
             rows = change_rows(state)
             palette = np.stack([geom.rgba, ACTIVE_RGBA, ISOLATED_RGBA, BRAKED_RGBA])
             palette_rows = palette[state[rows]]
+        field = "albedo_factor" if geom.archetype is rr.Mesh3D else "colors"
         rr.send_columns(
             geom.path,
             indexes=[rr.TimeColumn("sim_time", duration=t[rows])],
-            columns=geom.archetype.columns(**{_colour_field(geom.archetype): palette_rows}),
+            columns=geom.archetype.columns(**{field: palette_rows}),
             recording=rec,
         )

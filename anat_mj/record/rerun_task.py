@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
+from anat_mj.record import rerun_events as ev
+
 __all__ = ["REFERENCE_RGBA", "TRACE_AFTER_BRAKE_RGBA", "TRACE_RGBA", "log_task"]
 
 #: Colours [RGBA, 0-255] of the reference path and of the tool trace before / after a brake.
@@ -84,16 +86,13 @@ def log_task(
         columns=rr.Points3D.columns(positions=tool[pose_rows]),
         recording=rec,
     )
-    if brakes:
-        times = np.array([float(b["time"]) for b in brakes])
-        text = [
+    rows = [
+        (
+            float(b["time"]),
             f"brake on {b['joint']} at {b['feedback']:.6g} (the plant's holding brake); "
-            f"{b['joint']} frozen in the IK, the other joints carry the task"
-            for b in brakes
-        ]
-        rr.send_columns(
-            "events/brakes",
-            indexes=[rr.TimeColumn("sim_time", duration=times)],
-            columns=rr.TextLog.columns(text=text, level=["WARN"] * len(brakes)),
-            recording=rec,
+            f"{b['joint']} frozen in the IK, the other joints carry the task",
+            "WARN",
         )
+        for b in brakes
+    ]
+    ev.send_log(rec, "events/brakes", rows)
