@@ -148,9 +148,7 @@ def fault_metrics(
         next_onset = min((o for o in onsets if o > fault.onset + 1e-12), default=np.inf)
         iso = _attributed_isolation(fault, faults, isolations, next_onset)
         isolated_as = None if iso is None else {"target": iso["target"], "joint": iso["joint"]}
-        correct = None
-        if iso is not None:
-            correct = _same_fault(fault, iso["target"], iso["joint"])
+        correct = None if iso is None else _same_fault(fault, iso["target"], iso["joint"])
         out[str(fault.id)] = {
             "detected": first is not None,
             "detection_delay": None if first is None else first - fault.onset,
@@ -164,8 +162,7 @@ def fault_metrics(
 
 def false_alarm_count(columns: Mapping[str, np.ndarray], fault_ids: Sequence[str]) -> int:
     """Alarm onsets (rising edges of 'some residual in alarm') while no fault is active."""
-    alarm = any_alarm(columns)
-    rising = alarm & ~np.r_[False, alarm[:-1]]
+    rising = _rising(any_alarm(columns))
     return int(np.count_nonzero(rising & ~fault_activity(columns, fault_ids)))
 
 
@@ -183,6 +180,11 @@ def sample_rates(
 
 def _per_joint(joints: Sequence[str], values: np.ndarray) -> dict[str, float]:
     return {j: float(v) for j, v in zip(joints, values, strict=True)}
+
+
+def _rms(joints: Sequence[str], x: np.ndarray) -> dict[str, float]:
+    """Per joint, the RMS of the columns of x (T, n)."""
+    return _per_joint(joints, np.sqrt((x**2).mean(axis=0)))
 
 
 def tracking_metrics(
@@ -205,19 +207,15 @@ def tracking_metrics(
     if not window.any():
         return result
     e = err[window]
-    result["tracking_rmse"] = _per_joint(joints, np.sqrt((e**2).mean(axis=0)))
+    result["tracking_rmse"] = _rms(joints, e)
     result["tracking_max_error"] = _per_joint(joints, np.abs(e).max(axis=0))
     if first_onset is not None:
         pre = window & (t < first_onset)
         post = t >= first_onset
         if pre.any():
-            result["tracking_rmse_pre_fault"] = _per_joint(
-                joints, np.sqrt((err[pre] ** 2).mean(axis=0))
-            )
+            result["tracking_rmse_pre_fault"] = _rms(joints, err[pre])
         if post.any():
-            result["tracking_rmse_post_fault"] = _per_joint(
-                joints, np.sqrt((err[post] ** 2).mean(axis=0))
-            )
+            result["tracking_rmse_post_fault"] = _rms(joints, err[post])
     return result
 
 
@@ -232,8 +230,7 @@ def control_metrics(
         return {"chattering": None, "control_effort": None}
     tau = np.stack([columns[f"tau_cmd.{j}"] for j in joints], axis=1)[window]
     chatter = np.abs(np.diff(tau, axis=0)).mean(axis=0)
-    effort = np.sqrt((tau**2).mean(axis=0))
-    return {"chattering": _per_joint(joints, chatter), "control_effort": _per_joint(joints, effort)}
+    return {"chattering": _per_joint(joints, chatter), "control_effort": _rms(joints, tau)}
 
 
 def run_metrics(

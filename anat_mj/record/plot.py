@@ -72,21 +72,19 @@ def quick_look(
         )
         left.set_ylabel(f"{joint} [{unit}]")
         _shade_faults(left, t, columns, faults, joint)
-        for name in _residuals_of(joint, columns):
+        residuals = _residuals_of(joint, columns)
+        for name in residuals:
             (line,) = right.plot(t, columns[f"residual.{name}"], lw=0.8, label=name)
             right.plot(t, columns[f"threshold.{name}"], color=line.get_color(), lw=0.8, ls=":")
         right.set_ylabel("residual")
         if right.lines:  # residuals span decades (a fault's spike against the noise)
             right.set_yscale("log")
-            floor = min(
-                float(np.min(columns[f"threshold.{n}"])) for n in _residuals_of(joint, columns)
-            )
+            floor = min(float(np.min(columns[f"threshold.{n}"])) for n in residuals)
             right.set_ylim(bottom=max(floor * 1e-2, 1e-12))
+        _shade_faults(right, t, columns, faults, joint)
         if row == 0:
             left.set_title("position [m or rad]", fontsize=9)
             right.set_title("residuals named for this joint (log scale)", fontsize=9)
-        _shade_faults(right, t, columns, faults, joint)
-        if row == 0:
             left.legend(loc="upper right", fontsize=7, ncol=3)
         if right.lines:
             right.legend(loc="upper right", fontsize=7)
