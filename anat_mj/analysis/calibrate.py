@@ -41,15 +41,12 @@ def fault_free_variant(data: dict[str, Any], source: str) -> dict[str, Any]:
     variant = copy.deepcopy(data)
     variant["faults"] = []
     given = variant["fdi"].get("detector")
-    detectors = (
-        [dict(d or {"type": "threshold"}) for d in given]
-        if isinstance(given, list)
-        else [dict(given or {"type": "threshold"})]
-    )
+    listed = isinstance(given, list)
+    detectors = [dict(d or {"type": "threshold"}) for d in (given if listed else [given])]
     for detector in detectors:
         detector.pop("calibration", None)
         detector["threshold"] = _NEVER
-    variant["fdi"]["detector"] = detectors if isinstance(given, list) else detectors[0]
+    variant["fdi"]["detector"] = detectors if listed else detectors[0]
     return variant
 
 
@@ -81,12 +78,7 @@ def pooled_samples(scenario: Scenario, startup: float) -> int:
     """Residual samples one run adds to the pool: its ticks at ``t >= startup`` (the
     run's times are ``k * period``, k = 0 .. steps − 1, as in the runner)."""
     period = scenario.timestep * scenario.substeps
-    first = max(0, math.ceil(startup / period))
-    while first > 0 and (first - 1) * period >= startup:  # round-off of the division
-        first -= 1
-    while first * period < startup:
-        first += 1
-    return max(0, scenario.steps - first)
+    return int(np.count_nonzero(np.arange(scenario.steps) * period >= startup))
 
 
 def check_resolvable(scenario: Scenario, startup: float, runs: int, rate: float) -> None:

@@ -27,8 +27,7 @@ def run_table(summary: dict[str, Any], run_dir: Any = None) -> str:
         f"{summary['false_alarms']} while fault-free",
     ]
     if summary["faults"]:
-        lines.append("")
-        lines.append(f"{'fault':<34}{'onset':>8}{'detected':>10}{'delay':>10}  isolated as")
+        lines += ["", f"{'fault':<34}{'onset':>8}{'detected':>10}{'delay':>10}  isolated as"]
         for fault in summary["faults"]:
             m = summary["metrics"][fault["id"]]
             iso = m["isolated_as"]
@@ -70,12 +69,10 @@ def run_table(summary: dict[str, Any], run_dir: Any = None) -> str:
             )
     responses = [r for r in summary.get("responses", []) if not r["action"].startswith("none")]
     if responses:
-        lines.append("")
-        lines.append(f"responses  ({summary.get('response', 'auto')})")
+        lines += ["", f"responses  ({summary.get('response', 'auto')})"]
         lines.extend(f"  {r['time']:>8.4g} s  {r['action']}" for r in responses)
     if run_dir is not None:
-        lines.append("")
-        lines.append(f"wrote      {run_dir}")
+        lines += ["", f"wrote      {run_dir}"]
     return "\n".join(lines)
 
 

@@ -10,14 +10,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from anat_mj.config.scenario import Scenario
 
 __all__ = ["tolerance_block", "tolerance_lines"]
-
-
-def _variant(scenario: Scenario, **update: Any) -> Scenario:
-    """A copy of the scenario with top-level keys replaced (already validated parts)."""
-    return scenario.model_copy(update=update)
 
 
 def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> dict[str, Any]:
@@ -31,28 +28,27 @@ def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> d
     from anat_mj.loop.runner import run_scenario
 
     joints = sorted({f["joint"] for f in summary["faults"] if f.get("joint")})
-    none = _variant(
-        scenario, supervisor=scenario.supervisor.model_copy(update={"response": "none"})
-    )
-    free = _variant(scenario, faults=[])
+    # copies with top-level keys replaced (already validated parts)
+    supervisor = scenario.supervisor.model_copy(update={"response": "none"})
+    none = scenario.model_copy(update={"supervisor": supervisor})
+    free = scenario.model_copy(update={"faults": []})
     onset = min(f["onset"] for f in summary["faults"])
     free_run = run_scenario(free, seed=seed)
-    baselines = {
-        "none": run_scenario(none, seed=seed).summary,
-        "fault_free": _post_fault(free_run, onset),
-    }
+    none_summary = run_scenario(none, seed=seed).summary
+    free_post = _post_fault(free_run, onset)
+    post = summary.get("tracking_rmse_post_fault") or {}
+    none_post = none_summary.get("tracking_rmse_post_fault") or {}
     block: dict[str, Any] = {"onset": onset}
     for joint in joints:
-        post = summary.get("tracking_rmse_post_fault") or {}
         block[joint] = {
             "response": post.get(joint),
-            "none": (baselines["none"].get("tracking_rmse_post_fault") or {}).get(joint),
-            "fault_free": baselines["fault_free"].get(joint),
+            "none": none_post.get(joint),
+            "fault_free": free_post.get(joint),
         }
     if summary.get("task") is not None:  # a tool_path run: the tool's error too [m]
         block["tool"] = {
             "response": summary["task"]["tool_rmse_post_fault"],
-            "none": baselines["none"]["task"]["tool_rmse_post_fault"],
+            "none": none_summary["task"]["tool_rmse_post_fault"],
             "fault_free": _tool_post_fault(free_run, onset),
         }
     return block
@@ -60,8 +56,6 @@ def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> d
 
 def _tool_post_fault(result: Any, onset: float) -> float:
     """The fault-free run's tool RMSE [m] from ``onset`` on (a ``tool_path`` run)."""
-    import numpy as np
-
     c = result.columns
     keep = np.asarray(c["t"]) >= onset
     error = np.stack([c[f"tool.{a}"][keep] - c[f"tool_ref.{a}"][keep] for a in "xyz"], axis=1)
@@ -70,8 +64,6 @@ def _tool_post_fault(result: Any, onset: float) -> float:
 
 def _post_fault(result: Any, onset: float) -> dict[str, float]:
     """The fault-free run's tracking RMSE from ``onset`` on, per joint."""
-    import numpy as np
-
     c = result.columns
     keep = np.asarray(c["t"]) >= onset
     return {
