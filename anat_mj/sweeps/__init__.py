@@ -33,16 +33,13 @@ __all__ = [
 #: imports ``anat_mj.sweeps.executors`` and ``anat_mj.sweeps.worker`` only, does not
 #: load the driver's results table (pyarrow) and expansion code at its start.
 _LAZY = {
-    "SweepOptions": "anat_mj.sweeps.driver",
-    "SweepReport": "anat_mj.sweeps.driver",
-    "run_sweep": "anat_mj.sweeps.driver",
-    "RunPoint": "anat_mj.sweeps.spec",
-    "Sweep": "anat_mj.sweeps.spec",
-    "SweepError": "anat_mj.sweeps.spec",
-    "expand": "anat_mj.sweeps.spec",
-    "load_sweep": "anat_mj.sweeps.spec",
-    "parse_sweep": "anat_mj.sweeps.spec",
-    "validate_points": "anat_mj.sweeps.validate",
+    name: f"anat_mj.sweeps.{module}"
+    for module, names in {
+        "driver": ("SweepOptions", "SweepReport", "run_sweep"),
+        "spec": ("RunPoint", "Sweep", "SweepError", "expand", "load_sweep", "parse_sweep"),
+        "validate": ("validate_points",),
+    }.items()
+    for name in names
 }
 
 if TYPE_CHECKING:  # pragma: no cover

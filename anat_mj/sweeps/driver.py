@@ -14,7 +14,7 @@ import sys
 import time
 from collections import deque
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -98,6 +98,10 @@ class SweepReport:
     wall_time: float = 0.0
 
 
+#: The columns that follow the run id and the swept axes at the head of the table.
+_ROW_COLUMNS = ("scenario", "observer", "status", "error", "wall_time", "attempts")
+
+
 def make_executor(options: SweepOptions) -> Executor:
     """The local pool, or Dask when a scheduler is given."""
     if options.scheduler:
@@ -138,22 +142,18 @@ def base_row(point: RunPoint) -> dict[str, Any]:
 
 
 def _row(point: RunPoint, outcome: Outcome) -> dict[str, Any]:
-    row = base_row(point)
-    if outcome.kind == "done" and outcome.row is not None:
-        result = outcome.row
-        row.update(
-            status=result["status"],
-            error=result["error"],
-            wall_time=result["wall_time"],
-            attempts=outcome.task.attempt,
-        )
-        row.update(result["metrics"])
-    else:
+    result = outcome.row if outcome.kind == "done" else None
+    if result is None:
         status = "timeout" if outcome.kind == "timeout" else "crashed"
-        row.update(
-            status=status, error=outcome.error, wall_time=None, attempts=outcome.task.attempt
-        )
-    return row
+        result = {"status": status, "error": outcome.error, "wall_time": None, "metrics": {}}
+    return {
+        **base_row(point),
+        "status": result["status"],
+        "error": result["error"],
+        "wall_time": result["wall_time"],
+        "attempts": outcome.task.attempt,
+        **result["metrics"],
+    }
 
 
 def _prepare_out(sweep: Sweep, points: list[RunPoint], options: SweepOptions) -> None:
@@ -178,33 +178,6 @@ def _prepare_out(sweep: Sweep, points: list[RunPoint], options: SweepOptions) ->
     )
     with contextlib.suppress(OSError):  # an in-memory sweep has no file
         (out / "sweep.yaml").write_text(Path(sweep.source).read_text())
-
-
-class _Progress:
-    def __init__(self, total: int, initial: int, enabled: bool | None) -> None:
-        from tqdm import tqdm
-
-        disable = None if enabled is None else not enabled
-        self.bar = tqdm(
-            total=total,
-            initial=initial,
-            unit="run",
-            file=sys.stderr,
-            disable=disable,
-            dynamic_ncols=True,
-        )
-        self.ok = self.failed = 0
-
-    def update(self, status: str) -> None:
-        if status == "ok":
-            self.ok += 1
-        else:
-            self.failed += 1
-        self.bar.set_postfix(ok=self.ok, failed=self.failed, refresh=False)
-        self.bar.update(1)
-
-    def close(self) -> None:
-        self.bar.close()
 
 
 def _default(field: str) -> Any:
@@ -242,15 +215,11 @@ def structure_key(scenario: dict[str, Any]) -> Hashable:
     as one world axis, one such group after another; anything the key leaves out may
     differ within a batch (faults, stages, gains, seeds, references, noise, durations).
 
-    Parameters
-    ----------
-    scenario : dict
-        A resolved, validated scenario mapping (``RunPoint.scenario``).
+    Args:
+        scenario: A resolved, validated scenario mapping (``RunPoint.scenario``).
 
-    Returns
-    -------
-    Hashable
-        Equal for runs that may be stepped together.
+    Returns:
+        A hashable key, equal for runs that may be stepped together.
     """
     robot = scenario.get("robot")
     if robot is None:
@@ -272,10 +241,8 @@ def group_batches(points: Sequence[RunPoint], size: int) -> list[list[RunPoint]]
     their batches), which is emitted when full. ``size`` 1 gives one point per batch,
     in order.
 
-    Raises
-    ------
-    SweepError
-        ``size`` below 1.
+    Raises:
+        SweepError: ``size`` below 1.
     """
     if size < 1:
         raise SweepError(f"--batch: expected an integer >= 1, got {size!r}")
@@ -299,18 +266,11 @@ def run_sweep(
 
     Points must already be validated (anat_mj.sweeps.validate).
     """
+    from tqdm import tqdm
+
     t0 = time.perf_counter()
     _prepare_out(sweep, points, options)
-    first = [
-        "run_id",
-        *sweep.axes,
-        "scenario",
-        "observer",
-        "status",
-        "error",
-        "wall_time",
-        "attempts",
-    ]
+    first = ["run_id", *sweep.axes, *_ROW_COLUMNS]
     store = ResultsStore(options.out, [p.run_id for p in points], first, options.flush_every)
     done = store.finished_ids(options.retry_failed) if options.resume else set()
     todo = [p for p in points if p.run_id not in done]
@@ -321,7 +281,14 @@ def run_sweep(
     executor = executor or (make_executor(options) if todo else None)
     size = batch_size(options.batch, len(todo), executor.capacity if executor else 1)
     queue: deque[Unit] = deque(_unit(b, sweep, options) for b in group_batches(todo, size))
-    progress = _Progress(len(points), report.skipped, options.progress)
+    progress = tqdm(
+        total=len(points),
+        initial=report.skipped,
+        unit="run",
+        file=sys.stderr,
+        disable=None if options.progress is None else not options.progress,
+        dynamic_ncols=True,
+    )
     in_flight = 0
     # run id -> [its unit's runs still to come back, that unit's size]: capacity
     # counts units, while outcomes come one per run
@@ -344,9 +311,10 @@ def run_sweep(
             row = rows[0]
             store.append(row)
             del rows[0]  # after the append: an interrupt in between journals it twice, not never
-            progress.update(row["status"])
             report.ok += row["status"] == "ok"
             report.failed += row["status"] != "ok"
+            progress.set_postfix(ok=report.ok, failed=report.failed, refresh=False)
+            progress.update(1)
 
     try:
         while queue or in_flight:
@@ -362,7 +330,7 @@ def run_sweep(
                 if (outcome.kind == "crashed" and task.attempt < MAX_ATTEMPTS) or (
                     batched and outcome.kind in ("crashed", "timeout")
                 ):  # a batch's runs are retried alone: a crash then names one run
-                    retries.append(_retry(task))
+                    retries.append(replace(task, attempt=task.attempt + 1))
                     report.retried += 1
                     continue
                 rows.append(_row(by_id[task.run_id], outcome))
@@ -399,23 +367,16 @@ def _warm_table_writer() -> None:
     threading.Thread(target=convert, name="anat-mj-table-warmup").start()
 
 
-def _task(point: RunPoint, sweep: Sweep, options: SweepOptions) -> RunTask:
-    return RunTask(
-        run_id=point.run_id,
-        scenario=point.scenario,
-        label=f"{sweep.source}: {point.label()}",
-        runs_dir=str(options.out / "runs"),
-        keep=options.keep_runs,
-        rerun=options.rerun,
-    )
-
-
 def _unit(batch: list[RunPoint], sweep: Sweep, options: SweepOptions) -> Unit:
-    tasks = tuple(_task(p, sweep, options) for p in batch)
+    tasks = tuple(
+        RunTask(
+            run_id=p.run_id,
+            scenario=p.scenario,
+            label=f"{sweep.source}: {p.label()}",
+            runs_dir=str(options.out / "runs"),
+            keep=options.keep_runs,
+            rerun=options.rerun,
+        )
+        for p in batch
+    )
     return tasks[0] if len(tasks) == 1 else BatchTask(tasks)
-
-
-def _retry(task: RunTask) -> RunTask:
-    from dataclasses import replace
-
-    return replace(task, attempt=task.attempt + 1)
