@@ -16,13 +16,9 @@ from typing import Any
 
 from anat_mj.errors import AnatError
 from anat_mj.sweeps.spec import SweepError
-
-#: --batch's default (anat_mj.sweeps.driver.DEFAULT_BATCH, kept here so building the
-#: parser imports no more than it did).
-DEFAULT_BATCH = 32
+from anat_mj.sweeps.worker import DEFAULT_BATCH, KEEP_CHOICES
 
 EXIT_INTERRUPTED = 130
-_LEVELS = ("none", "failed", "all")
 
 
 def _positive_int(text: str) -> int:
@@ -97,7 +93,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     )
     if args.dry_run:
         return 0
-    keep = _LEVELS[max(_LEVELS.index(args.keep_runs), _LEVELS.index(args.rerun))]
+    keep = KEEP_CHOICES[max(KEEP_CHOICES.index(args.keep_runs), KEEP_CHOICES.index(args.rerun))]
     options = SweepOptions(
         out=out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
         retry_failed=args.retry_failed, timeout=args.timeout, keep_runs=keep,
@@ -207,13 +203,13 @@ def add_parsers(sub: Any) -> None:
     )
     sweep.add_argument(
         "--keep-runs",
-        choices=_LEVELS,
+        choices=KEEP_CHOICES,
         default="none",
         help="write per-run directories under OUT/runs (default none)",
     )
     sweep.add_argument(
         "--rerun",
-        choices=_LEVELS,
+        choices=KEEP_CHOICES,
         default="none",
         help="record run.rrd for these runs (implies keeping them)",
     )

@@ -20,19 +20,9 @@ import time
 from typing import Any
 
 from anat_mj.sweeps.executors import ExecutorError, Outcome, _outcomes, _timed_out, unit_timeout
-from anat_mj.sweeps.worker import Unit, run_unit, unit_tasks
+from anat_mj.sweeps.worker import Unit, error_row, run_unit, unit_tasks
 
 __all__ = ["DaskPool"]
-
-
-def _import_distributed() -> Any:
-    try:
-        import distributed
-    except ImportError:
-        raise ExecutorError(
-            "--scheduler needs dask.distributed: pip install 'anat-mj[dask]'"
-        ) from None
-    return distributed
 
 
 class DaskPool:
@@ -46,8 +36,13 @@ class DaskPool:
     """
 
     def __init__(self, address: str, timeout: float | None = None) -> None:
-        distributed = _import_distributed()
-        import dask
+        try:
+            import dask
+            import distributed
+        except ImportError:
+            raise ExecutorError(
+                "--scheduler needs dask.distributed: pip install 'anat-mj[dask]'"
+            ) from None
 
         self._distributed = distributed
         self.timeout = timeout
@@ -97,13 +92,7 @@ class DaskPool:
         exc = future.exception()
         if isinstance(exc, self._distributed.KilledWorker):
             return _outcomes(unit, "crashed", f"worker lost: {exc}")
-        row = {
-            "status": "error",
-            "error": f"{type(exc).__name__}: {exc}",
-            "metrics": {},
-            "wall_time": None,
-        }
-        return [Outcome(t, "done", row=dict(row)) for t in tasks]
+        return [Outcome(t, "done", row={**error_row(exc), "wall_time": None}) for t in tasks]
 
     def poll(self, timeout: float) -> list[Outcome]:
         if not self._futures:

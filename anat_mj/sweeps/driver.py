@@ -21,7 +21,7 @@ from typing import Any
 from anat_mj.sweeps.executors import Executor, LocalPool, Outcome, default_jobs
 from anat_mj.sweeps.results import ResultsStore, read_journal, write_manifest
 from anat_mj.sweeps.spec import RunPoint, Sweep, SweepError
-from anat_mj.sweeps.worker import BatchTask, RunTask, Unit, unit_tasks
+from anat_mj.sweeps.worker import DEFAULT_BATCH, BatchTask, RunTask, Unit, unit_tasks
 
 __all__ = [
     "DEFAULT_BATCH",
@@ -40,11 +40,6 @@ __all__ = [
 
 #: Attempts per run when its worker crashes (the first try and one retry).
 MAX_ATTEMPTS = 2
-#: Runs per lockstep batch unless --batch says otherwise: on 64 ch4 FTC runs a batch
-#: of 32 measured 3.26× the throughput of the runs one by one, 16 2.63× (docs/sweeps.md,
-#: "Default"), with the same results bit for bit; 32 ch4 FTC worlds of 40 s record
-#: about 540 MB of columns in a worker.
-DEFAULT_BATCH = 32
 
 
 @dataclass

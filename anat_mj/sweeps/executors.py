@@ -27,7 +27,7 @@ import os
 import signal
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
@@ -89,22 +89,16 @@ def _worker_main(conn: Connection) -> None:
         except EOFError:
             return
         if task is None:
-            _exit_now(conn)
+            # Told to stop: exit without the interpreter's teardown. Freeing every module
+            # and a run's arrays took 0.1–0.2 s per worker, on the sweep's clock at each
+            # close. The worker holds nothing that needs it: its rows went back over the
+            # pipe, and the run directories it wrote are closed.
+            conn.close()
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(0)
         conn.send(("start", task.run_id))
         conn.send(("done", run_unit(task)))
-
-
-def _exit_now(conn: Connection) -> None:
-    """End a worker the driver told to stop, without the interpreter's teardown.
-
-    Freeing every module and a run's arrays took 0.1–0.2 s per worker, on the sweep's
-    clock at each close. The worker holds nothing that needs it: its rows went back
-    over the pipe, and the run directories it wrote are closed.
-    """
-    conn.close()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(0)
 
 
 def unit_timeout(timeout: float | None, unit: Unit) -> float | None:
@@ -138,7 +132,6 @@ class _Worker:
     since: float = 0.0
     started: float | None = None
     served: int = 0
-    extra: list[Any] = field(default_factory=list)
 
 
 class LocalPool:

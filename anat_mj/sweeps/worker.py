@@ -58,8 +58,14 @@ MAPPING_KEYS = frozenset(
     }
 )
 KEEP_CHOICES = ("none", "failed", "all")
+#: Runs per lockstep batch unless --batch says otherwise: on 64 ch4 FTC runs a batch
+#: of 32 measured 3.26× the throughput of the runs one by one, 16 2.63× (docs/sweeps.md,
+#: "Default"), with the same results bit for bit; 32 ch4 FTC worlds of 40 s record
+#: about 540 MB of columns in a worker.
+DEFAULT_BATCH = 32
 
 __all__ = [
+    "DEFAULT_BATCH",
     "FAULT_FIELDS",
     "KEEP_CHOICES",
     "MAPPING_KEYS",
@@ -67,6 +73,7 @@ __all__ = [
     "BatchTask",
     "RunTask",
     "Unit",
+    "error_row",
     "execute",
     "execute_batch",
     "flatten",
@@ -167,11 +174,11 @@ def metric_columns(summary: dict[str, Any]) -> dict[str, Any]:
     split one fault's figures over several columns."""
     kept = {k: v for k, v in summary.items() if k not in SKIPPED_KEYS | {"metrics"}}
     metrics = summary.get("metrics") or {}
+    units = summary.get("joint_units") or {}
     per_fault = {}
     for i, fault in enumerate(summary.get("faults") or []):
         fid = str(fault.get("id"))
         fields = {"id": fid, **{k: fault.get(k) for k in FAULT_FIELDS if k in fault}}
-        units = summary.get("joint_units") or {}
         if fault.get("joint") in units:  # m on a lift, rad on a hinge: q1 is either
             fields["joint_unit"] = units[fault["joint"]]
         per_fault[f"fault{i}"] = {**fields, **(metrics.get(fid) or {})}
@@ -211,18 +218,24 @@ def _result_row(result: Any) -> dict[str, Any]:
     }
 
 
-def _error_row(exc: BaseException) -> dict[str, Any]:
+def error_row(exc: BaseException) -> dict[str, Any]:
+    """The row of a run that raised ``exc``: status ``error``, the exception named."""
     return {"status": "error", "error": f"{type(exc).__name__}: {exc}", "metrics": {}}
 
 
-def _keep(task: RunTask, row: dict[str, Any], scenario: Any, result: Any, tb: str | None) -> None:
-    """Write the run directory if ``task.keep`` wants it; a failure to write goes into
-    the row's ``error`` rather than up."""
+def _finish(
+    task: RunTask, row: dict[str, Any], seconds: float, scenario: Any, result: Any, tb: str | None
+) -> dict[str, Any]:
+    """``row`` with its ``wall_time`` [s] set, after writing the run directory if
+    ``task.keep`` wants it; a failure to write goes into the row's ``error`` rather
+    than up."""
+    row["wall_time"] = seconds
     if _wanted(task.keep, row["status"] != "ok"):
         try:
             _write_run(task, scenario, result, tb)
         except Exception as exc:
             row["error"] = f"{row['error'] or ''} (run directory not written: {exc})".strip()
+    return row
 
 
 def execute(task: RunTask) -> dict[str, Any]:
@@ -240,10 +253,8 @@ def execute(task: RunTask) -> dict[str, Any]:
         row = _result_row(result)
     except Exception as exc:  # a bug in a stage must not take the sweep down
         tb = traceback.format_exc()
-        row = _error_row(exc)
-    row["wall_time"] = time.perf_counter() - t0
-    _keep(task, row, scenario, result, tb)
-    return row
+        row = error_row(exc)
+    return _finish(task, row, time.perf_counter() - t0, scenario, result, tb)
 
 
 def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
@@ -262,31 +273,25 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
     parsed task is run again alone with :func:`execute`, so each run still gets its
     own row and its own traceback.
 
-    Parameters
-    ----------
-    batch : BatchTask
-        Compatible runs (one control period).
+    Args:
+        batch: Compatible runs (one control period).
 
-    Returns
-    -------
-    list of dict
+    Returns:
         ``{status, error, wall_time, metrics}`` per task, in the batch's order.
     """
     from anat_mj.config.limits import VALIDATED
     from anat_mj.loop.batch import run_batch
     from anat_mj.loop.validate import parse_scenario
 
-    rows: list[dict[str, Any] | None] = [None] * len(batch.tasks)
+    rows: dict[int, dict[str, Any]] = {}  # by position
     parsed: list[tuple[int, Any, float]] = []  # (position, scenario, parse seconds)
     for i, task in enumerate(batch.tasks):
         t0 = time.perf_counter()
         try:
             scenario = parse_scenario(task.scenario, task.label, checks=VALIDATED)
         except Exception as exc:
-            row = _error_row(exc)
-            row["wall_time"] = time.perf_counter() - t0
-            _keep(task, row, None, None, traceback.format_exc())
-            rows[i] = row
+            seconds = time.perf_counter() - t0
+            rows[i] = _finish(task, error_row(exc), seconds, None, None, traceback.format_exc())
             continue
         parsed.append((i, scenario, time.perf_counter() - t0))
     if parsed:
@@ -301,7 +306,7 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
             )
             for i, _, _ in parsed:
                 rows[i] = execute(batch.tasks[i])
-            return rows  # type: ignore[return-value]
+            return [rows[i] for i in sorted(rows)]
         elapsed = time.perf_counter() - t0
         shares = [float(r.summary.get("wall_time") or 0.0) for r in results]
         total = sum(shares)
@@ -312,12 +317,11 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
                 row = _result_row(result)
             except Exception as exc:
                 tb = traceback.format_exc()
-                row = _error_row(exc)
+                row = error_row(exc)
             portion = share / total if total > 0 else 1.0 / len(parsed)
-            row["wall_time"] = parse_s + elapsed * portion + (time.perf_counter() - t1)
-            _keep(task, row, scenario, result, tb)
-            rows[i] = row
-    return rows  # type: ignore[return-value]
+            seconds = parse_s + elapsed * portion + (time.perf_counter() - t1)
+            rows[i] = _finish(task, row, seconds, scenario, result, tb)
+    return [rows[i] for i in sorted(rows)]
 
 
 def run_unit(unit: Unit) -> list[dict[str, Any]]:
