@@ -20,7 +20,7 @@ from typing import Any
 
 from anat_mj.sweeps.executors import Executor, LocalPool, Outcome, default_jobs
 from anat_mj.sweeps.results import ResultsStore, read_journal, write_manifest
-from anat_mj.sweeps.spec import RunPoint, Sweep, SweepError
+from anat_mj.sweeps.spec import RunPoint, Sweep, SweepError, is_int
 from anat_mj.sweeps.worker import DEFAULT_BATCH, BatchTask, RunTask, Unit, unit_tasks
 
 __all__ = [
@@ -76,7 +76,7 @@ class SweepOptions:
     batch: int = DEFAULT_BATCH
 
     def __post_init__(self) -> None:
-        if isinstance(self.batch, bool) or not isinstance(self.batch, int) or self.batch < 1:
+        if not is_int(self.batch, 1):
             raise SweepError(f"--batch: expected an integer >= 1, got {self.batch!r}")
 
 

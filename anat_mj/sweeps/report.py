@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -236,6 +236,12 @@ def _style(names: Sequence[str]) -> dict[str, tuple[str, str]]:
     return {n: (f"C{i % 10}", _MARKERS[i % len(_MARKERS)]) for i, n in enumerate(names)}
 
 
+def _look(style: dict[str, tuple[str, str]], name: str) -> dict[str, Any]:
+    """errorbar's line, marker and cap keywords for series ``name``."""
+    colour, marker = style[name]
+    return {"fmt": f"{marker}-", "color": colour, "capsize": 3, "ms": 5, "lw": 1.2}
+
+
 def _legend(fig: Any, style: dict[str, tuple[str, str]], labels: dict[str, str]) -> None:
     from matplotlib.lines import Line2D
 
@@ -368,8 +374,7 @@ def _plot_magnitude(table: list[dict[str, Any]], path: Path, title: str = "") ->
             for j, (n, rs) in enumerate(series.items())
         }
         for name, rs in series.items():
-            colour, marker = style[name]
-            look = {"fmt": f"{marker}-", "color": colour, "capsize": 3, "ms": 5, "lw": 1.2}
+            look = _look(style, name)
             rate = [100 * r["detection_rate"] for r in rs]
             rate_err = 100 * _errors(rs, "detection_rate", "rate_ci_low", "rate_ci_high")
             ax_rate.errorbar(xs[name], rate, yerr=rate_err, **look)
@@ -482,33 +487,13 @@ def _plot_roc(
     thresholds = sorted({r[key] for rs in by_obs.values() for r in rs})
     scale = _scale(thresholds)
     for name, rs in by_obs.items():
-        colour, marker = style[name]
+        colour, look = style[name][0], _look(style, name)
         far = [100 * r["false_alarm_rate"] for r in rs]
         far_err = 100 * _errors(rs, "false_alarm_rate", "far_ci_low", "far_ci_high")
-        ax_thr.errorbar(
-            [r[key] for r in rs],
-            far,
-            yerr=far_err,
-            fmt=f"{marker}-",
-            color=colour,
-            capsize=3,
-            ms=5,
-            lw=1.2,
-        )
+        ax_thr.errorbar([r[key] for r in rs], far, yerr=far_err, **look)
         tdr = [np.nan if r["detection_rate"] is None else 100 * r["detection_rate"] for r in rs]
         tdr_err = 100 * _errors(rs, "detection_rate", "rate_ci_low", "rate_ci_high")
-        ax_roc.errorbar(
-            far,
-            tdr,
-            xerr=far_err,
-            yerr=tdr_err,
-            fmt=f"{marker}-",
-            color=colour,
-            capsize=3,
-            ms=5,
-            lw=1.2,
-            alpha=0.9,
-        )
+        ax_roc.errorbar(far, tdr, xerr=far_err, yerr=tdr_err, alpha=0.9, **look)
         sizes = {(r["runs"], r["faults"]) for r in rs}
         if len(sizes) == 1:
             runs, faults = sizes.pop()
@@ -575,17 +560,16 @@ def write_report(
     out = out or sweep_dir / "report"
     out.mkdir(parents=True, exist_ok=True)
     by = group_by or manifest.get("group_by") or []
-    statuses: dict[str, int] = defaultdict(int)
-    for r in rows:
-        statuses[str(r.get("status"))] += 1
+    statuses = Counter(str(r.get("status")) for r in rows)
+    magnitudes = magnitude_table(rows)
     md = [f"# Sweep {manifest.get('name', sweep_dir.name)}", "",
           f"{len(rows)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(statuses.items())),
           "", f"## Summary by {', '.join(by) or '(all runs)'}", "",
           format_table(group_table(rows, by), markdown=True), "",
           "## Detection against fault magnitude", "",
-          format_table(magnitude_table(rows), markdown=True), ""]  # fmt: skip
+          format_table(magnitudes, markdown=True), ""]  # fmt: skip
     title = str(manifest.get("name", sweep_dir.name))
-    if _plot_magnitude(magnitude_table(rows), out / "detection_vs_magnitude.png", title):
+    if _plot_magnitude(magnitudes, out / "detection_vs_magnitude.png", title):
         md += ["![detection against magnitude](detection_vs_magnitude.png)", "",
                "Detection rate with its 95 % Wilson interval (labels: detected/n), mean "
                "delay of the detected runs with its 95 % t interval (labels: n), and the "

@@ -32,8 +32,6 @@ import pyarrow.parquet as pq
 JOURNAL = "results.jsonl"
 TABLE = "results.parquet"
 MANIFEST = "sweep.json"
-#: Statuses of a run that did not produce metrics.
-FAILED = ("error", "crashed", "timeout", "diverged")
 
 
 def _clean(value: Any) -> Any:

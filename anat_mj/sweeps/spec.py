@@ -190,6 +190,11 @@ def _identity(scenario: dict[str, Any], root: Path | None, digests: dict[str, st
     return {**scenario, "fdi": {**fdi, "detector": {**detector, "calibration": named}}}
 
 
+def is_int(value: Any, least: int) -> bool:
+    """``value`` is an integer (a bool is not) and at least ``least``."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= least
+
+
 def _fail(source: str, key: str, message: str) -> SweepError:
     return SweepError(f"{source}: {key}: {message}")
 
@@ -295,7 +300,7 @@ def _parse_random(source: str, data: Any) -> tuple[list[RandomAxis], int]:
         raise _fail(source, "random", f"expected a mapping with count and axes, got {data!r}")
     data = dict(data)
     count = data.pop("count", None)
-    if not isinstance(count, int) or isinstance(count, bool) or count < 1:
+    if not is_int(count, 1):
         raise _fail(source, "random.count", f"expected an integer >= 1, got {count!r}")
     if not data:
         raise _fail(source, "random", "expected at least one axis besides count")
@@ -306,12 +311,9 @@ def _parse_random(source: str, data: Any) -> tuple[list[RandomAxis], int]:
 
 
 def _parse_seeds(source: str, data: Any) -> list[int] | int:
-    def ok(x: Any) -> bool:
-        return isinstance(x, int) and not isinstance(x, bool) and x >= 0
-
-    if ok(data) and data >= 1:
+    if is_int(data, 1):
         return data
-    if isinstance(data, list) and data and all(ok(x) for x in data):
+    if isinstance(data, list) and data and all(is_int(x, 0) for x in data):
         return list(data)
     raise _fail(source, "seeds", f"expected an integer >= 1 or a list of seeds >= 0, got {data!r}")
 
@@ -346,7 +348,7 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
     if "seed" in names and seeds != 1:
         raise _fail(source, "seeds", "seed is itself an axis: leave seeds out (or 1)")
     seed = data.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+    if not is_int(seed, 0):
         raise _fail(source, "seed", f"expected an integer >= 0 (the sweep's seed), got {seed!r}")
     for key in ("name", "description"):
         if data.get(key) is not None and not isinstance(data[key], str):
@@ -386,25 +388,19 @@ def load_sweep(path: str | Path) -> Sweep:
     return parse_sweep(data, str(path), path.parent)
 
 
-def _draws(sweep: Sweep) -> list[dict[str, Any]]:
-    rng = np.random.default_rng(sweep.seed)
-    return [{a.key: a.draw(rng) for a in sweep.random} for _ in range(sweep.count)] or [{}]
-
-
 def _combinations(sweep: Sweep) -> list[tuple[int, dict[str, Any]]]:
     """(base index, axis values) for every point, in expansion order."""
-    draws = _draws(sweep)
+    rng = np.random.default_rng(sweep.seed)
+    draws = [{a.key: a.draw(rng) for a in sweep.random} for _ in range(sweep.count)] or [{}]
     columns = zip(*sweep.zipped.values(), strict=True)
-    zip_rows = [dict(zip(sweep.zipped, row, strict=True)) for row in columns]
-    grid_rows = [
-        dict(zip(sweep.grid, row, strict=True)) for row in itertools.product(*sweep.grid.values())
+    zip_rows = [dict(zip(sweep.zipped, row, strict=True)) for row in columns] or [{}]
+    products = itertools.product(*sweep.grid.values())
+    grid_rows = [dict(zip(sweep.grid, row, strict=True)) for row in products]
+    return [
+        (b, {**({"base": rel} if len(sweep.bases) > 1 else {}), **g, **z, **d})
+        for b, (rel, _) in enumerate(sweep.bases)
+        for g, z, d in itertools.product(grid_rows, zip_rows, draws)
     ]
-    out = []
-    for b, (rel, _) in enumerate(sweep.bases):
-        head = {"base": rel} if len(sweep.bases) > 1 else {}
-        for g, z, d in itertools.product(grid_rows, zip_rows or [{}], draws):
-            out.append((b, {**head, **g, **z, **d}))
-    return out
 
 
 def _section_of(sweep: Sweep, key: str) -> str:
@@ -423,8 +419,7 @@ def _resolve(sweep: Sweep, base_index: int, values: dict[str, Any]) -> dict[str,
         try:
             set_path(mapping, key, copy.deepcopy(value))
         except KeyPathError as exc:
-            section = "set" if key in sweep.overrides and key not in values else None
-            where = f"{section or _section_of(sweep, key)}.{key}"
+            where = f"{_section_of(sweep, key) if key in values else 'set'}.{key}"
             on = f" (base {rel})" if rel and len(sweep.bases) > 1 else ""
             raise _fail(sweep.source, where, f"{exc}{on}") from None
     return mapping
@@ -465,6 +460,5 @@ def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
                 continue
             seen.add(rid)
             point_values = {**values, "seed": seed}
-            point = RunPoint(rid, len(points), point_values, scenario, seed, sweep.changed)
-            points.append(point)
+            points.append(RunPoint(rid, len(points), point_values, scenario, seed, sweep.changed))
     return points, dropped

@@ -26,10 +26,6 @@ from anat_mj.sweeps.spec import SweepError
 
 _FAULT_COLUMN = re.compile(r"^fault\d+\.")
 _DETECTED = re.compile(r"^(fault\d+)\.detected$")
-SUMMARY_COLUMNS = (
-    "runs", "failed", "faults", "detection_rate", "delay_mean", "delay_p95",
-    "false_alarm_rate", "false_alarm_runs", "isolation_accuracy",
-)  # fmt: skip
 
 
 def fault_ids(rows: Sequence[dict[str, Any]]) -> list[str]:
@@ -50,15 +46,15 @@ def fault_records(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             detected = row.get(f"{fid}.detected")
             if detected is None:
                 continue
-            m = f = f"{fid}."
-            target = row.get(f"{m}isolated_as.target")
+            f = f"{fid}."
+            target = row.get(f"{f}isolated_as.target")
             out.append({
                 "row": row, "fault": fid, "detected": bool(detected),
-                "delay": row.get(f"{m}detection_delay"),
-                "correct": bool(row.get(f"{m}isolation_correct")),
+                "delay": row.get(f"{f}detection_delay"),
+                "correct": bool(row.get(f"{f}isolation_correct")),
                 "true": f"{row.get(f + 'target')}/{row.get(f + 'joint')}",
                 "isolated": "none" if target is None
-                else f"{target}/{row.get(m + 'isolated_as.joint')}",
+                else f"{target}/{row.get(f + 'isolated_as.joint')}",
                 "magnitude": row.get(f"{f}magnitude"),
             })  # fmt: skip
     return out
@@ -192,21 +188,16 @@ def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str,
         names = _as_list(x["row"].get("residuals"))
         fired = set(_as_list(x["row"].get(f"{x['fault']}.residuals_fired")))
         tuning = _tuning(x["row"].get("observer"))
-        for fam in {_family(r) + tuning for r in names}:
-            cell = fired_by.setdefault((fam, x["true"]), {})
-            for r in (r for r in names if _family(r) + tuning == fam):
-                cell.setdefault(r, []).append(int(r in fired))
+        for r in names:
+            cell = fired_by.setdefault((_family(r) + tuning, x["true"]), {})
+            cell.setdefault(r, []).append(int(r in fired))
     out: dict[str, list[dict[str, Any]]] = {}
     for (fam, true), cell in sorted(
         fired_by.items(), key=lambda kv: (kv[0][0], _natural(kv[0][1]))
     ):
+        ordered = sorted(cell.items(), key=lambda kv: _natural(kv[0]))
         row = {"fault \\ residual": true}
-        row.update(
-            {
-                r.rsplit(".", 1)[1]: float(np.mean(v))
-                for r, v in sorted(cell.items(), key=lambda kv: _natural(kv[0]))
-            }
-        )
+        row.update((r.rsplit(".", 1)[1], float(np.mean(v))) for r, v in ordered)
         out.setdefault(fam, []).append(row)
     return out
 

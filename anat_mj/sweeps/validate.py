@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 from anat_mj.config.limits import Checks
 from anat_mj.errors import ScenarioError
-from anat_mj.sweeps.spec import RunPoint, SweepError, canonical_json
+from anat_mj.sweeps.spec import RunPoint, SweepError, canonical_json, is_int
 
 
 @dataclass(frozen=True)
@@ -24,12 +24,6 @@ class ValidationStats:
     runs: int
     distinct: int
     seconds: float
-
-
-def _check_seed(source: str, point: RunPoint) -> None:
-    seed = point.seed
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise SweepError(f"{source}: {point.label()}: seed: expected an integer >= 0, got {seed!r}")
 
 
 def validate_points(
@@ -51,7 +45,10 @@ def validate_points(
     t0 = time.perf_counter()
     done: set[str] = set()
     for point in points:
-        _check_seed(source, point)
+        if not is_int(point.seed, 0):
+            raise SweepError(
+                f"{source}: {point.label()}: seed: expected an integer >= 0, got {point.seed!r}"
+            )
         key = canonical_json({k: v for k, v in point.scenario.items() if k != "seed"})
         if key in done:
             continue
