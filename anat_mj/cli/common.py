@@ -23,6 +23,7 @@ __all__ = [
     "default_out",
     "print_error",
     "progress_bar",
+    "run_command",
 ]
 
 EXIT_OK = 0
@@ -139,3 +140,12 @@ def print_error(exc: AnatError) -> None:
     """``anat-mj: error: <file>: <key>: ...`` on stderr, one such line per problem."""
     for line in str(exc).splitlines() or [""]:
         print(f"anat-mj: error: {_clip(line)}", file=sys.stderr)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run the parsed subcommand ``args.func``; an AnatError is printed (exit 2)."""
+    try:
+        return int(args.func(args))
+    except AnatError as exc:
+        print_error(exc)
+        return EXIT_INVALID

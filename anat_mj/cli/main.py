@@ -13,16 +13,15 @@ from typing import Any
 
 from anat_mj.cli.common import (
     EXIT_DIVERGED,
-    EXIT_INVALID,
     EXIT_OK,
     _clip,
     add_check_options,
     checks_from,
     default_out,
-    print_error,
     progress_bar,
+    run_command,
 )
-from anat_mj.errors import AnatError, ScenarioError, UsageError
+from anat_mj.errors import ScenarioError, UsageError
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -219,17 +218,11 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--port", type=int, help="web viewer port (default 9090)")
     replay.set_defaults(func=_cmd_replay)
 
-    from anat_mj.cli.sweep import add_parsers as add_sweep_parsers
+    from anat_mj.analysis import compare, thesis_fdi
+    from anat_mj.cli import sweep
 
-    add_sweep_parsers(sub)
-
-    from anat_mj.analysis.compare import add_parsers as add_compare_parsers
-
-    add_compare_parsers(sub)
-
-    from anat_mj.analysis.thesis_fdi import add_parsers as add_fdi_table_parsers
-
-    add_fdi_table_parsers(sub)
+    for module in (sweep, compare, thesis_fdi):  # sweep and report, compare, fdi-tables
+        module.add_parsers(sub)
     return parser
 
 
@@ -239,11 +232,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("default")  # each distinct warning once
         warnings.showwarning = _show_warning
-        try:
-            return int(args.func(args))
-        except AnatError as exc:
-            print_error(exc)
-            return EXIT_INVALID
+        return run_command(args)
 
 
 def _show_warning(

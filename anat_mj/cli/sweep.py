@@ -14,7 +14,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from anat_mj.errors import AnatError
 from anat_mj.sweeps.spec import SweepError
 from anat_mj.sweeps.worker import DEFAULT_BATCH, KEEP_CHOICES
 
@@ -114,20 +113,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _print_summary(rows: list[dict], by: list[str]) -> None:
-    from anat_mj.sweeps.summary import (
-        format_confusion,
-        format_table,
-        group_table,
-        signature_tables,
-    )
+    from anat_mj.sweeps.summary import format_confusion, format_table, group_table, signature_tables
 
     print(format_table(group_table(rows, by)))
-    print()
-    print("isolation (true fault down, isolated as across):")
+    print("\nisolation (true fault down, isolated as across):")
     print(format_confusion(rows))
     for family, table in signature_tables(rows).items():
-        print()
-        print(f"measured signature table, {family} (share of runs each residual fired):")
+        print(f"\nmeasured signature table, {family} (share of runs each residual fired):")
         print(format_table(table))
 
 
@@ -238,14 +230,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Stand-alone entry point with anat-mj's error handling (exit 2 on AnatError)."""
     parser = argparse.ArgumentParser(prog="anat-mj")
     add_parsers(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args))
-    except AnatError as exc:
-        from anat_mj.cli.common import print_error
+    from anat_mj.cli.common import run_command
 
-        print_error(exc)
-        return 2
+    return run_command(parser.parse_args(argv))
 
 
 __all__ = ["SweepError", "add_parsers", "cmd_report", "cmd_sweep", "main"]
