@@ -13,7 +13,10 @@ from typing import Any
 
 from anat_mj.errors import AnatError
 
-_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+_TOKEN = re.compile(rf"({_NAME})|\[(\d+)\]")
+#: A whole key path: a name, then ``.name``, ``[index]`` or ``.[index]`` steps.
+_PATH = re.compile(rf"{_NAME}(?:\.{_NAME}|\.?\[\d+\])*")
 
 
 class KeyPathError(AnatError, ValueError):
@@ -26,28 +29,17 @@ def parse_key_path(path: str) -> tuple[str | int, ...]:
     Raises:
         KeyPathError: The path is empty or malformed.
     """
-    parts: list[str | int] = []
-    pos = 0
-    expect_name = True
-    while pos < len(path):
-        if path[pos] == "." and not expect_name and parts:
-            pos += 1
-            expect_name = True
-            continue
-        match = _TOKEN.match(path, pos)
-        if match is None or (match.group(1) is not None and not expect_name):
-            raise KeyPathError(f"malformed key path {path!r} at character {pos}")
-        if match.group(1) is not None:
-            parts.append(match.group(1))
-        else:
-            if not parts:
-                raise KeyPathError(f"malformed key path {path!r}: starts with an index")
-            parts.append(int(match.group(2)))
-        expect_name = False
-        pos = match.end()
-    if not parts or expect_name:
+    valid = _PATH.match(path)
+    end = valid.end() if valid else 0
+    if valid and end == len(path):
+        return tuple(name or int(index) for name, index in _TOKEN.findall(path))
+    if not valid and re.match(r"\[\d+\]", path):
+        raise KeyPathError(f"malformed key path {path!r}: starts with an index")
+    if valid and path[end] == ".":
+        end += 1  # a dot must be followed by a name or an index
+    if end == len(path):  # empty, or a trailing dot
         raise KeyPathError(f"malformed key path {path!r}")
-    return tuple(parts)
+    raise KeyPathError(f"malformed key path {path!r} at character {end}")
 
 
 def set_path(data: dict[str, Any], path: str, value: Any) -> None:
