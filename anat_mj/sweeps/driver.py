@@ -28,7 +28,6 @@ __all__ = [
     "MAX_ATTEMPTS",
     "SweepOptions",
     "SweepReport",
-    "base_row",
     "batch_size",
     "control_period",
     "group_batches",
@@ -125,24 +124,18 @@ def observer_label(scenario: dict[str, Any]) -> str | None:
     return f"{config['type']}({', '.join(f'{k}={v}' for k, v in tuning.items())})"
 
 
-def base_row(point: RunPoint) -> dict[str, Any]:
-    """The columns every row has, whatever became of the run."""
-    observer = observer_label(point.scenario)
-    return {
-        "run_id": point.run_id,
-        **point.values,
-        "scenario": point.scenario.get("name"),
-        "observer": observer,
-    }
-
-
 def _row(point: RunPoint, outcome: Outcome) -> dict[str, Any]:
+    """A run's row: the columns every row has, whatever became of the run, then the
+    worker's metrics."""
     result = outcome.row if outcome.kind == "done" else None
     if result is None:
         status = "timeout" if outcome.kind == "timeout" else "crashed"
         result = {"status": status, "error": outcome.error, "wall_time": None, "metrics": {}}
     return {
-        **base_row(point),
+        "run_id": point.run_id,
+        **point.values,
+        "scenario": point.scenario.get("name"),
+        "observer": observer_label(point.scenario),
         "status": result["status"],
         "error": result["error"],
         "wall_time": result["wall_time"],

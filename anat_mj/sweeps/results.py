@@ -34,12 +34,6 @@ TABLE = "results.parquet"
 MANIFEST = "sweep.json"
 
 
-def _clean(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def read_journal(path: Path) -> dict[str, dict[str, Any]]:
     """Rows by run id (later rows win); a torn or corrupt line is skipped."""
     rows: dict[str, dict[str, Any]] = {}
@@ -142,7 +136,9 @@ class ResultsStore:
 
     def append(self, row: dict[str, Any]) -> None:
         """Journal one finished row now; rewrite the table if it is due."""
-        row = {k: _clean(v) for k, v in row.items()}
+        row = {  # NaN and ±inf: null in the journal and the table
+            k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in row.items()
+        }
         self._handle.write(json.dumps(row, allow_nan=False) + "\n")
         self._handle.flush()
         self.rows.pop(row["run_id"], None)
