@@ -303,13 +303,16 @@ def _set_x(ax: Any, values: Sequence[float], scale: str) -> None:
     ax.minorticks_off()
 
 
-def _errors(rs: Sequence[dict[str, Any]], mean: str, low: str, high: str) -> np.ndarray:
-    """``yerr`` rows (below, above) for errorbar from the records' ``mean``, ``low`` and
-    ``high`` keys; NaN where there is no interval."""
+def _bars(
+    rs: Sequence[dict[str, Any]], mean: str, low: str, high: str, scale: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """errorbar's values, the records' ``mean`` key, and its ``yerr`` rows (below, above)
+    from their ``low`` and ``high`` keys, both times ``scale``; NaN where there is no
+    value or interval."""
     m, lo, hi = (
         np.array([np.nan if r[k] is None else r[k] for r in rs], float) for k in (mean, low, high)
     )
-    return np.clip(np.vstack([m - lo, hi - m]), 0.0, None)  # rounding: 1e-17 below
+    return scale * m, scale * np.clip(np.vstack([m - lo, hi - m]), 0.0, None)  # 1e-17 below
 
 
 def _count_strip(
@@ -375,11 +378,9 @@ def _plot_magnitude(table: list[dict[str, Any]], path: Path, title: str = "") ->
         }
         for name, rs in series.items():
             look = _look(style, name)
-            rate = [100 * r["detection_rate"] for r in rs]
-            rate_err = 100 * _errors(rs, "detection_rate", "rate_ci_low", "rate_ci_high")
+            rate, rate_err = _bars(rs, "detection_rate", "rate_ci_low", "rate_ci_high", 100)
             ax_rate.errorbar(xs[name], rate, yerr=rate_err, **look)
-            delay = [np.nan if r["delay_mean"] is None else r["delay_mean"] for r in rs]
-            delay_err = _errors(rs, "delay_mean", "delay_ci_low", "delay_ci_high")
+            delay, delay_err = _bars(rs, "delay_mean", "delay_ci_low", "delay_ci_high")
             ax_delay.errorbar(xs[name], delay, yerr=delay_err, **look)
         _count_strip(strips[0], series, xs, names, style, "detected", "detected\n/ n")
         _count_strip(strips[1], series, xs, names, style, "undetected", "not detected\n/ n")
@@ -488,11 +489,9 @@ def _plot_roc(
     scale = _scale(thresholds)
     for name, rs in by_obs.items():
         colour, look = style[name][0], _look(style, name)
-        far = [100 * r["false_alarm_rate"] for r in rs]
-        far_err = 100 * _errors(rs, "false_alarm_rate", "far_ci_low", "far_ci_high")
+        far, far_err = _bars(rs, "false_alarm_rate", "far_ci_low", "far_ci_high", 100)
         ax_thr.errorbar([r[key] for r in rs], far, yerr=far_err, **look)
-        tdr = [np.nan if r["detection_rate"] is None else 100 * r["detection_rate"] for r in rs]
-        tdr_err = 100 * _errors(rs, "detection_rate", "rate_ci_low", "rate_ci_high")
+        tdr, tdr_err = _bars(rs, "detection_rate", "rate_ci_low", "rate_ci_high", 100)
         ax_roc.errorbar(far, tdr, xerr=far_err, yerr=tdr_err, alpha=0.9, **look)
         sizes = {(r["runs"], r["faults"]) for r in rs}
         if len(sizes) == 1:

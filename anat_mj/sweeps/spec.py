@@ -224,14 +224,12 @@ def _value_lists(source: str, section: str, data: Any) -> dict[str, list[Any]]:
         return {}
     if not isinstance(data, dict):
         raise _fail(source, section, f"expected a mapping of key path → list, got {data!r}")
-    out: dict[str, list[Any]] = {}
     for key, values in data.items():
         _check_path(source, section, key)
         if not isinstance(values, list) or not values:
             raise _fail(source, f"{section}.{key}", f"expected a non-empty list, got {values!r}")
         _check_json(source, f"{section}.{key}", values)
-        out[key] = values
-    return out
+    return dict(data)
 
 
 def _parse_bases(source: str, data: Any, here: Path) -> list[tuple[str | None, dict[str, Any]]]:
