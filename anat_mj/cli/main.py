@@ -227,28 +227,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     with warnings.catch_warnings():
         warnings.simplefilter("default")  # each distinct warning once
         warnings.showwarning = _show_warning
         return run_command(args)
 
 
-def _show_warning(
-    message: Warning | str,
-    category: type[Warning],
-    filename: str,
-    lineno: int,
-    file: Any = None,
-    line: str | None = None,
-) -> None:
+def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kw: Any) -> None:
     """anat-mj's own warnings as ``anat-mj: warning: ...`` lines; others as Python
-    prints them."""
+    prints them (``args`` and ``kw``: the file name, line number, file and line)."""
     from anat_mj.errors import AnatWarning
 
     if not issubclass(category, AnatWarning):
-        _python_showwarning(message, category, filename, lineno, file, line)
+        _python_showwarning(message, category, *args, **kw)
         return
     for text in str(message).splitlines():
         print(f"anat-mj: warning: {_clip(text)}", file=sys.stderr)

@@ -171,8 +171,7 @@ def _prepare_out(sweep: Sweep, points: list[RunPoint], options: SweepOptions) ->
 def _default(field: str) -> Any:
     from anat_mj.config.scenario import Scenario
 
-    info = Scenario.model_fields[field]
-    return info.default_factory() if info.default_factory is not None else info.default
+    return Scenario.model_fields[field].get_default(call_default_factory=True)
 
 
 def control_period(scenario: dict[str, Any]) -> float:
