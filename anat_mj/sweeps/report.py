@@ -561,13 +561,13 @@ def write_report(
     by = group_by or manifest.get("group_by") or []
     statuses = Counter(str(r.get("status")) for r in rows)
     magnitudes = magnitude_table(rows)
-    md = [f"# Sweep {manifest.get('name', sweep_dir.name)}", "",
+    title = str(manifest.get("name", sweep_dir.name))
+    md = [f"# Sweep {title}", "",
           f"{len(rows)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(statuses.items())),
           "", f"## Summary by {', '.join(by) or '(all runs)'}", "",
           format_table(group_table(rows, by), markdown=True), "",
           "## Detection against fault magnitude", "",
           format_table(magnitudes, markdown=True), ""]  # fmt: skip
-    title = str(manifest.get("name", sweep_dir.name))
     if _plot_magnitude(magnitudes, out / "detection_vs_magnitude.png", title):
         md += ["![detection against magnitude](detection_vs_magnitude.png)", "",
                "Detection rate with its 95 % Wilson interval (labels: detected/n), mean "

@@ -81,8 +81,7 @@ def rows_to_table(rows: Sequence[dict[str, Any]], first: Sequence[str] = ()) -> 
     from anat_mj.record.dictionary import field_metadata
 
     names = [n for n in first if any(n in r for r in rows)]
-    seen = set(names)
-    rest = sorted({k for r in rows for k in r} - seen)
+    rest = sorted({k for r in rows for k in r} - set(names))
     arrays = {n: _column([r.get(n) for r in rows]) for n in [*names, *rest]}
     axes = tuple(first)
     fields = [
