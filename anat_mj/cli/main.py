@@ -13,16 +13,15 @@ from typing import Any
 
 from anat_mj.cli.common import (
     EXIT_DIVERGED,
-    EXIT_INVALID,
     EXIT_OK,
     _clip,
     add_check_options,
     checks_from,
     default_out,
-    print_error,
     progress_bar,
+    run_command,
 )
-from anat_mj.errors import AnatError, ScenarioError, UsageError
+from anat_mj.errors import ScenarioError, UsageError
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -219,47 +218,29 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--port", type=int, help="web viewer port (default 9090)")
     replay.set_defaults(func=_cmd_replay)
 
-    from anat_mj.cli.sweep import add_parsers as add_sweep_parsers
+    from anat_mj.analysis import compare, thesis_fdi
+    from anat_mj.cli import sweep
 
-    add_sweep_parsers(sub)
-
-    from anat_mj.analysis.compare import add_parsers as add_compare_parsers
-
-    add_compare_parsers(sub)
-
-    from anat_mj.analysis.thesis_fdi import add_parsers as add_fdi_table_parsers
-
-    add_fdi_table_parsers(sub)
+    for module in (sweep, compare, thesis_fdi):  # sweep and report, compare, fdi-tables
+        module.add_parsers(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     with warnings.catch_warnings():
         warnings.simplefilter("default")  # each distinct warning once
         warnings.showwarning = _show_warning
-        try:
-            return int(args.func(args))
-        except AnatError as exc:
-            print_error(exc)
-            return EXIT_INVALID
+        return run_command(args)
 
 
-def _show_warning(
-    message: Warning | str,
-    category: type[Warning],
-    filename: str,
-    lineno: int,
-    file: Any = None,
-    line: str | None = None,
-) -> None:
+def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kw: Any) -> None:
     """anat-mj's own warnings as ``anat-mj: warning: ...`` lines; others as Python
-    prints them."""
+    prints them (``args`` and ``kw``: the file name, line number, file and line)."""
     from anat_mj.errors import AnatWarning
 
     if not issubclass(category, AnatWarning):
-        _python_showwarning(message, category, filename, lineno, file, line)
+        _python_showwarning(message, category, *args, **kw)
         return
     for text in str(message).splitlines():
         print(f"anat-mj: warning: {_clip(text)}", file=sys.stderr)

@@ -32,14 +32,6 @@ import pyarrow.parquet as pq
 JOURNAL = "results.jsonl"
 TABLE = "results.parquet"
 MANIFEST = "sweep.json"
-#: Statuses of a run that did not produce metrics.
-FAILED = ("error", "crashed", "timeout", "diverged")
-
-
-def _clean(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def read_journal(path: Path) -> dict[str, dict[str, Any]]:
@@ -89,8 +81,7 @@ def rows_to_table(rows: Sequence[dict[str, Any]], first: Sequence[str] = ()) -> 
     from anat_mj.record.dictionary import field_metadata
 
     names = [n for n in first if any(n in r for r in rows)]
-    seen = set(names)
-    rest = sorted({k for r in rows for k in r} - seen)
+    rest = sorted({k for r in rows for k in r} - set(names))
     arrays = {n: _column([r.get(n) for r in rows]) for n in [*names, *rest]}
     axes = tuple(first)
     fields = [
@@ -144,7 +135,9 @@ class ResultsStore:
 
     def append(self, row: dict[str, Any]) -> None:
         """Journal one finished row now; rewrite the table if it is due."""
-        row = {k: _clean(v) for k, v in row.items()}
+        row = {  # NaN and ±inf: null in the journal and the table
+            k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in row.items()
+        }
         self._handle.write(json.dumps(row, allow_nan=False) + "\n")
         self._handle.flush()
         self.rows.pop(row["run_id"], None)
