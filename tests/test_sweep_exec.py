@@ -106,7 +106,9 @@ def test_timeout_records_the_run_and_goes_on(tmp_path):
         set={"controller.type": "test_sweep_helpers:SleepyController"},
         grid={"controller.sleep": [0.0, 30.0]},
     )
-    run_sweep(sweep, points, options(tmp_path / "out", jobs=2, timeout=1.5))
+    # the limit must leave the quick run its time on a loaded 2-core machine (1.5 s did
+    # not, beside the suite's other worker): the sleeper's 30 s still passes it
+    run_sweep(sweep, points, options(tmp_path / "out", jobs=2, timeout=6.0))
     rows = table(tmp_path / "out")
     assert [r["status"] for r in rows] == ["ok", "timeout"]
     assert "timed out" in rows[1]["error"]
