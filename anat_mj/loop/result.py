@@ -225,16 +225,24 @@ class RunResult:
 
     def save(self, directory: str | Path, *, record: bool = False) -> Path:
         """Write the run directory (timeseries.parquet, summary.json, and run.rrd when
-        ``record``); an existing anat-mj run there is replaced, atomically."""
-        from anat_mj.loop.runner import write_result
+        ``record``); an existing anat-mj run there is replaced, atomically.
 
-        return write_result(
-            self,
-            Path(directory),
-            record=record,
-            scenario_yaml=self.scenario_yaml,
-            body_rate_hz=self.body_rate_hz,
+        Returns:
+            The run directory, also set as :attr:`run_dir`.
+        """
+        from anat_mj.record.files import write_run_directory
+
+        def write_rrd(directory: Path) -> None:
+            from anat_mj.record.rerun import write_recording
+
+            summary = self.summary.to_dict()
+            write_recording(directory, self.model, self.columns, summary, self.scenario_yaml,
+                            body_rate_hz=self.body_rate_hz)  # fmt: skip
+
+        self.run_dir = write_run_directory(
+            Path(directory), self.columns, self.summary.to_dict(), write_rrd if record else None
         )
+        return self.run_dir
 
     def plot(self, path: str | Path | None = None) -> Any:
         """A matplotlib quick look (:func:`anat_mj.record.plot.quick_look`); with

@@ -9,7 +9,6 @@ from typing import Any
 from anat_mj.config.scenario import Scenario
 from anat_mj.loop.lockstep import Lockstep, finish
 from anat_mj.loop.result import RunResult
-from anat_mj.record.files import write_run_directory
 
 
 def native_line() -> str:
@@ -68,44 +67,6 @@ def run_to_directory(
         progress: Optional callable ``progress(done_ticks, total_ticks)``.
     """
     result = run_scenario(scenario, seed=seed, progress=progress)
-    record = scenario.output.rerun if rerun is None else rerun
-    write_result(
-        result,
-        out,
-        record=record,
-        scenario_yaml=scenario_yaml,
-        body_rate_hz=scenario.output.body_rate_hz,
-    )
+    result.scenario_yaml = scenario_yaml
+    result.save(out, record=scenario.output.rerun if rerun is None else rerun)
     return result
-
-
-def write_result(
-    result: RunResult,
-    out: Path,
-    *,
-    record: bool,
-    scenario_yaml: str = "",
-    body_rate_hz: float = 50.0,
-) -> Path:
-    """Write a finished run's directory (atomically), with run.rrd if ``record``.
-
-    Returns:
-        The run directory, also set as ``result.run_dir``.
-    """
-
-    def write_rrd(directory: Path) -> None:
-        from anat_mj.record.rerun import write_recording
-
-        write_recording(
-            directory,
-            result.model,
-            result.columns,
-            result.summary.to_dict(),
-            scenario_yaml,
-            body_rate_hz=body_rate_hz,
-        )
-
-    result.run_dir = write_run_directory(
-        out, result.columns, result.summary.to_dict(), extra=write_rrd if record else None
-    )
-    return result.run_dir

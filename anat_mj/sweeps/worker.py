@@ -195,15 +195,9 @@ def _write_run(task: RunTask, scenario: Any, result: Any, tb: str | None) -> Non
     out = Path(task.runs_dir) / task.run_id
     failed = result is None or result.status != "ok"
     if result is not None:
-        from anat_mj.loop.runner import write_result
-
-        write_result(
-            result,
-            out,
-            record=_wanted(task.rerun, failed),
-            scenario_yaml=yaml.safe_dump(task.scenario, sort_keys=False),
-            body_rate_hz=scenario.output.body_rate_hz,
-        )
+        result.scenario_yaml = yaml.safe_dump(task.scenario, sort_keys=False)
+        result.body_rate_hz = scenario.output.body_rate_hz
+        result.save(out, record=_wanted(task.rerun, failed))
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.yaml").write_text(yaml.safe_dump(task.scenario, sort_keys=False))
     if tb is not None:
