@@ -22,17 +22,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from anat_mj.native.compiled import load_library, mujoco_pointers
+from anat_mj.native.compiled import WorldPointers, load_checked, world_pointers
 
 __all__ = ["WorldEvaluator", "native_evaluations"]
 
 _SOURCE = Path(__file__).with_name("native_eval.c")
-
-
-class _World(ctypes.Structure):
-    """The C ``World`` of native_eval.c."""
-
-    _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
 
 
 class _Call(ctypes.Structure):
@@ -49,15 +43,12 @@ class _Call(ctypes.Structure):
 
 def native_evaluations() -> ctypes.CDLL | str:
     """The library of native_eval.c, or why there is none (a one-line reason)."""
-    lib = load_library(_SOURCE, link_mujoco=True)
-    if isinstance(lib, str):
-        return lib
-    if (lib.anat_eval_world_size(), lib.anat_eval_call_size()) != (
-        ctypes.sizeof(_World),
-        ctypes.sizeof(_Call),
-    ):
-        return "native_eval.c: the World or Call layout differs from evaluate.py's"
-    return lib
+    return load_checked(
+        _SOURCE,
+        "evaluate.py",
+        anat_eval_world_size=("World", WorldPointers),
+        anat_eval_call_size=("Call", _Call),
+    )
 
 
 def _address(shape: tuple[int, ...], a: np.ndarray) -> ctypes.c_void_p:
@@ -126,11 +117,9 @@ class WorldEvaluator:
         self._h = np.zeros((W, n))
         self._rhs = np.zeros((W, n))
         lib = native_evaluations()
-        worlds = (_World * W)()
         try:
             if not isinstance(lib, str):
-                for entry, m, d in zip(worlds, self.models, self.datas, strict=True):
-                    entry.m, entry.d = mujoco_pointers(m, d)
+                worlds = world_pointers(zip(self.models, self.datas, strict=True))
         except OSError:  # no pointer capture: the Python path, with the same bits
             lib = "mujoco_pointers unavailable"
         self.native = not isinstance(lib, str)

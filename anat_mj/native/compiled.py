@@ -22,11 +22,21 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 import mujoco
 
-__all__ = ["cache_dir", "compiler", "enabled", "load_library", "mujoco_pointers"]
+__all__ = [
+    "WorldPointers",
+    "cache_dir",
+    "compiler",
+    "enabled",
+    "load_checked",
+    "load_library",
+    "mujoco_pointers",
+    "world_pointers",
+]
 
 #: Loaded libraries and why the others are not, by source path.
 _loaded: dict[Path, ctypes.CDLL | str] = {}
@@ -139,6 +149,43 @@ def load_library(source: Path, link_mujoco: bool = False) -> ctypes.CDLL | str:
         except OSError as exc:
             _loaded[source] = str(exc)
     return _loaded[source]
+
+
+def load_checked(
+    source: Path, mirror: str, **structs: tuple[str, type[ctypes.Structure]]
+) -> ctypes.CDLL | str:
+    """:func:`load_library` of ``source``, linked to MuJoCo, whose structs match their
+    ctypes mirrors: each keyword ``f`` names the library's ``f()``, which returns the
+    ``sizeof`` of the C struct in its (C name, ctypes mirror) pair.
+
+    Returns:
+        The library, or a one-line reason: :func:`load_library`'s, or
+        ``"<source>: the <C names> layout differs from <mirror>'s"``.
+    """
+    lib = load_library(source, link_mujoco=True)
+    if isinstance(lib, str):
+        return lib
+    if any(getattr(lib, f)() != ctypes.sizeof(t) for f, (_, t) in structs.items()):
+        names = " or ".join(name for name, _ in structs.values())
+        return f"{source.name}: the {names} layout differs from {mirror}'s"
+    return lib
+
+
+class WorldPointers(ctypes.Structure):
+    """One world's ``mjModel*`` and ``mjData*``: the C ``World`` of native_eval.c and
+    native_step.c."""
+
+    _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
+
+
+def world_pointers(pairs: Iterable[tuple[mujoco.MjModel, mujoco.MjData]]) -> ctypes.Array:
+    """A C array of :class:`WorldPointers`, one per (model, data) pair, from
+    :func:`mujoco_pointers` (which raises OSError)."""
+    pairs = list(pairs)
+    worlds = (WorldPointers * len(pairs))()
+    for entry, (m, d) in zip(worlds, pairs, strict=True):
+        entry.m, entry.d = mujoco_pointers(m, d)
+    return worlds
 
 
 _POINTERS = Path(__file__).with_name("native_pointers.c")

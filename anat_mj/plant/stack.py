@@ -21,18 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from anat_mj.errors import SimulationDivergedError
-from anat_mj.native.compiled import load_library, mujoco_pointers
+from anat_mj.native.compiled import WorldPointers, load_checked, world_pointers
 from anat_mj.plant.plant import Plant
 
 __all__ = ["PlantStack", "native_physics"]
 
 _SOURCE = Path(__file__).with_name("native_step.c")
-
-
-class _World(ctypes.Structure):
-    """The C ``World`` of native_step.c."""
-
-    _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
 
 
 class _Stack(ctypes.Structure):
@@ -50,13 +44,12 @@ class _Stack(ctypes.Structure):
 
 def native_physics() -> ctypes.CDLL | str:
     """The library of native_step.c, or why there is none (a one-line reason)."""
-    lib = load_library(_SOURCE, link_mujoco=True)
-    if isinstance(lib, str):
-        return lib
-    sizes = (lib.anat_step_world_size(), lib.anat_step_stack_size())
-    if sizes != (ctypes.sizeof(_World), ctypes.sizeof(_Stack)):
-        return "native_step.c: the World or Stack layout differs from stack.py's"
-    return lib
+    return load_checked(
+        _SOURCE,
+        "stack.py",
+        anat_step_world_size=("World", WorldPointers),
+        anat_step_stack_size=("Stack", _Stack),
+    )
 
 
 class PlantStack:
@@ -108,10 +101,8 @@ class PlantStack:
         self._all_native = False
         if not self.native.any():
             return
-        worlds = (_World * W)()
         try:
-            for entry, p in zip(worlds, self.plants, strict=True):
-                entry.m, entry.d = mujoco_pointers(p.model, p.data)
+            worlds = world_pointers((p.model, p.data) for p in self.plants)
         except OSError:  # no pointer capture: every plant steps by Plant.step
             self.native[:] = False
             self.native_list = self.native.tolist()
