@@ -152,35 +152,29 @@ def load_library(source: Path, link_mujoco: bool = False) -> ctypes.CDLL | str:
 
 
 def load_checked(
-    source: Path, mirror: str, **structs: tuple[str, type[ctypes.Structure]]
+    source: Path, mirror: str, **sizes: tuple[str, type[ctypes.Structure]]
 ) -> ctypes.CDLL | str:
-    """:func:`load_library` of ``source``, linked to MuJoCo, whose structs match their
-    ctypes mirrors: each keyword ``f`` names the library's ``f()``, which returns the
-    ``sizeof`` of the C struct in its (C name, ctypes mirror) pair.
-
-    Returns:
-        The library, or a one-line reason: :func:`load_library`'s, or
-        ``"<source>: the <C names> layout differs from <mirror>'s"``.
-    """
+    """:func:`load_library` of ``source`` linked to MuJoCo, or why there is none, also
+    ``"<file>: the <C names> layout differs from <mirror>'s"`` where a function of the
+    library named by a key of ``sizes`` does not return its (C name, ctypes mirror)'s size."""
     lib = load_library(source, link_mujoco=True)
     if isinstance(lib, str):
         return lib
-    if any(getattr(lib, f)() != ctypes.sizeof(t) for f, (_, t) in structs.items()):
-        names = " or ".join(name for name, _ in structs.values())
+    if any(getattr(lib, f)() != ctypes.sizeof(t) for f, (_, t) in sizes.items()):
+        names = " or ".join(name for name, _ in sizes.values())
         return f"{source.name}: the {names} layout differs from {mirror}'s"
     return lib
 
 
 class WorldPointers(ctypes.Structure):
-    """One world's ``mjModel*`` and ``mjData*``: the C ``World`` of native_eval.c and
-    native_step.c."""
+    """The C ``World`` of native_eval.c and native_step.c: an mjModel* and its mjData*."""
 
     _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
 
 
 def world_pointers(pairs: Iterable[tuple[mujoco.MjModel, mujoco.MjData]]) -> ctypes.Array:
-    """A C array of :class:`WorldPointers`, one per (model, data) pair, from
-    :func:`mujoco_pointers` (which raises OSError)."""
+    """A C array of :class:`WorldPointers` of (model, data) pairs (OSError: as
+    :func:`mujoco_pointers`)."""
     pairs = list(pairs)
     worlds = (WorldPointers * len(pairs))()
     for entry, (m, d) in zip(worlds, pairs, strict=True):

@@ -44,6 +44,8 @@ MODEL_EVALS = ("per_observer", "shared")
 class BankObserver(Observer):
     """Base of the vectorised observer banks.
 
+    Its arguments may be given by position (the observers take theirs by keyword only).
+
     Args:
         scheme: ``"dos"`` or ``"gos"``; the class default when None.
         residual: ``"output"`` or ``"fault"``; the class default when None.
@@ -70,7 +72,6 @@ class BankObserver(Observer):
 
     def __init__(
         self,
-        *,
         scheme: str | None = None,
         residual: str | None = None,
         substeps: int = 1,

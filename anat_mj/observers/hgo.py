@@ -60,14 +60,7 @@ class HighGainObserver(BankObserver):
         qhat0: Sequence[float] | None = None,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
-        super().__init__(
-            scheme=scheme,
-            residual=residual,
-            substeps=substeps,
-            model_eval=model_eval,
-            qhat0=qhat0,
-            qdhat0=qdhat0,
-        )
+        super().__init__(scheme, residual, substeps, model_eval, qhat0, qdhat0)
         self.w = positive(self.name, "w", w)
         if isinstance(T, bool) or not isinstance(T, (int, float)) or not 0 < T < 1:
             raise ScenarioError(f"hgo.T: expected a number in (0, 1), got {T!r}")
@@ -117,15 +110,7 @@ class ExponentialHighGainObserver(HighGainObserver):
         qdhat0: Sequence[float] | None = None,
     ) -> None:
         self.theta = theta
-        BankObserver.__init__(
-            self,
-            scheme=scheme,
-            residual=residual,
-            substeps=substeps,
-            model_eval=model_eval,
-            qhat0=qhat0,
-            qdhat0=qdhat0,
-        )
+        BankObserver.__init__(self, scheme, residual, substeps, model_eval, qhat0, qdhat0)
         self.gains = self._gains()
 
     def _gains(self) -> np.ndarray:

@@ -10,6 +10,7 @@ The unknown input z (acceleration units) gives Δτ̂ = M(y) z.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -37,8 +38,8 @@ class _SlidingBase(BankObserver):
     reconstructs = True
     model_at_measurement = True
 
-    def __init__(self, *, f_plus: float | Sequence[float] | None, **common) -> None:
-        super().__init__(**common)
+    def __init__(self, f_plus: float | Sequence[float] | None, *common: Any) -> None:
+        super().__init__(*common)
         self._f_plus_given = f_plus
 
     def _f_plus(self) -> np.ndarray:
@@ -83,15 +84,7 @@ class SuperTwistingUIO(_SlidingBase):
         qhat0: Sequence[float] | None = None,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
-        super().__init__(
-            f_plus=f_plus,
-            scheme=scheme,
-            residual=residual,
-            substeps=substeps,
-            model_eval=model_eval,
-            qhat0=qhat0,
-            qdhat0=qdhat0,
-        )
+        super().__init__(f_plus, scheme, residual, substeps, model_eval, qhat0, qdhat0)
         if f_plus is not None:
             per_joint(self.name, "f_plus", f_plus, np.size(f_plus))
         self.filter_tau = positive(self.name, "filter_tau", filter_tau)
@@ -166,15 +159,7 @@ class SuperTwistingTOSMO(_SlidingBase):
         qhat0: Sequence[float] | None = None,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
-        super().__init__(
-            f_plus=f_plus,
-            scheme=scheme,
-            residual=residual,
-            substeps=substeps,
-            model_eval=model_eval,
-            qhat0=qhat0,
-            qdhat0=qdhat0,
-        )
+        super().__init__(f_plus, scheme, residual, substeps, model_eval, qhat0, qdhat0)
         if f_plus is not None:
             per_joint(self.name, "f_plus", f_plus, np.size(f_plus))
         self.coefficients = tuple(per_joint(self.name, "coefficients", coefficients, 3))
