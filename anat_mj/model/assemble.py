@@ -121,47 +121,25 @@ def _adopt_root_classes(spec: mujoco.MjSpec, prefixes: list[str]) -> None:
             spec.delete(main)
 
 
-def _apply_joint_class(
-    spec: mujoco.MjSpec,
-    cls: str,
-    armature: float,
-    damping: float,
-    frictionloss: float,
-    limit: float,
-) -> None:
-    default = spec.find_default(cls)
-    default.joint.armature = armature
-    default.joint.damping = [damping, 0.0, 0.0]
-    default.joint.frictionloss = frictionloss
-    default.actuator.ctrlrange = [-limit, limit]
-    default.actuator.forcerange = [-limit, limit]
-
-
 def _apply_parameters(spec: mujoco.MjSpec, p: ModelParameters, cfg: Configuration) -> None:
     """Write the parameters onto the attached elements (and the classes, so the
     written MJCF stays compact)."""
-    classes = {
-        "lift": (p.lift_armature, p.lift_damping, p.lift_frictionloss, None),
-        "rotary": (
-            p.rotary_armature,
-            p.rotary_damping,
-            p.rotary_frictionloss,
-            p.rotary_torque_limit,
-        ),
-        "wrist": (p.wrist_armature, p.wrist_damping, p.wrist_frictionloss, p.wrist_torque_limit),
-    }
-    total_mass = _total_mass(p, cfg)
-    lift_force = p.lift_force(total_mass)
-    for cls, (arm, damp, fric, limit) in classes.items():
-        _apply_joint_class(spec, cls, arm, damp, fric, lift_force if limit is None else limit)
+    lift_force = p.lift_force(_total_mass(p, cfg))
+    limits = {"lift": lift_force, "rotary": p.rotary_torque_limit, "wrist": p.wrist_torque_limit}
+
+    def put(joint: mujoco.MjsJoint, actuator: mujoco.MjsActuator, cls: str) -> None:
+        joint.armature = getattr(p, f"{cls}_armature")
+        joint.damping = [getattr(p, f"{cls}_damping"), 0.0, 0.0]
+        joint.frictionloss = getattr(p, f"{cls}_frictionloss")
+        actuator.ctrlrange = [-limits[cls], limits[cls]]
+        actuator.forcerange = [-limits[cls], limits[cls]]
+
+    for cls in limits:
+        default = spec.find_default(cls)
+        put(default.joint, default.actuator, cls)
     for joint in spec.joints:
         cls = joint.classname.name
-        arm, damp, fric, limit = classes[cls]
-        joint.armature, joint.damping, joint.frictionloss = arm, [damp, 0.0, 0.0], fric
-        actuator = spec.actuator(joint.name)
-        limit = lift_force if limit is None else limit
-        actuator.ctrlrange = [-limit, limit]
-        actuator.forcerange = [-limit, limit]
+        put(joint, spec.actuator(joint.name), cls)
         sensor = spec.sensor(joint.name)
         lift = cls == "lift"
         sensor.noise = p.lift_encoder_noise if lift else p.rotary_encoder_noise
@@ -205,18 +183,25 @@ def _shape_rotary(body: mujoco.MjsBody, p: ModelParameters) -> None:
 
 def _shape_wrist(spec: mujoco.MjSpec, first: int, p: ModelParameters) -> None:
     a, b, c = (spec.body(f"link{first + k}") for k in range(3))
-    a.pos = [0, 0, p.l2]
-    a.mass, a.ipos, a.inertia = p.wrist_masses[0], [p.l3, 0, 0], [p.wrist_inertias[0]] * 3
-    b.pos = [p.l3, 0, 0]
-    b.mass, b.ipos, b.inertia = p.wrist_masses[1], [0, -p.l4, 0], [p.wrist_inertias[1]] * 3
-    c.pos = [0, -p.l4, 0]
-    c.mass, c.ipos, c.inertia = p.wrist_masses[2], [0, 0, -p.l5], [p.wrist_inertias[2]] * 3
-    for geom in a.geoms:
-        if geom.name.endswith("_hull"):
-            geom.fromto = [0, 0, 0, p.l3, 0, 0]
-    for geom in b.geoms:
-        if geom.name.endswith("_hull"):
-            geom.fromto = [0, 0, 0, 0, -p.l4, 0]
+    a.pos, b.pos, c.pos = [0, 0, p.l2], [p.l3, 0, 0], [0, -p.l4, 0]
+    ipos = ([p.l3, 0, 0], [0, -p.l4, 0], [0, 0, -p.l5])
+    for body, mass, com, inertia in zip(
+        (a, b, c), p.wrist_masses, ipos, p.wrist_inertias, strict=True
+    ):
+        body.mass, body.ipos, body.inertia = mass, com, [inertia] * 3
+    for body, end in ((a, [p.l3, 0, 0]), (b, [0, -p.l4, 0])):
+        for geom in body.geoms:
+            if geom.name.endswith("_hull"):
+                geom.fromto = [0, 0, 0, *end]
+
+
+def _attach(
+    spec: mujoco.MjSpec, tip: mujoco.MjsSite, module: str, body: str, prefix: str, first: int
+) -> int:
+    """Attach a copy of ``module``'s ``body`` at ``tip`` and name its elements from joint
+    ``first`` on (:func:`_rename_module`). Returns the number of its joints."""
+    tip.attach_body(_load_module(module).body(body), prefix, "")
+    return _rename_module(spec, prefix, first)
 
 
 def build_spec(
@@ -234,10 +219,8 @@ def build_spec(
     next_joint = 1
     if prismatic:
         mount = spec.worldbody.add_site(name="mount")
-        lift = _load_module("prismatic")
-        mount.attach_body(lift.body("base"), "lift_", "")
         prefixes.append("lift_")
-        next_joint += _rename_module(spec, "lift_", next_joint)
+        next_joint += _attach(spec, mount, "prismatic", "base", "lift_", next_joint)
         spec.body("lift_base").name = "base"
         spec.delete(spec.site("mount"))
         _shape_lift(spec.body("link1"), p)
@@ -255,20 +238,16 @@ def build_spec(
         )
         tip = base.add_site(name="base_tip", pos=[0, 0, h])
     for k in range(trunk):
-        prefix = f"trunk{k + 1}_"
-        tip.attach_body(_load_module("rotary").body("link"), prefix, "")
-        prefixes.append(prefix)
+        prefixes.append(f"trunk{k + 1}_")
         index = next_joint
-        next_joint += _rename_module(spec, prefix, next_joint)
+        next_joint += _attach(spec, tip, "rotary", "link", prefixes[-1], next_joint)
         _shape_rotary(spec.body(f"link{index}"), p)
         tip = spec.site(f"link{index}_tip")
     if wrist:
-        tip.attach_body(_load_module("wrist").body("link"), "wrist_", "")
         prefixes.append("wrist_")
-        first = next_joint
-        next_joint += _rename_module(spec, "wrist_", next_joint)
-        _shape_wrist(spec, first, p)
-    if not wrist:
+        _attach(spec, tip, "wrist", "link", "wrist_", next_joint)
+        _shape_wrist(spec, next_joint, p)
+    else:
         # Arms without the wrist end at the last module's tip: mark it as the tool.
         tip.parent.add_site(name="tool", pos=list(tip.pos))
     _adopt_root_classes(spec, prefixes)

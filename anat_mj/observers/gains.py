@@ -46,6 +46,14 @@ def vandermonde_gains(lambdas: np.ndarray) -> np.ndarray:
     return -np.linalg.solve(V, lam**m)
 
 
+def companion(K: np.ndarray) -> np.ndarray:
+    """A − KC of eq. 3.22 for gain vector K (first column −K, ones above the diagonal)."""
+    m = K.size
+    Acl = np.eye(m, k=1)
+    Acl[:, 0] = -K
+    return Acl
+
+
 def hgo_scaled_gains(w: float, T: float, order: int = 2) -> np.ndarray:
     """Gains of eq. 3.27 for one joint: ``T^{−j} K_j``, j = 1..order.
 
@@ -74,11 +82,9 @@ def exp_hgo_s_matrix(theta: float, order: int = 2) -> np.ndarray:
         theta: Tuning parameter θ > 0 [1/s].
         order: States per joint.
     """
-    if (
-        isinstance(theta, bool)
-        or not isinstance(theta, (int, float))
-        or not (theta > 0 and np.isfinite(theta))
-    ):
+    if isinstance(theta, bool) or not isinstance(theta, (int, float)) or not theta > 0:
+        raise ScenarioError(f"hgo_exp.theta: expected a finite number > 0, got {theta!r}")
+    if not np.isfinite(theta):
         raise ScenarioError(f"hgo_exp.theta: expected a finite number > 0, got {theta!r}")
     idx = np.arange(1, order + 1)
     S = np.empty((order, order))
