@@ -38,13 +38,7 @@ from anat_mj.plant.layout import ModelLayout, check_faults
 from anat_mj.plant.native import NativeWorld, native_hooks
 
 _UNSTABLE = tuple(
-    int(w)
-    for w in (
-        mujoco.mjtWarning.mjWARN_BADQPOS,
-        mujoco.mjtWarning.mjWARN_BADQVEL,
-        mujoco.mjtWarning.mjWARN_BADQACC,
-        mujoco.mjtWarning.mjWARN_BADCTRL,
-    )
+    int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}")) for w in ("QPOS", "QVEL", "QACC", "CTRL")
 )
 _POS = int(mujoco.mjtStage.mjSTAGE_POS)
 #: Each encoder's MJCF noise and the model's resolution, no bias walk.
