@@ -22,11 +22,21 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 import mujoco
 
-__all__ = ["cache_dir", "compiler", "enabled", "load_library", "mujoco_pointers"]
+__all__ = [
+    "WorldPointers",
+    "cache_dir",
+    "compiler",
+    "enabled",
+    "load_checked",
+    "load_library",
+    "mujoco_pointers",
+    "world_pointers",
+]
 
 #: Loaded libraries and why the others are not, by source path.
 _loaded: dict[Path, ctypes.CDLL | str] = {}
@@ -139,6 +149,37 @@ def load_library(source: Path, link_mujoco: bool = False) -> ctypes.CDLL | str:
         except OSError as exc:
             _loaded[source] = str(exc)
     return _loaded[source]
+
+
+def load_checked(
+    source: Path, mirror: str, **sizes: tuple[str, type[ctypes.Structure]]
+) -> ctypes.CDLL | str:
+    """:func:`load_library` of ``source`` linked to MuJoCo, or why there is none, also
+    ``"<file>: the <C names> layout differs from <mirror>'s"`` where a function of the
+    library named by a key of ``sizes`` does not return its (C name, ctypes mirror)'s size."""
+    lib = load_library(source, link_mujoco=True)
+    if isinstance(lib, str):
+        return lib
+    if any(getattr(lib, f)() != ctypes.sizeof(t) for f, (_, t) in sizes.items()):
+        names = " or ".join(name for name, _ in sizes.values())
+        return f"{source.name}: the {names} layout differs from {mirror}'s"
+    return lib
+
+
+class WorldPointers(ctypes.Structure):
+    """The C ``World`` of native_eval.c and native_step.c: an mjModel* and its mjData*."""
+
+    _fields_ = [("m", ctypes.c_void_p), ("d", ctypes.c_void_p)]
+
+
+def world_pointers(pairs: Iterable[tuple[mujoco.MjModel, mujoco.MjData]]) -> ctypes.Array:
+    """A C array of :class:`WorldPointers` of (model, data) pairs (OSError: as
+    :func:`mujoco_pointers`)."""
+    pairs = list(pairs)
+    worlds = (WorldPointers * len(pairs))()
+    for entry, (m, d) in zip(worlds, pairs, strict=True):
+        entry.m, entry.d = mujoco_pointers(m, d)
+    return worlds
 
 
 _POINTERS = Path(__file__).with_name("native_pointers.c")

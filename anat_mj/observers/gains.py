@@ -96,7 +96,4 @@ def exp_hgo_s_matrix(theta: float, order: int = 2) -> np.ndarray:
 
 def exp_hgo_gain(theta: float, order: int = 2) -> np.ndarray:
     """Gain S_θ⁻¹Cᵀ of eq. 3.32: ``C(m, j) θ^j``, j = 1..m; all poles at −θ."""
-    S = exp_hgo_s_matrix(theta, order)
-    e1 = np.zeros(order)
-    e1[0] = 1.0
-    return np.linalg.solve(S, e1)
+    return np.linalg.solve(exp_hgo_s_matrix(theta, order), np.eye(order)[0])
