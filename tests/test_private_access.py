@@ -3,7 +3,8 @@
 A name with one leading underscore is an object's own business: another module that
 reads it (``loop._outs``, ``nominal._data``) depends on internals that may change
 under it. The count is over every ``x._name`` in anat_mj/ where ``x`` is not ``self``,
-``cls`` or ``super()`` (e622b43 had 156, 149 of them between the batch and its stages).
+``cls`` or ``super()`` (e622b43 had 156, 149 of them between the batch and its stages),
+and every ``from <another module> import _name``: the same read, made at import.
 """
 
 from __future__ import annotations
@@ -26,6 +27,13 @@ def private_reads(root: Path) -> list[str]:
     hits = []
     for path in sorted(root.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                hits += [
+                    f"{path.relative_to(root)}:{node.lineno} {node.module}.{a.name}"
+                    for a in node.names
+                    if a.name.startswith("_") and not a.name.startswith("__")
+                ]
+                continue
             if not isinstance(node, ast.Attribute):
                 continue
             if not node.attr.startswith("_") or node.attr.startswith("__"):
@@ -45,7 +53,8 @@ def private_reads(root: Path) -> list[str]:
 
 def test_the_counter_finds_a_private_read(tmp_path: Path) -> None:
     (tmp_path / "m.py").write_text("class A:\n    def f(self, b):\n        return b._x, self._y\n")
-    assert private_reads(tmp_path) == ["m.py:3 b._x"]
+    (tmp_path / "n.py").write_text("from m import A, _hidden\nfrom m import __version__\n")
+    assert private_reads(tmp_path) == ["m.py:3 b._x", "n.py:1 m._hidden"]
 
 
 def test_no_module_reads_another_objects_private_attribute() -> None:

@@ -20,6 +20,7 @@ __all__ = [
     "ProgressBar",
     "add_check_options",
     "checks_from",
+    "clip_line",
     "default_out",
     "print_error",
     "progress_bar",
@@ -130,7 +131,8 @@ def default_out(root: str, name: str, source: str) -> Path:
 LINE_LIMIT = 1000
 
 
-def _clip(line: str) -> str:
+def clip_line(line: str) -> str:
+    """``line`` cut to LINE_LIMIT characters, saying how many were left out."""
     if len(line) <= LINE_LIMIT:
         return line
     return f"{line[:LINE_LIMIT]}... ({len(line) - LINE_LIMIT} more characters)"
@@ -139,7 +141,7 @@ def _clip(line: str) -> str:
 def print_error(exc: AnatError) -> None:
     """``anat-mj: error: <file>: <key>: ...`` on stderr, one such line per problem."""
     for line in str(exc).splitlines() or [""]:
-        print(f"anat-mj: error: {_clip(line)}", file=sys.stderr)
+        print(f"anat-mj: error: {clip_line(line)}", file=sys.stderr)
 
 
 def run_command(args: argparse.Namespace) -> int:

@@ -14,9 +14,9 @@ from typing import Any
 from anat_mj.cli.common import (
     EXIT_DIVERGED,
     EXIT_OK,
-    _clip,
     add_check_options,
     checks_from,
+    clip_line,
     default_out,
     progress_bar,
     run_command,
@@ -243,7 +243,7 @@ def _show_warning(message: Warning | str, category: type[Warning], *args: Any, *
         _python_showwarning(message, category, *args, **kw)
         return
     for text in str(message).splitlines():
-        print(f"anat-mj: warning: {_clip(text)}", file=sys.stderr)
+        print(f"anat-mj: warning: {clip_line(text)}", file=sys.stderr)
 
 
 _python_showwarning: Callable[..., None] = warnings.showwarning

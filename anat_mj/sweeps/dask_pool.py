@@ -19,7 +19,13 @@ import logging
 import time
 from typing import Any
 
-from anat_mj.sweeps.executors import ExecutorError, Outcome, _outcomes, _timed_out, unit_timeout
+from anat_mj.sweeps.executors import (
+    ExecutorError,
+    Outcome,
+    timed_out_message,
+    unit_outcomes,
+    unit_timeout,
+)
 from anat_mj.sweeps.worker import Unit, error_row, run_unit, unit_tasks
 
 __all__ = ["DaskPool"]
@@ -91,7 +97,7 @@ class DaskPool:
             return [Outcome(t, "done", row=r) for t, r in zip(tasks, rows, strict=True)]
         exc = future.exception()
         if isinstance(exc, self._distributed.KilledWorker):
-            return _outcomes(unit, "crashed", f"worker lost: {exc}")
+            return unit_outcomes(unit, "crashed", f"worker lost: {exc}")
         return [Outcome(t, "done", row={**error_row(exc), "wall_time": None}) for t in tasks]
 
     def poll(self, timeout: float) -> list[Outcome]:
@@ -112,7 +118,7 @@ class DaskPool:
                 if limit is not None and now - since >= limit:
                     future.cancel()
                     del self._futures[future]
-                    out.extend(_outcomes(unit, "timeout", _timed_out(limit, unit)))
+                    out.extend(unit_outcomes(unit, "timeout", timed_out_message(limit, unit)))
         return out
 
     def close(self) -> None:

@@ -41,6 +41,8 @@ __all__ = [
     "LocalPool",
     "Outcome",
     "default_jobs",
+    "timed_out_message",
+    "unit_outcomes",
     "unit_timeout",
 ]
 
@@ -106,11 +108,13 @@ def unit_timeout(timeout: float | None, unit: Unit) -> float | None:
     return None if timeout is None else timeout * len(unit_tasks(unit))
 
 
-def _outcomes(unit: Unit, kind: str, error: str) -> list[Outcome]:
+def unit_outcomes(unit: Unit, kind: str, error: str) -> list[Outcome]:
+    """One outcome of ``kind`` for each run of the unit, with the same error."""
     return [Outcome(t, kind, error=error) for t in unit_tasks(unit)]
 
 
-def _timed_out(limit: float | None, unit: Unit) -> str:
+def timed_out_message(limit: float | None, unit: Unit) -> str:
+    """The error of a unit that ran past its limit [s]."""
     n = len(unit_tasks(unit))
     return f"timed out after {limit} s" + (f" (a batch of {n} runs)" if n > 1 else "")
 
@@ -222,11 +226,11 @@ class LocalPool:
             if w.task is None:
                 continue
             if not w.process.is_alive():
-                out.extend(_outcomes(w.task, "crashed", _death(w.process.exitcode)))
+                out.extend(unit_outcomes(w.task, "crashed", _death(w.process.exitcode)))
                 self._retire(w, kill=True)
             elif (d := self._deadline(w)) is not None and time.monotonic() >= d:
                 limit = unit_timeout(self.timeout, w.task)
-                out.extend(_outcomes(w.task, "timeout", _timed_out(limit, w.task)))
+                out.extend(unit_outcomes(w.task, "timeout", timed_out_message(limit, w.task)))
                 self._retire(w, kill=True)
         return out
 

@@ -30,7 +30,7 @@ from anat_mj.sweeps.intervals import t_interval, wilson_interval
 from anat_mj.sweeps.results import read_manifest, read_results
 from anat_mj.sweeps.spec import SweepError
 from anat_mj.sweeps.summary import (
-    _as_list,
+    as_list,
     confusion_matrix,
     fault_records,
     format_confusion,
@@ -478,7 +478,7 @@ def _plot_roc(
     if not by_obs:
         return False
     residuals = sorted(
-        {n for r in rows if r.get("status") == "ok" for n in _as_list(r.get("residuals"))}
+        {n for r in rows if r.get("status") == "ok" for n in as_list(r.get("residuals"))}
     )
     unit = threshold_unit(residuals)
     plt = _pyplot()

@@ -185,8 +185,8 @@ def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str,
     """
     fired_by: dict[tuple[str, str], dict[str, list[int]]] = {}
     for x in fault_records(rows):
-        names = _as_list(x["row"].get("residuals"))
-        fired = set(_as_list(x["row"].get(f"{x['fault']}.residuals_fired")))
+        names = as_list(x["row"].get("residuals"))
+        fired = set(as_list(x["row"].get(f"{x['fault']}.residuals_fired")))
         tuning = _tuning(x["row"].get("observer"))
         for r in names:
             cell = fired_by.setdefault((_family(r) + tuning, x["true"]), {})
@@ -202,7 +202,7 @@ def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str,
     return out
 
 
-def _as_list(value: Any) -> list[Any]:
+def as_list(value: Any) -> list[Any]:
     """A list column as stored: a list, or its JSON text (results.parquet)."""
     if value is None:
         return []
