@@ -19,14 +19,15 @@ from anat_mj.task.obstacles import OBSTACLE_PREFIX
 __all__ = ["Clearance", "ClearanceQuery", "arm_geoms", "obstacle_geoms"]
 
 
+def _is_obstacle(model: mujoco.MjModel, geom: int) -> bool:
+    return (model.geom(geom).name or "").startswith(OBSTACLE_PREFIX)
+
+
 def obstacle_geoms(model: mujoco.MjModel, names: Sequence[str] | None = None) -> np.ndarray:
     """Ids of the obstacle geoms: those named in ``names``, or every geom whose name
     starts with ``obstacle_`` when None."""
     if names is None:
-        ids = [
-            i for i in range(model.ngeom) if (model.geom(i).name or "").startswith(OBSTACLE_PREFIX)
-        ]
-        return np.array(ids, dtype=int)
+        return np.array([i for i in range(model.ngeom) if _is_obstacle(model, i)], dtype=int)
     ids = []
     for name in names:
         gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
@@ -39,13 +40,13 @@ def obstacle_geoms(model: mujoco.MjModel, names: Sequence[str] | None = None) ->
 def arm_geoms(model: mujoco.MjModel) -> np.ndarray:
     """Ids of the arm's collision geoms on moving bodies (``contype`` or
     ``conaffinity`` non-zero, body not welded to the world, not an obstacle)."""
-    ids = []
-    for i in range(model.ngeom):
-        if (model.geom(i).name or "").startswith(OBSTACLE_PREFIX):
-            continue
-        collides = model.geom_contype[i] or model.geom_conaffinity[i]
-        if collides and model.body_weldid[model.geom_bodyid[i]] != 0:
-            ids.append(i)
+    ids = [
+        i
+        for i in range(model.ngeom)
+        if not _is_obstacle(model, i)
+        and (model.geom_contype[i] or model.geom_conaffinity[i])
+        and model.body_weldid[model.geom_bodyid[i]] != 0
+    ]
     return np.array(ids, dtype=int)
 
 

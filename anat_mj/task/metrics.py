@@ -62,11 +62,14 @@ def _errors(tool: np.ndarray, tool_ref: np.ndarray) -> np.ndarray:
     return np.linalg.norm(tool - tool_ref, axis=1)
 
 
+def _rms(errors: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(errors**2))) if errors.size else float("nan")
+
+
 def tool_rmse(tool: np.ndarray, tool_ref: np.ndarray) -> float:
     """Root mean square of the tool position error ‖p − p_ref‖ over the samples [m];
     ``tool`` and ``tool_ref`` of shape (m, 3). NaN when m = 0."""
-    errors = _errors(tool, tool_ref)
-    return float(np.sqrt(np.mean(errors**2))) if errors.size else float("nan")
+    return _rms(_errors(tool, tool_ref))
 
 
 def tool_max_error(tool: np.ndarray, tool_ref: np.ndarray) -> float:
@@ -86,12 +89,7 @@ def tool_rmse_post_fault(
     errors = _errors(tool, tool_ref)
     if t.shape != errors.shape:
         raise TaskDefinitionError(f"t: expected shape {errors.shape}, got {t.shape}")
-    after = errors[t >= onset]
-    return float(np.sqrt(np.mean(after**2))) if after.size else float("nan")
-
-
-def _interpolate(t: np.ndarray, tool: np.ndarray, times: np.ndarray) -> np.ndarray:
-    return np.stack([np.interp(times, t, tool[:, axis]) for axis in range(3)], axis=-1)
+    return _rms(errors[t >= onset])
 
 
 def attained_positions(t: np.ndarray, tool: np.ndarray, path: ToolPath) -> np.ndarray:
@@ -103,7 +101,7 @@ def attained_positions(t: np.ndarray, tool: np.ndarray, path: ToolPath) -> np.nd
     if t.shape != (len(tool),) or t.size == 0:
         raise TaskDefinitionError(f"t: expected shape ({len(tool)},) with m > 0, got {t.shape}")
     times = path.waypoint_times
-    attained = _interpolate(t, tool, times)
+    attained = np.stack([np.interp(times, t, tool[:, axis]) for axis in range(3)], axis=-1)
     attained[times > t[-1] + 1e-9] = np.nan
     return attained
 

@@ -13,7 +13,6 @@ owns (the obstacle map is known to the controller; it is not plant truth).
 
 from __future__ import annotations
 
-import math
 import re
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
@@ -23,7 +22,7 @@ import mujoco
 import numpy as np
 
 from anat_mj.errors import quote
-from anat_mj.task.errors import TaskDefinitionError
+from anat_mj.task.errors import TaskDefinitionError, check_number, check_vector
 
 __all__ = [
     "OBSTACLE_PREFIX",
@@ -49,22 +48,9 @@ _NAME = re.compile(r"^[A-Za-z0-9_]+$")
 
 
 def _vector(value: object, size: int, what: str) -> np.ndarray:
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TaskDefinitionError(f"{what}: expected {size} numbers, got {quote(value)}") from exc
-    if array.shape != (size,) or not np.all(np.isfinite(array)):
-        raise TaskDefinitionError(f"{what}: expected {size} finite numbers, got {quote(value)}")
+    array = check_vector(value, size, what)
     array.setflags(write=False)
     return array
-
-
-def _positive(value: object, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
-        raise TaskDefinitionError(f"{what}: expected a number [m], got {quote(value)}")
-    if not (math.isfinite(value) and value > 0.0):
-        raise TaskDefinitionError(f"{what}: expected a finite value > 0 [m], got {value}")
-    return float(value)
 
 
 def _fmt(values: Iterable[float]) -> str:
@@ -97,11 +83,11 @@ class Obstacle(ABC):
 
     def to_xml(self, index: int = 0) -> str:
         """The MJCF ``<geom>`` element (for the ``<worldbody>``)."""
-        kind = {mujoco.mjtGeom.mjGEOM_SPHERE: "sphere", mujoco.mjtGeom.mjGEOM_BOX: "box"}
+        kind = self.geom_type.name.removeprefix("mjGEOM_").lower()
         size = self.geom_size()
         size_text = _fmt(size[:1] if self.geom_type == mujoco.mjtGeom.mjGEOM_SPHERE else size)
         return (
-            f'<geom name="{self.geom_name(index)}" type="{kind[self.geom_type]}" '
+            f'<geom name="{self.geom_name(index)}" type="{kind}" '
             f'pos="{_fmt(self.center)}" quat="{_fmt(self.geom_quat())}" size="{size_text}" '
             f'contype="{OBSTACLE_CONTYPE}" conaffinity="{OBSTACLE_CONAFFINITY}" '
             f'group="{OBSTACLE_GROUP}" rgba="{_fmt(OBSTACLE_RGBA)}"/>'
@@ -138,7 +124,7 @@ class Sphere(Obstacle):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vector(self.center, 3, "sphere center"))
-        object.__setattr__(self, "radius", _positive(self.radius, "sphere radius"))
+        object.__setattr__(self, "radius", check_number(self.radius, "sphere radius", unit=" [m]"))
         object.__setattr__(self, "name", _check_name(self.name))
 
     @property
@@ -203,19 +189,13 @@ class Box(Obstacle):
         return np.array([1.0, 0.0, 0.0, 0.0]) if self.quat is None else self.quat.copy()
 
 
-def _unique_names(obstacles: Sequence[Obstacle]) -> list[str]:
-    names = [o.geom_name(i) for i, o in enumerate(obstacles)]
-    seen: set[str] = set()
-    for name in names:
-        if name in seen:
-            raise TaskDefinitionError(f"obstacles: geom name {name!r} used twice in {names}")
-        seen.add(name)
-    return names
-
-
 def geom_names(obstacles: Sequence[Obstacle]) -> tuple[str, ...]:
     """The geom names :func:`add_to_spec` / :func:`add_to_xml` give the obstacles."""
-    return tuple(_unique_names(obstacles))
+    names = [o.geom_name(i) for i, o in enumerate(obstacles)]
+    for name in names:
+        if names.count(name) > 1:
+            raise TaskDefinitionError(f"obstacles: geom name {name!r} used twice in {names}")
+    return tuple(names)
 
 
 def add_to_spec(spec: mujoco.MjSpec, obstacles: Sequence[Obstacle]) -> tuple[str, ...]:
@@ -227,7 +207,7 @@ def add_to_spec(spec: mujoco.MjSpec, obstacles: Sequence[Obstacle]) -> tuple[str
     tuple of str
         The geom names added.
     """
-    names = _unique_names(obstacles)
+    names = geom_names(obstacles)
     for name, obstacle in zip(names, obstacles, strict=True):
         if spec.geom(name) is not None:
             raise TaskDefinitionError(f"obstacles: the model already has a geom {name!r}")
@@ -242,13 +222,13 @@ def add_to_spec(spec: mujoco.MjSpec, obstacles: Sequence[Obstacle]) -> tuple[str
             group=OBSTACLE_GROUP,
             rgba=list(OBSTACLE_RGBA),
         )
-    return tuple(names)
+    return names
 
 
 def add_to_xml(xml: str, obstacles: Sequence[Obstacle]) -> str:
     """The MJCF text with the obstacles' geoms inserted at the end of its first
     ``<worldbody>``."""
-    names = _unique_names(obstacles)
+    names = geom_names(obstacles)
     end = xml.find("</worldbody>")
     if end < 0:
         raise TaskDefinitionError("xml: expected an MJCF text with a <worldbody> element")

@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from anat_mj.errors import quote
-from anat_mj.task.errors import TaskDefinitionError
+from anat_mj.task.errors import TaskDefinitionError, check_number
 
 __all__ = ["PathSample", "ToolPath", "quintic"]
 
@@ -138,11 +138,7 @@ class ToolPath:
             )
         if not np.all(np.isfinite(points)):
             raise TaskDefinitionError(f"waypoints: expected finite values, got {quote(points)}")
-        speed = self.speed
-        if isinstance(speed, bool) or not isinstance(speed, (int, float, np.floating)):
-            raise TaskDefinitionError(f"speed: expected a number [m/s], got {quote(speed)}")
-        if not (math.isfinite(speed) and speed > 0.0):
-            raise TaskDefinitionError(f"speed: expected a finite value > 0 [m/s], got {speed}")
+        speed = check_number(self.speed, "speed", unit=" [m/s]")
         cycles = self.cycles
         if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1:
             raise TaskDefinitionError(f"cycles: expected an integer >= 1, got {quote(cycles)}")
@@ -165,10 +161,10 @@ class ToolPath:
                 f"waypoints: segment {i} -> {j} has zero length: {points[i].tolist()} "
                 f"repeated{hint}"
             )
-        durations = lengths / float(speed)
+        durations = lengths / speed
         starts = np.concatenate(([0.0], np.cumsum(durations)[:-1]))
         object.__setattr__(self, "waypoints", _readonly(points))
-        object.__setattr__(self, "speed", float(speed))
+        object.__setattr__(self, "speed", speed)
         object.__setattr__(self, "cycles", int(cycles))
         object.__setattr__(self, "orientation", self._validated_orientation())
         object.__setattr__(self, "_starts", _readonly(starts))
@@ -226,15 +222,8 @@ class ToolPath:
         closed path waypoint 0 counts as reached at the *end* of each cycle (its
         return; the start at t = 0 is the initial condition); on an open path at t = 0.
         """
-        k = len(self.waypoints)
         arrivals = self._starts + self._durations  # end of segment i
-        per_cycle = np.empty(k)
-        if self.closed:
-            per_cycle[1:] = arrivals[:-1]
-            per_cycle[0] = arrivals[-1]
-        else:
-            per_cycle[0] = 0.0
-            per_cycle[1:] = arrivals
+        per_cycle = np.roll(arrivals, 1) if self.closed else np.concatenate(([0.0], arrivals))
         offsets = self.cycle_duration * np.arange(self.cycles)[:, None]
         return offsets + per_cycle[None, :]
 

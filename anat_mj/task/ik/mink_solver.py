@@ -27,13 +27,11 @@ import mujoco
 import numpy as np
 
 from anat_mj.task.clearance import ClearanceQuery
-from anat_mj.task.errors import IkSolveError
+from anat_mj.task.errors import IkSolveError, check_number
 from anat_mj.task.ik.solver import (
     DEFAULT_GAIN,
     IkSolver,
     IkStep,
-    _nonnegative,
-    _positive,
     quat_error,
 )
 from anat_mj.task.path import PathSample
@@ -98,23 +96,23 @@ class MinkSolver(IkSolver):
             model, site=site, gain=gain, posture=posture, velocity_limit=velocity_limit
         )
         self.site = site
-        self.orientation_cost = _positive(orientation_cost, "orientation_cost")
+        self.orientation_cost = check_number(orientation_cost, "orientation_cost")
         self.solver_name = solver
         self.configuration = mink.Configuration(self.model)
         self.frame = mink.FrameTask(
             site,
             "site",
-            position_cost=_positive(position_cost, "position_cost"),
+            position_cost=check_number(position_cost, "position_cost"),
             orientation_cost=0.0,
-            lm_damping=_nonnegative(lm_damping, "lm_damping"),
+            lm_damping=check_number(lm_damping, "lm_damping", strict=False),
         )
         self.posture_task = mink.PostureTask(
-            self.model, cost=_nonnegative(posture_cost, "posture_cost")
+            self.model, cost=check_number(posture_cost, "posture_cost", strict=False)
         )
         self.posture_task.set_target(self.posture)
-        self.posture_gain = _nonnegative(posture_gain, "posture_gain [1/s]")
+        self.posture_gain = check_number(posture_gain, "posture_gain [1/s]", strict=False)
         self.tasks: list[mink.Task] = [self.frame, self.posture_task]
-        if _nonnegative(damping_cost, "damping_cost") > 0.0:
+        if check_number(damping_cost, "damping_cost", strict=False) > 0.0:
             self.tasks.append(mink.DampingTask(self.model, cost=damping_cost))
         self.limits: list[mink.Limit] = [mink.ConfigurationLimit(self.model)]
         finite = np.isfinite(self.velocity_limit)
@@ -128,11 +126,11 @@ class MinkSolver(IkSolver):
                 mink.CollisionAvoidanceLimit(
                     self.model,
                     geom_pairs=[(self.clearance.arm.tolist(), self.clearance.obstacles.tolist())],
-                    gain=_positive(collision_gain, "collision_gain"),
-                    minimum_distance_from_collisions=_nonnegative(
-                        collision_min_distance, "collision_min_distance [m]"
+                    gain=check_number(collision_gain, "collision_gain"),
+                    minimum_distance_from_collisions=check_number(
+                        collision_min_distance, "collision_min_distance [m]", strict=False
                     ),
-                    collision_detection_distance=_positive(
+                    collision_detection_distance=check_number(
                         collision_detection_distance, "collision_detection_distance [m]"
                     ),
                 )
@@ -195,13 +193,4 @@ class MinkSolver(IkSolver):
                 f"frozen joints {sorted(frozen)}"
             ) from exc
         qdot = np.asarray(qdot, dtype=float)
-        q_next = np.clip(q + qdot * dt, self.lower, self.upper)
-        for j in frozen:
-            q_next[j] = q[j]  # the constraint holds q̇_j to the QP's tolerance (~1e-14)
-        return IkStep(
-            q=q_next,
-            qdot=qdot,
-            qddot=self._acceleration(qdot, dt),
-            position_error=position_error,
-            orientation_error=orientation_error,
-        )
+        return self._step(q, qdot, dt, frozen, position_error, orientation_error)

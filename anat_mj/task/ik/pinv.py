@@ -32,12 +32,11 @@ import mujoco
 import numpy as np
 
 from anat_mj.task.clearance import ClearanceQuery
+from anat_mj.task.errors import check_number
 from anat_mj.task.ik.solver import (
     DEFAULT_GAIN,
     IkSolver,
     IkStep,
-    _nonnegative,
-    _positive,
     quat_error,
 )
 from anat_mj.task.path import PathSample
@@ -91,12 +90,12 @@ class PinvSolver(IkSolver):
         super().__init__(
             model, site=site, gain=gain, posture=posture, velocity_limit=velocity_limit
         )
-        self.damping = _nonnegative(damping, "damping [m]")
-        self.singular_region = _positive(singular_region, "singular_region [m]")
-        self.damping_floor = _nonnegative(damping_floor, "damping_floor [m]")
-        self.posture_gain = _nonnegative(posture_gain, "posture_gain [1/s]")
-        self.obstacle_gain = _nonnegative(obstacle_gain, "obstacle_gain")
-        self.influence_distance = _positive(influence_distance, "influence_distance [m]")
+        self.damping = check_number(damping, "damping [m]", strict=False)
+        self.singular_region = check_number(singular_region, "singular_region [m]")
+        self.damping_floor = check_number(damping_floor, "damping_floor [m]", strict=False)
+        self.posture_gain = check_number(posture_gain, "posture_gain [1/s]", strict=False)
+        self.obstacle_gain = check_number(obstacle_gain, "obstacle_gain", strict=False)
+        self.influence_distance = check_number(influence_distance, "influence_distance [m]")
         self.clearance = ClearanceQuery(self.model, obstacles)
         self._jacp = np.zeros((3, self.nv))
         self._jacr = np.zeros((3, self.nv))
@@ -172,13 +171,4 @@ class PinvSolver(IkSolver):
             ratio = np.min(self.velocity_limit / np.abs(qdot)) if np.any(qdot) else np.inf
         if ratio < 1.0:
             qdot *= ratio
-        q_next = np.clip(q + qdot * dt, self.lower, self.upper)
-        for j in frozen:
-            q_next[j] = q[j]
-        return IkStep(
-            q=q_next,
-            qdot=qdot,
-            qddot=self._acceleration(qdot, dt),
-            position_error=position_error,
-            orientation_error=orientation_error,
-        )
+        return self._step(q, qdot, dt, frozen, position_error, orientation_error)

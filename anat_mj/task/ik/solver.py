@@ -25,7 +25,6 @@ Every solver works on its own *nominal* MjModel copy and MjData, never on the pl
 from __future__ import annotations
 
 import copy
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -34,7 +33,7 @@ import mujoco
 import numpy as np
 
 from anat_mj.errors import quote
-from anat_mj.task.errors import TaskDefinitionError
+from anat_mj.task.errors import TaskDefinitionError, check_number, check_vector
 from anat_mj.task.path import PathSample
 
 __all__ = ["IkSolver", "IkStep", "default_posture", "quat_error"]
@@ -94,22 +93,6 @@ def quat_error(target: np.ndarray, xmat: np.ndarray) -> np.ndarray:
     return velocity
 
 
-def _positive(value: object, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
-        raise TaskDefinitionError(f"{what}: expected a number, got {quote(value)}")
-    if not (math.isfinite(value) and value > 0.0):
-        raise TaskDefinitionError(f"{what}: expected a finite value > 0, got {value}")
-    return float(value)
-
-
-def _nonnegative(value: object, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
-        raise TaskDefinitionError(f"{what}: expected a number, got {quote(value)}")
-    if not (math.isfinite(value) and value >= 0.0):
-        raise TaskDefinitionError(f"{what}: expected a finite value >= 0, got {value}")
-    return float(value)
-
-
 class IkSolver(ABC):
     """Base of the differential-IK solvers.
 
@@ -150,11 +133,12 @@ class IkSolver(ABC):
         self.site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, site)
         if self.site_id < 0:
             raise TaskDefinitionError(f"site: {site!r} not in the model")
-        self.gain = _positive(gain, "gain [1/s]")
-        if posture is None:
-            self.posture = default_posture(self.model)
-        else:
-            self.posture = self._joint_vector(posture, "posture")
+        self.gain = check_number(gain, "gain [1/s]")
+        self.posture = (
+            default_posture(self.model)
+            if posture is None
+            else check_vector(posture, self.nv, "posture")
+        )
         if velocity_limit is None:
             self.velocity_limit = np.full(self.nv, np.inf)
         else:
@@ -176,24 +160,11 @@ class IkSolver(ABC):
         self.upper = np.where(limited, self.model.jnt_range[:, 1], np.inf)
         self._previous_qdot: np.ndarray | None = None
 
-    def _joint_vector(self, value: object, what: str) -> np.ndarray:
-        try:
-            array = np.array(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise TaskDefinitionError(
-                f"{what}: expected {self.nv} numbers, got {quote(value)}"
-            ) from exc
-        if array.shape != (self.nv,) or not np.all(np.isfinite(array)):
-            raise TaskDefinitionError(
-                f"{what}: expected {self.nv} finite numbers, got {quote(value)}"
-            )
-        return array
-
     def _check_inputs(self, q: np.ndarray, dt: float, frozen: frozenset[int]) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nv,):
             raise TaskDefinitionError(f"q: expected shape ({self.nv},), got {q.shape}")
-        _positive(dt, "dt [s]")
+        check_number(dt, "dt [s]")
         for j in frozen:
             if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < self.nv:
                 raise TaskDefinitionError(
@@ -205,10 +176,24 @@ class IkSolver(ABC):
         """Forget the previous q̇ (the next ``qddot`` is 0)."""
         self._previous_qdot = None
 
-    def _acceleration(self, qdot: np.ndarray, dt: float) -> np.ndarray:
+    def _step(
+        self,
+        q: np.ndarray,
+        qdot: np.ndarray,
+        dt: float,
+        frozen: frozenset[int],
+        position_error: float,
+        orientation_error: float,
+    ) -> IkStep:
+        """The IkStep of ``qdot`` from ``q``: ``q + qdot dt`` clipped to the joint range,
+        frozen joints held at ``q``, and q̈ the difference from the previous q̇."""
+        q_next = np.clip(q + qdot * dt, self.lower, self.upper)
+        for j in frozen:
+            q_next[j] = q[j]
         previous = self._previous_qdot
         self._previous_qdot = qdot.copy()
-        return np.zeros(self.nv) if previous is None else (qdot - previous) / dt
+        qddot = np.zeros(self.nv) if previous is None else (qdot - previous) / dt
+        return IkStep(q_next, qdot, qddot, position_error, orientation_error)
 
     def tool_position(self, q: np.ndarray) -> np.ndarray:
         """Tool-site position (3,) [m] at ``q`` on the nominal model."""
