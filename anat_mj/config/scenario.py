@@ -31,7 +31,15 @@ from pydantic import (
 
 from anat_mj.config.limits import Checks, check_run_size
 from anat_mj.config.plugins import add_scenario_dir
-from anat_mj.config.reference import Hold, Reference
+from anat_mj.config.reference import (
+    Hold,
+    MultiSine,
+    Quintic,
+    Reference,
+    Sine,
+    Step,
+    ToolPathReference,
+)
 from anat_mj.config.suggest import did_you_mean, keys_at
 from anat_mj.config.yaml_io import read_yaml as read_yaml  # re-exported
 from anat_mj.errors import ScenarioError, quote
@@ -151,9 +159,12 @@ class FdiConfig(BaseModel):
     observer: StageConfig | list[StageConfig]
     detector: DetectorConfig | list[DetectorConfig] = Field(default_factory=DetectorConfig)
 
+    def _observers(self) -> list[StageConfig]:
+        return self.observer if isinstance(self.observer, list) else [self.observer]
+
     @model_validator(mode="after")
     def _one_detector_per_bank(self) -> FdiConfig:
-        observers = self.observer if isinstance(self.observer, list) else [self.observer]
+        observers = self._observers()
         if not observers:
             raise ValueError("observer: expected an observer mapping or a non-empty list")
         if isinstance(self.detector, list) and len(self.detector) != len(observers):
@@ -166,9 +177,8 @@ class FdiConfig(BaseModel):
     def banks(self) -> list[BankConfig]:
         """The banks in order, each with its own detector configuration."""
         many = isinstance(self.observer, list)
-        observers = self.observer if many else [self.observer]
         out = []
-        for i, observer in enumerate(observers):
+        for i, observer in enumerate(self._observers()):
             okey = f"fdi.observer[{i}]" if many else "fdi.observer"
             if isinstance(self.detector, list):
                 detector, dkey = self.detector[i], f"fdi.detector[{i}]"
@@ -266,13 +276,8 @@ class SceneConfig(BaseModel):
         """The obstacles as :mod:`anat_mj.task.obstacles` values (validated there)."""
         from anat_mj.task.obstacles import Box, Sphere
 
-        out: list[Any] = []
-        for o in self.obstacles:
-            if isinstance(o, SphereConfig):
-                out.append(Sphere(center=o.center, radius=o.radius, name=o.name))
-            else:
-                out.append(Box(center=o.center, half_sizes=o.half_sizes, quat=o.quat, name=o.name))
-        return out
+        kinds = {"sphere": Sphere, "box": Box}
+        return [kinds[o.type](**o.model_dump(exclude={"type"})) for o in self.obstacles]
 
 
 class Output(BaseModel):
@@ -349,20 +354,12 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
     return ScenarioError("\n".join(lines))
 
 
+#: Tags that unions add to an error's location: each tagged member's ``type``, and the
+#: member names of the stage unions.
 _UNION_TAGS = {
-    "hold",
-    "step",
-    "sine",
-    "multisine",
-    "quintic",
-    "tool_path",
-    "sphere",
-    "box",
-    "StageConfig",
-    "list[StageConfig]",
-    "DetectorConfig",
-    "list[DetectorConfig]",
-}
+    model.model_fields["type"].default
+    for model in (Hold, Step, Sine, MultiSine, Quintic, ToolPathReference, SphereConfig, BoxConfig)
+} | {tag for name in ("StageConfig", "DetectorConfig") for tag in (name, f"list[{name}]")}
 
 
 def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:

@@ -31,7 +31,10 @@ MAX_ALIAS_NODES = 10_000
 
 
 class _LimitError(yaml.composer.ComposerError):
-    """A file past one of this module's limits (not malformed, but refused)."""
+    """A file past one of this module's limits (not malformed, but refused) at ``mark``."""
+
+    def __init__(self, problem: str, mark: yaml.Mark) -> None:
+        super().__init__(None, None, problem, mark)
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -52,8 +55,6 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         if isinstance(event, yaml.AliasEvent):
             if event.anchor in self._open_anchors:  # a value that contains itself
                 raise _LimitError(
-                    None,
-                    None,
                     f"alias *{event.anchor} lies inside the node it names; expected an "
                     "alias to a finished node",
                     event.start_mark,
@@ -62,8 +63,6 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             self._alias_nodes += self._expanded_size(node, event.start_mark)
             if self._alias_nodes > MAX_ALIAS_NODES:
                 raise _LimitError(
-                    None,
-                    None,
                     f"aliases expand to more than {MAX_ALIAS_NODES} nodes; expected a file "
                     "without such nested aliases (write the values out)",
                     event.start_mark,
@@ -72,8 +71,6 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         self._depth += 1
         if self._depth > MAX_DEPTH:
             raise _LimitError(
-                None,
-                None,
                 f"nesting deeper than {MAX_DEPTH} levels; expected a flatter file",
                 event.start_mark,
             )
@@ -104,7 +101,7 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                     done[key] = MAX_ALIAS_NODES + 1
                 continue
             if key in open_:
-                raise _LimitError(None, None, "an alias refers to the node that contains it", mark)
+                raise _LimitError("an alias refers to the node that contains it", mark)
             open_.add(key)
             stack.append((current, True))
             stack.extend((c, False) for c in children if id(c) not in done)
