@@ -188,11 +188,11 @@ def _read(path: Path) -> dict[str, Any] | None:
 
 def _matches(path: str, keys: tuple[str, ...]) -> bool:
     """Whether key path ``path`` lies under one of ``keys``, or one under it."""
-    for key in keys:
-        for a, b in ((path, key), (key, path)):
-            if a == b or a.startswith(b + ".") or a.startswith(b + "["):
-                return True
-    return False
+    return any(
+        a == b or a.startswith((b + ".", b + "["))
+        for key in keys
+        for a, b in ((path, key), (key, path))
+    )
 
 
 def _shown(value: Any) -> str:
@@ -237,7 +237,7 @@ def check_calibrations(scenario: Any, source: str, checks: Checks | None = None)
         diffs = differences(recorded["inputs"], here["inputs"])
         if not diffs:
             continue  # same inputs, another hash: an older fingerprint version
-        _stale(scenario, source, key, path, diffs, command, checks)
+        _stale(source, key, path, diffs, command, checks)
 
 
 def _recalibrate(source: str, path: Path, doc: dict[str, Any]) -> str:
@@ -258,7 +258,6 @@ def _recalibrate(source: str, path: Path, doc: dict[str, Any]) -> str:
 
 
 def _stale(
-    scenario: Any,
     source: str,
     key: str,
     path: Path,

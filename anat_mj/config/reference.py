@@ -37,17 +37,16 @@ class _Reference(BaseModel):
 
     def joints(self) -> set[str]:
         """Joint names this reference mentions (checked against the robot)."""
-        names: set[str] = set()
-        for value in self.__dict__.values():
-            if isinstance(value, dict):
-                names |= set(value)
-            elif isinstance(value, list):
-                for item in value:
-                    if isinstance(item, BaseModel):
-                        names |= {
-                            k for v in item.__dict__.values() if isinstance(v, dict) for k in v
-                        }
-        return names
+        items = [self] + [
+            item
+            for value in self.__dict__.values()
+            if isinstance(value, list)
+            for item in value
+            if isinstance(item, BaseModel)
+        ]
+        return {
+            k for item in items for v in item.__dict__.values() if isinstance(v, dict) for k in v
+        }
 
 
 class Hold(_Reference):

@@ -39,9 +39,6 @@ QUAT_NORM_TOL = 1e-6
 #: Shortest segment accepted [m].
 MIN_SEGMENT_LENGTH = 1e-9
 
-#: Peak of ds/du for the quintic law (at u = 1/2).
-QUINTIC_PEAK_VELOCITY = 15.0 / 8.0
-
 
 class PathSample(NamedTuple):
     """The reference at one instant.
