@@ -93,11 +93,6 @@ def available_memory() -> int | None:
         return None
 
 
-def _joints(scenario: Any) -> int:
-    cfg = scenario.robot.configuration()
-    return cfg.trunk + int(cfg.prismatic) + 3 * int(cfg.wrist)
-
-
 def _banks(scenario: Any) -> int:
     """Observer banks in ``fdi`` (one mapping, or a list of them)."""
     fdi = scenario.fdi
@@ -116,7 +111,8 @@ def recorded_bytes(scenario: Any) -> int:
     have one per joint; a user's may have more). The columns exist twice at the end of
     a run (the recorder and RunResult.columns), hence the factor 2.
     """
-    n = _joints(scenario)
+    cfg = scenario.robot.configuration()
+    n = cfg.trunk + int(cfg.prismatic) + 3 * int(cfg.wrist)
     residuals = 2 * n * _banks(scenario)
     per_tick = 8 * (1 + 8 * n + len(scenario.faults)) + 17 * residuals
     return 2 * per_tick * scenario.steps

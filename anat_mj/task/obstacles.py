@@ -17,6 +17,7 @@ import re
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -61,21 +62,17 @@ class Obstacle(ABC):
     """A static obstacle: a world-fixed collision geom."""
 
     name: str | None
-
-    @property
-    @abstractmethod
-    def geom_type(self) -> mujoco.mjtGeom:
-        """The MuJoCo geom type."""
+    center: np.ndarray
+    #: The MuJoCo geom type.
+    geom_type: ClassVar[mujoco.mjtGeom]
 
     @abstractmethod
     def geom_size(self) -> tuple[float, float, float]:
         """MuJoCo's ``size`` of the geom [m]."""
 
-    @abstractmethod
     def geom_quat(self) -> np.ndarray:
-        """Orientation (w, x, y, z) of the geom in the world frame."""
-
-    center: np.ndarray
+        """Orientation (w, x, y, z) of the geom in the world frame (the identity here)."""
+        return np.array([1.0, 0.0, 0.0, 0.0])
 
     def geom_name(self, index: int) -> str:
         """The geom's name: ``obstacle_<name>``, or ``obstacle_<index>`` unnamed."""
@@ -121,21 +118,15 @@ class Sphere(Obstacle):
     center: np.ndarray
     radius: float
     name: str | None = None
+    geom_type: ClassVar[mujoco.mjtGeom] = mujoco.mjtGeom.mjGEOM_SPHERE
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vector(self.center, 3, "sphere center"))
         object.__setattr__(self, "radius", check_number(self.radius, "sphere radius", unit=" [m]"))
         object.__setattr__(self, "name", _check_name(self.name))
 
-    @property
-    def geom_type(self) -> mujoco.mjtGeom:
-        return mujoco.mjtGeom.mjGEOM_SPHERE
-
     def geom_size(self) -> tuple[float, float, float]:
         return (self.radius, 0.0, 0.0)
-
-    def geom_quat(self) -> np.ndarray:
-        return np.array([1.0, 0.0, 0.0, 0.0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,6 +150,7 @@ class Box(Obstacle):
     half_sizes: np.ndarray
     quat: np.ndarray | None = None
     name: str | None = None
+    geom_type: ClassVar[mujoco.mjtGeom] = mujoco.mjtGeom.mjGEOM_BOX
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vector(self.center, 3, "box center"))
@@ -178,15 +170,11 @@ class Box(Obstacle):
             object.__setattr__(self, "quat", quat)
         object.__setattr__(self, "name", _check_name(self.name))
 
-    @property
-    def geom_type(self) -> mujoco.mjtGeom:
-        return mujoco.mjtGeom.mjGEOM_BOX
-
     def geom_size(self) -> tuple[float, float, float]:
         return (float(self.half_sizes[0]), float(self.half_sizes[1]), float(self.half_sizes[2]))
 
     def geom_quat(self) -> np.ndarray:
-        return np.array([1.0, 0.0, 0.0, 0.0]) if self.quat is None else self.quat.copy()
+        return super().geom_quat() if self.quat is None else self.quat.copy()
 
 
 def geom_names(obstacles: Sequence[Obstacle]) -> tuple[str, ...]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from anat_mj.task.errors import TaskDefinitionError
 from anat_mj.task.ik.pinv import PinvSolver
 from anat_mj.task.ik.solver import IkSolver, IkStep, default_posture
 
@@ -31,6 +32,4 @@ def make_solver(name: str, model: Any, **options: Any) -> IkSolver:
         from anat_mj.task.ik.mink_solver import MinkSolver
 
         return MinkSolver(model, **options)
-    from anat_mj.task.errors import TaskDefinitionError
-
     raise TaskDefinitionError(f"ik.solver: expected 'pinv' or 'mink', got {name!r}")

@@ -117,8 +117,10 @@ class MinkSolver(IkSolver):
         self.limits: list[mink.Limit] = [mink.ConfigurationLimit(self.model)]
         finite = np.isfinite(self.velocity_limit)
         if finite.any():
-            names = [self.model.joint(j).name for j in range(self.model.njnt)]
-            velocities = {names[j]: float(self.velocity_limit[j]) for j in np.flatnonzero(finite)}
+            velocities = {
+                self.model.joint(j).name: float(self.velocity_limit[j])
+                for j in np.flatnonzero(finite)
+            }
             self.limits.append(mink.VelocityLimit(self.model, velocities))
         self.clearance = ClearanceQuery(self.model, obstacles)
         if len(self.clearance):

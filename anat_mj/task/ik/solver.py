@@ -149,12 +149,11 @@ class IkSolver(ABC):
                     f"velocity_limit: expected a number or {self.nv} numbers, got "
                     f"{quote(velocity_limit)}"
                 ) from exc
-            limit = limit.copy()
             if not np.all(limit > 0.0):
                 raise TaskDefinitionError(
                     f"velocity_limit: expected values > 0, got {quote(velocity_limit)}"
                 )
-            self.velocity_limit = limit
+            self.velocity_limit = limit.copy()
         limited = self.model.jnt_limited.astype(bool)
         self.lower = np.where(limited, self.model.jnt_range[:, 0], -np.inf)
         self.upper = np.where(limited, self.model.jnt_range[:, 1], np.inf)
