@@ -74,9 +74,14 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _detector_inputs(detector: dict[str, Any]) -> dict[str, Any]:
-    """A detector's threshold-relevant keys; the threshold detector's ``startup``
-    default (0 s) written out, so that leaving it out and writing it agree."""
+def _detector_inputs(detector: Any) -> Any:
+    """A detector's threshold-relevant keys (each one's, for a list of them); the
+    threshold detector's ``startup`` default (0 s) written out, so that leaving it out
+    and writing it agree. A value that is not a mapping is kept as it is."""
+    if isinstance(detector, list):
+        return [_detector_inputs(d) if isinstance(d, dict) else d for d in detector]
+    if not isinstance(detector, dict):
+        return detector
     out = {k: v for k, v in detector.items() if k not in _DETECTOR_FREE}
     if out.get("type") == "threshold":
         out.setdefault("startup", 0.0)
@@ -90,15 +95,9 @@ def _strip_detectors(node: Any) -> Any:
         return [_strip_detectors(v) for v in node]
     if not isinstance(node, dict):
         return node
-    out = {}
-    for key, value in node.items():
-        if key == "detector":
-            items = value if isinstance(value, list) else [value]
-            stripped = [_detector_inputs(d) if isinstance(d, dict) else d for d in items]
-            out[key] = stripped if isinstance(value, list) else stripped[0]
-        else:
-            out[key] = _strip_detectors(value)
-    return out
+    return {
+        k: _detector_inputs(v) if k == "detector" else _strip_detectors(v) for k, v in node.items()
+    }
 
 
 def fingerprint_inputs(scenario: Any) -> dict[str, Any]:
