@@ -135,15 +135,13 @@ class Box(Obstacle):
 
     Parameters
     ----------
-    center : array_like, shape (3,)
-        Centre in the world frame [m].
+    center, name
+        As for :class:`Sphere`.
     half_sizes : array_like, shape (3,)
         Half extents along the box's own axes [m], each > 0.
     quat : array_like, shape (4,), optional
         Unit quaternion (w, x, y, z) of the box in the world frame; axis-aligned when
         None.
-    name : str, optional
-        Geom name suffix (``obstacle_<name>``); the index in the list when None.
     """
 
     center: np.ndarray

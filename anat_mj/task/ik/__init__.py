@@ -29,7 +29,5 @@ def make_solver(name: str, model: Any, **options: Any) -> IkSolver:
     if name == "pinv":
         return PinvSolver(model, **options)
     if name == "mink":
-        from anat_mj.task.ik.mink_solver import MinkSolver
-
-        return MinkSolver(model, **options)
+        return __getattr__("MinkSolver")(model, **options)
     raise TaskDefinitionError(f"ik.solver: expected 'pinv' or 'mink', got {name!r}")

@@ -33,12 +33,7 @@ import numpy as np
 
 from anat_mj.task.clearance import ClearanceQuery
 from anat_mj.task.errors import check_number
-from anat_mj.task.ik.solver import (
-    DEFAULT_GAIN,
-    IkSolver,
-    IkStep,
-    quat_error,
-)
+from anat_mj.task.ik.solver import DEFAULT_GAIN, IkSolver, IkStep, quat_error
 from anat_mj.task.path import PathSample
 
 __all__ = ["PinvSolver"]
