@@ -107,8 +107,7 @@ def fingerprint_inputs(scenario: Any) -> dict[str, Any]:
     inputs: dict[str, Any] = {
         "robot": {"trunk": cfg.trunk, "prismatic": cfg.prismatic, "wrist": cfg.wrist}
     }
-    for key in _SECTIONS:
-        inputs[key] = dumped.get(key)
+    inputs.update((key, dumped.get(key)) for key in _SECTIONS)
     inputs["fdi"] = _strip_detectors(dumped.get("fdi"))
     if (dumped.get("reference") or {}).get("type") == "tool_path":
         # the IK and the obstacles shape a task-space run's motion (only there, so

@@ -74,8 +74,7 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                 f"nesting deeper than {MAX_DEPTH} levels; expected a flatter file",
                 event.start_mark,
             )
-        anchor = getattr(event, "anchor", None)
-        self._open_anchors.append(anchor)
+        self._open_anchors.append(getattr(event, "anchor", None))
         try:
             return super().compose_node(parent, index)
         finally:

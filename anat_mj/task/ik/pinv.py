@@ -108,15 +108,6 @@ class PinvSolver(IkSolver):
         vr = vt[:rank]
         return jpinv, np.eye(jac.shape[1]) - vr.T @ vr
 
-    def _null_velocity(self, q: np.ndarray) -> np.ndarray:
-        qdot0 = -self.posture_gain * (q - self.posture)
-        if self.obstacle_gain > 0.0 and len(self.clearance):
-            push = self.clearance.repulsion(
-                self.data, self.influence_distance, gain=self.obstacle_gain
-            )
-            qdot0 += push.gradient
-        return qdot0
-
     def solve(
         self,
         q: np.ndarray,
@@ -140,7 +131,10 @@ class PinvSolver(IkSolver):
             orientation_error = float(np.linalg.norm(rot))
             jac = np.vstack((self._jacp, self._jacr))
             xdot = np.concatenate((xdot, self.gain * rot))
-        qdot0 = self._null_velocity(q)
+        qdot0 = -self.posture_gain * (q - self.posture)  # q̇_0, module docstring
+        if self.obstacle_gain > 0.0 and len(self.clearance):
+            push = self.clearance.repulsion(data, self.influence_distance, gain=self.obstacle_gain)
+            qdot0 += push.gradient
 
         qdot = np.zeros(self.nv)
         free = np.array([j for j in range(self.nv) if j not in frozen], dtype=int)
