@@ -74,9 +74,14 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _detector_inputs(detector: dict[str, Any]) -> dict[str, Any]:
-    """A detector's threshold-relevant keys; the threshold detector's ``startup``
-    default (0 s) written out, so that leaving it out and writing it agree."""
+def _detector_inputs(detector: Any) -> Any:
+    """A detector's threshold-relevant keys (each one's, for a list of them); the
+    threshold detector's ``startup`` default (0 s) written out, so that leaving it out
+    and writing it agree. A value that is not a mapping is kept as it is."""
+    if isinstance(detector, list):
+        return [_detector_inputs(d) if isinstance(d, dict) else d for d in detector]
+    if not isinstance(detector, dict):
+        return detector
     out = {k: v for k, v in detector.items() if k not in _DETECTOR_FREE}
     if out.get("type") == "threshold":
         out.setdefault("startup", 0.0)
@@ -90,15 +95,9 @@ def _strip_detectors(node: Any) -> Any:
         return [_strip_detectors(v) for v in node]
     if not isinstance(node, dict):
         return node
-    out = {}
-    for key, value in node.items():
-        if key == "detector":
-            items = value if isinstance(value, list) else [value]
-            stripped = [_detector_inputs(d) if isinstance(d, dict) else d for d in items]
-            out[key] = stripped if isinstance(value, list) else stripped[0]
-        else:
-            out[key] = _strip_detectors(value)
-    return out
+    return {
+        k: _detector_inputs(v) if k == "detector" else _strip_detectors(v) for k, v in node.items()
+    }
 
 
 def fingerprint_inputs(scenario: Any) -> dict[str, Any]:
@@ -108,8 +107,7 @@ def fingerprint_inputs(scenario: Any) -> dict[str, Any]:
     inputs: dict[str, Any] = {
         "robot": {"trunk": cfg.trunk, "prismatic": cfg.prismatic, "wrist": cfg.wrist}
     }
-    for key in _SECTIONS:
-        inputs[key] = dumped.get(key)
+    inputs.update((key, dumped.get(key)) for key in _SECTIONS)
     inputs["fdi"] = _strip_detectors(dumped.get("fdi"))
     if (dumped.get("reference") or {}).get("type") == "tool_path":
         # the IK and the obstacles shape a task-space run's motion (only there, so
@@ -188,11 +186,11 @@ def _read(path: Path) -> dict[str, Any] | None:
 
 def _matches(path: str, keys: tuple[str, ...]) -> bool:
     """Whether key path ``path`` lies under one of ``keys``, or one under it."""
-    for key in keys:
-        for a, b in ((path, key), (key, path)):
-            if a == b or a.startswith(b + ".") or a.startswith(b + "["):
-                return True
-    return False
+    return any(
+        a == b or a.startswith((b + ".", b + "["))
+        for key in keys
+        for a, b in ((path, key), (key, path))
+    )
 
 
 def _shown(value: Any) -> str:
@@ -237,7 +235,7 @@ def check_calibrations(scenario: Any, source: str, checks: Checks | None = None)
         diffs = differences(recorded["inputs"], here["inputs"])
         if not diffs:
             continue  # same inputs, another hash: an older fingerprint version
-        _stale(scenario, source, key, path, diffs, command, checks)
+        _stale(source, key, path, diffs, command, checks)
 
 
 def _recalibrate(source: str, path: Path, doc: dict[str, Any]) -> str:
@@ -258,7 +256,6 @@ def _recalibrate(source: str, path: Path, doc: dict[str, Any]) -> str:
 
 
 def _stale(
-    scenario: Any,
     source: str,
     key: str,
     path: Path,

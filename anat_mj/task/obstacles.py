@@ -13,17 +13,17 @@ owns (the obstacle map is known to the controller; it is not plant truth).
 
 from __future__ import annotations
 
-import math
 import re
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import mujoco
 import numpy as np
 
 from anat_mj.errors import quote
-from anat_mj.task.errors import TaskDefinitionError
+from anat_mj.task.errors import TaskDefinitionError, check_number, check_vector
 
 __all__ = [
     "OBSTACLE_PREFIX",
@@ -49,22 +49,9 @@ _NAME = re.compile(r"^[A-Za-z0-9_]+$")
 
 
 def _vector(value: object, size: int, what: str) -> np.ndarray:
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TaskDefinitionError(f"{what}: expected {size} numbers, got {quote(value)}") from exc
-    if array.shape != (size,) or not np.all(np.isfinite(array)):
-        raise TaskDefinitionError(f"{what}: expected {size} finite numbers, got {quote(value)}")
+    array = check_vector(value, size, what)
     array.setflags(write=False)
     return array
-
-
-def _positive(value: object, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
-        raise TaskDefinitionError(f"{what}: expected a number [m], got {quote(value)}")
-    if not (math.isfinite(value) and value > 0.0):
-        raise TaskDefinitionError(f"{what}: expected a finite value > 0 [m], got {value}")
-    return float(value)
 
 
 def _fmt(values: Iterable[float]) -> str:
@@ -75,21 +62,17 @@ class Obstacle(ABC):
     """A static obstacle: a world-fixed collision geom."""
 
     name: str | None
-
-    @property
-    @abstractmethod
-    def geom_type(self) -> mujoco.mjtGeom:
-        """The MuJoCo geom type."""
+    center: np.ndarray
+    #: The MuJoCo geom type.
+    geom_type: ClassVar[mujoco.mjtGeom]
 
     @abstractmethod
     def geom_size(self) -> tuple[float, float, float]:
         """MuJoCo's ``size`` of the geom [m]."""
 
-    @abstractmethod
     def geom_quat(self) -> np.ndarray:
-        """Orientation (w, x, y, z) of the geom in the world frame."""
-
-    center: np.ndarray
+        """Orientation (w, x, y, z) of the geom in the world frame (the identity here)."""
+        return np.array([1.0, 0.0, 0.0, 0.0])
 
     def geom_name(self, index: int) -> str:
         """The geom's name: ``obstacle_<name>``, or ``obstacle_<index>`` unnamed."""
@@ -97,11 +80,11 @@ class Obstacle(ABC):
 
     def to_xml(self, index: int = 0) -> str:
         """The MJCF ``<geom>`` element (for the ``<worldbody>``)."""
-        kind = {mujoco.mjtGeom.mjGEOM_SPHERE: "sphere", mujoco.mjtGeom.mjGEOM_BOX: "box"}
+        kind = self.geom_type.name.removeprefix("mjGEOM_").lower()
         size = self.geom_size()
         size_text = _fmt(size[:1] if self.geom_type == mujoco.mjtGeom.mjGEOM_SPHERE else size)
         return (
-            f'<geom name="{self.geom_name(index)}" type="{kind[self.geom_type]}" '
+            f'<geom name="{self.geom_name(index)}" type="{kind}" '
             f'pos="{_fmt(self.center)}" quat="{_fmt(self.geom_quat())}" size="{size_text}" '
             f'contype="{OBSTACLE_CONTYPE}" conaffinity="{OBSTACLE_CONAFFINITY}" '
             f'group="{OBSTACLE_GROUP}" rgba="{_fmt(OBSTACLE_RGBA)}"/>'
@@ -135,21 +118,15 @@ class Sphere(Obstacle):
     center: np.ndarray
     radius: float
     name: str | None = None
+    geom_type: ClassVar[mujoco.mjtGeom] = mujoco.mjtGeom.mjGEOM_SPHERE
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vector(self.center, 3, "sphere center"))
-        object.__setattr__(self, "radius", _positive(self.radius, "sphere radius"))
+        object.__setattr__(self, "radius", check_number(self.radius, "sphere radius", unit=" [m]"))
         object.__setattr__(self, "name", _check_name(self.name))
-
-    @property
-    def geom_type(self) -> mujoco.mjtGeom:
-        return mujoco.mjtGeom.mjGEOM_SPHERE
 
     def geom_size(self) -> tuple[float, float, float]:
         return (self.radius, 0.0, 0.0)
-
-    def geom_quat(self) -> np.ndarray:
-        return np.array([1.0, 0.0, 0.0, 0.0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,21 +135,20 @@ class Box(Obstacle):
 
     Parameters
     ----------
-    center : array_like, shape (3,)
-        Centre in the world frame [m].
+    center, name
+        As for :class:`Sphere`.
     half_sizes : array_like, shape (3,)
         Half extents along the box's own axes [m], each > 0.
     quat : array_like, shape (4,), optional
         Unit quaternion (w, x, y, z) of the box in the world frame; axis-aligned when
         None.
-    name : str, optional
-        Geom name suffix (``obstacle_<name>``); the index in the list when None.
     """
 
     center: np.ndarray
     half_sizes: np.ndarray
     quat: np.ndarray | None = None
     name: str | None = None
+    geom_type: ClassVar[mujoco.mjtGeom] = mujoco.mjtGeom.mjGEOM_BOX
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vector(self.center, 3, "box center"))
@@ -192,30 +168,20 @@ class Box(Obstacle):
             object.__setattr__(self, "quat", quat)
         object.__setattr__(self, "name", _check_name(self.name))
 
-    @property
-    def geom_type(self) -> mujoco.mjtGeom:
-        return mujoco.mjtGeom.mjGEOM_BOX
-
     def geom_size(self) -> tuple[float, float, float]:
         return (float(self.half_sizes[0]), float(self.half_sizes[1]), float(self.half_sizes[2]))
 
     def geom_quat(self) -> np.ndarray:
-        return np.array([1.0, 0.0, 0.0, 0.0]) if self.quat is None else self.quat.copy()
-
-
-def _unique_names(obstacles: Sequence[Obstacle]) -> list[str]:
-    names = [o.geom_name(i) for i, o in enumerate(obstacles)]
-    seen: set[str] = set()
-    for name in names:
-        if name in seen:
-            raise TaskDefinitionError(f"obstacles: geom name {name!r} used twice in {names}")
-        seen.add(name)
-    return names
+        return super().geom_quat() if self.quat is None else self.quat.copy()
 
 
 def geom_names(obstacles: Sequence[Obstacle]) -> tuple[str, ...]:
     """The geom names :func:`add_to_spec` / :func:`add_to_xml` give the obstacles."""
-    return tuple(_unique_names(obstacles))
+    names = [o.geom_name(i) for i, o in enumerate(obstacles)]
+    for name in names:
+        if names.count(name) > 1:
+            raise TaskDefinitionError(f"obstacles: geom name {name!r} used twice in {names}")
+    return tuple(names)
 
 
 def add_to_spec(spec: mujoco.MjSpec, obstacles: Sequence[Obstacle]) -> tuple[str, ...]:
@@ -227,7 +193,7 @@ def add_to_spec(spec: mujoco.MjSpec, obstacles: Sequence[Obstacle]) -> tuple[str
     tuple of str
         The geom names added.
     """
-    names = _unique_names(obstacles)
+    names = geom_names(obstacles)
     for name, obstacle in zip(names, obstacles, strict=True):
         if spec.geom(name) is not None:
             raise TaskDefinitionError(f"obstacles: the model already has a geom {name!r}")
@@ -242,13 +208,13 @@ def add_to_spec(spec: mujoco.MjSpec, obstacles: Sequence[Obstacle]) -> tuple[str
             group=OBSTACLE_GROUP,
             rgba=list(OBSTACLE_RGBA),
         )
-    return tuple(names)
+    return names
 
 
 def add_to_xml(xml: str, obstacles: Sequence[Obstacle]) -> str:
     """The MJCF text with the obstacles' geoms inserted at the end of its first
     ``<worldbody>``."""
-    names = _unique_names(obstacles)
+    names = geom_names(obstacles)
     end = xml.find("</worldbody>")
     if end < 0:
         raise TaskDefinitionError("xml: expected an MJCF text with a <worldbody> element")
