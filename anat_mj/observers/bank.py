@@ -26,7 +26,7 @@ from anat_mj.config.params import check_choice as _choice
 from anat_mj.config.params import positive
 from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel, NominalStack
-from anat_mj.stages import Observer, ObserverOutput, ResidualSpec, world_axis
+from anat_mj.stages import Observer, ObserverOutput, OneWorld, ResidualSpec, world_axis
 
 __all__ = ["BankObserver"]
 
@@ -109,7 +109,7 @@ class BankObserver(Observer):
     def reset(
         self, nominal: NominalStack | NominalModel, y0: np.ndarray, tau0: np.ndarray
     ) -> ResidualSpec:
-        stack, self._one = world_axis(nominal)
+        stack, one = world_axis(nominal)
         W, n = stack.W, stack.n
         self.nominal, self.W, self.n = stack, W, n
         self.dt = stack.dt
@@ -129,6 +129,7 @@ class BankObserver(Observer):
         self._M = np.zeros((W, B, n, n))
         self._rhs = np.zeros((W, B, n))
         self._allocate(W, B, n)
+        self._one_world = OneWorld(self._output) if one else None
         self.x1[:] = self._members(np.broadcast_to(q0, (W, n)))
         self.x2[:] = self._members(np.broadcast_to(qd0, (W, n)))
         self.qhat[:] = q0
@@ -180,8 +181,6 @@ class BankObserver(Observer):
         self._zf = self.z if B == 1 else self._fused[1]
         # one output object for the run: its arrays are updated in place every tick
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
-        self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
-        self._inputs1 = np.zeros((2, 1, n))  # one world's (y, τ), outside the loop
         self._law_views()
 
     def _law_views(self) -> None:
@@ -266,10 +265,9 @@ class BankObserver(Observer):
         np.abs(self.e, out=self._abs_e)
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
-        if self._one:
-            self._inputs1[0, 0], self._inputs1[1, 0] = y, tau  # stable (1, n) rows
-            self._update(self._inputs1[0], self._inputs1[1])
-            return self._output1
+        if self._one_world is not None:
+            self._update(*self._one_world.rows(y, tau))
+            return self._one_world.output
         return self._update(y, tau)
 
     def _update(self, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:

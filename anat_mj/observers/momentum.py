@@ -40,7 +40,7 @@ from anat_mj.config.params import per_joint, positive, refuse_booleans
 from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel, NominalStack
 from anat_mj.observers.bank import clip_ufunc
-from anat_mj.stages import Observer, ObserverOutput, ResidualSpec, world_axis
+from anat_mj.stages import Observer, ObserverOutput, OneWorld, ResidualSpec, world_axis
 
 #: Velocity estimates from the encoder: one first-order low-pass of the difference
 #: (y_k − y_(k−1))/dt, or two in cascade (critically damped, second order).
@@ -106,7 +106,7 @@ class MomentumObserver(Observer):
     def reset(
         self, nominal: NominalStack | NominalModel, y0: np.ndarray, tau0: np.ndarray
     ) -> ResidualSpec:
-        stack, self._one = world_axis(nominal)
+        stack, one = world_axis(nominal)
         owner, W, n, dt = self.name, stack.W, stack.n, stack.dt
         self.nominal, self.W, self.n, self.dt = stack, W, n, dt
         self.gain = per_joint(owner, "gain", self._gain_given, n)
@@ -148,8 +148,7 @@ class MomentumObserver(Observer):
         self._wf = (self._w2 if self._two_stage else self._w1) if self.matched else self._w
         self.fhat = self.r  # r is the estimate of τ_f itself
         self._output = ObserverOutput(self.qhat, self.qdhat, self.fhat, self.residuals)
-        self._output1 = ObserverOutput(self.qhat[0], self.qdhat[0], self.fhat[0], self.residuals[0])
-        self._inputs1 = np.zeros((2, 1, n))  # one world's (y, τ), outside the loop
+        self._one_world = OneWorld(self._output) if one else None
         M_prev, p_prev = self._MM[1], self._PP[1]
         self._evaluate(y0, self._qd, M_prev)
         _matvec(M_prev, self._qd, p_prev)  # p(0)
@@ -199,10 +198,9 @@ class MomentumObserver(Observer):
             self._v2 += tmp
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
-        if self._one:
-            self._inputs1[0, 0], self._inputs1[1, 0] = y, tau  # stable (1, n) rows
-            self._update(self._inputs1[0], self._inputs1[1])
-            return self._output1
+        if self._one_world is not None:
+            self._update(*self._one_world.rows(y, tau))
+            return self._one_world.output
         return self._update(y, tau)
 
     def _update(self, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:

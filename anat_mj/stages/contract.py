@@ -48,6 +48,7 @@ __all__ = [
     "FaultCompensation",
     "Observer",
     "ObserverOutput",
+    "OneWorld",
     "ReferenceSample",
     "ResidualSpec",
     "Target",
@@ -288,6 +289,25 @@ def world_axis(nominal: NominalModel | NominalStack) -> tuple[NominalStack, bool
     raise ScenarioError(
         f"reset: expected a NominalStack (or one NominalModel), got {type(nominal).__name__}"
     )
+
+
+class OneWorld:
+    """An observer's own use outside the loop (:func:`world_axis`): the (n,) inputs
+    copied into stable (1, n) rows, and the world-axis output seen as (n,) views.
+
+    Args:
+        output: The observer's (1, ·) output, updated in place by its updates.
+    """
+
+    def __init__(self, output: ObserverOutput) -> None:
+        self.inputs = np.zeros((2, *output.qhat.shape))
+        self.output = ObserverOutput(*(a[0] for a in (output.qhat, output.qdhat, output.fhat,
+                                                      output.residuals)))  # fmt: skip
+
+    def rows(self, y: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(y, τ) (n,) as the (1, n) rows the observer's world-axis update takes."""
+        self.inputs[0, 0], self.inputs[1, 0] = y, tau
+        return self.inputs[0], self.inputs[1]
 
 
 def lift_input(u: ControlInput) -> ControlInput:
