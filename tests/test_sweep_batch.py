@@ -323,7 +323,7 @@ def test_a_crashed_batch_is_retried_run_by_run(tmp_path, monkeypatch):
 
 
 def test_a_timed_out_batch_is_retried_run_by_run(tmp_path):
-    """A batch's limit is the timeout times its runs: 3 × 1.5 s here. A sleepy run
+    """A batch's limit is the timeout times its runs: 3 × 4 s here. A sleepy run
     holds the batch past it; alone on the retry, it times out on its own and the
     others are ok."""
     sweep, points = make(
@@ -341,10 +341,12 @@ def test_a_timed_out_batch_is_retried_run_by_run(tmp_path):
             "zip": {"controller.sleep": [0.0, 30.0, 0.0], "seed": [1, 2, 3]},
         }
     )
-    report = run_sweep(sweep, points, options(tmp_path / "out", batch=3, timeout=1.5, jobs=1))
+    # 4 s leaves a quick run its time alone on the retry on a loaded 2-core machine
+    # (1.5 s did not, in CI); the sleeper's 30 s still passes 3 × 4 s and 4 s
+    report = run_sweep(sweep, points, options(tmp_path / "out", batch=3, timeout=4.0, jobs=1))
     rows = table(tmp_path / "out")
     assert [(r["status"], r["attempts"]) for r in rows] == [("ok", 2), ("timeout", 2), ("ok", 2)]
-    assert rows[1]["error"] == "timed out after 1.5 s"
+    assert rows[1]["error"] == "timed out after 4.0 s"
     assert report.retried == 3
 
 
