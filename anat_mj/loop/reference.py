@@ -111,21 +111,31 @@ class _Sines(Trajectory):
             qdd[j] = 0.0
         wt = self._omega0 * t
         for j, off, ph, a, ao, ao2 in self._joints:
-            x = wt + ph
-            s = math.sin(x)
-            q[j] = off + a * s
-            # 0.0 + ...: a sum over the components starts from 0 (so −0.0 → 0.0)
-            qd[j] = 0.0 + ao * math.cos(x)
-            qdd[j] = 0.0 + ao2 * s
+            q[j], qd[j], qdd[j] = sine_law(wt, ph, off, a, ao, ao2, math.sin, math.cos)
         return out
+
+
+def sine_law(
+    wt: Any, phase: Any, offset: Any, amp: Any, amp_omega: Any, amp_omega2: Any, sin: Any, cos: Any
+) -> tuple[Any, Any, Any]:
+    """One sine component's position, velocity and acceleration at ω·t = ``wt`` [rad].
+
+    The one law of a one-component sine reference, for a joint in Python floats (``sin``,
+    ``cos`` = ``math.sin``, ``math.cos``) and for a (rows, n) world axis in arrays
+    (``np.sin``, ``np.cos``): numpy's float64 sin and cos are libm's, which math's call,
+    so both give the same floats. ``amp_omega`` is A·ω and ``amp_omega2`` −A·ω².
+    """
+    x = wt + phase
+    s = sin(x)
+    # 0.0 + ...: a sum over the components starts from 0 (so −0.0 → 0.0)
+    return offset + amp * s, 0.0 + amp_omega * cos(x), 0.0 + amp_omega2 * s
 
 
 class SineStack:
     """The one-component sine references of several worlds, sampled over a world axis.
 
-    Per element the same IEEE operations as ``_Sines._sample_one``, in the same order
-    (numpy's float64 sin and cos are libm's, which math.sin and math.cos call), so the
-    samples are bit-identical.
+    The same law as a single world's (:func:`sine_law`) over arrays, so the samples are
+    bit-identical.
 
     Args:
         sines: One-component sine trajectories (:func:`stackable_sine`), one per row.
@@ -141,28 +151,16 @@ class SineStack:
         self.ao = np.stack([s.amp_omega[0] for s in one])
         self.ao2 = np.stack([s.amp_omega2[0] for s in one])
         self.omega0 = np.array([[float(s.omega[0, 0])] for s in one])
-        # _sample_one's flat joints (zero amplitude, offset not −0.0): sampled as the others
-        self.flat = (self.amp == 0) & ~((self.offset == 0) & np.signbit(self.offset))
         if not np.isfinite(self.omega0).all() or not np.isfinite(self.phase).all():
             raise ValueError("SineStack: expected finite frequencies and phases")
-        self._wt = np.zeros_like(self.omega0)
-        self._x, self._s = np.zeros_like(self.amp), np.zeros_like(self.amp)
 
     def sample(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
         """The references at t [s] into the (rows, n) arrays q, qd and qdd."""
-        x, s = self._x, self._s
-        np.multiply(self.omega0, t, out=self._wt)
-        np.add(self._wt, self.phase, out=x)
-        np.sin(x, out=s)
-        np.multiply(self.amp, s, out=q)
-        q += self.offset
-        np.cos(x, out=x)
-        np.multiply(self.ao, x, out=qd)
-        qd += 0.0  # 0.0 + ...: a sum over the components starts from 0 (so −0.0 → 0.0)
-        np.multiply(self.ao2, s, out=qdd)
-        qdd += 0.0
-        # A flat joint needs no overwrite: with a zero amplitude the same operations
-        # give its offset (+0·sin, the offset not −0.0), 0.0 and 0.0 exactly.
+        # A flat joint needs no overwrite: with a zero amplitude the law gives its
+        # offset (+0·sin, the offset not −0.0), 0.0 and 0.0 exactly.
+        q[...], qd[...], qdd[...] = sine_law(
+            self.omega0 * t, self.phase, self.offset, self.amp, self.ao, self.ao2, np.sin, np.cos
+        )
 
 
 def stackable_sine(trajectory: Trajectory) -> bool:
