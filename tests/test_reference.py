@@ -7,7 +7,7 @@ import pytest
 from pydantic import TypeAdapter
 
 from anat_mj.config.reference import Reference
-from anat_mj.loop.reference import bind_reference, check_limits
+from anat_mj.loop.reference import SineStack, bind_reference, check_limits
 from anat_mj.stages import ReferenceSample
 
 JOINTS = ("q1", "q2", "q3")
@@ -81,3 +81,32 @@ def test_sine_bounds_and_limit_check():
     low, high = many.bounds()
     assert high[1] == pytest.approx(0.1 + 0.25)
     assert low[2] == pytest.approx(-0.3)
+
+
+def test_a_sine_stack_samples_each_world_bit_for_bit_as_the_world_alone():
+    """One law, two evaluators: the world axis (arrays) gives a world's floats exactly,
+    and both are the analytic sine A sin(ωt + φ) + offset and its derivatives."""
+    rng = np.random.default_rng(7)
+    worlds = []
+    for _ in range(5):
+        amp = {"q2": float(rng.uniform(0.05, 0.4)), "q3": float(rng.uniform(0.0, 0.3))}
+        spec = {"type": "sine", "amplitude": amp, "frequency": float(rng.uniform(0.1, 2.0)),
+                "phase": {"q2": float(rng.uniform(0, 6)), "q3": float(rng.uniform(0, 6))},
+                "offset": {"q1": 0.9}}  # fmt: skip
+        worlds.append((spec, make(spec)))
+    stack = SineStack([trajectory for _, trajectory in worlds])
+    q, qd, qdd = (np.zeros((len(worlds), 3)) for _ in range(3))
+    for t in np.linspace(0.0, 7.3, 57):
+        stack.sample(t, q, qd, qdd)
+        for w, (spec, trajectory) in enumerate(worlds):
+            alone = sample(trajectory, t)
+            for stacked, single in zip((q[w], qd[w], qdd[w]), alone, strict=True):
+                assert stacked.tobytes() == single.tobytes()
+            omega = 2 * np.pi * spec["frequency"]
+            for j, name in ((1, "q2"), (2, "q3")):
+                a, phi = spec["amplitude"][name], spec["phase"][name]
+                x = omega * t + phi
+                assert alone[0][j] == pytest.approx(Q0[j] + a * np.sin(x), abs=1e-12)
+                assert alone[1][j] == pytest.approx(a * omega * np.cos(x), abs=1e-12)
+                assert alone[2][j] == pytest.approx(-a * omega**2 * np.sin(x), abs=1e-12)
+            assert alone[0][0] == 0.9 and alone[1][0] == 0.0 and alone[2][0] == 0.0
