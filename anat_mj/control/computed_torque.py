@@ -11,11 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from anat_mj.config.params import GainLike, broadcast_gain, check_gain
+from anat_mj.control.ftc_common import WorldAxisController
 from anat_mj.model.nominal import NominalModel, NominalStack
-from anat_mj.stages import ControlInput, Controller, lift_input, world_axis
+from anat_mj.stages import ControlInput
 
 
-class ComputedTorqueController(Controller):
+class ComputedTorqueController(WorldAxisController):
     """Feedback linearisation on the nominal model.
 
     Args:
@@ -30,23 +31,14 @@ class ComputedTorqueController(Controller):
         self._kd = check_gain(self.name, "kd", kd, positive=False)
 
     def reset(self, nominal: NominalStack | NominalModel) -> None:
-        stack, self._single = world_axis(nominal)
+        stack = self._worlds(nominal)
         W, n = stack.W, stack.n
-        self.nominal = stack
         self.kp = broadcast_gain(self.name, "kp", self._kp, n)
         self.kd = broadcast_gain(self.name, "kd", self._kd, n)
         self._eval = stack.evaluator()
         self._M, self._h = np.zeros((W, n, n)), np.zeros((W, n))
         self._e = np.zeros((W, n))
         self._acc = np.zeros((W, n))
-        self.tau = np.zeros((W, n))
-        self._tau1 = self.tau[0]  # one world's torque, outside the loop
-
-    def compute(self, u: ControlInput) -> np.ndarray:
-        if self._single:
-            self._compute(lift_input(u))
-            return self._tau1
-        return self._compute(u)
 
     def _compute(self, u: ControlInput) -> np.ndarray:
         ref, e, acc = u.reference, self._e, self._acc

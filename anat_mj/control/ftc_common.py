@@ -1,4 +1,5 @@
-"""Shared pieces of the model-based controllers (computed torque, SMC, STW-SOSM).
+"""Shared pieces of the controllers: the world axis of every one, and the sliding
+surface, u_eq and u_c of the model-based SMC and STW-SOSM.
 
 Sign convention (docs/control.md): the thesis's chapter-4 error, e = q − q_d and
 ė = q̂̇ − q̇_d (eq. 4.27 has −λ(x̂2 − ẋ_d)), so the sliding surface s = ė + λe is
@@ -44,7 +45,29 @@ def check_fhat_source_name(owner: str, value: object) -> str | None:
     return value
 
 
-class SlidingSurfaceController(Controller):
+class WorldAxisController(Controller):
+    """A controller whose ``reset`` takes the worlds, or one NominalModel (``compute``
+    then takes and returns ``(n,)`` arrays, :func:`~anat_mj.stages.world_axis`)."""
+
+    def _worlds(self, nominal: NominalStack | NominalModel) -> NominalStack:
+        stack, self._single = world_axis(nominal)
+        self.nominal = stack
+        self.tau = np.zeros((stack.W, stack.n))  # the last torque [N or N·m]
+        self._tau1 = self.tau[0]  # one world's torque, outside the loop
+        return stack
+
+    def compute(self, u: ControlInput) -> np.ndarray:
+        if self._single:
+            self._compute(lift_input(u))
+            return self._tau1
+        return self._compute(u)
+
+    def _compute(self, u: ControlInput) -> np.ndarray:
+        """(W, n) torque of every world, into ``tau`` (subclasses)."""
+        raise NotImplementedError
+
+
+class SlidingSurfaceController(WorldAxisController):
     """Base of the sliding-mode controllers: surface, u_eq and u_c.
 
     Per tick, with M = M(q), h = C(q, q̂̇)q̂̇ + G(q) + D q̂̇ of the nominal model at the
@@ -84,16 +107,14 @@ class SlidingSurfaceController(Controller):
         return self.compensation if self.active else "passive"
 
     def reset(self, nominal: NominalStack | NominalModel) -> None:
-        stack, self._single = world_axis(nominal)
+        stack = self._worlds(nominal)
         W, n = stack.W, stack.n
-        self.nominal = stack
         self.n = n
         self.dt = stack.dt
         self.limit = stack.torque_limit.copy()  # (W, n) [N or N·m]
         self.lam = broadcast_gain(self.name, "lam", self._lam, n)
         for key, dtype in self.state_fields.items():
             setattr(self, key, np.zeros((W, n), dtype))
-        self._tau1 = self.tau[0]  # one world's torque, outside the loop
         self._one_world = W == 1
         self._eval = stack.evaluator()
         self._M = np.zeros((W, n, n))  # M(q) of every world at this tick
@@ -110,7 +131,6 @@ class SlidingSurfaceController(Controller):
         "s": float,
         "_acc": float,
         "_us": float,
-        "tau": float,
         "u_c": float,
         "_accommodated": bool,
     }
@@ -128,12 +148,6 @@ class SlidingSurfaceController(Controller):
     def _switching(self, u: ControlInput) -> np.ndarray:
         """(W, n) v with u_s = −M v [rad/s² or m/s²] (subclasses)."""
         raise NotImplementedError
-
-    def compute(self, u: ControlInput) -> np.ndarray:
-        if self._single:
-            self._compute(lift_input(u))
-            return self._tau1
-        return self._compute(u)
 
     def _compute(self, u: ControlInput) -> np.ndarray:
         self._surface(u)

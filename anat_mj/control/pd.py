@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from anat_mj.config.params import ParameterError, refuse_booleans
-from anat_mj.control.ftc_common import check_fhat_source_name
+from anat_mj.control.ftc_common import WorldAxisController, check_fhat_source_name
 from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel, NominalStack
-from anat_mj.stages import ControlInput, Controller, lift_input, world_axis
+from anat_mj.stages import ControlInput
 
 
 def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
@@ -24,7 +24,7 @@ def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
     return gains
 
 
-class PDController(Controller):
+class PDController(WorldAxisController):
     """Joint PD (eq. 3.36), defaults Kp = 5.8, Kd = 4.2 (eqs. 3.37–3.38).
 
     Args:
@@ -59,23 +59,14 @@ class PDController(Controller):
                 raise ScenarioError(f"{name}: expected finite gains >= 0, got {value!r}")
 
     def reset(self, nominal: NominalStack | NominalModel) -> None:
-        stack, self._single = world_axis(nominal)
+        stack = self._worlds(nominal)
         W, n = stack.W, stack.n
-        self.nominal = stack
         self.kp = gain_vector("kp", self._kp_given, n)
         self.kd = gain_vector("kd", self._kd_given, n)
-        #: (W, n) the last torque [N or N·m] and a scratch error
-        self.tau, self._error = np.zeros((W, n)), np.zeros((W, n))
-        self._tau1 = self.tau[0]  # one world's torque, outside the loop
+        self._error = np.zeros((W, n))  # scratch
         if self.gravity_compensation:
             self._eval = stack.evaluator()
             self._gravity, self._zero = np.zeros((W, n)), np.zeros((W, n))
-
-    def compute(self, u: ControlInput) -> np.ndarray:
-        if self._single:
-            self._compute(lift_input(u))
-            return self._tau1
-        return self._compute(u)
 
     def _compute(self, u: ControlInput) -> np.ndarray:
         ref, tau, e = u.reference, self.tau, self._error  # in place: runs every tick
