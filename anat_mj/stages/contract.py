@@ -40,22 +40,6 @@ import numpy as np
 from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel, NominalStack
 
-__all__ = [
-    "ControlInput",
-    "Controller",
-    "Decision",
-    "Detector",
-    "FaultCompensation",
-    "Observer",
-    "ObserverOutput",
-    "OneWorld",
-    "ReferenceSample",
-    "ResidualSpec",
-    "Target",
-    "lift_input",
-    "world_axis",
-]
-
 #: What a bank's signature isolates: a faulty encoder or a faulty actuator.
 Target = Literal["sensor", "actuator"]
 #: How a controller receives an isolated actuator fault's estimate (Controller).
