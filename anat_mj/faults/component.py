@@ -107,19 +107,9 @@ class ComponentFault:
 
     def _payload(self, beta: float) -> None:
         m, b, base = self._model, self._body, self._base
-        mass, com, inertia, quat = _merge_point_mass(
-            base["mass"],
-            base["ipos"],
-            base["iquat"],
-            base["inertia"],
-            self.m * beta,
-            self._site_pos,
-        )
-        m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = (
-            mass,
-            com,
-            inertia,
-            quat,
+        body = [base[key] for key in ("mass", "ipos", "iquat", "inertia")]
+        m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = _merge_point_mass(
+            *body, self.m * beta, self._site_pos
         )
         mujoco.mj_setConst(m, self._scratch)
 

@@ -73,14 +73,10 @@ class Profile:
         return 1.0 if self._live(t) else 0.0
 
     def _incipient(self, t: float) -> float:
-        if not self._live(t):
-            return 0.0
-        return 1.0 - math.exp(-self.rate * max(t - self.onset, 0.0))
+        return 1.0 - math.exp(-self.rate * max(t - self.onset, 0.0)) if self._live(t) else 0.0
 
     def _ramp(self, t: float) -> float:
-        if not self._live(t):
-            return 0.0
-        return min(1.0, max(t - self.onset, 0.0) / self.ramp_time)
+        return min(1.0, max(t - self.onset, 0.0) / self.ramp_time) if self._live(t) else 0.0
 
     def _intermittent(self, t: float) -> float:
         if not self._live(t):

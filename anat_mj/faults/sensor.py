@@ -47,8 +47,9 @@ class SensorFault:
         self._lo, self._hi = q_range
         self._dt = dt
         self._apply = getattr(self, f"_{spec.type}")
-        # Delay: ring of past healthy readings, one slot per physics step.
-        self._ring = np.zeros(round(self.m / dt) + 2 if self.kind == "delay" else 1)
+        #: The delay's ring of past healthy readings, one slot per physics step (the C
+        #: hooks read it in place).
+        self.ring = np.zeros(round(self.m / dt) + 2 if self.kind == "delay" else 1)
         self.reset()
 
     def reset(self) -> None:
@@ -93,11 +94,6 @@ class SensorFault:
         self._apply(beta, y)
         return beta
 
-    @property
-    def ring(self) -> np.ndarray:
-        """The delay's ring of past readings, one slot per physics step (read in place)."""
-        return self._ring
-
     def _bias(self, beta: float, y: np.ndarray) -> None:
         if beta:
             y[self.index] += self.m * beta
@@ -130,7 +126,7 @@ class SensorFault:
             self._blend(beta, y, self.draw)
 
     def _delay(self, beta: float, y: np.ndarray) -> None:
-        ring = self._ring
+        ring = self.ring
         size = ring.shape[0]
         k = self._kd
         ring[k % size] = y[self.index]

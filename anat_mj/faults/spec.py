@@ -92,7 +92,7 @@ class FaultSpec(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> FaultSpec:
-        errors = [e for e in _cross_field_errors(self) if e is not None]
+        errors = _cross_field_errors(self)
         if errors:
             raise ValidationError.from_exception_data(
                 "FaultSpec",
@@ -108,12 +108,12 @@ class FaultSpec(BaseModel):
         return self
 
 
-def _cross_field_errors(f: FaultSpec) -> list[tuple[str, str] | None]:
+def _cross_field_errors(f: FaultSpec) -> list[tuple[str, str]]:
     """(field, message) for every check that involves more than one field."""
     menu = MENU[f.target]
     if f.type not in menu:
         return [("type", f"expected one of {sorted(menu)} for target '{f.target}'")]
-    out: list[tuple[str, str] | None] = []
+    out: list[tuple[str, str]] = []
     if f.joint is None and f.type != "payload":
         out.append(("joint", f"required for {f.target} fault '{f.type}' (e.g. 'q3')"))
     limits = menu[f.type]
@@ -127,21 +127,13 @@ def _cross_field_errors(f: FaultSpec) -> list[tuple[str, str] | None]:
         if name in wanted and value is None:
             out.append((name, f"required by profile '{f.profile}'"))
         elif name not in wanted and value is not None:
-            out.append((name, f"only used by profile {_users(name)}, not '{f.profile}'"))
-        elif value is not None:
-            out.append(_param_range(name, value))
+            user = next(p for p, names in PROFILE_PARAMS.items() if name in names)
+            out.append((name, f"only used by profile '{user}', not '{f.profile}'"))
+        elif name == "duty" and value is not None and not 0.0 < value <= 1.0:
+            out.append((name, "expected in (0, 1]"))
+        elif name != "duty" and value is not None and not value > 0.0:
+            out.append((name, f"expected > 0 {'1/s' if name == 'rate' else 's'}"))
     return out
-
-
-def _users(param: str) -> str:
-    return next(f"'{p}'" for p, names in PROFILE_PARAMS.items() if param in names)
-
-
-def _param_range(name: str, value: float) -> tuple[str, str] | None:
-    if name == "duty":
-        return None if 0.0 < value <= 1.0 else (name, "expected in (0, 1]")
-    unit = "1/s" if name == "rate" else "s"
-    return None if value > 0.0 else (name, f"expected > 0 {unit}")
 
 
 def resolved_id(spec: FaultSpec) -> str:
