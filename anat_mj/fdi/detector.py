@@ -154,21 +154,18 @@ class ThresholdDetector(Detector):
         if np.count_nonzero(self._below) == self._cells:  # every world below
             if all(calm):
                 return self._idle
-            all_below = None
+            all_below = [True] * W
         elif W == 1:
             all_below = [False]
         else:
             np.logical_and.reduce(self._below, axis=1, out=self._all_below)
             all_below = self._all_below.tolist()
         active = self.active.tolist()
-        if all_below is None:
-            busy = [w for w in range(W) if active[w] and not calm[w]]
-        else:
-            busy = [w for w in range(W) if active[w] and not (all_below[w] and calm[w])]
+        busy = [w for w in range(W) if active[w] and not (all_below[w] and calm[w])]
         decisions = list(self._idle)
         general = []
         for w in busy:
-            if all_below is not None and not all_below[w]:
+            if not all_below[w]:
                 general.append(w)
                 continue
             if not self._quiet[w]:  # the episode ends: the next one may isolate anew
@@ -189,7 +186,13 @@ class ThresholdDetector(Detector):
                     self._isolate(w, t, res[w])
                 self._identify(w, output)
                 decisions[w] = self._decision(w)
-        self._recalm(busy)
+        for w in busy:
+            calm[w] = (
+                self._quiet[w]
+                and self.isolated[w] is None
+                and self.magnitude[w] is None
+                and not self._new[w]
+            )
         return decisions
 
     def _count_runs(self, res: np.ndarray, some: bool) -> None:
@@ -216,15 +219,6 @@ class ThresholdDetector(Detector):
         self._peak[w] = 0.0
         self._episode_isolated[w] = False
         self._quiet[w] = True
-
-    def _recalm(self, worlds: list[int]) -> None:
-        for w in worlds:
-            self._calm[w] = (
-                self._quiet[w]
-                and self.isolated[w] is None
-                and self.magnitude[w] is None
-                and not self._new[w]
-            )
 
     def _decision(self, w: int) -> Decision:
         isolated, magnitude, new = self.isolated[w], self.magnitude[w], self._new[w]
