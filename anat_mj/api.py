@@ -38,18 +38,6 @@ def _with_overrides(
     return data
 
 
-def _source(path_or_dict: str | Path | Mapping[str, Any]) -> tuple[dict[str, Any], str, Path]:
-    if isinstance(path_or_dict, Mapping):
-        return copy.deepcopy(dict(path_or_dict)), "<dict>", Path.cwd()
-    if isinstance(path_or_dict, (str, Path)):
-        path = Path(path_or_dict)
-        return read_yaml(path), str(path), path.parent
-    raise ScenarioError(
-        "anat_mj.load: expected a scenario file path or a mapping, "
-        f"got {type(path_or_dict).__name__}"
-    )
-
-
 def load(
     path_or_dict: str | Path | Mapping[str, Any],
     *,
@@ -75,7 +63,16 @@ def load(
     ScenarioError
         Naming the file (or ``<dict>``), the key path and what was expected.
     """
-    data, source, base = _source(path_or_dict)
+    if isinstance(path_or_dict, Mapping):
+        data, source, base = copy.deepcopy(dict(path_or_dict)), "<dict>", Path.cwd()
+    elif isinstance(path_or_dict, (str, Path)):
+        path = Path(path_or_dict)
+        data, source, base = read_yaml(path), str(path), path.parent
+    else:
+        raise ScenarioError(
+            "anat_mj.load: expected a scenario file path or a mapping, "
+            f"got {type(path_or_dict).__name__}"
+        )
     return parse_scenario(_with_overrides(data, overrides, source), source, base_dir=base)
 
 

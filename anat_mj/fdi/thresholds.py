@@ -205,8 +205,7 @@ def eq423_bound(
         seed: Sampling seed.
     """
     n = nominal.n
-    lo = np.where(np.isfinite(nominal.q_range[:, 0]), nominal.q_range[:, 0], -np.pi)
-    hi = np.where(np.isfinite(nominal.q_range[:, 1]), nominal.q_range[:, 1], np.pi)
+    lo, hi = np.where(np.isfinite(nominal.q_range), nominal.q_range, (-np.pi, np.pi)).T
     qdd = np.broadcast_to(np.asarray(qdd_max, dtype=float), (n,))
     rng = np.random.default_rng(seed)
     worst = np.zeros(n)
