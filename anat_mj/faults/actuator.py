@@ -36,9 +36,6 @@ class ActuatorFault:
         self.profile = Profile(spec, rng)
         self.hold: float | None = None
 
-    def reset(self) -> None:
-        self.hold = None
-
 
 class ActuatorChannel:
     """All faults on one actuator, evaluated at (t, command).
@@ -61,7 +58,7 @@ class ActuatorChannel:
 
     def reset(self) -> None:
         for f in self.faults:
-            f.reset()
+            f.hold = None
 
     def steady_until(self, t: float) -> float:
         """A time [s] before which :meth:`gain` and :meth:`bias` keep their values at t,

@@ -53,11 +53,7 @@ class ComponentFault:
             self._body = int(model.site_bodyid[model.site("tool").id])
             self._site_pos = model.site_pos[model.site("tool").id].copy()
             self._scratch = mujoco.MjData(model)
-        self._save()
-        self._beta = 0.0
-
-    def _save(self) -> None:
-        m, j, b = self._model, self._joint, getattr(self, "_body", 0)
+        m, j, b = model, joint, getattr(self, "_body", 0)
         self._base = {
             "damping": float(m.dof_damping[self._dof]) if self._dof >= 0 else 0.0,
             "frictionloss": float(m.dof_frictionloss[self._dof]) if self._dof >= 0 else 0.0,
@@ -69,6 +65,7 @@ class ComponentFault:
             "iquat": m.body_iquat[b].copy(),
             "inertia": m.body_inertia[b].copy(),
         }
+        self._beta = 0.0
 
     def update(self, t: float) -> float:
         """Bring the model to β(t) [t in s]; returns β. Only touches it when β changes."""
