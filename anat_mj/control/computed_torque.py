@@ -37,8 +37,7 @@ class ComputedTorqueController(WorldAxisController):
         self.kd = broadcast_gain(self.name, "kd", self._kd, n)
         self._eval = stack.evaluator()
         self._M, self._h = np.zeros((W, n, n)), np.zeros((W, n))
-        self._e = np.zeros((W, n))
-        self._acc = np.zeros((W, n))
+        self._e, self._acc = np.zeros((W, n)), np.zeros((W, n))
 
     def _compute(self, u: ControlInput) -> np.ndarray:
         ref, e, acc = u.reference, self._e, self._acc
