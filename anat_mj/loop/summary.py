@@ -33,17 +33,15 @@ def run_summary(
     loop: Any, seed: int, columns: dict[str, np.ndarray], wall: float
 ) -> dict[str, Any]:
     s = loop.scenario
-    status, diverged_at, message = loop.status, loop.diverged_at, loop.message
-    rows = loop.rows
-    sim_time = rows * loop.period
+    sim_time = loop.rows * loop.period
     summary: dict[str, Any] = {
         "scenario": s.name,
         "seed": seed,
-        "status": status,
-        "diverged_at": diverged_at,
-        "error": message,
+        "status": loop.status,
+        "diverged_at": loop.diverged_at,
+        "error": loop.message,
         "sim_time": sim_time,
-        "steps": rows,
+        "steps": loop.rows,
         "wall_time": wall,
         "realtime_factor": sim_time / wall if wall > 0 else None,
         "robot": s.robot.model or s.robot.configuration().name,
@@ -58,10 +56,10 @@ def run_summary(
         "responses": loop.supervisor.events,
         "response": s.supervisor.effective_response,
     }
-    if loop.task is not None:
+    task = loop.task
+    if task is not None:
         summary["task"] = _task_summary(loop, columns)
         summary["brakes"] = loop.brake_log
-        task = loop.task
         summary["ik_timing"] = {
             "solves": task.solves,
             "mean_solve_time": task.solve_time / task.solves if task.solves else None,
@@ -83,13 +81,12 @@ def run_summary(
 def task_columns(loop: Any, columns: dict[str, np.ndarray]) -> None:
     """``tool.x/y/z`` (the true tool site, from the plant) and ``tool_ref.x/y/z`` (the
     path's position at each tick), appended to the columns."""
-    task, rows = loop.task, loop.rows
+    task = loop.task
     assert task is not None
     ref = np.array([task.path_sample(float(t)).position for t in columns["t"]]).reshape(-1, 3)
-    for i, axis in enumerate("xyz"):
-        columns[f"tool.{axis}"] = loop.tool_trace[:rows, i].copy()
-    for i, axis in enumerate("xyz"):
-        columns[f"tool_ref.{axis}"] = ref[:, i].copy()
+    for name, block in (("tool", loop.tool_trace[: loop.rows]), ("tool_ref", ref)):
+        for i, axis in enumerate("xyz"):
+            columns[f"{name}.{axis}"] = block[:, i].copy()
 
 
 def _task_summary(loop: Any, columns: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -103,18 +100,17 @@ def _task_summary(loop: Any, columns: dict[str, np.ndarray]) -> dict[str, Any]:
     tool = np.stack([columns[f"tool.{a}"] for a in "xyz"], axis=1)
     ref = np.stack([columns[f"tool_ref.{a}"] for a in "xyz"], axis=1)
     onsets = [f.onset for f in loop.faults]
-    onset = min(onsets) if onsets else None
     path = task.path
     t_path = t - task.start
     on_path = t_path >= 0
     out: dict[str, Any] = {
         "solver": loop.scenario.ik.solver,
         "ik_rate": loop.scenario.ik.rate,
-        "tool_rmse": metrics.tool_rmse(tool[on_path], ref[on_path]) if on_path.any() else None,
-        "tool_max_error": metrics.tool_max_error(tool[on_path], ref[on_path])
-        if on_path.any()
-        else None,
-        "tool_rmse_post_fault": _finite(metrics.tool_rmse_post_fault(t, tool, ref, onset)),
+        "tool_rmse": None,
+        "tool_max_error": None,
+        "tool_rmse_post_fault": _finite(
+            metrics.tool_rmse_post_fault(t, tool, ref, min(onsets) if onsets else None)
+        ),
         "completion_tolerance": metrics.DEFAULT_COMPLETION_TOLERANCE,
         "completed": False,
         "iso_ap": None,
@@ -130,17 +126,16 @@ def _task_summary(loop: Any, columns: dict[str, np.ndarray]) -> dict[str, Any]:
         "obstacle_contact": loop.obstacle_contact_ticks > 0,
     }
     if on_path.any():
-        out["completed"] = metrics.completed(t_path[on_path], tool[on_path], path)
-        attained = metrics.attained_positions(t_path[on_path], tool[on_path], path)
+        t_on, tool_on, ref_on = t_path[on_path], tool[on_path], ref[on_path]
+        out["tool_rmse"] = metrics.tool_rmse(tool_on, ref_on)
+        out["tool_max_error"] = metrics.tool_max_error(tool_on, ref_on)
+        out["completed"] = metrics.completed(t_on, tool_on, path)
+        attained = metrics.attained_positions(t_on, tool_on, path)
         stats = metrics.iso9283(path.waypoints, attained)
-        out["iso_ap"] = [_finite(v) for v in stats.ap]
-        out["iso_rp"] = [_finite(v) for v in stats.rp]
-        out["iso_ap_max"] = (
-            _finite(float(np.nanmax(stats.ap))) if np.isfinite(stats.ap).any() else None
-        )
-        out["iso_rp_max"] = (
-            _finite(float(np.nanmax(stats.rp))) if np.isfinite(stats.rp).any() else None
-        )
+        for key, values in (("iso_ap", stats.ap), ("iso_rp", stats.rp)):
+            out[key] = [_finite(v) for v in values]
+            finite = np.isfinite(values).any()
+            out[f"{key}_max"] = _finite(float(np.nanmax(values))) if finite else None
     names = obstacle_names(loop.scenario)
     if names:
         q = np.stack([columns[f"q.{j}"] for j in loop.joints], axis=1)
