@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -27,6 +27,7 @@ from anat_mj.task.ik import IkSolver, make_solver
 from anat_mj.task.path import PathSample, ToolPath, quintic
 
 if TYPE_CHECKING:
+    from anat_mj.config.reference import ToolPathReference
     from anat_mj.config.scenario import Scenario
     from anat_mj.model.nominal import NominalModel
 
@@ -41,14 +42,9 @@ REACHABLE_TOLERANCE = 5e-3
 
 def tool_path(scenario: Scenario) -> ToolPath:
     """The scenario's ``tool_path`` reference as a :class:`ToolPath`."""
-    ref = scenario.reference
-    return ToolPath(
-        waypoints=np.asarray(ref.waypoints, float),  # type: ignore[union-attr]
-        speed=ref.speed,  # type: ignore[union-attr]
-        cycles=ref.cycles,  # type: ignore[union-attr]
-        orientation=ref.orientation,  # type: ignore[union-attr]
-        closed=ref.closed,  # type: ignore[union-attr]
-    )
+    ref = cast("ToolPathReference", scenario.reference)
+    waypoints = np.asarray(ref.waypoints, float)
+    return ToolPath(waypoints, ref.speed, ref.cycles, ref.orientation, ref.closed)
 
 
 class TaskTrajectory(Trajectory):
@@ -81,11 +77,8 @@ class TaskTrajectory(Trajectory):
         self.qddot = np.zeros_like(self.q_ik)
         self.t_seg = -math.inf
         self.frozen: frozenset[int] = frozenset()
-        n = len(self.q_ik)
-        self.low, self.high = solver.lower[:n].copy(), solver.upper[:n].copy()
         self.solves = 0
         self.solve_time = 0.0  # wall-clock seconds spent in solve (benchmarks)
-        self.last_position_error = 0.0
         #: The IK's own (kinematic, nominal-model) tool error ‖p_ref − p(q_ik)‖ [m], its
         #: largest on the path, leaving out RECONVERGE seconds after each freeze.
         self.max_position_error = 0.0
@@ -99,8 +92,7 @@ class TaskTrajectory(Trajectory):
         self.frozen = self.frozen | {joint}
         self.q_ik[joint] = position
         self.q_seg[joint] = position
-        self.qdot[joint] = 0.0
-        self.qddot[joint] = 0.0
+        self.qdot[joint] = self.qddot[joint] = 0.0
         self._settled_from = max(self._settled_from, self._next + RECONVERGE)
 
     def path_sample(self, t: float) -> PathSample:
@@ -134,15 +126,13 @@ class TaskTrajectory(Trajectory):
         step = self.solver.solve(self.q_ik, self.path_sample(t), self.dt_ik, self.frozen)
         self.solve_time += time.perf_counter() - wall
         self.solves += 1
-        self.last_position_error = step.position_error
         if t >= self._settled_from:
             self.max_position_error = max(self.max_position_error, step.position_error)
         self.q_seg[:] = self.q_ik
         self.qdot[:] = step.qdot
         self.qddot[:] = step.qddot
-        for j in self.frozen:
-            self.qdot[j] = 0.0
-            self.qddot[j] = 0.0
+        frozen = list(self.frozen)
+        self.qdot[frozen] = self.qddot[frozen] = 0.0
         self.q_ik[:] = step.q
         self.t_seg = t
         self._next = t + self.dt_ik - 0.5 * (self.dt_ik / self.every)
@@ -169,5 +159,5 @@ def task_trajectory(
     options.setdefault("obstacles", list(obstacle_names))
     solver = make_solver(ik.solver, nominal.model, gain=ik.gain, **options)
     dt = scenario.timestep * scenario.substeps
-    start = scenario.reference.start  # type: ignore[union-attr]
+    start = cast("ToolPathReference", scenario.reference).start
     return TaskTrajectory(tool_path(scenario), solver, q0, dt, ik.rate, start)
