@@ -129,7 +129,7 @@ class Lockstep:
         self.fhat_bank = fhat_bank(self.banks, self.specs, getattr(controller, "fhat_source", None))
         labels = [bank_label(b) for b in self.banks]
         text = accommodation_text(controller, labels[self.fhat_bank] if labels else "none")
-        lag = fhat_lag(self.banks, self.fhat_bank) if self.banks else None
+        lag = fhat_lag(self.banks, self.fhat_bank)
         self.history = ReadingHistory(Supervisor.history_size(self.period), self.W, self.n)
         for w, world in enumerate(self.worlds):
             world.bind(self.specs, labels, self._remapper(w), text, lag)
@@ -377,23 +377,17 @@ def bank_label(bank: Any) -> str:
 
 def fhat_bank(banks: list[Any], specs: list[ResidualSpec], source: str | None) -> int:
     """The index of the bank whose f̂ the controller gets (validated in scenario)."""
-    for i, bank in enumerate(banks):
-        if source is not None and getattr(bank.observer, "name", None) == source:
-            return i
-    if source is None:
-        for i, spec in enumerate(specs):
-            if spec.isolates == "actuator":
-                return i
-    return 0
+    if source is not None:
+        names = [getattr(bank.observer, "name", None) for bank in banks]
+        return names.index(source) if source in names else 0
+    return next((i for i, spec in enumerate(specs) if spec.isolates == "actuator"), 0)
 
 
 def fhat_lag(banks: list[Any], index: int) -> float | np.ndarray:
     """Time constant [s] of the f̂ source's response to a fault: 1/K of an observer
-    with a residual gain K [1/s] (the momentum observer's), else 0.1 s."""
+    with a residual gain K [1/s] (the momentum observer's), else (or without banks) 0.1 s."""
     gain = getattr(banks[index].observer, "gain", None) if banks else None
-    if gain is None:
-        return 0.1
-    return 1.0 / np.asarray(gain, float)
+    return 0.1 if gain is None else 1.0 / np.asarray(gain, float)
 
 
 def accommodation_text(controller: Any, label: str) -> str:

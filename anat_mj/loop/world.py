@@ -120,7 +120,7 @@ class World:
         labels: list[str],
         remap: Any,
         accommodation: str,
-        fhat_lag: float | np.ndarray | None,
+        fhat_lag: float | np.ndarray,
     ) -> None:
         """After the stages' reset: the supervisor and the hold bound to the run."""
         self.specs = specs
@@ -141,7 +141,7 @@ class World:
             self.correction = (sup.offset, sup.gain)  # edited in place
             sup.held = self.hold.held  # one array: the supervisor reads the holds
         if self.task is not None:
-            sup.enable_brakes(0.1 if fhat_lag is None else fhat_lag)
+            sup.enable_brakes(fhat_lag)
 
     # -------------------------------------------------------------- per tick
     def correct(self) -> None:
