@@ -24,6 +24,7 @@ from anat_mj.model.model_error import apply_model_error
 from anat_mj.model.nominal import NominalModel
 from anat_mj.plant.encoders import EncoderConfig
 from anat_mj.plant.plant import Plant
+from anat_mj.stages import ReferenceSample
 
 if TYPE_CHECKING:
     from anat_mj.config.scenario import Scenario, StageConfig
@@ -148,11 +149,10 @@ def encoder_config(scenario: Scenario, joints: tuple[str, ...]) -> EncoderConfig
         return np.array([value.get(j, np.nan) for j in joints])
 
     s = scenario.sensors
-    noise, resolution = vector(s.noise_std), vector(s.resolution)
     walk = vector(s.bias_walk_std)
     return EncoderConfig(
-        noise_std=noise,
-        resolution=resolution,
+        noise_std=vector(s.noise_std),
+        resolution=vector(s.resolution),
         bias_walk_std=np.nan_to_num(walk) if isinstance(walk, np.ndarray) else walk,
     )
 
@@ -254,6 +254,7 @@ def check_task(scenario: Scenario, source: str, nominal: NominalModel, q0: np.nd
         ScenarioError: Naming ``source`` and the key (``reference.waypoints``,
             ``ik.rate``, ``ik.options``, ``scene.obstacles``).
     """
+    from anat_mj.loop.task_reference import tool_path
     from anat_mj.task.errors import TaskDefinitionError
 
     period = scenario.timestep * scenario.substeps
@@ -265,29 +266,21 @@ def check_task(scenario: Scenario, source: str, nominal: NominalModel, q0: np.nd
             f"{scenario.ik.rate:g} Hz"
         )
     _joint_error(source, "ik.posture", set(scenario.ik.posture), nominal.joint_names)
+    key = "scene.obstacles"
     try:
         obstacle_names(scenario)
-    except TaskDefinitionError as exc:
-        raise ScenarioError(f"{source}: scene.obstacles: {exc}") from None
-    from anat_mj.loop.task_reference import tool_path
-
-    try:
+        key = "reference"
         tool_path(scenario)
-    except TaskDefinitionError as exc:
-        raise ScenarioError(f"{source}: reference: {exc}") from None
-    try:
+        key = "ik"
         task = build_task(scenario, nominal, q0)
     except TaskDefinitionError as exc:
-        raise ScenarioError(f"{source}: ik: {exc}") from None
-    except TypeError as exc:
+        raise ScenarioError(f"{source}: {key}: {exc}") from None
+    except TypeError as exc:  # only the solver, given ik.options it does not take
         raise ScenarioError(
             f"{source}: ik.options: expected keyword arguments of the {scenario.ik.solver!r} "
             f"solver (anat_mj/task/ik/), got {sorted(scenario.ik.options)}: {exc}"
         ) from None
-    from anat_mj.stages import ReferenceSample
-
-    n = nominal.n
-    task.sample(0.0, ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n)))
+    task.sample(0.0, ReferenceSample(*np.zeros((3, nominal.n))))
 
 
 def check_stages(scenario: Scenario, source: str, nominal: NominalModel, q0: np.ndarray) -> None:
