@@ -51,18 +51,6 @@ def structure_key(scenario: Scenario) -> Hashable:
     )
 
 
-def _check_lockstep(scenarios: Sequence[Scenario]) -> None:
-    """Every world must share one control period [s]."""
-    if not scenarios:
-        raise ScenarioError("run_batch: expected at least one scenario, got none")
-    periods = {round(s.timestep * s.substeps, 12) for s in scenarios}
-    if len(periods) != 1:
-        names = ", ".join(f"{s.name} ({s.timestep * s.substeps:g} s)" for s in scenarios)
-        raise ScenarioError(
-            f"run_batch: worlds stepped in lockstep need one control period, got {names}"
-        )
-
-
 def run_batch(
     scenarios: Sequence[Scenario],
     seeds: Sequence[int | None] | None = None,
@@ -93,7 +81,13 @@ def run_batch(
     ScenarioError
         No scenario, or control periods that differ.
     """
-    _check_lockstep(scenarios)
+    if not scenarios:
+        raise ScenarioError("run_batch: expected at least one scenario, got none")
+    if len({round(s.timestep * s.substeps, 12) for s in scenarios}) != 1:
+        names = ", ".join(f"{s.name} ({s.timestep * s.substeps:g} s)" for s in scenarios)
+        raise ScenarioError(
+            f"run_batch: worlds stepped in lockstep need one control period, got {names}"
+        )
     if seeds is None:
         seeds = [None] * len(scenarios)
     if len(seeds) != len(scenarios):

@@ -110,16 +110,10 @@ def _make(kind: str, name: str, params: dict[str, Any], key: str) -> Any:
     except AnatError as exc:  # before ValueError: domain errors keep their message
         raise ScenarioError(f"{key}: {exc}") from None
     except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}{_hint(exc, cls)}") from None
-
-
-def _hint(exc: Exception, cls: type) -> str:
-    """A "did you mean" for ``unexpected keyword argument 'kpp'``, from the class's
-    own parameters."""
-    match = re.search(r"unexpected keyword argument '(\w+)'", str(exc))
-    if match is None:
-        return ""
-    return did_you_mean(match.group(1), parameters_of(cls))
+        # a "did you mean" for ``unexpected keyword argument 'kpp'``, from cls's parameters
+        match = re.search(r"unexpected keyword argument '(\w+)'", str(exc))
+        hint = "" if match is None else did_you_mean(match.group(1), parameters_of(cls))
+        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}{hint}") from None
 
 
 @dataclass
