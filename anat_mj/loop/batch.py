@@ -33,22 +33,13 @@ __all__ = ["run_batch", "structure_key"]
 
 def structure_key(scenario: Scenario) -> Hashable:
     """Which scenarios step as one world axis: those with equal keys (the control
-    period, the robot's joints, the stage configurations, joint or task space)."""
-    robot = scenario.robot.configuration()
+    period, the robot's module structure, the stage configurations, joint or task space)."""
     fdi = scenario.fdi.model_dump(mode="json") if scenario.fdi is not None else None
     stages = json.dumps(
         [scenario.controller.model_dump(mode="json"), fdi], sort_keys=True, default=str
     )
     period = round(scenario.timestep * scenario.substeps, 12)
-    return (
-        period,
-        robot.name,
-        robot.trunk,
-        robot.prismatic,
-        robot.wrist,
-        stages,
-        is_task_space(scenario),
-    )
+    return period, scenario.robot.configuration(), stages, is_task_space(scenario)
 
 
 def run_batch(
