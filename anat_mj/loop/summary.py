@@ -4,23 +4,16 @@ loop recorded (anat_mj.loop.lockstep.World)."""
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from anat_mj.config.scenario import Scenario
 from anat_mj.loop.build import obstacle_names
 from anat_mj.record.metrics import run_metrics
 
 __all__ = ["run_summary", "task_columns"]
-
-
-def _modules(scenario: Scenario) -> dict[str, Any]:
-    """The robot's module structure (summary ``modules``; ``robot`` is the name the
-    scenario gave, anat5, or the structure's name when it gave modules)."""
-    cfg = scenario.robot.configuration()
-    return {"name": cfg.name, "trunk": cfg.trunk, "prismatic": cfg.prismatic, "wrist": cfg.wrist}
 
 
 def _joint_units(model: mujoco.MjModel, joints: tuple[str, ...]) -> dict[str, str]:
@@ -33,6 +26,7 @@ def run_summary(
     loop: Any, seed: int, columns: dict[str, np.ndarray], wall: float
 ) -> dict[str, Any]:
     s = loop.scenario
+    cfg = s.robot.configuration()  # the module structure; robot: the name given (anat5)
     sim_time = loop.rows * loop.period
     summary: dict[str, Any] = {
         "scenario": s.name,
@@ -44,8 +38,8 @@ def run_summary(
         "steps": loop.rows,
         "wall_time": wall,
         "realtime_factor": sim_time / wall if wall > 0 else None,
-        "robot": s.robot.model or s.robot.configuration().name,
-        "modules": _modules(s),
+        "robot": s.robot.model or cfg.name,
+        "modules": {"name": cfg.name, **asdict(cfg)},
         "joints": list(loop.joints),
         "joint_units": _joint_units(loop.model, loop.joints),
         "faults": [f.model_dump(mode="json") for f in loop.faults],
