@@ -26,16 +26,12 @@ from anat_mj.stages import Controller, Detector, Observer
 
 def _builtin(kind: str) -> dict[str, type]:
     if kind == "controller":
-        from anat_mj.control import CONTROLLERS
-
-        return dict(CONTROLLERS)
-    if kind == "observer":
-        from anat_mj.observers import OBSERVERS
-
-        return dict(OBSERVERS)
-    from anat_mj.fdi import DETECTORS
-
-    return dict(DETECTORS)
+        from anat_mj.control import CONTROLLERS as KNOWN
+    elif kind == "observer":
+        from anat_mj.observers import OBSERVERS as KNOWN
+    else:
+        from anat_mj.fdi import DETECTORS as KNOWN
+    return dict(KNOWN)
 
 
 __all__ = [

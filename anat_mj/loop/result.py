@@ -217,8 +217,7 @@ class RunResult:
         """(T, n) block of a per-joint signal: ``q``, ``qd``, ``y``, ``qref``, ``qhat``,
         ``tau_cmd``, ``tau_act`` or ``fhat`` (columns ``<signal>.<joint>``)."""
         names = [f"{signal}.{j}" for j in self.summary.joints]
-        missing = [n for n in names if n not in self.columns]
-        if missing:
+        if not all(n in self.columns for n in names):
             known = sorted({k.split(".")[0] for k in self.columns if "." in k})
             raise KeyError(f"no per-joint signal {signal!r}; expected one of {known}")
         return np.stack([self.columns[n] for n in names], axis=1)

@@ -199,9 +199,8 @@ class World:
         data = self.plant.data
         self.tool_trace[k] = data.site_xpos[self.tool_site]
         if self.obstacle_geoms and data.ncon:
-            geoms = self.obstacle_geoms
             con = data.contact
-            if any(g in geoms for g in (*con.geom1, *con.geom2)):
+            if not self.obstacle_geoms.isdisjoint((*con.geom1, *con.geom2)):
                 self.obstacle_contact_ticks += 1
 
     def log_alarms(self, t: float, bank: int, rising: np.ndarray, decision: Decision) -> None:
