@@ -412,5 +412,4 @@ def finish(loop: Lockstep, w: int, wall: float) -> RunResult:
     if world.task is not None:
         task_columns(world, columns)
     summary = run_summary(world, world.seed, columns, wall)
-    body_rate_hz = world.scenario.output.body_rate_hz
-    return RunResult(summary, columns, world.model, body_rate_hz=body_rate_hz)
+    return RunResult(summary, columns, world.model, body_rate_hz=world.scenario.output.body_rate_hz)

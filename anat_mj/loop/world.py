@@ -67,8 +67,7 @@ class World:
     def __init__(self, scenario: Scenario, seed: int, built: BuiltRun, rows: WorldRows) -> None:
         self.scenario, self.seed = scenario, seed
         self.model, self.nominal, self.plant = built.model, built.nominal, built.plant
-        self.joints, self.faults = built.joints, built.faults
-        self.period = built.period
+        self.joints, self.faults, self.period = built.joints, built.faults, built.period
         self.rows_of = rows
         sup = scenario.supervisor
         self.supervisor = Supervisor(
@@ -205,9 +204,8 @@ class World:
 
     def log_alarms(self, t: float, bank: int, rising: np.ndarray, decision: Decision) -> None:
         names = self.specs[bank].names
-        isolated = None
-        if decision.isolated is not None:
-            isolated = {"target": decision.isolated[0], "joint": decision.isolated[1]}
+        iso = decision.isolated
+        isolated = None if iso is None else {"target": iso[0], "joint": iso[1]}
         for i in np.flatnonzero(rising):
             self.alarm_events.append({"time": t, "residual": names[i], "isolated": isolated})
 
