@@ -90,10 +90,9 @@ def run_batch(
     groups: dict[Hashable, list[int]] = {}
     for i, s in enumerate(scenarios):
         groups.setdefault(structure_key(s), []).append(i)
-    results: list[RunResult | None] = [None] * len(scenarios)
+    results: dict[int, RunResult] = {}
     for members in groups.values():
         loop = Lockstep([scenarios[i] for i in members], [resolved[i] for i in members])
         walls = loop.run(progress)
-        for w, i in enumerate(members):
-            results[i] = finish(loop, w, walls[w])
-    return results  # type: ignore[return-value]
+        results |= {i: finish(loop, w, walls[w]) for w, i in enumerate(members)}
+    return [results[i] for i in range(len(scenarios))]

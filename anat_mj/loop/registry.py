@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from anat_mj.config.plugins import PLUGIN_PATH_ENV, add_scenario_dir, scenario_dirs
+from anat_mj.config.scenario import StageConfig
 from anat_mj.config.suggest import did_you_mean, parameters_of
 from anat_mj.errors import AnatError, ScenarioError
 from anat_mj.model.nominal import NominalModel
@@ -99,10 +100,11 @@ def resolve(kind: str, name: str, key: str) -> type:
     return cls
 
 
-def _make(kind: str, name: str, params: dict[str, Any], key: str) -> Any:
+def _make(kind: str, config: StageConfig, key: str) -> Any:
+    name = config.type
     cls = resolve(kind, name, f"{key}.type")
     try:
-        return cls(**params)
+        return cls(**config.params())
     except AnatError as exc:  # before ValueError: domain errors keep their message
         raise ScenarioError(f"{key}: {exc}") from None
     except (TypeError, ValueError) as exc:
@@ -141,14 +143,11 @@ class Stages:
 def instantiate_stages(scenario: Any, source: str, nominal: NominalModel) -> Stages:
     """Build fresh stage instances for a run; raise ScenarioError naming the key."""
     try:
-        controller = _make(
-            "controller", scenario.controller.type, scenario.controller.params(), "controller"
-        )
+        controller = _make("controller", scenario.controller, "controller")
         banks = []
         for cfg in scenario.fdi.banks() if scenario.fdi is not None else []:
-            observer = _make("observer", cfg.observer.type, cfg.observer.params(), cfg.observer_key)
-            detector = _make("detector", cfg.detector.type, cfg.detector.params(), cfg.detector_key)
-            banks.append(Bank(observer, detector))
+            observer = _make("observer", cfg.observer, cfg.observer_key)
+            banks.append(Bank(observer, _make("detector", cfg.detector, cfg.detector_key)))
     except ScenarioError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
     return Stages(controller=controller, banks=banks)
