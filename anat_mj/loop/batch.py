@@ -33,34 +33,13 @@ __all__ = ["run_batch", "structure_key"]
 
 def structure_key(scenario: Scenario) -> Hashable:
     """Which scenarios step as one world axis: those with equal keys (the control
-    period, the robot's joints, the stage configurations, joint or task space)."""
-    robot = scenario.robot.configuration()
+    period, the robot's module structure, the stage configurations, joint or task space)."""
     fdi = scenario.fdi.model_dump(mode="json") if scenario.fdi is not None else None
     stages = json.dumps(
         [scenario.controller.model_dump(mode="json"), fdi], sort_keys=True, default=str
     )
     period = round(scenario.timestep * scenario.substeps, 12)
-    return (
-        period,
-        robot.name,
-        robot.trunk,
-        robot.prismatic,
-        robot.wrist,
-        stages,
-        is_task_space(scenario),
-    )
-
-
-def _check_lockstep(scenarios: Sequence[Scenario]) -> None:
-    """Every world must share one control period [s]."""
-    if not scenarios:
-        raise ScenarioError("run_batch: expected at least one scenario, got none")
-    periods = {round(s.timestep * s.substeps, 12) for s in scenarios}
-    if len(periods) != 1:
-        names = ", ".join(f"{s.name} ({s.timestep * s.substeps:g} s)" for s in scenarios)
-        raise ScenarioError(
-            f"run_batch: worlds stepped in lockstep need one control period, got {names}"
-        )
+    return period, scenario.robot.configuration(), stages, is_task_space(scenario)
 
 
 def run_batch(
@@ -93,7 +72,13 @@ def run_batch(
     ScenarioError
         No scenario, or control periods that differ.
     """
-    _check_lockstep(scenarios)
+    if not scenarios:
+        raise ScenarioError("run_batch: expected at least one scenario, got none")
+    if len({round(s.timestep * s.substeps, 12) for s in scenarios}) != 1:
+        names = ", ".join(f"{s.name} ({s.timestep * s.substeps:g} s)" for s in scenarios)
+        raise ScenarioError(
+            f"run_batch: worlds stepped in lockstep need one control period, got {names}"
+        )
     if seeds is None:
         seeds = [None] * len(scenarios)
     if len(seeds) != len(scenarios):
@@ -105,10 +90,9 @@ def run_batch(
     groups: dict[Hashable, list[int]] = {}
     for i, s in enumerate(scenarios):
         groups.setdefault(structure_key(s), []).append(i)
-    results: list[RunResult | None] = [None] * len(scenarios)
+    results: dict[int, RunResult] = {}
     for members in groups.values():
         loop = Lockstep([scenarios[i] for i in members], [resolved[i] for i in members])
         walls = loop.run(progress)
-        for w, i in enumerate(members):
-            results[i] = finish(loop, w, walls[w])
-    return results  # type: ignore[return-value]
+        results |= {i: finish(loop, w, walls[w]) for w, i in enumerate(members)}
+    return [results[i] for i in range(len(scenarios))]

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from anat_mj.config.plugins import PLUGIN_PATH_ENV, add_scenario_dir, scenario_dirs
+from anat_mj.config.scenario import StageConfig
 from anat_mj.config.suggest import did_you_mean, parameters_of
 from anat_mj.errors import AnatError, ScenarioError
 from anat_mj.model.nominal import NominalModel
@@ -26,16 +27,12 @@ from anat_mj.stages import Controller, Detector, Observer
 
 def _builtin(kind: str) -> dict[str, type]:
     if kind == "controller":
-        from anat_mj.control import CONTROLLERS
-
-        return dict(CONTROLLERS)
-    if kind == "observer":
-        from anat_mj.observers import OBSERVERS
-
-        return dict(OBSERVERS)
-    from anat_mj.fdi import DETECTORS
-
-    return dict(DETECTORS)
+        from anat_mj.control import CONTROLLERS as KNOWN
+    elif kind == "observer":
+        from anat_mj.observers import OBSERVERS as KNOWN
+    else:
+        from anat_mj.fdi import DETECTORS as KNOWN
+    return dict(KNOWN)
 
 
 __all__ = [
@@ -103,23 +100,18 @@ def resolve(kind: str, name: str, key: str) -> type:
     return cls
 
 
-def _make(kind: str, name: str, params: dict[str, Any], key: str) -> Any:
+def _make(kind: str, config: StageConfig, key: str) -> Any:
+    name = config.type
     cls = resolve(kind, name, f"{key}.type")
     try:
-        return cls(**params)
+        return cls(**config.params())
     except AnatError as exc:  # before ValueError: domain errors keep their message
         raise ScenarioError(f"{key}: {exc}") from None
     except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}{_hint(exc, cls)}") from None
-
-
-def _hint(exc: Exception, cls: type) -> str:
-    """A "did you mean" for ``unexpected keyword argument 'kpp'``, from the class's
-    own parameters."""
-    match = re.search(r"unexpected keyword argument '(\w+)'", str(exc))
-    if match is None:
-        return ""
-    return did_you_mean(match.group(1), parameters_of(cls))
+        # a "did you mean" for ``unexpected keyword argument 'kpp'``, from cls's parameters
+        match = re.search(r"unexpected keyword argument '(\w+)'", str(exc))
+        hint = "" if match is None else did_you_mean(match.group(1), parameters_of(cls))
+        raise ScenarioError(f"{key}: bad parameters for {name!r}: {exc}{hint}") from None
 
 
 @dataclass
@@ -151,14 +143,11 @@ class Stages:
 def instantiate_stages(scenario: Any, source: str, nominal: NominalModel) -> Stages:
     """Build fresh stage instances for a run; raise ScenarioError naming the key."""
     try:
-        controller = _make(
-            "controller", scenario.controller.type, scenario.controller.params(), "controller"
-        )
+        controller = _make("controller", scenario.controller, "controller")
         banks = []
         for cfg in scenario.fdi.banks() if scenario.fdi is not None else []:
-            observer = _make("observer", cfg.observer.type, cfg.observer.params(), cfg.observer_key)
-            detector = _make("detector", cfg.detector.type, cfg.detector.params(), cfg.detector_key)
-            banks.append(Bank(observer, detector))
+            observer = _make("observer", cfg.observer, cfg.observer_key)
+            banks.append(Bank(observer, _make("detector", cfg.detector, cfg.detector_key)))
     except ScenarioError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
     return Stages(controller=controller, banks=banks)

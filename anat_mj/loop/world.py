@@ -67,8 +67,7 @@ class World:
     def __init__(self, scenario: Scenario, seed: int, built: BuiltRun, rows: WorldRows) -> None:
         self.scenario, self.seed = scenario, seed
         self.model, self.nominal, self.plant = built.model, built.nominal, built.plant
-        self.joints, self.faults = built.joints, built.faults
-        self.period = built.period
+        self.joints, self.faults, self.period = built.joints, built.faults, built.period
         self.rows_of = rows
         sup = scenario.supervisor
         self.supervisor = Supervisor(
@@ -120,7 +119,7 @@ class World:
         labels: list[str],
         remap: Any,
         accommodation: str,
-        fhat_lag: float | np.ndarray | None,
+        fhat_lag: float | np.ndarray,
     ) -> None:
         """After the stages' reset: the supervisor and the hold bound to the run."""
         self.specs = specs
@@ -141,7 +140,7 @@ class World:
             self.correction = (sup.offset, sup.gain)  # edited in place
             sup.held = self.hold.held  # one array: the supervisor reads the holds
         if self.task is not None:
-            sup.enable_brakes(0.1 if fhat_lag is None else fhat_lag)
+            sup.enable_brakes(fhat_lag)
 
     # -------------------------------------------------------------- per tick
     def correct(self) -> None:
@@ -199,16 +198,14 @@ class World:
         data = self.plant.data
         self.tool_trace[k] = data.site_xpos[self.tool_site]
         if self.obstacle_geoms and data.ncon:
-            geoms = self.obstacle_geoms
             con = data.contact
-            if any(g in geoms for g in (*con.geom1, *con.geom2)):
+            if not self.obstacle_geoms.isdisjoint((*con.geom1, *con.geom2)):
                 self.obstacle_contact_ticks += 1
 
     def log_alarms(self, t: float, bank: int, rising: np.ndarray, decision: Decision) -> None:
         names = self.specs[bank].names
-        isolated = None
-        if decision.isolated is not None:
-            isolated = {"target": decision.isolated[0], "joint": decision.isolated[1]}
+        iso = decision.isolated
+        isolated = None if iso is None else {"target": iso[0], "joint": iso[1]}
         for i in np.flatnonzero(rising):
             self.alarm_events.append({"time": t, "residual": names[i], "isolated": isolated})
 
