@@ -60,11 +60,6 @@ class Configuration:
         return int(self.prismatic) + self.trunk + 3 * int(self.wrist)
 
 
-def _load_module(name: str) -> mujoco.MjSpec:
-    path = modules_dir() / f"{name}.xml"
-    return mujoco.MjSpec.from_file(str(path))
-
-
 def _rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
     """Give a freshly attached module's joints, actuators, sensors, bodies, geoms
     and sites their contract names. Returns the number of joints renamed."""
@@ -94,24 +89,21 @@ def _rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
 def _adopt_root_classes(spec: mujoco.MjSpec, prefixes: list[str]) -> None:
     """Point attached elements at the root's default classes and drop the
     per-module copies that attach makes, so the file has one set of classes."""
-    groups = (spec.bodies, spec.joints, spec.geoms, spec.sites, spec.actuators)
-    for elements in groups:
+
+    def unprefixed(name: str) -> str | None:
+        """``name`` without the module prefix it starts with; None without one."""
+        return next((name.removeprefix(p) for p in prefixes if name.startswith(p)), None)
+
+    for elements in (spec.bodies, spec.joints, spec.geoms, spec.sites, spec.actuators):
         for element in elements:
-            if element.classname is None:
-                continue
-            name = element.classname.name
-            for prefix in prefixes:
-                if name.startswith(prefix):
-                    element.classname = spec.find_default(name.removeprefix(prefix))
-                    break
+            if element.classname is not None:
+                name = unprefixed(element.classname.name)
+                if name is not None:
+                    element.classname = spec.find_default(name)
     for body in spec.bodies:
-        for prefix in prefixes:
-            if body.childclass.startswith(prefix):
-                body.childclass = body.childclass.removeprefix(prefix)
+        body.childclass = unprefixed(body.childclass) or body.childclass
     for geom in spec.geoms:
-        for prefix in prefixes:
-            if geom.material.startswith(prefix):
-                geom.material = geom.material.removeprefix(prefix)
+        geom.material = unprefixed(geom.material) or geom.material
     for material in list(spec.materials):
         if any(material.name.startswith(prefix) for prefix in prefixes):
             spec.delete(material)
@@ -124,7 +116,8 @@ def _adopt_root_classes(spec: mujoco.MjSpec, prefixes: list[str]) -> None:
 def _apply_parameters(spec: mujoco.MjSpec, p: ModelParameters, cfg: Configuration) -> None:
     """Write the parameters onto the attached elements (and the classes, so the
     written MJCF stays compact)."""
-    lift_force = p.lift_force(_total_mass(p, cfg))
+    mass = cfg.trunk * p.module_mass + (p.lift_mass if cfg.prismatic else 0.0)
+    lift_force = p.lift_force(mass + (sum(p.wrist_masses) if cfg.wrist else 0.0))
     limits = {"lift": lift_force, "rotary": p.rotary_torque_limit, "wrist": p.wrist_torque_limit}
 
     def put(joint: mujoco.MjsJoint, actuator: mujoco.MjsActuator, cls: str) -> None:
@@ -145,13 +138,6 @@ def _apply_parameters(spec: mujoco.MjSpec, p: ModelParameters, cfg: Configuratio
         sensor.noise = p.lift_encoder_noise if lift else p.rotary_encoder_noise
         resolution = p.lift_encoder_resolution if lift else p.rotary_encoder_resolution
         spec.add_numeric(name=f"{RESOLUTION_PREFIX}{joint.name}", data=[resolution])
-
-
-def _total_mass(p: ModelParameters, cfg: Configuration) -> float:
-    mass = cfg.trunk * p.module_mass
-    mass += p.lift_mass if cfg.prismatic else 0.0
-    mass += sum(p.wrist_masses) if cfg.wrist else 0.0
-    return mass
 
 
 def _shape_lift(body: mujoco.MjsBody, p: ModelParameters) -> None:
@@ -200,7 +186,9 @@ def _attach(
 ) -> int:
     """Attach a copy of ``module``'s ``body`` at ``tip`` and name its elements from joint
     ``first`` on (:func:`_rename_module`). Returns the number of its joints."""
-    tip.attach_body(_load_module(module).body(body), prefix, "")
+    tip.attach_body(
+        mujoco.MjSpec.from_file(str(modules_dir() / f"{module}.xml")).body(body), prefix, ""
+    )
     return _rename_module(spec, prefix, first)
 
 

@@ -84,6 +84,38 @@ def _owning(
         _live["owner"] = None
 
 
+def _python_dispatchers(
+    handlers: dict[int, tuple[SensorHandler, ActHandler, ActHandler]],
+) -> Callable[[Any, Any, Any], tuple[Any, Any, Any]]:
+    """The Python dispatchers for :func:`_owning`: each call goes to the handlers of the
+    model MuJoCo passes (found by its identity), else to what was installed before,
+    else is ignored (sensor) or answered 0 (gain, bias)."""
+
+    def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
+        def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
+            entry = handlers.get(id(m))
+            if entry is not None:
+                entry[0](d, stage)
+            elif prev_sensor is not None:
+                prev_sensor(m, d, stage)
+
+        def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+            entry = handlers.get(id(m))
+            if entry is not None:
+                return entry[1](d, i)
+            return prev_gain(m, d, i) if prev_gain is not None else 0.0
+
+        def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+            entry = handlers.get(id(m))
+            if entry is not None:
+                return entry[2](d, i)
+            return prev_bias(m, d, i) if prev_bias is not None else 0.0
+
+        return _sensor, _gain, _bias
+
+    return dispatchers
+
+
 @contextmanager
 def owned_callbacks(
     owner: str,
@@ -139,26 +171,7 @@ def owned_callbacks(
                 native.unregister(hooks)  # type: ignore[union-attr]
         return
 
-    def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
-        def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
-            if m is model:
-                sensor(d, stage)
-            elif prev_sensor is not None:
-                prev_sensor(m, d, stage)
-
-        def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-            if m is model:
-                return act_gain(d, i)
-            return prev_gain(m, d, i) if prev_gain is not None else 0.0
-
-        def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-            if m is model:
-                return act_bias(d, i)
-            return prev_bias(m, d, i) if prev_bias is not None else 0.0
-
-        return _sensor, _gain, _bias
-
-    with _owning(owner, dispatchers):
+    with _owning(owner, _python_dispatchers({id(model): (sensor, act_gain, act_bias)})):
         yield False
 
 
@@ -182,39 +195,14 @@ def batch_callbacks(owner: str, native: bool = False) -> Iterator[None]:
             is still registered when it ends.
     """
     handlers: dict[int, tuple[SensorHandler, ActHandler, ActHandler]] = {}
-
-    def python_dispatchers(
-        prev_sensor: Any, prev_gain: Any, prev_bias: Any
-    ) -> tuple[Any, Any, Any]:
-        def _sensor(m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
-            entry = handlers.get(id(m))
-            if entry is not None:
-                entry[0](d, stage)
-            elif prev_sensor is not None:
-                prev_sensor(m, d, stage)
-
-        def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-            entry = handlers.get(id(m))
-            if entry is not None:
-                return entry[1](d, i)
-            return prev_gain(m, d, i) if prev_gain is not None else 0.0
-
-        def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-            entry = handlers.get(id(m))
-            if entry is not None:
-                return entry[2](d, i)
-            return prev_bias(m, d, i) if prev_bias is not None else 0.0
-
-        return _sensor, _gain, _bias
-
     hooks = native_hooks() if native and not any(installed().values()) else None
-
-    def dispatchers(prev_sensor: Any, prev_gain: Any, prev_bias: Any) -> tuple[Any, Any, Any]:
-        if hooks is not None:  # the C hooks find each world by its model pointer
-            return hooks.sensor, hooks.gain, hooks.bias
-        return python_dispatchers(prev_sensor, prev_gain, prev_bias)
-
-    with _owning(owner, dispatchers):
+    # Python: by the model's identity; the C hooks: by the model pointer
+    with _owning(
+        owner,
+        _python_dispatchers(handlers)
+        if hooks is None
+        else lambda *_: (hooks.sensor, hooks.gain, hooks.bias),
+    ):
         _live["batch"], _live["native"] = handlers, hooks
         try:
             yield

@@ -127,7 +127,13 @@ class Plant:
         self._tau_cmd = np.zeros(n)
         self.truth = PlantTruth(0.0, d.qpos, d.qvel, self._y, self._tau_cmd, d.qfrc_actuator)
         self.truth.beta = np.zeros(len(self._specs))
-        self._native = self._native_world(a0)
+        # RK4 calls the actuator hooks at four stage times: only the Python ones follow.
+        rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        self._native = (
+            None
+            if native_hooks() is None or rk4
+            else NativeWorld(m, d, a0, self._enc, self._sensor_faults, self._channels)
+        )
         self._native_live = False
         self._stack: ExitStack | None = None
         self._ready = False
@@ -169,12 +175,6 @@ class Plant:
             if ch.needs_bias:
                 m.actuator_biastype[act] = mujoco.mjtBias.mjBIAS_USER
             self._channels[act] = ch
-
-    def _native_world(self, adr: int) -> NativeWorld | None:
-        # RK4 calls the actuator hooks at four stage times: only the Python ones follow.
-        if native_hooks() is None or self._m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
-            return None
-        return NativeWorld(self._m, self._d, adr, self._enc, self._sensor_faults, self._channels)
 
     @property
     def native_capable(self) -> bool:
@@ -278,36 +278,11 @@ class Plant:
         self._tau_cmd[:] = tau_cmd
         self._ctrl[:] = self._tau_cmd
         for _ in range(self._substeps):
-            self._before_physics()
+            self.prepare_step(d.time)
             mujoco.mj_step2(m, d)
             mujoco.mj_step1(m, d)
             self._check()
-        return self._after_step()
-
-    def _before_physics(self, t: float | None = None) -> None:
-        """What one physics step needs before MuJoCo runs it (the command is in ctrl):
-        the component faults at the step's time t [s] (None: read it), and what the C
-        hooks read at its two times."""
-        if t is None:
-            t = self._d.time
-        self._prepare_faults(t)
-        if self._native_live:
-            t1 = t + self._dt
-            self._native.prepare_sensors(t1, round(t1 / self._dt))  # type: ignore[union-attr]
-
-    def _prepare_faults(self, t: float) -> None:
-        """The component faults, and the faulted actuators' gain and bias for the C
-        hooks, at the step's time t [s] (all of :meth:`_before_physics` but the
-        sensors, which a batch may prepare for many worlds at once)."""
-        for c in self._components:
-            c.update(t)
-        if self._native_live:
-            self._native.prepare_actuators(t)  # type: ignore[union-attr]
-
-    def _after_step(self, t: float | None = None) -> np.ndarray:
-        """The truth at the step's end, time t [s] (None: read it), and the readings
-        (a copy)."""
-        self._update_truth(t)
+        self._update_truth()
         return self._y.copy()
 
     # -- stepping with other plants (anat_mj.plant.stack) ------------------------------
@@ -336,8 +311,15 @@ class Plant:
 
     def prepare_step(self, t: float) -> None:
         """Everything one physics step at time t [s] needs before MuJoCo runs it, once
-        the command is in ``ctrl`` (the first half of :meth:`step`'s loop body)."""
-        self._before_physics(t)
+        the command is in ``ctrl`` (the first half of :meth:`step`'s loop body): the
+        component faults, and what the C hooks read at the step's two times (the
+        faulted actuators' gain and bias at t, the sensors at t + dt)."""
+        for c in self._components:
+            c.update(t)
+        if self._native_live:
+            self._native.prepare_actuators(t)  # type: ignore[union-attr]
+            t1 = t + self._dt
+            self._native.prepare_sensors(t1, round(t1 / self._dt))  # type: ignore[union-attr]
 
     def finish_step(self, t: float, unstable: bool) -> None:
         """After MuJoCo stepped to time t [s]: raise as :meth:`step` does where it
