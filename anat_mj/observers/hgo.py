@@ -65,10 +65,7 @@ class HighGainObserver(BankObserver):
         if isinstance(T, bool) or not isinstance(T, (int, float)) or not 0 < T < 1:
             raise ScenarioError(f"hgo.T: expected a number in (0, 1), got {T!r}")
         self.T = float(T)
-        self.gains = self._gains()
-
-    def _gains(self) -> np.ndarray:
-        return hgo_scaled_gains(self.w, self.T, order=2)
+        self.gains = hgo_scaled_gains(self.w, self.T, order=2)
 
     def _reset_law(self, n: int) -> None:
         _check_euler(self.name, self.gains, self.h)
@@ -109,9 +106,6 @@ class ExponentialHighGainObserver(HighGainObserver):
         qhat0: Sequence[float] | None = None,
         qdhat0: Sequence[float] | None = None,
     ) -> None:
-        self.theta = theta
         BankObserver.__init__(self, scheme, residual, substeps, model_eval, qhat0, qdhat0)
-        self.gains = self._gains()
-
-    def _gains(self) -> np.ndarray:
-        return exp_hgo_gain(self.theta, order=2)
+        self.theta = theta
+        self.gains = exp_hgo_gain(theta, order=2)

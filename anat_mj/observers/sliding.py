@@ -26,14 +26,6 @@ THESIS_COEFFICIENTS = (1.1, 1.5, 1.9)
 _F_PLUS = {"stw_uio": (10.0, 100.0), "stw_tosmo": (20.0, 100.0)}
 
 
-def _default_f_plus(name: str, nominal_n: int, lift_first: bool) -> np.ndarray:
-    lift, rot = _F_PLUS[name]
-    f = np.full(nominal_n, rot)
-    if lift_first:
-        f[0] = lift
-    return f
-
-
 class _SlidingBase(BankObserver):
     reconstructs = True
     model_at_measurement = True
@@ -41,12 +33,17 @@ class _SlidingBase(BankObserver):
     def __init__(self, f_plus: float | Sequence[float] | None, *common: Any) -> None:
         super().__init__(*common)
         self._f_plus_given = f_plus
+        if f_plus is not None:  # its shape against itself here, against n in reset
+            per_joint(self.name, "f_plus", f_plus, np.size(f_plus))
 
     def _f_plus(self) -> np.ndarray:
-        if self._f_plus_given is None:
-            lift_first = bool(self.nominal.model.jnt_type[0] == 2)  # mjJNT_SLIDE
-            return _default_f_plus(self.name, self.n, lift_first)
-        return per_joint(self.name, "f_plus", self._f_plus_given, self.n)
+        if self._f_plus_given is not None:
+            return per_joint(self.name, "f_plus", self._f_plus_given, self.n)
+        lift, rotary = _F_PLUS[self.name]
+        f = np.full(self.n, rotary)
+        if self.nominal.model.jnt_type[0] == 2:  # mjJNT_SLIDE: the lift
+            f[0] = lift
+        return f
 
 
 class SuperTwistingUIO(_SlidingBase):
@@ -85,8 +82,6 @@ class SuperTwistingUIO(_SlidingBase):
         qdhat0: Sequence[float] | None = None,
     ) -> None:
         super().__init__(f_plus, scheme, residual, substeps, model_eval, qhat0, qdhat0)
-        if f_plus is not None:
-            per_joint(self.name, "f_plus", f_plus, np.size(f_plus))
         self.filter_tau = positive(self.name, "filter_tau", filter_tau)
 
     def _reset_law(self, n: int) -> None:
@@ -160,8 +155,6 @@ class SuperTwistingTOSMO(_SlidingBase):
         qdhat0: Sequence[float] | None = None,
     ) -> None:
         super().__init__(f_plus, scheme, residual, substeps, model_eval, qhat0, qdhat0)
-        if f_plus is not None:
-            per_joint(self.name, "f_plus", f_plus, np.size(f_plus))
         self.coefficients = tuple(per_joint(self.name, "coefficients", coefficients, 3))
 
     def _reset_law(self, n: int) -> None:
