@@ -28,7 +28,7 @@ import numpy as np
 
 from anat_mj.task.clearance import ClearanceQuery
 from anat_mj.task.errors import IkSolveError, check_number
-from anat_mj.task.ik.solver import DEFAULT_GAIN, IkSolver, IkStep, quat_error
+from anat_mj.task.ik.solver import DEFAULT_GAIN, IkSolver, quat_error
 from anat_mj.task.path import PathSample
 
 __all__ = ["MinkSolver"]
@@ -145,14 +145,9 @@ class MinkSolver(IkSolver):
             self._freezers[frozen] = task
         return [task]
 
-    def solve(
-        self,
-        q: np.ndarray,
-        target: PathSample,
-        dt: float,
-        frozen: frozenset[int] = frozenset(),
-    ) -> IkStep:
-        q = self._check_inputs(q, dt, frozen)
+    def _velocity(
+        self, q: np.ndarray, target: PathSample, dt: float, frozen: frozenset[int]
+    ) -> tuple[np.ndarray, float, float]:
         configuration = self.configuration
         configuration.update(q)
         data = configuration.data
@@ -189,5 +184,4 @@ class MinkSolver(IkSolver):
                 f"mink ({self.solver_name}) found no solution at q={q.tolist()} with "
                 f"frozen joints {sorted(frozen)}"
             ) from exc
-        qdot = np.asarray(qdot, dtype=float)
-        return self._step(q, qdot, dt, frozen, position_error, orientation_error)
+        return np.asarray(qdot, dtype=float), position_error, orientation_error

@@ -33,7 +33,7 @@ import numpy as np
 
 from anat_mj.task.clearance import ClearanceQuery
 from anat_mj.task.errors import check_number
-from anat_mj.task.ik.solver import DEFAULT_GAIN, IkSolver, IkStep, quat_error
+from anat_mj.task.ik.solver import DEFAULT_GAIN, IkSolver, quat_error
 from anat_mj.task.path import PathSample
 
 __all__ = ["PinvSolver"]
@@ -108,14 +108,9 @@ class PinvSolver(IkSolver):
         vr = vt[:rank]
         return jpinv, np.eye(jac.shape[1]) - vr.T @ vr
 
-    def solve(
-        self,
-        q: np.ndarray,
-        target: PathSample,
-        dt: float,
-        frozen: frozenset[int] = frozenset(),
-    ) -> IkStep:
-        q = self._check_inputs(q, dt, frozen)
+    def _velocity(
+        self, q: np.ndarray, target: PathSample, dt: float, frozen: frozenset[int]
+    ) -> tuple[np.ndarray, float, float]:
         model, data = self.model, self.data
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
@@ -160,4 +155,4 @@ class PinvSolver(IkSolver):
             ratio = np.min(self.velocity_limit / np.abs(qdot)) if np.any(qdot) else np.inf
         if ratio < 1.0:
             qdot *= ratio
-        return self._step(q, qdot, dt, frozen, position_error, orientation_error)
+        return qdot, position_error, orientation_error

@@ -159,40 +159,9 @@ class IkSolver(ABC):
         self.upper = np.where(limited, self.model.jnt_range[:, 1], np.inf)
         self._previous_qdot: np.ndarray | None = None
 
-    def _check_inputs(self, q: np.ndarray, dt: float, frozen: frozenset[int]) -> np.ndarray:
-        q = np.asarray(q, dtype=float)
-        if q.shape != (self.nv,):
-            raise TaskDefinitionError(f"q: expected shape ({self.nv},), got {q.shape}")
-        check_number(dt, "dt [s]")
-        for j in frozen:
-            if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < self.nv:
-                raise TaskDefinitionError(
-                    f"frozen: expected joint indices 0..{self.nv - 1}, got {sorted(frozen)}"
-                )
-        return q
-
     def reset(self) -> None:
         """Forget the previous q̇ (the next ``qddot`` is 0)."""
         self._previous_qdot = None
-
-    def _step(
-        self,
-        q: np.ndarray,
-        qdot: np.ndarray,
-        dt: float,
-        frozen: frozenset[int],
-        position_error: float,
-        orientation_error: float,
-    ) -> IkStep:
-        """The IkStep of ``qdot`` from ``q``: ``q + qdot dt`` clipped to the joint range,
-        frozen joints held at ``q``, and q̈ the difference from the previous q̇."""
-        q_next = np.clip(q + qdot * dt, self.lower, self.upper)
-        for j in frozen:
-            q_next[j] = q[j]
-        previous = self._previous_qdot
-        self._previous_qdot = qdot.copy()
-        qddot = np.zeros(self.nv) if previous is None else (qdot - previous) / dt
-        return IkStep(q_next, qdot, qddot, position_error, orientation_error)
 
     def tool_position(self, q: np.ndarray) -> np.ndarray:
         """Tool-site position (3,) [m] at ``q`` on the nominal model."""
@@ -200,7 +169,6 @@ class IkSolver(ABC):
         mujoco.mj_kinematics(self.model, self.data)
         return self.data.site_xpos[self.site_id].copy()
 
-    @abstractmethod
     def solve(
         self,
         q: np.ndarray,
@@ -208,7 +176,8 @@ class IkSolver(ABC):
         dt: float,
         frozen: frozenset[int] = frozenset(),
     ) -> IkStep:
-        """One CLIK step.
+        """One CLIK step: the solver's q̇, ``q + q̇ dt`` clipped to the joint range with the
+        frozen joints held at ``q``, and q̈ the difference from the previous q̇.
 
         Parameters
         ----------
@@ -225,3 +194,27 @@ class IkSolver(ABC):
             Indices (0-based, ``q1`` is 0) of joints that must not move (a locked or
             isolated actuator); the others carry the task.
         """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.nv,):
+            raise TaskDefinitionError(f"q: expected shape ({self.nv},), got {q.shape}")
+        check_number(dt, "dt [s]")
+        for j in frozen:
+            if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < self.nv:
+                raise TaskDefinitionError(
+                    f"frozen: expected joint indices 0..{self.nv - 1}, got {sorted(frozen)}"
+                )
+        qdot, position_error, orientation_error = self._velocity(q, target, dt, frozen)
+        q_next = np.clip(q + qdot * dt, self.lower, self.upper)
+        for j in frozen:
+            q_next[j] = q[j]
+        previous = self._previous_qdot
+        self._previous_qdot = qdot.copy()
+        qddot = np.zeros(self.nv) if previous is None else (qdot - previous) / dt
+        return IkStep(q_next, qdot, qddot, position_error, orientation_error)
+
+    @abstractmethod
+    def _velocity(
+        self, q: np.ndarray, target: PathSample, dt: float, frozen: frozenset[int]
+    ) -> tuple[np.ndarray, float, float]:
+        """The step's q̇ [m/s or rad/s] from :meth:`solve`'s checked inputs, and the
+        position [m] and orientation [rad] errors at ``q``."""
