@@ -43,14 +43,12 @@ static void bias(const World* w, int n, double* h) {
 /* acc = M(q)⁻¹ (τ − C q̇ − G − D q̇); M stays factorised for anat_mul_m. */
 /* a: q, qd, tau, acc, h (scratch), rhs (scratch). */
 void anat_accelerations(const Call* c) {
-  const World* worlds = c->worlds;
-  const unsigned char* active = c->active;
-  int count = c->count, n = c->n;
+  int n = c->n;
   const double *q = c->a[0], *qd = c->a[1], *tau = c->a[2];
   double *acc = c->a[3], *h = c->a[4], *rhs = c->a[5];
-  for (int w = 0; w < count; w++) {
-    if (!active[w]) continue;
-    const World* e = &worlds[w];
+  for (int w = 0; w < c->count; w++) {
+    if (!c->active[w]) continue;
+    const World* e = &c->worlds[w];
     int r = w * n;
     set_state(e, n, q + r, qd + r);
     mj_crb(e->m, e->d);
@@ -67,28 +65,24 @@ void anat_accelerations(const Call* c) {
 /* out = M z at the configuration of the last anat_accelerations. */
 /* a: z, out. */
 void anat_mul_m(const Call* c) {
-  const World* worlds = c->worlds;
-  const unsigned char* active = c->active;
-  int count = c->count, n = c->n;
+  int n = c->n;
   const double* z = c->a[0];
   double* out = c->a[1];
-  for (int w = 0; w < count; w++) {
-    if (!active[w]) continue;
-    mj_mulM(worlds[w].m, worlds[w].d, out + w * n, z + w * n);
+  for (int w = 0; w < c->count; w++) {
+    if (!c->active[w]) continue;
+    mj_mulM(c->worlds[w].m, c->worlds[w].d, out + w * n, z + w * n);
   }
 }
 
 /* M(q) and h = C q̇ + G + D q̇ at (q, q̇). */
 /* a: q, qd, M, h. */
 void anat_dynamics(const Call* c) {
-  const World* worlds = c->worlds;
-  const unsigned char* active = c->active;
-  int count = c->count, n = c->n;
+  int n = c->n;
   const double *q = c->a[0], *qd = c->a[1];
   double *M = c->a[2], *h = c->a[3];
-  for (int w = 0; w < count; w++) {
-    if (!active[w]) continue;
-    const World* e = &worlds[w];
+  for (int w = 0; w < c->count; w++) {
+    if (!c->active[w]) continue;
+    const World* e = &c->worlds[w];
     set_state(e, n, q + w * n, qd + w * n);
     mj_crb(e->m, e->d);
     mj_fullM(e->m, e->d, M + w * n * n);
@@ -99,14 +93,12 @@ void anat_dynamics(const Call* c) {
 /* h = C q̇ + G + D q̇ at (q, q̇). */
 /* a: q, qd, h. */
 void anat_bias(const Call* c) {
-  const World* worlds = c->worlds;
-  const unsigned char* active = c->active;
-  int count = c->count, n = c->n;
+  int n = c->n;
   const double *q = c->a[0], *qd = c->a[1];
   double* h = c->a[2];
-  for (int w = 0; w < count; w++) {
-    if (!active[w]) continue;
-    set_state(&worlds[w], n, q + w * n, qd + w * n);
-    bias(&worlds[w], n, h + w * n);
+  for (int w = 0; w < c->count; w++) {
+    if (!c->active[w]) continue;
+    set_state(&c->worlds[w], n, q + w * n, qd + w * n);
+    bias(&c->worlds[w], n, h + w * n);
   }
 }
