@@ -93,15 +93,6 @@ def available_memory() -> int | None:
         return None
 
 
-def _banks(scenario: Any) -> int:
-    """Observer banks in ``fdi`` (one mapping, or a list of them)."""
-    fdi = scenario.fdi
-    if fdi is None:
-        return 0
-    observer = getattr(fdi, "observer", None)
-    return len(observer) if isinstance(observer, list | tuple) else 1
-
-
 def recorded_bytes(scenario: Any) -> int:
     """Estimate of the bytes a run's columns hold at their peak [bytes].
 
@@ -113,7 +104,9 @@ def recorded_bytes(scenario: Any) -> int:
     """
     cfg = scenario.robot.configuration()
     n = cfg.trunk + int(cfg.prismatic) + 3 * int(cfg.wrist)
-    residuals = 2 * n * _banks(scenario)
+    observer = getattr(scenario.fdi, "observer", None)  # one bank, or a list of them
+    banks = len(observer) if isinstance(observer, list | tuple) else int(scenario.fdi is not None)
+    residuals = 2 * n * banks
     per_tick = 8 * (1 + 8 * n + len(scenario.faults)) + 17 * residuals
     return 2 * per_tick * scenario.steps
 

@@ -111,13 +111,10 @@ class BankObserver(Observer):
     ) -> ResidualSpec:
         stack, one = world_axis(nominal)
         W, n = stack.W, stack.n
-        self.nominal, self.W, self.n = stack, W, n
-        self.dt = stack.dt
+        self.nominal, self.W, self.n, self.dt = stack, W, n, stack.dt
         self.h = stack.dt / self.substeps
-        B = 1 if self.scheme == "dos" else n
-        self.B = B
+        self.B = B = 1 if self.scheme == "dos" else n
         self.inj = np.ones((1, n)) if B == 1 else 1.0 - np.eye(n)
-        self._n_readers = self.inj.sum(axis=0)  # how many bank members read sensor j
         y0 = np.asarray(y0, dtype=float).reshape(W, n)
         q0 = self._initial("qhat0", self._qhat0, y0.copy())
         qd0 = self._initial("qdhat0", self._qdhat0, np.zeros((W, n)))
