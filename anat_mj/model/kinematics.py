@@ -15,11 +15,14 @@ from anat_mj.model.parameters import ModelParameters
 TOOL_SITE = "tool"
 
 
-def _site_id(model: mujoco.MjModel, site: str) -> int:
+def _kinematics(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, site: str) -> int:
+    """The id of ``site``, after ``data``'s kinematics at ``q``."""
     site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
     if site_id < 0:
         names = [model.site(i).name for i in range(model.nsite)]
         raise KeyError(f"site {site!r} not in the model; it has {names}")
+    data.qpos[:] = q
+    mujoco.mj_kinematics(model, data)
     return site_id
 
 
@@ -37,9 +40,7 @@ def tool_pose(
     Returns:
         (position (3,) [m], rotation matrix (3, 3)) in the world frame.
     """
-    site_id = _site_id(model, site)
-    data.qpos[:] = q
-    mujoco.mj_kinematics(model, data)
+    site_id = _kinematics(model, data, q, site)
     return data.site_xpos[site_id].copy(), data.site_xmat[site_id].reshape(3, 3).copy()
 
 
@@ -48,9 +49,7 @@ def tool_jacobian(
 ) -> np.ndarray:
     """Geometric Jacobian of a site (``mj_jacSite``), shape (6, nv): rows 0-2
     translational [m/s per unit q̇], rows 3-5 rotational [rad/s per unit q̇]."""
-    site_id = _site_id(model, site)
-    data.qpos[:] = q
-    mujoco.mj_kinematics(model, data)
+    site_id = _kinematics(model, data, q, site)
     mujoco.mj_comPos(model, data)
     jac = np.zeros((6, model.nv))
     mujoco.mj_jacSite(model, data, jac[:3], jac[3:], site_id)

@@ -193,9 +193,13 @@ class MomentumObserver(Observer):
         self.qdhat *= a
         self.qdhat += tmp
         if self._two_stage:
-            self._v2 *= a
-            np.multiply(self.qdhat, self._1ma, out=tmp)
-            self._v2 += tmp
+            self._stage(self._v2, self.qdhat)
+
+    def _stage(self, state: np.ndarray, x: np.ndarray) -> None:
+        """One low-pass stage of the velocity's: state ← a·state + (1 − a)·x."""
+        state *= self._a
+        np.multiply(x, self._1ma, out=self._tmp)
+        state += self._tmp
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
         if self._one_world is not None:
@@ -227,7 +231,9 @@ class MomentumObserver(Observer):
                     self._w1[:] = w
                     self._w2[:] = w
                     self._k = 2
-                self._lowpass(w)
+                self._stage(self._w1, w)  # H[w] in self._wf: the velocity's stage(s)
+                if self._two_stage:
+                    self._stage(self._w2, self._w1)
             # r ← r + α ((Δp − dt w)/dt − r): the integral law, differenced between ticks
             np.subtract(p, p_prev, out=u)
             u /= self.dt
@@ -238,17 +244,6 @@ class MomentumObserver(Observer):
             np.abs(self.r, out=self.residuals)
         self._cur = 1 - cur
         return self._output
-
-    def _lowpass(self, w: np.ndarray) -> None:
-        """w1, w2 ← the velocity's stage(s) applied to w: H[w] in self._wf."""
-        a, tmp = self._a, self._tmp
-        self._w1 *= a
-        np.multiply(w, self._1ma, out=tmp)
-        self._w1 += tmp
-        if self._two_stage:
-            self._w2 *= a
-            np.multiply(self._w1, self._1ma, out=tmp)
-            self._w2 += tmp
 
 
 def _matvec(M: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+from itertools import zip_longest
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -141,10 +142,7 @@ def layout_mismatches(c: dict[str, object], py: dict[str, object] | None = None)
     layout ``c`` (:func:`c_layout`): one line per difference, none when they agree."""
     py = python_layout() if py is None else py
     wrong = []
-    c_fields, py_fields = c["world"], py["world"]
-    for i in range(max(len(c_fields), len(py_fields))):  # type: ignore[arg-type]
-        cf = c_fields[i] if i < len(c_fields) else None  # type: ignore[index, arg-type]
-        pf = py_fields[i] if i < len(py_fields) else None  # type: ignore[index, arg-type]
+    for i, (cf, pf) in enumerate(zip_longest(c["world"], py["world"])):  # type: ignore[call-overload]
         if cf != pf:
             wrong.append(f"World field {i}: C (name, offset, size) {cf}, ctypes {pf}")
     if c["world_size"] != py["world_size"]:
