@@ -157,21 +157,9 @@ def differences(made_for: dict[str, Any], here: dict[str, Any]) -> list[tuple[st
 
 def calibration_files(scenario: Any) -> Iterator[tuple[str, Path]]:
     """``(key path, file)`` of every detector calibration the scenario names."""
-
-    def walk(node: Any, path: str) -> Iterator[tuple[str, Path]]:
-        if isinstance(node, dict):
-            for key, value in node.items():
-                here = f"{path}.{key}"
-                if key == "calibration" and isinstance(value, str):
-                    yield here, Path(value)
-                else:
-                    yield from walk(value, here)
-        elif isinstance(node, list):
-            for i, value in enumerate(node):
-                yield from walk(value, f"{path}[{i}]")
-
-    fdi = scenario.model_dump(mode="json").get("fdi")
-    yield from walk(fdi, "fdi")
+    for key, value in _flatten(scenario.model_dump(mode="json").get("fdi"), "fdi").items():
+        if key.endswith(".calibration") and isinstance(value, str):
+            yield key, Path(value)
 
 
 def _read(path: Path) -> dict[str, Any] | None:
