@@ -82,9 +82,8 @@ def exp_hgo_s_matrix(theta: float, order: int = 2) -> np.ndarray:
         theta: Tuning parameter θ > 0 [1/s].
         order: States per joint.
     """
-    if isinstance(theta, bool) or not isinstance(theta, (int, float)) or not theta > 0:
-        raise ScenarioError(f"hgo_exp.theta: expected a finite number > 0, got {theta!r}")
-    if not np.isfinite(theta):
+    number = isinstance(theta, (int, float)) and not isinstance(theta, bool)
+    if not (number and theta > 0 and np.isfinite(theta)):
         raise ScenarioError(f"hgo_exp.theta: expected a finite number > 0, got {theta!r}")
     idx = np.arange(1, order + 1)
     S = np.empty((order, order))

@@ -213,16 +213,12 @@ class NativeWorld:
         self._ctrl = data.ctrl
         n = encoders.walk.shape[0]
         self.control = np.zeros(CONTROL_LEN, dtype=np.int64)
-        self.control[C_HAS_NOISE] = encoders.has_noise
-        self.control[C_HAS_WALK] = encoders.has_walk
-        self.control[C_QUANT_ANY] = encoders.quant_any
-        self.control[C_QUANT_ALL] = encoders.quant_all
+        flags = (encoders.has_noise, encoders.has_walk, encoders.quant_any, encoders.quant_all)
+        self.control[[C_HAS_NOISE, C_HAS_WALK, C_QUANT_ANY, C_QUANT_ALL]] = flags
         self._mask = encoders.quant_mask.astype(np.uint8)
         self.table = np.zeros((max(len(sensor_faults), 1), FAULT_COLS))
         for j, f in enumerate(sensor_faults):
-            self.table[j, F_KIND] = _KINDS.index(f.kind)
-            self.table[j, F_INDEX] = f.index
-            self.table[j, F_M] = f.m
+            self.table[j, [F_KIND, F_INDEX, F_M]] = (_KINDS.index(f.kind), f.index, f.m)
         self._rings = [f.ring for f in sensor_faults]
         self._ring_ptrs = np.array([_ptr(r) for r in self._rings] or [0], dtype=np.uint64)
         self._ring_size = np.array([r.shape[0] for r in self._rings] or [1], dtype=np.int64)
