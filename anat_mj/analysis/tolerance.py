@@ -49,27 +49,24 @@ def tolerance_block(scenario: Scenario, summary: dict[str, Any], seed: int) -> d
         block["tool"] = {
             "response": summary["task"]["tool_rmse_post_fault"],
             "none": none_summary["task"]["tool_rmse_post_fault"],
-            "fault_free": _tool_post_fault(free_run, onset),
+            "fault_free": free_post["tool"],
         }
     return block
 
 
-def _tool_post_fault(result: Any, onset: float) -> float:
-    """The fault-free run's tool RMSE [m] from ``onset`` on (a ``tool_path`` run)."""
-    c = result.columns
-    keep = np.asarray(c["t"]) >= onset
-    error = np.stack([c[f"tool.{a}"][keep] - c[f"tool_ref.{a}"][keep] for a in "xyz"], axis=1)
-    return float(np.sqrt(np.mean(np.sum(error**2, axis=1))))
-
-
 def _post_fault(result: Any, onset: float) -> dict[str, float]:
-    """The fault-free run's tracking RMSE from ``onset`` on, per joint."""
+    """The fault-free run's tracking RMSE from ``onset`` on, per joint [m or rad], and in
+    a ``tool_path`` run the tool's [m], as ``"tool"``."""
     c = result.columns
     keep = np.asarray(c["t"]) >= onset
-    return {
+    post = {
         j: float(np.sqrt(np.mean((c[f"qref.{j}"][keep] - c[f"q.{j}"][keep]) ** 2)))
         for j in result.summary["joints"]
     }
+    if "tool.x" in c:
+        error = np.stack([c[f"tool.{a}"][keep] - c[f"tool_ref.{a}"][keep] for a in "xyz"], axis=1)
+        post["tool"] = float(np.sqrt(np.mean(np.sum(error**2, axis=1))))
+    return post
 
 
 def tolerance_lines(block: dict[str, Any]) -> list[str]:

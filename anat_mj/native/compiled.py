@@ -73,16 +73,12 @@ def compiler() -> tuple[str | None, str]:
     if env not in _compilers:
         if env is not None:
             cc, name = shutil.which(env), f"$CC={env}"
+            missing = f"no C compiler: {env} not found ($CC)"
         else:
             cc, name = shutil.which("cc") or shutil.which("gcc"), "cc"
-        why = ""
-        if cc is None:
-            why = (
-                f"no C compiler: {env} not found ($CC)"
-                if env is not None
-                else "no C compiler: neither cc nor gcc on the PATH (install gcc or set $CC)"
-            )
-        else:
+            missing = "no C compiler: neither cc nor gcc on the PATH (install gcc or set $CC)"
+        why = missing if cc is None else ""
+        if cc is not None:
             try:
                 proc = subprocess.run(
                     [cc, "--version"], capture_output=True, text=True, timeout=30, check=False
