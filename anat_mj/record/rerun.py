@@ -88,12 +88,7 @@ def _series(rec, path: str, names, colours, step: bool = False) -> None:
 
 
 def _send_scalars(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
-    rr.send_columns(
-        path,
-        indexes=[rr.TimeColumn(TIMELINE, duration=t)],
-        columns=rr.Scalars.columns(scalars=values),
-        recording=rec,
-    )
+    ev.send_timed(rec, path, t, rr.Scalars.columns(scalars=values))
 
 
 def _send_block(rec, path: str, t: np.ndarray, names, colours, values) -> None:

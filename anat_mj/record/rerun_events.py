@@ -37,20 +37,19 @@ def change_rows(x: np.ndarray) -> np.ndarray:
     return np.concatenate([head, rows, tail]).astype(np.int64)
 
 
+def send_timed(rec: rr.RecordingStream, path: str, times: np.ndarray, columns: Any) -> None:
+    """Send an entity's ``columns`` at ``times`` [s] on the ``sim_time`` timeline."""
+    rr.send_columns(
+        path, indexes=[rr.TimeColumn("sim_time", duration=times)], columns=columns, recording=rec
+    )
+
+
 def send_log(rec: rr.RecordingStream, path: str, rows: Sequence[tuple[float, str, str]]) -> None:
     """A TextLog entity from (time [s], text, level) rows, in time order."""
     if not rows:
         return
-    order = sorted(range(len(rows)), key=lambda i: rows[i][0])
-    times = np.array([rows[i][0] for i in order])
-    rr.send_columns(
-        path,
-        indexes=[rr.TimeColumn("sim_time", duration=times)],
-        columns=rr.TextLog.columns(
-            text=[rows[i][1] for i in order], level=[rows[i][2] for i in order]
-        ),
-        recording=rec,
-    )
+    times, text, level = zip(*sorted(rows, key=lambda row: row[0]), strict=True)
+    send_timed(rec, path, np.array(times), rr.TextLog.columns(text=list(text), level=list(level)))
 
 
 def _describe_fault(fault: Mapping[str, Any]) -> str:
@@ -158,9 +157,4 @@ def log_module_colours(
             palette = np.stack([geom.rgba, ACTIVE_RGBA, ISOLATED_RGBA, BRAKED_RGBA])
             palette_rows = palette[state[rows]]
         field = "albedo_factor" if geom.archetype is rr.Mesh3D else "colors"
-        rr.send_columns(
-            geom.path,
-            indexes=[rr.TimeColumn("sim_time", duration=t[rows])],
-            columns=geom.archetype.columns(**{field: palette_rows}),
-            recording=rec,
-        )
+        send_timed(rec, geom.path, t[rows], geom.archetype.columns(**{field: palette_rows}))

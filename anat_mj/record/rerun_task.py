@@ -61,12 +61,8 @@ def log_task(
     if "tool.x" not in columns:
         return
     tool, ref = _xyz(columns, "tool"), _xyz(columns, "tool_ref")
-    rr.log(
-        "world/task/reference",
-        rr.LineStrips3D([_thin(ref)], radii=REFERENCE_RADIUS, colors=[REFERENCE_RGBA]),
-        static=True,
-        recording=rec,
-    )
+    reference = rr.LineStrips3D([_thin(ref)], radii=REFERENCE_RADIUS, colors=[REFERENCE_RGBA])
+    rr.log("world/task/reference", reference, static=True, recording=rec)
     brakes = list(summary.get("brakes") or [])
     split = int(np.searchsorted(t, brakes[0]["time"])) if brakes else len(t)
     strips = [_thin(tool[: split + 1])]
@@ -74,18 +70,10 @@ def log_task(
     if split < len(t) - 1:
         strips.append(_thin(tool[split:]))
         colours.append(TRACE_AFTER_BRAKE_RGBA)
-    rr.log(
-        "world/task/trace",
-        rr.LineStrips3D(strips, radii=TRACE_RADIUS, colors=colours),
-        static=True,
-        recording=rec,
-    )
-    rr.send_columns(
-        "world/task/tool",
-        indexes=[rr.TimeColumn("sim_time", duration=t[pose_rows])],
-        columns=rr.Points3D.columns(positions=tool[pose_rows]),
-        recording=rec,
-    )
+    trace = rr.LineStrips3D(strips, radii=TRACE_RADIUS, colors=colours)
+    rr.log("world/task/trace", trace, static=True, recording=rec)
+    tool_now = rr.Points3D.columns(positions=tool[pose_rows])
+    ev.send_timed(rec, "world/task/tool", t[pose_rows], tool_now)
     rows = [
         (
             float(b["time"]),
