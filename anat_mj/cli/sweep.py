@@ -74,6 +74,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from anat_mj.sweeps.driver import SweepOptions, run_sweep
     from anat_mj.sweeps.results import read_results
     from anat_mj.sweeps.spec import expand, load_sweep
+    from anat_mj.sweeps.summary import format_confusion, format_table, group_table, signature_tables
     from anat_mj.sweeps.validate import validate_points
 
     sweep = load_sweep(args.sweep)
@@ -100,7 +101,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     )  # fmt: skip
     report = run_sweep(sweep, points, options)
     rows = read_results(out)
-    _print_summary(rows, by)
+    print(format_table(group_table(rows, by)))
+    print("\nisolation (true fault down, isolated as across):")
+    print(format_confusion(rows))
+    for family, table in signature_tables(rows).items():
+        print(f"\nmeasured signature table, {family} (share of runs each residual fired):")
+        print(format_table(table))
     print(
         f"{out}: {report.ok} ok, {report.failed} failed, {report.skipped} skipped (resumed), "
         f"{report.retried} retried after a crash, in {report.wall_time:.1f} s",
@@ -110,17 +116,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"interrupted: finished rows are in {out}; --resume continues", file=sys.stderr)
         return EXIT_INTERRUPTED
     return 0
-
-
-def _print_summary(rows: list[dict], by: list[str]) -> None:
-    from anat_mj.sweeps.summary import format_confusion, format_table, group_table, signature_tables
-
-    print(format_table(group_table(rows, by)))
-    print("\nisolation (true fault down, isolated as across):")
-    print(format_confusion(rows))
-    for family, table in signature_tables(rows).items():
-        print(f"\nmeasured signature table, {family} (share of runs each residual fired):")
-        print(format_table(table))
 
 
 def cmd_report(args: argparse.Namespace) -> int:

@@ -136,9 +136,9 @@ class Supervisor:
         self.gain = np.ones(n)
         self.corrected = np.zeros(n, bool)
         self.any_correction = False
+        self.any_accommodation = False
         #: Incremented whenever a sensor correction changes (the loop re-applies it).
         self.corrections = 0
-        self._n_accommodated = 0
         #: Every response decision, in order: the event log (summary ``responses``).
         self.events: list[dict[str, Any]] = []
         #: Every isolation the banks announced (summary ``isolations``).
@@ -216,10 +216,6 @@ class Supervisor:
             out -= self.offset
             out /= self.gain
         return out
-
-    @property
-    def any_accommodation(self) -> bool:
-        return self._n_accommodated > 0
 
     def update(
         self,
@@ -499,7 +495,7 @@ class Supervisor:
             log("none: already compensated", **info)
         else:
             self.accommodate[j] = True
-            self._n_accommodated += 1
+            self.any_accommodation = True
             self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=-1.0))
             self._track[j] = 0.0  # warms up over the guard's first half (time constant T/4)
             self._tracking += 1
@@ -563,7 +559,7 @@ class Supervisor:
                 continue
             if self.accommodate[j]:
                 self.accommodate[j] = False
-                self._n_accommodated -= 1
+                self.any_accommodation = bool(self.accommodate.any())
                 self._drop_guards(key)
                 self._tracking = sum(g.key[0] == "actuator" for g in self._guards)
             self.braked[j] = True
@@ -622,6 +618,6 @@ class Supervisor:
             )
         else:
             self.accommodate[j] = False
-            self._n_accommodated -= 1
+            self.any_accommodation = bool(self.accommodate.any())
             why = f"the tracking error of {g.key[1]} grew in the {self.guard_time:g} s after it"
         self._event(t, g.key, g.bank, f"guard: response undone ({why})")

@@ -231,22 +231,22 @@ def _series_name(observer: Any) -> str:
     return "no observer" if observer is None else str(observer)
 
 
-def _style(names: Sequence[str]) -> dict[str, tuple[str, str]]:
-    """A colour and a marker per series, fixed across a figure's panels."""
-    return {n: (f"C{i % 10}", _MARKERS[i % len(_MARKERS)]) for i, n in enumerate(names)}
+def _style(names: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """errorbar's line, marker and cap keywords per series: a colour and a marker fixed
+    across a figure's panels."""
+    caps = {"capsize": 3, "ms": 5, "lw": 1.2}
+    return {
+        n: {"fmt": f"{_MARKERS[i % len(_MARKERS)]}-", "color": f"C{i % 10}", **caps}
+        for i, n in enumerate(names)
+    }
 
 
-def _look(style: dict[str, tuple[str, str]], name: str) -> dict[str, Any]:
-    """errorbar's line, marker and cap keywords for series ``name``."""
-    colour, marker = style[name]
-    return {"fmt": f"{marker}-", "color": colour, "capsize": 3, "ms": 5, "lw": 1.2}
-
-
-def _legend(fig: Any, style: dict[str, tuple[str, str]], labels: dict[str, str]) -> None:
+def _legend(fig: Any, style: dict[str, dict[str, Any]], labels: dict[str, str]) -> None:
     from matplotlib.lines import Line2D
 
     handles = [
-        Line2D([], [], color=c, marker=m, label=labels.get(n, n)) for n, (c, m) in style.items()
+        Line2D([], [], color=s["color"], marker=s["fmt"][0], label=labels.get(n, n))
+        for n, s in style.items()
     ]
     fig.legend(
         handles=handles,
@@ -320,14 +320,14 @@ def _count_strip(
     series: dict[str, list[dict[str, Any]]],
     xs: dict[str, list[float]],
     names: Sequence[str],
-    style: dict[str, tuple[str, str]],
+    style: dict[str, dict[str, Any]],
     key: str,
     label: str,
 ) -> None:
     """A row of ``key``/n texts per series above a panel, at the panel's x positions;
     nonzero counts in bold."""
     for name, rs in series.items():
-        colour = style[name][0]
+        colour = style[name]["color"]
         for x, r in zip(xs[name], rs, strict=True):
             ax.text(
                 x,
@@ -377,11 +377,10 @@ def _plot_magnitude(table: list[dict[str, Any]], path: Path, title: str = "") ->
             for j, (n, rs) in enumerate(series.items())
         }
         for name, rs in series.items():
-            look = _look(style, name)
             rate, rate_err = _bars(rs, "detection_rate", "rate_ci_low", "rate_ci_high", 100)
-            ax_rate.errorbar(xs[name], rate, yerr=rate_err, **look)
+            ax_rate.errorbar(xs[name], rate, yerr=rate_err, **style[name])
             delay, delay_err = _bars(rs, "delay_mean", "delay_ci_low", "delay_ci_high")
-            ax_delay.errorbar(xs[name], delay, yerr=delay_err, **look)
+            ax_delay.errorbar(xs[name], delay, yerr=delay_err, **style[name])
         _count_strip(strips[0], series, xs, names, style, "detected", "detected\n/ n")
         _count_strip(strips[1], series, xs, names, style, "undetected", "not detected\n/ n")
         on = f" on {', '.join(joints)}" if joints else ""
@@ -467,10 +466,9 @@ def _plot_confusion(rows: Sequence[dict[str, Any]], path: Path, title: str = "")
 def _plot_roc(
     rows: Sequence[dict[str, Any]], axes: Sequence[str], path: Path, title: str = ""
 ) -> bool:
-    keys = [a for a in axes if "threshold" in a]
-    if not keys:
+    key = next((a for a in axes if "threshold" in a), None)
+    if key is None:
         return False
-    key = keys[0]
     by_obs: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for r in roc_table(rows, key):
         if r["false_alarm_rate"] is not None:
@@ -488,7 +486,7 @@ def _plot_roc(
     thresholds = sorted({r[key] for rs in by_obs.values() for r in rs})
     scale = _scale(thresholds)
     for name, rs in by_obs.items():
-        colour, look = style[name][0], _look(style, name)
+        look = style[name]
         far, far_err = _bars(rs, "false_alarm_rate", "far_ci_low", "far_ci_high", 100)
         ax_thr.errorbar([r[key] for r in rs], far, yerr=far_err, **look)
         tdr, tdr_err = _bars(rs, "detection_rate", "rate_ci_low", "rate_ci_high", 100)
@@ -506,7 +504,7 @@ def _plot_roc(
                     textcoords="offset points",
                     ha="center",
                     fontsize=7,
-                    color=colour,
+                    color=look["color"],
                 )
     _set_x(ax_thr, thresholds, scale)
     ax_thr.set(
@@ -520,11 +518,8 @@ def _plot_roc(
         ylim=(-5, 105),
         title="ROC: detection against false alarms",
     )
-    worst = max(
-        100 * r["far_ci_high"] if r["far_ci_high"] is not None else 100 * r["false_alarm_rate"]
-        for rs in by_obs.values()
-        for r in rs
-    )
+    highs = [r["far_ci_high"] or r["false_alarm_rate"] for rs in by_obs.values() for r in rs]
+    worst = 100 * max(highs)
     if worst >= 10:  # most points near 0 %, a few far out: linear up to 1 %, log beyond
         ax_roc.set_xscale("symlog", linthresh=1.0, linscale=0.6)
         ticks = [v for v in (0, 0.5, 1, 2, 5, 10, 20, 50, 100) if v <= 1.5 * worst]
