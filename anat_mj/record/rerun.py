@@ -87,14 +87,11 @@ def _series(rec, path: str, names, colours, step: bool = False) -> None:
     rr.log(path, style, static=True, recording=rec)
 
 
-def _send_scalars(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
-    ev.send_timed(rec, path, t, rr.Scalars.columns(scalars=values))
-
-
 def _send_block(rec, path: str, t: np.ndarray, names, colours, values) -> None:
     """Several dense series in one entity: one time column, one series per column."""
     _series(rec, path, names, colours)
-    _send_scalars(rec, path, t, np.column_stack([np.asarray(v, float) for v in values]))
+    block = np.column_stack([np.asarray(v, float) for v in values])
+    ev.send_timed(rec, path, t, rr.Scalars.columns(scalars=block))
 
 
 def send_series(rec, path: str, t: np.ndarray, value: np.ndarray, name: str, colour) -> None:
@@ -103,10 +100,8 @@ def send_series(rec, path: str, t: np.ndarray, value: np.ndarray, name: str, col
     rows = ev.change_rows(value)
     sparse = len(rows) < SPARSE_FRACTION * len(value)
     _series(rec, path, [name], [colour], step=sparse)
-    if sparse:
-        _send_scalars(rec, path, t[rows], value[rows])
-    else:
-        _send_scalars(rec, path, t, value)
+    sent = rows if sparse else slice(None)
+    ev.send_timed(rec, path, t[sent], rr.Scalars.columns(scalars=value[sent]))
 
 
 def joint_signals(columns: Mapping[str, np.ndarray], joint: str) -> list[tuple[str, ...]]:
@@ -254,13 +249,8 @@ def log_run(
     rec.send_blueprint(default_blueprint(layout, thresholds), make_active=True)
     ev.log_fault_events(rec, t, columns, faults)
     ev.log_alarm_events(rec, t, columns, _residuals(columns))
-    ev.log_decisions(
-        rec,
-        summary.get("detections") or [],
-        summary.get("status", "?"),
-        t[-1],
-        summary.get("responses") or [],
-    )
+    detections, responses = summary.get("detections") or [], summary.get("responses") or []
+    ev.log_decisions(rec, detections, summary.get("status", "?"), t[-1], responses)
     log_arm(rec, model, t, columns, summary, body_rate_hz)
 
 
