@@ -131,10 +131,6 @@ def log_joint_signals(rec, t, columns, faults: Sequence[Mapping[str, Any]]) -> N
             send_series(rec, f"faults/{fid}", t, beta, f"{fault['id']} profile β", (0, 0, 0))
 
 
-def _is_sparse(x: np.ndarray) -> bool:
-    return len(ev.change_rows(x)) < SPARSE_FRACTION * len(x)
-
-
 def log_residuals(rec, t, columns) -> dict[str, str]:
     """All residuals in one entity ``residuals/values`` (one series each); each threshold
     at ``residuals/<r>/threshold`` at its change rows, or, if it varies at most rows, in
@@ -153,7 +149,7 @@ def log_residuals(rec, t, columns) -> dict[str, str]:
         thr = columns.get(f"threshold.{r}")
         if thr is None:
             where[r] = "none"
-        elif _is_sparse(thr):
+        elif len(ev.change_rows(thr)) < SPARSE_FRACTION * len(thr):
             path = f"residuals/{rr.escape_entity_path_part(r)}/threshold"
             send_series(rec, path, t, thr, "threshold", (214, 39, 40))
             where[r] = "sparse"

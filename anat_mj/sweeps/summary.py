@@ -112,9 +112,7 @@ def group_table(rows: Sequence[dict[str, Any]], by: Sequence[str]) -> list[dict[
     return table
 
 
-def confusion_matrix(
-    rows: Sequence[dict[str, Any]],
-) -> tuple[list[str], list[str], np.ndarray]:
+def confusion_matrix(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[str], np.ndarray]:
     """Counts of true fault ``target/joint`` (rows) against ``isolated_as`` (columns,
     ``none`` for never isolated)."""
     records = fault_records(rows)
@@ -169,11 +167,6 @@ def _tuning(observer: Any) -> str:
     return ""
 
 
-def _family(residual: str) -> str:
-    """``stw_tosmo.gos.q3`` → ``stw_tosmo.gos``: the observer bank a residual belongs to."""
-    return residual.rsplit(".", 1)[0]
-
-
 def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
     """Measured fault signature tables, one per residual family (observer and scheme)
     and observer tuning (``stw_uio.dos (filter_tau=0.5)``).
@@ -188,8 +181,8 @@ def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str,
         names = as_list(x["row"].get("residuals"))
         fired = set(as_list(x["row"].get(f"{x['fault']}.residuals_fired")))
         tuning = _tuning(x["row"].get("observer"))
-        for r in names:
-            cell = fired_by.setdefault((_family(r) + tuning, x["true"]), {})
+        for r in names:  # its family: its bank, stw_tosmo.gos for stw_tosmo.gos.q3
+            cell = fired_by.setdefault((r.rsplit(".", 1)[0] + tuning, x["true"]), {})
             cell.setdefault(r, []).append(int(r in fired))
     out: dict[str, list[dict[str, Any]]] = {}
     for (fam, true), cell in sorted(
