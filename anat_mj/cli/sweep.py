@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from anat_mj.cli.common import add_check_options, checks_from, default_out, run_command
 from anat_mj.sweeps.spec import SweepError
 from anat_mj.sweeps.worker import DEFAULT_BATCH, KEEP_CHOICES
 
@@ -70,7 +71,6 @@ def check_out(out: Path, name: str, resume: bool) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Expand, validate every run, execute, and print the summary."""
-    from anat_mj.cli.common import checks_from, default_out
     from anat_mj.sweeps.driver import SweepOptions, run_sweep
     from anat_mj.sweeps.results import read_results
     from anat_mj.sweeps.spec import expand, load_sweep
@@ -207,8 +207,6 @@ def add_parsers(sub: Any) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="expand and validate only; run nothing"
     )
-    from anat_mj.cli.common import add_check_options
-
     add_check_options(sweep)
     sweep.set_defaults(func=cmd_sweep)
 
@@ -225,8 +223,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Stand-alone entry point with anat-mj's error handling (exit 2 on AnatError)."""
     parser = argparse.ArgumentParser(prog="anat-mj")
     add_parsers(parser.add_subparsers(dest="command", required=True))
-    from anat_mj.cli.common import run_command
-
     return run_command(parser.parse_args(argv))
 
 

@@ -547,8 +547,7 @@ class Supervisor:
             if self._verdict.get(j) == verdict:
                 continue  # the same verdict again: nothing to do or log
             self._verdict[j] = verdict
-            info: dict[str, Any] = {"magnitude": magnitude}
-            info.update(identified=verdict, actuation_gain=gain)
+            info = {"magnitude": magnitude, "identified": verdict, "actuation_gain": gain}
             info.update(command_std=spread, error_growth=growth)
             log = partial(self._event, t, key, bank)
             if self.response == "none":

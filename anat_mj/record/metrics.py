@@ -73,14 +73,8 @@ def _attributed_isolation(
     on the same target and joint starts (and within END_GRACE of its end); else the
     first isolation before the next fault's onset that names no other fault (a wrong
     isolation of this one)."""
-    upper = min(
-        (
-            f.onset
-            for f in faults
-            if f.onset > fault.onset + 1e-12 and _same_fault(f, fault.target, fault.joint)
-        ),
-        default=np.inf,
-    )
+    same = [f.onset for f in faults if _same_fault(f, fault.target, fault.joint)]
+    upper = min((onset for onset in same if onset > fault.onset + 1e-12), default=np.inf)
     if fault.end is not None:
         upper = min(upper, fault.end + END_GRACE)
     after = [e for e in isolations if fault.onset - 1e-12 <= e["time"] < upper]

@@ -68,9 +68,8 @@ def log_fault_events(rec, t: np.ndarray, columns, faults: Sequence[Mapping[str, 
         if beta is None:
             continue
         on, off = edges(np.asarray(beta) > 0)
-        rows += [
-            (t[i], f"fault {fault['id']} active: {_describe_fault(fault)}", "WARN") for i in on
-        ]
+        active = f"fault {fault['id']} active: {_describe_fault(fault)}"
+        rows += [(t[i], active, "WARN") for i in on]
         rows += [(t[i], f"fault {fault['id']} inactive", "INFO") for i in off]
     send_log(rec, "events/faults", rows)
 

@@ -22,6 +22,7 @@ from typing import Any
 from anat_mj.sweeps.executors import (
     ExecutorError,
     Outcome,
+    default_jobs,
     timed_out_message,
     unit_outcomes,
     unit_timeout,
@@ -75,8 +76,6 @@ class DaskPool:
 
     @staticmethod
     def _local_workers(address: str) -> int:
-        from anat_mj.sweeps.executors import default_jobs
-
         _, _, count = address.partition(":")
         if not count:
             return default_jobs()
