@@ -8,7 +8,6 @@ Exit codes: 0 done (whatever the runs' statuses), 2 invalid input (nothing ran),
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -49,13 +48,13 @@ def check_out(out: Path, name: str, resume: bool) -> None:
     Raises:
         SweepError: Naming ``--out`` and what it holds.
     """
-    from anat_mj.sweeps.results import JOURNAL, MANIFEST
+    from anat_mj.sweeps.results import JOURNAL, MANIFEST, read_manifest
 
     if not out.is_dir():
         return  # missing: created; a file: refused by the driver
     if (out / MANIFEST).is_file():
         try:
-            other = json.loads((out / MANIFEST).read_text()).get("name")
+            other = read_manifest(out).get("name")
         except (OSError, ValueError, AttributeError):
             other = None
         if resume and other != name:

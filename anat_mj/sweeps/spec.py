@@ -252,14 +252,6 @@ def _parse_bases(source: str, data: Any, here: Path) -> list[tuple[str | None, d
     return bases
 
 
-def _parse_zip(source: str, data: Any) -> dict[str, list[Any]]:
-    zipped = _value_lists(source, "zip", data)
-    lengths = {k: len(v) for k, v in zipped.items()}
-    if len(set(lengths.values())) > 1:
-        raise _fail(source, "zip", f"lists must have equal lengths, got {lengths}")
-    return zipped
-
-
 def _parse_distribution(source: str, key: str, spec: Any) -> RandomAxis:
     where = f"random.{key}"
     if not isinstance(spec, dict) or len(spec) != 1:
@@ -336,7 +328,10 @@ def parse_sweep(data: dict[str, Any], source: str, here: Path) -> Sweep:
         _check_path(source, "set", key)
         _check_json(source, f"set.{key}", value)
     grid = _value_lists(source, "grid", data.get("grid"))
-    zipped = _parse_zip(source, data.get("zip"))
+    zipped = _value_lists(source, "zip", data.get("zip"))
+    lengths = {k: len(v) for k, v in zipped.items()}
+    if len(set(lengths.values())) > 1:
+        raise _fail(source, "zip", f"lists must have equal lengths, got {lengths}")
     random, count = _parse_random(source, data.get("random"))
     names = [*grid, *zipped, *(a.key for a in random)]
     dupes = sorted({k for k in names if names.count(k) > 1})
@@ -402,11 +397,8 @@ def _combinations(sweep: Sweep) -> list[tuple[int, dict[str, Any]]]:
 
 
 def _section_of(sweep: Sweep, key: str) -> str:
-    if key in sweep.grid:
-        return "grid"
-    if key in sweep.zipped:
-        return "zip"
-    return "random" if any(a.key == key for a in sweep.random) else "set"
+    sections = {"grid": sweep.grid, "zip": sweep.zipped, "random": [a.key for a in sweep.random]}
+    return next((name for name, keys in sections.items() if key in keys), "set")
 
 
 def _resolve(sweep: Sweep, base_index: int, values: dict[str, Any]) -> dict[str, Any]:
