@@ -74,13 +74,9 @@ def log_task(
     rr.log("world/task/trace", trace, static=True, recording=rec)
     tool_now = rr.Points3D.columns(positions=tool[pose_rows])
     ev.send_timed(rec, "world/task/tool", t[pose_rows], tool_now)
-    rows = [
-        (
-            float(b["time"]),
-            f"brake on {b['joint']} at {b['feedback']:.6g} (the plant's holding brake); "
-            f"{b['joint']} frozen in the IK, the other joints carry the task",
-            "WARN",
-        )
-        for b in brakes
-    ]
+    text = (
+        "brake on {joint} at {feedback:.6g} (the plant's holding brake); {joint} frozen in the "
+        "IK, the other joints carry the task"
+    )
+    rows = [(float(b["time"]), text.format(**b), "WARN") for b in brakes]
     ev.send_log(rec, "events/brakes", rows)

@@ -189,17 +189,17 @@ def _wanted(policy: str, failed: bool) -> bool:
     return policy == "all" or (policy == "failed" and failed)
 
 
-def _write_run(task: RunTask, scenario: Any, result: Any, tb: str | None) -> None:
+def _write_run(task: RunTask, result: Any, tb: str | None) -> None:
     import yaml
 
     out = Path(task.runs_dir) / task.run_id
     failed = result is None or result.status != "ok"
-    if result is not None:
-        result.scenario_yaml = yaml.safe_dump(task.scenario, sort_keys=False)
-        result.body_rate_hz = scenario.output.body_rate_hz
+    text = yaml.safe_dump(task.scenario, sort_keys=False)
+    if result is not None:  # its body_rate_hz is the scenario's already
+        result.scenario_yaml = text
         result.save(out, record=_wanted(task.rerun, failed))
     out.mkdir(parents=True, exist_ok=True)
-    (out / "scenario.yaml").write_text(yaml.safe_dump(task.scenario, sort_keys=False))
+    (out / "scenario.yaml").write_text(text)
     if tb is not None:
         (out / "error.txt").write_text(tb)
 
@@ -218,7 +218,7 @@ def error_row(exc: BaseException) -> dict[str, Any]:
 
 
 def _finish(
-    task: RunTask, row: dict[str, Any], seconds: float, scenario: Any, result: Any, tb: str | None
+    task: RunTask, row: dict[str, Any], seconds: float, result: Any, tb: str | None
 ) -> dict[str, Any]:
     """``row`` with its ``wall_time`` [s] set, after writing the run directory if
     ``task.keep`` wants it; a failure to write goes into the row's ``error`` rather
@@ -226,7 +226,7 @@ def _finish(
     row["wall_time"] = seconds
     if _wanted(task.keep, row["status"] != "ok"):
         try:
-            _write_run(task, scenario, result, tb)
+            _write_run(task, result, tb)
         except Exception as exc:
             row["error"] = f"{row['error'] or ''} (run directory not written: {exc})".strip()
     return row
@@ -239,7 +239,7 @@ def execute(task: RunTask) -> dict[str, Any]:
     from anat_mj.loop.validate import parse_scenario
 
     t0 = time.perf_counter()
-    scenario = result = tb = None
+    result = tb = None
     try:
         # validate_points checked limits and calibrations before any run started
         scenario = parse_scenario(task.scenario, task.label, checks=VALIDATED)
@@ -248,7 +248,7 @@ def execute(task: RunTask) -> dict[str, Any]:
     except Exception as exc:  # a bug in a stage must not take the sweep down
         tb = traceback.format_exc()
         row = error_row(exc)
-    return _finish(task, row, time.perf_counter() - t0, scenario, result, tb)
+    return _finish(task, row, time.perf_counter() - t0, result, tb)
 
 
 def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
@@ -285,7 +285,7 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
             scenario = parse_scenario(task.scenario, task.label, checks=VALIDATED)
         except Exception as exc:
             seconds = time.perf_counter() - t0
-            rows[i] = _finish(task, error_row(exc), seconds, None, None, traceback.format_exc())
+            rows[i] = _finish(task, error_row(exc), seconds, None, traceback.format_exc())
             continue
         parsed.append((i, scenario, time.perf_counter() - t0))
     if parsed:
@@ -304,7 +304,7 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
         elapsed = time.perf_counter() - t0
         shares = [float(r.summary.get("wall_time") or 0.0) for r in results]
         total = sum(shares)
-        for (i, scenario, parse_s), result, share in zip(parsed, results, shares, strict=True):
+        for (i, _, parse_s), result, share in zip(parsed, results, shares, strict=True):
             t1 = time.perf_counter()
             task, tb = batch.tasks[i], None
             try:
@@ -314,7 +314,7 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
                 row = error_row(exc)
             portion = share / total if total > 0 else 1.0 / len(parsed)
             seconds = parse_s + elapsed * portion + (time.perf_counter() - t1)
-            rows[i] = _finish(task, row, seconds, scenario, result, tb)
+            rows[i] = _finish(task, row, seconds, result, tb)
     return [rows[i] for i in sorted(rows)]
 
 
