@@ -42,7 +42,7 @@ from anat_mj.record.rerun_blueprint import default_blueprint
 
 APPLICATION_ID = "anat-mj"
 TIMELINE = "sim_time"
-#: (column prefix, series name, colour) of each joint panel's signals.
+#: (column prefix, series name, colour, panel) of each joint's signals.
 SIGNALS = (
     ("q", "true", (31, 119, 180), "position"),
     ("y", "measured", (150, 150, 150), "position"),

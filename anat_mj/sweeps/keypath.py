@@ -51,7 +51,6 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> None:
     parts = parse_key_path(path)
     node: Any = data
     for i, part in enumerate(parts):
-        last = i == len(parts) - 1
         where = _render(parts[:i]) or "(top level)"
         if isinstance(part, int):
             if not isinstance(node, list):
@@ -65,11 +64,10 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> None:
             raise KeyPathError(
                 f"{path}: {where} is a {type(node).__name__}, not a mapping with key {part!r}"
             )
-        if last:
+        if i == len(parts) - 1:
             node[part] = value
-        elif isinstance(part, str) and part not in node:
-            node[part] = [] if isinstance(parts[i + 1], int) else {}
-            node = node[part]
+        elif isinstance(part, str):  # a missing level is created
+            node = node.setdefault(part, [] if isinstance(parts[i + 1], int) else {})
         else:
             node = node[part]
 
