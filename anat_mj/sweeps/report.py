@@ -444,15 +444,9 @@ def _plot_confusion(rows: Sequence[dict[str, Any]], path: Path, title: str = "")
         ylabel="true fault (target/joint)",
     )
     for (i, j), share in np.ndenumerate(fractions):
-        ax.text(
-            j,
-            i,
-            f"{share:.2f}\n{counts[i, j]}/{totals[i]}",
-            ha="center",
-            va="center",
-            fontsize=9,
-            color="white" if share > 0.5 else "black",
-        )
+        label = f"{share:.2f}\n{counts[i, j]}/{totals[i]}"
+        colour = "white" if share > 0.5 else "black"
+        ax.text(j, i, label, ha="center", va="center", fontsize=9, color=colour)
     fig.colorbar(image, ax=ax, label="share of the true fault's runs [0–1]", shrink=0.9)
     ax.set_title(
         f"{title + ': ' if title else ''}isolation confusion matrix\n"
