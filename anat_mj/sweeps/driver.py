@@ -16,8 +16,10 @@ from collections import deque
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
+from anat_mj.config.scenario import Scenario
 from anat_mj.sweeps.executors import Executor, LocalPool, Outcome, default_jobs
 from anat_mj.sweeps.results import ResultsStore, read_journal, write_manifest
 from anat_mj.sweeps.spec import RunPoint, Sweep, SweepError, is_int
@@ -169,8 +171,6 @@ def _prepare_out(sweep: Sweep, points: list[RunPoint], options: SweepOptions) ->
 
 
 def _default(field: str) -> Any:
-    from anat_mj.config.scenario import Scenario
-
     return Scenario.model_fields[field].get_default(call_default_factory=True)
 
 
@@ -179,10 +179,6 @@ def control_period(scenario: dict[str, Any]) -> float:
     ``substeps``, as :class:`~anat_mj.config.scenario.Scenario` computes them, with the
     schema's defaults for keys the mapping leaves out (rounded to 1e-12 s, as
     :func:`~anat_mj.loop.batch.run_batch` compares them)."""
-    from types import SimpleNamespace
-
-    from anat_mj.config.scenario import Scenario
-
     timestep = scenario.get("timestep")
     timestep = _default("timestep") if timestep is None else float(timestep)
     period = scenario.get("control_period", _default("control_period"))
