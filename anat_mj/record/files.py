@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from anat_mj.errors import AnatError
+from anat_mj.record.dictionary import field_metadata
 
 TIMESERIES = "timeseries.parquet"
 SUMMARY = "summary.json"
@@ -48,8 +49,6 @@ def write_timeseries(path: Path, columns: Mapping[str, np.ndarray]) -> None:
     data dictionary (docs/data-dictionary.md) in the schema's field metadata."""
     import pyarrow as pa  # here: a sweep worker that keeps no run never loads it
     import pyarrow.parquet as pq
-
-    from anat_mj.record.dictionary import field_metadata
 
     arrays = {name: pa.array(values) for name, values in columns.items()}
     schema = pa.schema(

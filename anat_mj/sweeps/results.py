@@ -29,6 +29,8 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from anat_mj.record.dictionary import field_metadata
+
 JOURNAL = "results.jsonl"
 TABLE = "results.parquet"
 MANIFEST = "sweep.json"
@@ -78,8 +80,6 @@ def rows_to_table(rows: Sequence[dict[str, Any]], first: Sequence[str] = ()) -> 
     """One column per key seen in any row (missing → null); ``first`` leads (the run
     id, the swept axes, …). Each field carries its data-dictionary ``unit`` and
     ``description`` (docs/data-dictionary.md) as metadata."""
-    from anat_mj.record.dictionary import field_metadata
-
     names = [n for n in first if any(n in r for r in rows)]
     rest = sorted({k for r in rows for k in r} - set(names))
     arrays = {n: _column([r.get(n) for r in rows]) for n in [*names, *rest]}
