@@ -11,6 +11,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from anat_mj import __version__
 from anat_mj.cli.common import (
     EXIT_DIVERGED,
     EXIT_OK,
@@ -21,7 +22,7 @@ from anat_mj.cli.common import (
     progress_bar,
     run_command,
 )
-from anat_mj.errors import ScenarioError, UsageError
+from anat_mj.errors import AnatWarning, ScenarioError, UsageError
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -165,8 +166,6 @@ def build_parser() -> argparse.ArgumentParser:
         prog="anat-mj",
         description="MuJoCo testbench for FDI and FTC of the modular ANAT manipulator.",
     )
-    from anat_mj import __version__
-
     parser.add_argument("--version", action="version", version=f"anat-mj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -237,8 +236,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kw: Any) -> None:
     """anat-mj's own warnings as ``anat-mj: warning: ...`` lines; others as Python
     prints them (``args`` and ``kw``: the file name, line number, file and line)."""
-    from anat_mj.errors import AnatWarning
-
     if not issubclass(category, AnatWarning):
         _python_showwarning(message, category, *args, **kw)
         return

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from anat_mj.config.limits import VALIDATED
+
 #: Summary keys that are not scalar metrics (lists of events, the injected faults,
 #: the scenario's own description) or are not deterministic (wall-clock figures).
 SKIPPED_KEYS = frozenset(
@@ -234,7 +236,6 @@ def _finish(
 
 def execute(task: RunTask) -> dict[str, Any]:
     """Run one task; return ``{status, error, wall_time, metrics: {...}}``."""
-    from anat_mj.config.limits import VALIDATED
     from anat_mj.loop.runner import run_scenario
     from anat_mj.loop.validate import parse_scenario
 
@@ -273,7 +274,6 @@ def execute_batch(batch: BatchTask) -> list[dict[str, Any]]:
     Returns:
         ``{status, error, wall_time, metrics}`` per task, in the batch's order.
     """
-    from anat_mj.config.limits import VALIDATED
     from anat_mj.loop.batch import run_batch
     from anat_mj.loop.validate import parse_scenario
 
