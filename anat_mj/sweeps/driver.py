@@ -120,10 +120,8 @@ def observer_label(scenario: dict[str, Any]) -> str | None:
     config = fdi.get("observer") if isinstance(fdi, dict) else None
     if not isinstance(config, dict) or "type" not in config:
         return None
-    tuning = {k: v for k, v in sorted(config.items()) if k not in _UNLABELLED}
-    if not tuning:
-        return str(config["type"])
-    return f"{config['type']}({', '.join(f'{k}={v}' for k, v in tuning.items())})"
+    tuning = ", ".join(f"{k}={v}" for k, v in sorted(config.items()) if k not in _UNLABELLED)
+    return f"{config['type']}({tuning})" if tuning else str(config["type"])
 
 
 def _row(point: RunPoint, outcome: Outcome) -> dict[str, Any]:
