@@ -187,18 +187,11 @@ def add_parsers(sub: Any) -> None:
             "are the same whatever N (docs/sweeps.md)"
         ),
     )
-    sweep.add_argument(
-        "--keep-runs",
-        choices=KEEP_CHOICES,
-        default="none",
-        help="write per-run directories under OUT/runs (default none)",
-    )
-    sweep.add_argument(
-        "--rerun",
-        choices=KEEP_CHOICES,
-        default="none",
-        help="record run.rrd for these runs (implies keeping them)",
-    )
+    for flag, what in (  # the same choices: none, failed or all runs
+        ("--keep-runs", "write per-run directories under OUT/runs (default none)"),
+        ("--rerun", "record run.rrd for these runs (implies keeping them)"),
+    ):
+        sweep.add_argument(flag, choices=KEEP_CHOICES, default="none", help=what)
     sweep.add_argument(
         "--group-by", metavar="KEY,...", help="summary grouping columns (default: the grid axes)"
     )
