@@ -8,12 +8,12 @@ Exit codes: 0 done (whatever the runs' statuses), 2 invalid input (nothing ran),
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from anat_mj.cli.common import add_check_options, checks_from, default_out, run_command
 from anat_mj.sweeps.spec import SweepError
 from anat_mj.sweeps.worker import DEFAULT_BATCH, KEEP_CHOICES
 
@@ -48,13 +48,13 @@ def check_out(out: Path, name: str, resume: bool) -> None:
     Raises:
         SweepError: Naming ``--out`` and what it holds.
     """
-    from anat_mj.sweeps.results import JOURNAL, MANIFEST
+    from anat_mj.sweeps.results import JOURNAL, MANIFEST, read_manifest
 
     if not out.is_dir():
         return  # missing: created; a file: refused by the driver
     if (out / MANIFEST).is_file():
         try:
-            other = json.loads((out / MANIFEST).read_text()).get("name")
+            other = read_manifest(out).get("name")
         except (OSError, ValueError, AttributeError):
             other = None
         if resume and other != name:
@@ -70,10 +70,10 @@ def check_out(out: Path, name: str, resume: bool) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Expand, validate every run, execute, and print the summary."""
-    from anat_mj.cli.common import checks_from, default_out
     from anat_mj.sweeps.driver import SweepOptions, run_sweep
     from anat_mj.sweeps.results import read_results
     from anat_mj.sweeps.spec import expand, load_sweep
+    from anat_mj.sweeps.summary import format_confusion, format_table, group_table, signature_tables
     from anat_mj.sweeps.validate import validate_points
 
     sweep = load_sweep(args.sweep)
@@ -100,7 +100,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     )  # fmt: skip
     report = run_sweep(sweep, points, options)
     rows = read_results(out)
-    _print_summary(rows, by)
+    print(format_table(group_table(rows, by)))
+    print("\nisolation (true fault down, isolated as across):")
+    print(format_confusion(rows))
+    for family, table in signature_tables(rows).items():
+        print(f"\nmeasured signature table, {family} (share of runs each residual fired):")
+        print(format_table(table))
     print(
         f"{out}: {report.ok} ok, {report.failed} failed, {report.skipped} skipped (resumed), "
         f"{report.retried} retried after a crash, in {report.wall_time:.1f} s",
@@ -110,17 +115,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"interrupted: finished rows are in {out}; --resume continues", file=sys.stderr)
         return EXIT_INTERRUPTED
     return 0
-
-
-def _print_summary(rows: list[dict], by: list[str]) -> None:
-    from anat_mj.sweeps.summary import format_confusion, format_table, group_table, signature_tables
-
-    print(format_table(group_table(rows, by)))
-    print("\nisolation (true fault down, isolated as across):")
-    print(format_confusion(rows))
-    for family, table in signature_tables(rows).items():
-        print(f"\nmeasured signature table, {family} (share of runs each residual fired):")
-        print(format_table(table))
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -193,18 +187,11 @@ def add_parsers(sub: Any) -> None:
             "are the same whatever N (docs/sweeps.md)"
         ),
     )
-    sweep.add_argument(
-        "--keep-runs",
-        choices=KEEP_CHOICES,
-        default="none",
-        help="write per-run directories under OUT/runs (default none)",
-    )
-    sweep.add_argument(
-        "--rerun",
-        choices=KEEP_CHOICES,
-        default="none",
-        help="record run.rrd for these runs (implies keeping them)",
-    )
+    for flag, what in (  # the same choices: none, failed or all runs
+        ("--keep-runs", "write per-run directories under OUT/runs (default none)"),
+        ("--rerun", "record run.rrd for these runs (implies keeping them)"),
+    ):
+        sweep.add_argument(flag, choices=KEEP_CHOICES, default="none", help=what)
     sweep.add_argument(
         "--group-by", metavar="KEY,...", help="summary grouping columns (default: the grid axes)"
     )
@@ -212,8 +199,6 @@ def add_parsers(sub: Any) -> None:
     sweep.add_argument(
         "--dry-run", action="store_true", help="expand and validate only; run nothing"
     )
-    from anat_mj.cli.common import add_check_options
-
     add_check_options(sweep)
     sweep.set_defaults(func=cmd_sweep)
 
@@ -230,8 +215,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Stand-alone entry point with anat-mj's error handling (exit 2 on AnatError)."""
     parser = argparse.ArgumentParser(prog="anat-mj")
     add_parsers(parser.add_subparsers(dest="command", required=True))
-    from anat_mj.cli.common import run_command
-
     return run_command(parser.parse_args(argv))
 
 

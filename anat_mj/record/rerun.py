@@ -42,7 +42,7 @@ from anat_mj.record.rerun_blueprint import default_blueprint
 
 APPLICATION_ID = "anat-mj"
 TIMELINE = "sim_time"
-#: (column prefix, series name, colour) of each joint panel's signals.
+#: (column prefix, series name, colour, panel) of each joint's signals.
 SIGNALS = (
     ("q", "true", (31, 119, 180), "position"),
     ("y", "measured", (150, 150, 150), "position"),
@@ -87,19 +87,11 @@ def _series(rec, path: str, names, colours, step: bool = False) -> None:
     rr.log(path, style, static=True, recording=rec)
 
 
-def _send_scalars(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
-    rr.send_columns(
-        path,
-        indexes=[rr.TimeColumn(TIMELINE, duration=t)],
-        columns=rr.Scalars.columns(scalars=values),
-        recording=rec,
-    )
-
-
 def _send_block(rec, path: str, t: np.ndarray, names, colours, values) -> None:
     """Several dense series in one entity: one time column, one series per column."""
     _series(rec, path, names, colours)
-    _send_scalars(rec, path, t, np.column_stack([np.asarray(v, float) for v in values]))
+    block = np.column_stack([np.asarray(v, float) for v in values])
+    ev.send_timed(rec, path, t, rr.Scalars.columns(scalars=block))
 
 
 def send_series(rec, path: str, t: np.ndarray, value: np.ndarray, name: str, colour) -> None:
@@ -108,10 +100,8 @@ def send_series(rec, path: str, t: np.ndarray, value: np.ndarray, name: str, col
     rows = ev.change_rows(value)
     sparse = len(rows) < SPARSE_FRACTION * len(value)
     _series(rec, path, [name], [colour], step=sparse)
-    if sparse:
-        _send_scalars(rec, path, t[rows], value[rows])
-    else:
-        _send_scalars(rec, path, t, value)
+    sent = rows if sparse else slice(None)
+    ev.send_timed(rec, path, t[sent], rr.Scalars.columns(scalars=value[sent]))
 
 
 def joint_signals(columns: Mapping[str, np.ndarray], joint: str) -> list[tuple[str, ...]]:
@@ -141,10 +131,6 @@ def log_joint_signals(rec, t, columns, faults: Sequence[Mapping[str, Any]]) -> N
             send_series(rec, f"faults/{fid}", t, beta, f"{fault['id']} profile β", (0, 0, 0))
 
 
-def _is_sparse(x: np.ndarray) -> bool:
-    return len(ev.change_rows(x)) < SPARSE_FRACTION * len(x)
-
-
 def log_residuals(rec, t, columns) -> dict[str, str]:
     """All residuals in one entity ``residuals/values`` (one series each); each threshold
     at ``residuals/<r>/threshold`` at its change rows, or, if it varies at most rows, in
@@ -163,7 +149,7 @@ def log_residuals(rec, t, columns) -> dict[str, str]:
         thr = columns.get(f"threshold.{r}")
         if thr is None:
             where[r] = "none"
-        elif _is_sparse(thr):
+        elif len(ev.change_rows(thr)) < SPARSE_FRACTION * len(thr):
             path = f"residuals/{rr.escape_entity_path_part(r)}/threshold"
             send_series(rec, path, t, thr, "threshold", (214, 39, 40))
             where[r] = "sparse"
@@ -259,13 +245,8 @@ def log_run(
     rec.send_blueprint(default_blueprint(layout, thresholds), make_active=True)
     ev.log_fault_events(rec, t, columns, faults)
     ev.log_alarm_events(rec, t, columns, _residuals(columns))
-    ev.log_decisions(
-        rec,
-        summary.get("detections") or [],
-        summary.get("status", "?"),
-        t[-1],
-        summary.get("responses") or [],
-    )
+    detections, responses = summary.get("detections") or [], summary.get("responses") or []
+    ev.log_decisions(rec, detections, summary.get("status", "?"), t[-1], responses)
     log_arm(rec, model, t, columns, summary, body_rate_hz)
 
 
