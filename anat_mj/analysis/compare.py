@@ -29,7 +29,6 @@ already states ``response: none`` is its own baseline and is not run twice.
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -372,15 +371,3 @@ def run_compare(args: argparse.Namespace) -> int:
     text = write_report(runs, Path(args.out), command)
     print(text)
     return 3 if any(r.status != "ok" for r in runs) else 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m anat_mj.analysis.compare``, before the CLI wiring."""
-    parser = argparse.ArgumentParser(prog="anat-mj")
-    add_parsers(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

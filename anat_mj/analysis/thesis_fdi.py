@@ -303,15 +303,3 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("-o", "--output", default="docs/results/fdi.md")
     p.add_argument("--scheme", action="append", choices=[s.key for s in SCHEMES])
     p.set_defaults(func=_cmd)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry point: ``python -m anat_mj.analysis.thesis_fdi``."""
-    parser = argparse.ArgumentParser(prog="anat-mj")
-    add_parsers(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
