@@ -165,28 +165,25 @@ def identify_sensor_fault(
         erratic = before.size > 2 and after.size > 2  # robust spreads: one step or spike
         if erratic and _spread(after) > _ERRATIC_RATIO * max(_spread(before), floor):
             return SensorFaultEstimate("erratic", 0.0, 1.0, False, onset, float(d[onset - 1]))
-    k = -1
     for first in standing_out:  # a step of b scores b, its neighbours b/2: take the peak
-        i = first + int(np.argmax(score[first : first + 3]))
-        # a step stays; a one-reading spike is two steps that cancel (d_(i−1) + d_i ≈ 0
-        # at its falling edge, d_i + d_(i+1) ≈ 0 at its rising edge)
-        size = 0.5 * abs(d[i] - motion)
-        stays = abs(d[i] + d[i + 1] - 2 * motion) > size if i + 1 < d.size else False
-        came = abs(d[i - 1] + d[i] - 2 * motion) > size if i >= 1 else True
+        k = first + int(np.argmax(score[first : first + 3]))
+        # a step stays; a one-reading spike is two steps that cancel (d_(k−1) + d_k ≈ 0
+        # at its falling edge, d_k + d_(k+1) ≈ 0 at its rising edge)
+        size = 0.5 * abs(d[k] - motion)
+        stays = abs(d[k] + d[k + 1] - 2 * motion) > size if k + 1 < d.size else False
+        came = abs(d[k - 1] + d[k] - 2 * motion) > size if k >= 1 else True
         if stays and came:
-            k = i
             break
-    if k < 0:
+    else:
         k = int(np.argmax(score))
     jump_index = k + 1
     t = np.arange(y.size) * dt
     t_jump = t[jump_index] - 0.5 * dt  # the onset lies between the two readings
     # local fits: a quadratic holds over tens of ms of a moving arm, not over a window
     first, last = max(0, jump_index - _FIT_TICKS), jump_index + _FIT_TICKS
-    pre_t, pre_y = t[first:jump_index] - t_jump, y[first:jump_index]
-    post_t, post_y = t[jump_index:last] - t_jump, y[jump_index:last]
-    pre, pre_se = _fit(pre_t, pre_y, 2, floor)
-    post, post_se = _fit(post_t, post_y, 2, floor)
+    post_t = t[jump_index:last] - t_jump
+    pre, pre_se = _fit(t[first:jump_index] - t_jump, y[first:jump_index], 2, floor)
+    post, post_se = _fit(post_t, y[jump_index:last], 2, floor)
     p_before, p_after = np.polyval(pre, 0.0), np.polyval(post, 0.0)
     jump = float(p_after - p_before)
     step = float(d[k] - 0.5 * (d[k - 1] + d[k + 1]))
@@ -221,17 +218,8 @@ def identify_sensor_fault(
     resolved = not plausible or (apart and fits and abs(llr) > _RESOLVED_LOG_ODDS)
     # resolved: the likelier one; not yet: the least expected squared error
     lam = float(p_scale > 0.5) if resolved else p_scale
-    gain = 1.0 + lam * (g_scale - 1.0)
+    gain = float(1.0 + lam * (g_scale - 1.0))
     offset = (1.0 - lam) * jump
     return SensorFaultEstimate(
-        "offset",
-        float(offset),
-        float(gain),
-        resolved,
-        jump_index,
-        jump,
-        float(gain * v_before),
-        v_now,
-        p_now,
-        p_scale,
+        "offset", offset, gain, resolved, jump_index, jump, gain * v_before, v_now, p_now, p_scale
     )
