@@ -150,7 +150,6 @@ class Supervisor:
         self._track = np.zeros(n)
         self._track_gain = min(1.0, dt / max(0.25 * guard_time, dt))
         self._err = np.zeros(n)
-        self._tracking = 0  # actuator guards running
         self._refused: set[tuple[str, str]] = set()
         #: (n,) bool, True where the supervisor gave up on a sensor's response (undone
         #: or refused after repeated corrections): its raw reading is believed.
@@ -225,7 +224,7 @@ class Supervisor:
         q_feedback: np.ndarray,
     ) -> None:
         """Take one tick's decisions, one per bank (None for a bank before startup)."""
-        if self._tracking:  # only while an actuator response is under guard
+        if any(g.key[0] == "actuator" for g in self._guards):  # an actuator response is under guard
             np.subtract(q_ref, q_feedback, out=self._err)
             self._err *= self._err
             self._err -= self._track
@@ -252,14 +251,14 @@ class Supervisor:
         self.events.append(self._entry(t, key, bank, action=action, **extra))
 
     def _isolated(self, t: float, bank: int, decision: Decision) -> None:
-        key = decision.isolated
+        key, magnitude = decision.isolated, decision.magnitude
         assert key is not None
-        self.isolations.append(self._entry(t, key, bank, magnitude=decision.magnitude))
+        self.isolations.append(self._entry(t, key, bank, magnitude=magnitude))
         j = self.index.get(key[1])
         if j is None:
             return
         if key[0] == "sensor":
-            kind = self._sensor(t, bank, key, j, decision.magnitude)
+            kind = self._sensor(t, bank, key, j, magnitude)
             if kind == "none":
                 return  # no jump in the reading: no sensor fault to explain anything
             self._last_sensor[j] = t
@@ -267,22 +266,16 @@ class Supervisor:
                 f"none: the sensor fault on {key[1]} isolated within {self.arbitration:g} s "
                 "explains this torque residual"
             )
-            for _, pending_key, pending_bank, magnitude in self._pending:
-                self._event(t, pending_key, pending_bank, explained, magnitude=magnitude)
+            for _, pending_key, pending_bank, pending_magnitude in self._pending:
+                self._event(t, pending_key, pending_bank, explained, magnitude=pending_magnitude)
             self._pending = []
         elif key[0] == "actuator":
             recent = [s for s in self._last_sensor.values() if t - s <= self.arbitration]
-            if recent:
-                self._event(
-                    t,
-                    key,
-                    bank,
-                    "none: a sensor fault isolated "
-                    f"{t - max(recent):.3f} s before explains this torque residual",
-                    magnitude=decision.magnitude,
-                )
+            if not recent:
+                self._pending.append((t + self.arbitration, key, bank, magnitude))
                 return
-            self._pending.append((t + self.arbitration, key, bank, decision.magnitude))
+            why = f"isolated {t - max(recent):.3f} s before explains this torque residual"
+            self._event(t, key, bank, f"none: a sensor fault {why}", magnitude=magnitude)
 
     def _due_actuators(self, t: float) -> None:
         due = [p for p in self._pending if t + 1e-12 >= p[0]]
@@ -498,7 +491,6 @@ class Supervisor:
             self.any_accommodation = True
             self._guards.append(_Guard(key, j, t + self.guard_time, bank, baseline=-1.0))
             self._track[j] = 0.0  # warms up over the guard's first half (time constant T/4)
-            self._tracking += 1
             log(self._accommodation.format(joint=key[1]), **info)
 
     # ------------------------------------------------------------ total failure
@@ -560,7 +552,6 @@ class Supervisor:
                 self.accommodate[j] = False
                 self.any_accommodation = bool(self.accommodate.any())
                 self._drop_guards(key)
-                self._tracking = sum(g.key[0] == "actuator" for g in self._guards)
             self.braked[j] = True
             self.brake_requests.append(j)
             log(
@@ -575,7 +566,6 @@ class Supervisor:
         keep = []
         for g in self._guards:
             if g.key in self._refused:  # undone already (an earlier guard of the same fault)
-                self._tracking -= g.key[0] == "actuator"
                 continue
             second_half = t + 1e-12 >= g.due - 0.5 * self.guard_time
             if g.key[0] == "sensor" and second_half:
@@ -591,7 +581,6 @@ class Supervisor:
                 keep.append(g)
                 continue
             if g.key[0] == "actuator":
-                self._tracking -= 1
                 # the fault's deflection takes a slow loop seconds to undo, so the error
                 # need not be small yet; but a compensation that helps stops its growth,
                 # while a wrong one (another joint's fault, or the wrong sign) adds to it
