@@ -183,7 +183,7 @@ class JumpHold:
         # the held joints' prediction: the last feedback, moved on by its velocity
         np.multiply(self._qd, self.dt, out=self._pred)
         self._pred += self._q
-        for j in range(len(self.held)):
+        for j, joint in enumerate(self.joint_names):
             if recorrected[j]:  # new reading coordinates: no second difference across them
                 self._y2[j] = self._y1[j]
             if self.held[j]:
@@ -198,19 +198,13 @@ class JumpHold:
                     reason = f"no correction within {self.hold_time:g} s: the reading is believed"
                 if reason is not None:
                     self.held[j] = False
-                    events.append(_event(t, self.joint_names[j], f"feedback released: {reason}"))
+                    events.append(_event(t, joint, f"feedback released: {reason}"))
             elif jumped[j] and sensor_ok[j] and not recorrected[j]:
                 self.held[j] = True
                 self._since[j] = t
                 jump = float(y[j] - self._pred[j])
-                events.append(
-                    _event(
-                        t,
-                        self.joint_names[j],
-                        "feedback held at its prediction: the reading jumped "
-                        f"{jump:+.4g} in one period (band ±{self.band[j]:.2g})",
-                    )
-                )
+                why = f"the reading jumped {jump:+.4g} in one period (band ±{self.band[j]:.2g})"
+                events.append(_event(t, joint, f"feedback held at its prediction: {why}"))
         self.any_held = bool(self.held.any())
 
     def _remember(self, q: np.ndarray, qd: np.ndarray) -> None:
