@@ -48,12 +48,8 @@ class Configuration:
 
     @property
     def name(self) -> str:
-        parts = ["anat", f"t{self.trunk}"]
-        if not self.prismatic:
-            parts.append("noprismatic")
-        if not self.wrist:
-            parts.append("nowrist")
-        return "_".join(parts)
+        lift = "" if self.prismatic else "_noprismatic"
+        return f"anat_t{self.trunk}{lift}" + ("" if self.wrist else "_nowrist")
 
     @property
     def njoints(self) -> int:
@@ -63,12 +59,11 @@ class Configuration:
 def _rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
     """Give a freshly attached module's joints, actuators, sensors, bodies, geoms
     and sites their contract names. Returns the number of joints renamed."""
-    suffixes = ["", "_b", "_c"]
-    renamed = 0
+    suffixes = ("", "_b", "_c")
     for offset, suffix in enumerate(suffixes):
         joint = spec.joint(f"{prefix}joint{suffix}")
         if joint is None:
-            break
+            return offset
         q = f"q{first_joint + offset}"
         joint.name = q
         actuator = spec.actuator(f"{prefix}motor{suffix}")
@@ -82,8 +77,7 @@ def _rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
             geom.name = f"{body.name}_{stem}"
         for site in body.sites:
             site.name = "tool" if site.name == f"{prefix}tool" else f"{body.name}_tip"
-        renamed += 1
-    return renamed
+    return len(suffixes)
 
 
 def _adopt_root_classes(spec: mujoco.MjSpec, prefixes: list[str]) -> None:

@@ -91,15 +91,10 @@ class NominalModel:
 
     def dynamics(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(M(q), C q̇ + G + D q̇) at one state, in one kinematics pass."""
-        self._set_state(q, qd)
-        d = self._data
-        mujoco.mj_crb(self.model, d)
-        mujoco.mj_fullM(self.model, d, self._M)
-        mujoco.mj_comVel(self.model, d)
-        mujoco.mj_rne(self.model, d, 0, self._h)
-        mujoco.mj_passive(self.model, d)
-        self._h -= self._passive
-        return self._M, self._h
+        h = self.bias_forces(q, qd)
+        mujoco.mj_crb(self.model, self._data)  # reads nothing the bias forces wrote
+        mujoco.mj_fullM(self.model, self._data, self._M)
+        return self._M, h
 
     def forward_acceleration(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = M(q)⁻¹ (τ − C q̇ − G − D q̇), shape (n,), a fresh array."""
