@@ -68,19 +68,17 @@ def _owning(
             f"{_live['owner']}; leave that plant's with-block before entering another "
             "(or run plants in separate processes)"
         )
-    prev = installed()
-    prev_sensor, prev_gain, prev_bias = prev["sensor"], prev["act_gain"], prev["act_bias"]
-    sensor, gain, bias = dispatchers(prev_sensor, prev_gain, prev_bias)
+    prev = tuple(installed().values())  # (sensor, act_gain, act_bias)
+    hooks = dispatchers(*prev)
+    setters = (mujoco.set_mjcb_sensor, mujoco.set_mjcb_act_gain, mujoco.set_mjcb_act_bias)
     _live["owner"] = owner
     try:
-        mujoco.set_mjcb_sensor(sensor)
-        mujoco.set_mjcb_act_gain(gain)
-        mujoco.set_mjcb_act_bias(bias)
+        for set_hook, hook in zip(setters, hooks, strict=True):
+            set_hook(hook)
         yield
     finally:
-        mujoco.set_mjcb_sensor(prev_sensor)
-        mujoco.set_mjcb_act_gain(prev_gain)
-        mujoco.set_mjcb_act_bias(prev_bias)
+        for set_hook, hook in zip(setters, prev, strict=True):
+            set_hook(hook)
         _live["owner"] = None
 
 
@@ -99,19 +97,16 @@ def _python_dispatchers(
             elif prev_sensor is not None:
                 prev_sensor(m, d, stage)
 
-        def _gain(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-            entry = handlers.get(id(m))
-            if entry is not None:
-                return entry[1](d, i)
-            return prev_gain(m, d, i) if prev_gain is not None else 0.0
+        def actuator(slot: int, prev: Any) -> Callable[[mujoco.MjModel, mujoco.MjData, int], float]:
+            def _act(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+                entry = handlers.get(id(m))
+                if entry is not None:
+                    return entry[slot](d, i)
+                return prev(m, d, i) if prev is not None else 0.0
 
-        def _bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-            entry = handlers.get(id(m))
-            if entry is not None:
-                return entry[2](d, i)
-            return prev_bias(m, d, i) if prev_bias is not None else 0.0
+            return _act
 
-        return _sensor, _gain, _bias
+        return _sensor, actuator(1, prev_gain), actuator(2, prev_bias)
 
     return dispatchers
 

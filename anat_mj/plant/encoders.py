@@ -167,11 +167,8 @@ def encoder_arrays(
         ("resolution", res),
         ("bias_walk_std", cfg.bias_walk_std),
     ):
-        arr = (
-            np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
-            if np.ndim(value) == 0
-            else np.asarray(value, dtype=float)
-        )
+        arr = np.asarray(value, dtype=float)
+        arr = np.full(n, arr) if arr.ndim == 0 else arr
         if arr.shape != (n,) or not np.isfinite(arr).all() or (arr < 0).any():
             raise ModelParameterError(
                 f"EncoderConfig.{name}: expected a scalar or {n} finite values >= 0, got {value!r}"

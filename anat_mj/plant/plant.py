@@ -361,10 +361,8 @@ class Plant:
 
     def _release_brakes(self) -> None:
         m = self._m
-        for j, (rng, limited, solref) in self._braked.items():
-            m.jnt_range[j] = rng
-            m.jnt_limited[j] = limited
-            m.jnt_solref[j] = solref
+        for j, limits in self._braked.items():
+            m.jnt_range[j], m.jnt_limited[j], m.jnt_solref[j] = limits
         self._braked = {}
 
     def _not_ready(self) -> None:
