@@ -181,12 +181,10 @@ class SlidingSurfaceController(WorldAxisController):
             return
         for w in np.flatnonzero(self._any):
             now, before = u.accommodate[w], self._accommodated[w]
-            on = now & ~before
-            if on.any():
-                self._compensation_switched(u, int(w), on, on=True)
-            off = before & ~now
-            if off.any():  # the supervisor's guard undid the compensation
-                self._compensation_switched(u, int(w), off, on=False)
+            # switched on, or off (the supervisor's guard undid the compensation)
+            for joints, on in ((now & ~before, True), (before & ~now, False)):
+                if joints.any():
+                    self._compensation_switched(u, int(w), joints, on=on)
             before[...] = now
 
     def _compensation_switched(

@@ -14,11 +14,8 @@ from anat_mj.stages import ControlInput
 def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
     """A per-joint gain from a scalar or a list of n values, all finite and >= 0."""
     refuse_booleans(name, value)
-    gains = (
-        np.broadcast_to(np.asarray(value, float), (n,)).copy()
-        if np.ndim(value) == 0
-        else np.asarray(value, float)
-    )
+    gains = np.asarray(value, float)
+    gains = np.full(n, gains) if gains.ndim == 0 else gains
     if gains.shape != (n,) or not np.isfinite(gains).all() or (gains < 0).any():
         raise ParameterError(f"{name}: expected a number >= 0 or a list of {n}, got {value!r}")
     return gains
