@@ -78,13 +78,10 @@ class ActuatorChannel:
         """Gain at time t [s] for command c (MuJoCo multiplies it by c)."""
         g = self.gain0
         for f in self._gain_faults:
+            if f.kind == "stuck":
+                self._capture(t, c)
             beta = f.profile.beta(t)
-            if f.kind == "loss_of_effectiveness":
-                g *= 1.0 - f.m * beta
-            else:
-                if f.kind == "stuck":
-                    self._capture(t, c)
-                g *= 1.0 - beta
+            g *= 1.0 - (f.m * beta if f.kind == "loss_of_effectiveness" else beta)
         return g
 
     def bias(self, t: float, c: float) -> float:

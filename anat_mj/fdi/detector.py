@@ -212,11 +212,8 @@ class ThresholdDetector(Detector):
         np.maximum(run_peak, tmp, out=run_peak)
 
     def _end_episode(self, w: int) -> None:
-        self._count[w] = 0
-        self.alarms[w] = False
-        self._run_peak[w] = 0.0
-        self.fired[w] = False
-        self._peak[w] = 0.0
+        for state in (self._count, self.alarms, self._run_peak, self.fired, self._peak):
+            state[w] = 0
         self._episode_isolated[w] = False
         self._quiet[w] = True
 

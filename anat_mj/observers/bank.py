@@ -141,11 +141,9 @@ class BankObserver(Observer):
         # full shape: a broadcast operand costs about as much as a second call
         if B > 1:
             full = (2, W, B, n)
-            self._clip_lo = np.ascontiguousarray(
-                np.broadcast_to(np.stack([self._lo, -vmax])[:, :, None, :], full)
-            )
-            self._clip_hi = np.ascontiguousarray(
-                np.broadcast_to(np.stack([self._hi, vmax])[:, :, None, :], full)
+            self._clip_lo, self._clip_hi = (
+                np.ascontiguousarray(np.broadcast_to(np.stack(pair)[:, :, None, :], full))
+                for pair in ((self._lo, -vmax), (self._hi, vmax))
             )
             self._w2 = self.full(self._w, 2)  # the fusion weights for (x̂2, z) at once
         self._reset_law(n)
