@@ -11,6 +11,7 @@ import contextlib
 import json
 import math
 import sys
+import threading
 import time
 from collections import deque
 from collections.abc import Hashable, Sequence
@@ -18,6 +19,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
+
+import pyarrow as pa
 
 from anat_mj.config.scenario import Scenario
 from anat_mj.sweeps.executors import Executor, LocalPool, Outcome, default_jobs
@@ -270,20 +273,15 @@ def run_sweep(
         disable=None if options.progress is None else not options.progress,
         dynamic_ncols=True,
     )
-    in_flight = 0
-    # run id -> [its unit's runs still to come back, that unit's size]: capacity
-    # counts units, while outcomes come one per run
-    pending: dict[str, list[int]] = {}
+    # run id -> its unit, until the run's outcome is back: capacity counts the units
+    # in flight, while outcomes come one per run
+    pending: dict[str, Unit] = {}
 
     def refill() -> None:
-        nonlocal in_flight
-        while queue and in_flight < executor.capacity:
+        while queue and len({id(u) for u in pending.values()}) < executor.capacity:
             unit = queue.popleft()
-            tasks = unit_tasks(unit)
-            left = [len(tasks), len(tasks)]
-            pending.update((t.run_id, left) for t in tasks)
+            pending.update((t.run_id, unit) for t in unit_tasks(unit))
             executor.submit(unit)
-            in_flight += 1
 
     rows: list[dict[str, Any]] = []  # finished, not yet in the store
 
@@ -298,16 +296,12 @@ def run_sweep(
             progress.update(1)
 
     try:
-        while queue or in_flight:
+        while queue or pending:
             refill()
             retries: list[RunTask] = []
             for outcome in executor.poll(0.5):
                 task = outcome.task
-                left = pending.pop(task.run_id)
-                left[0] -= 1
-                if left[0] == 0:
-                    in_flight -= 1
-                batched = left[1] > 1
+                batched = len(unit_tasks(pending.pop(task.run_id))) > 1
                 if (outcome.kind == "crashed" and task.attempt < MAX_ATTEMPTS) or (
                     batched and outcome.kind in ("crashed", "timeout")
                 ):  # a batch's runs are retried alone: a crash then names one run
@@ -338,14 +332,7 @@ def _warm_table_writer() -> None:
     background thread while the workers start: at -j 1 on an idle core, at -j N beside
     the workers' own imports, and not on the sweep's clock when the first rows come
     (with one batch per worker, near its end)."""
-    import threading
-
-    def convert() -> None:
-        import pyarrow as pa
-
-        pa.array([0.0])
-
-    threading.Thread(target=convert, name="anat-mj-table-warmup").start()
+    threading.Thread(target=pa.array, args=([0.0],), name="anat-mj-table-warmup").start()
 
 
 def _unit(batch: list[RunPoint], sweep: Sweep, options: SweepOptions) -> Unit:
