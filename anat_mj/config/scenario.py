@@ -329,7 +329,8 @@ class Scenario(BaseModel):
         return [f.id or f"f{i}_{resolved_id(f)}" for i, f in enumerate(self.faults)]
 
 
-def _key_path(loc: tuple[int | str, ...]) -> str:
+def format_key_path(loc: tuple[int | str, ...]) -> str:
+    """``faults[1].onset`` from its parts (pydantic's or a key path's); else ``(top level)``."""
     path = ""
     for part in loc:
         if isinstance(part, int):
@@ -350,7 +351,7 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
         message = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
             message += did_you_mean(loc[-1], keys_at(Scenario, e["loc"][:-1]))
-        lines.append(f"{source}: {_key_path(loc)}: {message}{given_text}")
+        lines.append(f"{source}: {format_key_path(loc)}: {message}{given_text}")
     return ScenarioError("\n".join(lines))
 
 
@@ -375,7 +376,7 @@ def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:
                 continue
             # Drop tags of unions (``reference.sine``, ``sensors.noise_std.float``).
             loc = tuple(p for p in e["loc"] if p not in _UNION_TAGS | {"float", "int"})
-            lines.append(f"{source}: {_key_path(loc)}: expected a number, got {e['input']!r}")
+            lines.append(f"{source}: {format_key_path(loc)}: expected a number, got {e['input']!r}")
         if lines:
             raise ScenarioError("\n".join(dict.fromkeys(lines))) from None
 

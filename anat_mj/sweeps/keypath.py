@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
+from anat_mj.config.scenario import format_key_path
 from anat_mj.errors import AnatError
 
 _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
@@ -51,7 +52,7 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> None:
     parts = parse_key_path(path)
     node: Any = data
     for i, part in enumerate(parts):
-        where = _render(parts[:i]) or "(top level)"
+        where = format_key_path(parts[:i])
         if isinstance(part, int):
             if not isinstance(node, list):
                 raise KeyPathError(f"{path}: {where} is not a list, cannot index [{part}]")
@@ -70,10 +71,3 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> None:
             node = node.setdefault(part, [] if isinstance(parts[i + 1], int) else {})
         else:
             node = node[part]
-
-
-def _render(parts: tuple[str | int, ...]) -> str:
-    text = ""
-    for part in parts:
-        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else part)
-    return text
