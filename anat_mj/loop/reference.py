@@ -74,17 +74,9 @@ class _Sines(Trajectory):
         if self._single:
             flat = (amp[0] == 0) & ~((offset == 0) & np.signbit(offset))
             self._const = [(j, float(offset[j])) for j in np.flatnonzero(flat)]
-            self._joints = [
-                (
-                    int(j),
-                    float(offset[j]),
-                    float(phase[0, j]),
-                    float(amp[0, j]),
-                    float(self.amp_omega[0, j]),
-                    float(self.amp_omega2[0, j]),
-                )
-                for j in np.flatnonzero(~flat)
-            ]
+            # (j, offset, phase, A, A·ω, −A·ω²) of each joint, as _sample_one unpacks them
+            rows = (offset, phase[0], amp[0], self.amp_omega[0], self.amp_omega2[0])
+            self._joints = [(int(j), *(float(r[j]) for r in rows)) for j in np.flatnonzero(~flat)]
             self._omega0 = float(omega[0, 0])
 
     def sample(self, t: float, out: ReferenceSample) -> ReferenceSample:
