@@ -160,16 +160,8 @@ def encoder_config(scenario: Scenario, joints: tuple[str, ...]) -> EncoderConfig
 def nominal_model(scenario: Scenario, rng: np.random.Generator) -> NominalModel:
     """The controller's model: the robot with the scenario's mismatch drawn from ``rng``
     (``model_error``), evaluated once per control period."""
-    e = scenario.model_error
-    mismatched = apply_model_error(
-        true_model(scenario),
-        mass=e.mass,
-        inertia=e.inertia,
-        damping=e.damping,
-        friction=e.friction,
-        random=e.random,
-        rng=rng,
-    )
+    error = scenario.model_error.model_dump()  # mass, inertia, damping, friction, random
+    mismatched = apply_model_error(true_model(scenario), rng=rng, **error)
     return NominalModel(mismatched, scenario.timestep * scenario.substeps)
 
 
