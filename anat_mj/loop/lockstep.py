@@ -335,9 +335,8 @@ class Lockstep:
         wall0 = clock()
         with self._callbacks():
             self.start()
-            live = [w for w in range(self.W) if self.steps[w] > 0]
-            self.live[:] = False
-            self.live[live] = True
+            self.live[:] = [steps > 0 for steps in self.steps]
+            live = np.flatnonzero(self.live).tolist()
             longest, k, shared = max(self.steps), 0, 0.0
             while live:
                 t0 = clock()
@@ -392,15 +391,14 @@ def fhat_lag(banks: list[Any], index: int) -> float | np.ndarray:
 
 def accommodation_text(controller: Any, label: str) -> str:
     """What accommodating an actuator fault does with this controller ({joint})."""
-    mode = controller.fault_compensation
     name = getattr(controller, "name", type(controller).__name__)
-    if mode == "loop":
-        return f"f̂ of {label} subtracted from the command of {{joint}} by the loop"
-    if mode == "isolated":
-        return f"u_c = −f̂ ({label}) switched on for {{joint}} by {name}"
-    if mode == "always":
-        return f"none: {name} compensates f̂ ({label}) on every joint from t = 0"
-    return f"none: {name} is passive (it uses no fault estimate)"
+    texts = {
+        "loop": f"f̂ of {label} subtracted from the command of {{joint}} by the loop",
+        "isolated": f"u_c = −f̂ ({label}) switched on for {{joint}} by {name}",
+        "always": f"none: {name} compensates f̂ ({label}) on every joint from t = 0",
+    }
+    passive = f"none: {name} is passive (it uses no fault estimate)"
+    return texts.get(controller.fault_compensation, passive)
 
 
 def finish(loop: Lockstep, w: int, wall: float) -> RunResult:

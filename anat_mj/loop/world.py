@@ -102,8 +102,7 @@ class World:
         if is_task_space(s):
             # the IK starts from the controller's estimate (the first reading), and a
             # total actuator failure is answered by the brake (docs/task.md)
-            self.task = build_task(s, self.nominal, y)
-            self.trajectory = self.task
+            self.trajectory = self.task = build_task(s, self.nominal, y)
             self.tool_site = self.model.site("tool").id
             self.tool_trace = np.zeros((s.steps, 3))
             self.obstacle_geoms = {self.model.geom(g).id for g in obstacle_names(s)}
