@@ -70,8 +70,7 @@ class DaskPool:
                 self._client = distributed.Client(address, timeout=30)
             except (OSError, TimeoutError) as exc:
                 raise ExecutorError(f"--scheduler {address}: cannot connect: {exc}") from None
-        threads = sum(self._client.nthreads().values())
-        self.capacity = max(1, threads)
+        self.capacity = max(1, sum(self._client.nthreads().values()))
         self._futures: dict[Any, tuple[Unit, float]] = {}
 
     @staticmethod

@@ -231,9 +231,7 @@ class ToolPath:
         ``duration`` at the end (zero velocity and acceleration)."""
         if not math.isfinite(t):
             raise TaskDefinitionError(f"t: expected a finite time [s], got {t!r}")
-        nseg = len(self._durations)
-        k = len(self.waypoints)
-        cycle_time = self.cycle_duration
+        nseg, cycle_time = len(self._durations), self.cycle_duration
         if t >= self.duration:
             cycle, seg, u = self.cycles - 1, nseg - 1, 1.0
         else:
@@ -244,8 +242,7 @@ class ToolPath:
             seg = min(max(seg, 0), nseg - 1)
             u = (local - self._starts[seg]) / self._durations[seg]
         s, ds, dds = quintic(u)
-        duration = self._durations[seg]
-        delta = self._deltas[seg]
+        duration, delta = self._durations[seg], self._deltas[seg]
         at_rest = t < 0.0 or t >= self.duration
         return PathSample(
             t=float(t),
@@ -253,7 +250,7 @@ class ToolPath:
             velocity=np.zeros(3) if at_rest else (ds / duration) * delta,
             acceleration=np.zeros(3) if at_rest else (dds / duration**2) * delta,
             orientation=self.orientation,
-            waypoint_index=(seg + 1) % k,
+            waypoint_index=(seg + 1) % len(self.waypoints),
             cycle=cycle,
         )
 

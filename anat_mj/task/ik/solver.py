@@ -82,13 +82,10 @@ def default_posture(model: mujoco.MjModel) -> np.ndarray:
 def quat_error(target: np.ndarray, xmat: np.ndarray) -> np.ndarray:
     """Rotation vector (3,) [rad] that turns the current orientation (3x3 ``xmat``,
     flat (9,)) into ``target`` (w, x, y, z), in the world frame."""
-    current = np.empty(4)
+    current, inverse, delta, velocity = np.empty(4), np.empty(4), np.empty(4), np.empty(3)
     mujoco.mju_mat2Quat(current, xmat)
-    inverse = np.empty(4)
     mujoco.mju_negQuat(inverse, current)
-    delta = np.empty(4)
     mujoco.mju_mulQuat(delta, target, inverse)
-    velocity = np.empty(3)
     mujoco.mju_quat2Vel(velocity, delta, 1.0)
     return velocity
 
