@@ -64,12 +64,10 @@ class _Sines(Trajectory):
         self.arg, self.s = np.empty_like(amp), np.empty_like(amp)
         reach = np.abs(amp).sum(axis=0)
         self.low, self.high = offset - reach, offset + reach
-        # One component (sine, the usual case): per joint in Python floats, the same
-        # IEEE operations as the array path in the same order (~10 small numpy calls
-        # cost more than a handful of joints); math.sin/cos give np.sin/cos's floats
-        # (numpy's float64 sin/cos are libm's). A joint with zero amplitude is its offset
-        # with zero velocity and acceleration: offset + 0·sin = offset exactly unless
-        # the offset is −0.0, which stays on the general path.
+        # One component (sine, the usual case): sine_law per joint in Python floats
+        # (~10 small numpy calls cost more than a handful of joints). A joint with zero
+        # amplitude is its offset with zero velocity and acceleration: offset + 0·sin =
+        # offset exactly unless the offset is −0.0, which stays on the law.
         self._single = amp.shape[0] == 1
         if self._single:
             flat = (amp[0] == 0) & ~((offset == 0) & np.signbit(offset))
