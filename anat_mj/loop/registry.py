@@ -129,6 +129,16 @@ class Stages:
     controller: Controller
     banks: list[Bank] = field(default_factory=list)
 
+    @property
+    def observer(self) -> Observer | None:
+        """The first bank's observer (the one whose estimates the controller uses)."""
+        return self.banks[0].observer if self.banks else None
+
+    @property
+    def detector(self) -> Detector | None:
+        """The first bank's detector."""
+        return self.banks[0].detector if self.banks else None
+
 
 def instantiate_stages(scenario: Any, source: str, nominal: NominalModel) -> Stages:
     """Build fresh stage instances for a run; raise ScenarioError naming the key."""
