@@ -101,19 +101,26 @@ class _Sines(Trajectory):
             qdd[j] = 0.0
         wt = self._omega0 * t
         for j, off, ph, a, ao, ao2 in self._joints:
-            q[j], qd[j], qdd[j] = sine_law(wt, ph, off, a, ao, ao2, math.sin, math.cos)
+            q[j], qd[j], qdd[j] = sine_law(wt, ph, off, a, ao, ao2)
         return out
 
 
 def sine_law(
-    wt: Any, phase: Any, offset: Any, amp: Any, amp_omega: Any, amp_omega2: Any, sin: Any, cos: Any
+    wt: Any,
+    phase: Any,
+    offset: Any,
+    amp: Any,
+    amp_omega: Any,
+    amp_omega2: Any,
+    sin: Any = math.sin,
+    cos: Any = math.cos,
 ) -> tuple[Any, Any, Any]:
     """One sine component's position, velocity and acceleration at ω·t = ``wt`` [rad].
 
-    The one law of a one-component sine reference, for a joint in Python floats (``sin``,
-    ``cos`` = ``math.sin``, ``math.cos``) and for a (rows, n) world axis in arrays
-    (``np.sin``, ``np.cos``): numpy's float64 sin and cos are libm's, which math's call,
-    so both give the same floats. ``amp_omega`` is A·ω and ``amp_omega2`` −A·ω².
+    The one law of a one-component sine reference, for a joint in Python floats (``sin``
+    and ``cos`` math's, the defaults) and for a (rows, n) world axis in arrays (``np.sin``,
+    ``np.cos``): numpy's float64 sin and cos are libm's, which math's call, so both give
+    the same floats. ``amp_omega`` is A·ω and ``amp_omega2`` −A·ω².
     """
     x = wt + phase
     s = sin(x)
