@@ -182,7 +182,12 @@ def drawn(rows, tmp_path, monkeypatch):
 
 def test_every_png_is_at_least_150_dpi_and_titled(drawn):
     out, figures = drawn
-    assert set(figures) == {"detection_vs_magnitude.png", "confusion.png", "roc.png"}
+    assert set(figures) == {
+        "detection_vs_magnitude.png",
+        "confusion.png",
+        "roc.png",
+        "coverage.png",
+    }
     for name, figure in figures.items():
         with Image.open(out / name) as image:
             dpi = image.info["dpi"]
@@ -204,6 +209,7 @@ def test_axis_labels_carry_units(drawn):
         if label and "/ n" not in label  # count strips: n is the unit
     ]
     categorical = {"true fault (target/joint)", "isolated as (target/joint; none: never isolated)"}
+    categorical |= {"component", "fault mode (fault type)"}  # coverage.png
     for label in labels:
         assert label in categorical or ("[" in label and "]" in label), label
     magnitude = figures["detection_vs_magnitude.png"]["axes"]

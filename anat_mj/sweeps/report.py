@@ -12,12 +12,19 @@ docs/sweeps.md describes them):
   share of runs per isolation), with the counts in each cell;
 - ``roc.png``: when a swept key path contains ``threshold``: threshold against false
   alarm rate, and detection rate against false alarm rate (ROC), per observer, both
-  with 95 % intervals.
+  with 95 % intervals;
+- ``coverage.png``: the campaign coverage matrix (:mod:`anat_mj.sweeps.coverage`),
+  component down, fault mode across, each executed cell coloured by its share of
+  faults isolated correctly and labelled executed / detected / isolated / tolerated.
+
+``report.json`` holds the figures behind the report: its ``coverage`` block
+(:func:`anat_mj.sweeps.coverage.coverage`).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections import Counter, defaultdict
 from collections.abc import Sequence
@@ -26,6 +33,14 @@ from typing import Any
 
 import numpy as np
 
+from anat_mj.sweeps.coverage import (
+    NA,
+    NOT_EXECUTED,
+    cell_text,
+    coverage,
+    format_coverage,
+    write_json_atomic,
+)
 from anat_mj.sweeps.intervals import t_interval, wilson_interval
 from anat_mj.sweeps.results import read_manifest, read_results
 from anat_mj.sweeps.spec import SweepError
@@ -57,13 +72,19 @@ def _pyplot() -> Any:
 
 
 def _save(plt: Any, fig: Any, path: Path, grid: Sequence[Any] = ()) -> None:
-    """Light grid on ``grid``'s axes, PNG at :data:`DPI`; the figure is closed. Figures
-    are made with the constrained layout, which keeps titles, labels and the legend
-    inside the canvas."""
+    """Light grid on ``grid``'s axes, PNG at :data:`DPI` through a temporary sibling
+    renamed over ``path`` (a reader never sees half a file); the figure is closed.
+    Figures are made with the constrained layout, which keeps titles, labels and the
+    legend inside the canvas."""
     for ax in grid:
         ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(tmp, dpi=DPI, format="png")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
 
 
 # -- units ---------------------------------------------------------------------------
@@ -531,10 +552,60 @@ def _plot_roc(
     return True
 
 
+def _plot_coverage(block: dict[str, Any], path: Path, title: str = "") -> bool:
+    """The coverage matrix: executed cells coloured by the share of their faults isolated
+    correctly (0-1), NOT EXECUTED cells red, n/a cells grey."""
+    names, modes = block["components"], block["modes"]
+    if not any(c["state"] == "executed" for row in block["cells"].values() for c in row.values()):
+        return False
+    plt = _pyplot()
+    share = np.full((len(names), len(modes)), np.nan)
+    fig, ax = plt.subplots(
+        figsize=(2.6 + 0.8 * len(modes), 1.8 + 0.36 * len(names)), layout="constrained"
+    )
+    for i, key in enumerate(names):
+        for j, mode in enumerate(modes):
+            cell = block["cells"][key][mode]
+            if cell["state"] == "executed":
+                share[i, j] = cell["isolated"] / cell["executed"]
+                colour = "white" if share[i, j] > 0.5 else "black"
+                text = cell_text(cell).replace(" / ", "/")
+            elif cell["state"] == NOT_EXECUTED:
+                ax.add_patch(_rectangle(j, i, "#d62728"))
+                text, colour = "NOT\nEXECUTED", "white"
+            else:
+                ax.add_patch(_rectangle(j, i, "0.88"))
+                text, colour = NA, "0.45"
+            ax.text(j, i, text, ha="center", va="center", fontsize=7, color=colour)
+    # YlGn: a share of 0 is pale yellow, not the grey of n/a nor the white of the frame
+    image = ax.imshow(share, cmap="YlGn", vmin=0.0, vmax=1.0, aspect="auto")
+    ax.set_xticks(range(len(modes)), modes, rotation=40, ha="right", fontsize=8)
+    ax.set_yticks(range(len(names)), [block["labels"][k] for k in names], fontsize=8)
+    ax.set(xlabel="fault mode (fault type)", ylabel="component")
+    fig.colorbar(image, ax=ax, label="share of executed faults isolated correctly [0–1]")
+    missing = len(block["not_executed"])
+    ax.set_title(
+        f"{title + ': ' if title else ''}campaign coverage, {missing} applicable cells "
+        "NOT EXECUTED\ncell: executed/detected/isolated correctly/tolerated (faults in ok "
+        f"runs); tolerated: post-fault RMSE <= {block['tolerance']['factor']:g}x fault-free, "
+        "– not judged",
+        fontsize=9,
+    )
+    _save(plt, fig, path)
+    return True
+
+
+def _rectangle(x: int, y: int, colour: str) -> Any:
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((x - 0.5, y - 0.5), 1.0, 1.0, color=colour, zorder=0)
+
+
 def write_report(
     sweep_dir: Path, out: Path | None = None, group_by: list[str] | None = None
 ) -> Path:
-    """Write ``report.md`` and its PNGs; return the markdown file's path.
+    """Write ``report.md``, ``report.json`` (its ``coverage`` block) and the PNGs; return
+    the markdown file's path.
 
     Raises:
         SweepError: ``sweep_dir`` holds no results.
@@ -576,11 +647,18 @@ def write_report(
             md += [f"### {family}", "", format_table(table, markdown=True), ""]
     if _plot_roc(rows, manifest.get("axes", []), out / "roc.png", title):
         md += ["## Thresholds and false alarms (ROC)", "", "![ROC](roc.png)", ""]
+    block = coverage(rows, manifest.get("axes") or ["seed"])
+    md += ["## Coverage", "", format_coverage(block), ""]
+    if _plot_coverage(block, out / "coverage.png", title):
+        md += ["![coverage matrix](coverage.png)", ""]
     failed = [r for r in rows if r.get("status") != "ok"]
     if failed:
         md += ["## Failed runs", "", format_table(
             [{"run_id": r["run_id"], "status": r["status"], "error": r.get("error")}
              for r in failed[:100]], markdown=True), ""]  # fmt: skip
+    write_json_atomic(out / "report.json", {"sweep": title, "runs": len(rows), "coverage": block})
     path = out / "report.md"
-    path.write_text("\n".join(md))
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text("\n".join(md))
+    os.replace(tmp, path)
     return path
