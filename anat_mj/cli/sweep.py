@@ -18,6 +18,8 @@ from anat_mj.sweeps.spec import SweepError
 from anat_mj.sweeps.worker import DEFAULT_BATCH, KEEP_CHOICES
 
 EXIT_INTERRUPTED = 130
+#: --max-runs' default: a sweep file that expands to more is refused (exit 2).
+DEFAULT_MAX_RUNS = 100_000
 
 
 def _positive_int(text: str) -> int:
@@ -68,22 +70,84 @@ def check_out(out: Path, name: str, resume: bool) -> None:
         )
 
 
+class _Phase:
+    """What ``anat-mj sweep`` is doing, for the line a Ctrl-C prints."""
+
+    def __init__(self) -> None:
+        self.name = "reading the sweep file"
+        self.out: Path | None = None
+
+    def interrupted(self) -> str:
+        """The one line that a Ctrl-C in this phase prints."""
+        if self.name == "running" and self.out is not None:
+            return f"finished rows are in {self.out}; --resume continues"
+        return "nothing ran"
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """Expand, validate every run, execute, and print the summary."""
+    """Count, expand, validate every run, execute, and print the summary.
+
+    A Ctrl-C in any phase exits 130 with one line on stderr: before the runs start,
+    nothing was written; while they run, the finished rows are kept for ``--resume``.
+    """
+    phase = _Phase()
+    try:
+        return _sweep(args, phase)
+    except KeyboardInterrupt:
+        print(f"anat-mj: interrupted while {phase.name}: {phase.interrupted()}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _bar(args: argparse.Namespace, total: int, what: str) -> Any:
+    """A tqdm bar on stderr, shown as the run's bar is (a terminal, no --no-progress)."""
+    from tqdm import tqdm
+
+    disable = True if args.no_progress else None  # None: only on a terminal
+    return tqdm(
+        total=total, desc=what, unit="run", file=sys.stderr, disable=disable, leave=False,
+        dynamic_ncols=True, mininterval=0.2,
+    )  # fmt: skip
+
+
+def _count(sweep: Any, max_runs: int) -> int:
+    """The sweep's run count, printed (or refused above ``max_runs``) before any run
+    is expanded. A sweep whose count needs its expansion (overlapping key paths) is
+    judged by its count before duplicates are dropped."""
+    from anat_mj.sweeps.spec import max_runs as bound
+    from anat_mj.sweeps.spec import quick_count
+
+    count = quick_count(sweep)
+    exact = count is not None
+    count = count if exact else bound(sweep)
+    what = f"{count} runs" if exact else f"at most {count} runs (duplicates dropped when expanded)"
+    if count > max_runs:
+        raise SweepError(
+            f"{sweep.source}: expands to {what}, more than --max-runs {max_runs}; "
+            "shrink the sweep, or pass a larger --max-runs"
+        )
+    print(f"{sweep.source}: {what}", file=sys.stderr, flush=True)
+    return count
+
+
+def _sweep(args: argparse.Namespace, phase: _Phase) -> int:
     from anat_mj.sweeps.driver import SweepOptions, run_sweep
-    from anat_mj.sweeps.results import read_results
-    from anat_mj.sweeps.spec import expand, load_sweep
-    from anat_mj.sweeps.summary import format_confusion, format_table, group_table, signature_tables
+    from anat_mj.sweeps.spec import combination_count, expand, load_sweep
     from anat_mj.sweeps.validate import validate_points
 
     sweep = load_sweep(args.sweep)
     by = _group_by(args.group_by) or sweep.default_group_by
     sweep.check_group_by(by, "--group-by")
+    phase.name = "counting the runs"
+    count = _count(sweep, args.max_runs)
     out = Path(args.out) if args.out else default_out("sweeps", sweep.name, sweep.source)
     if not args.dry_run:
         check_out(out, sweep.name, args.resume)
-    points, dropped = expand(sweep)
-    stats = validate_points(points, sweep.source, checks_from(args))
+    phase.name = "expanding the sweep"
+    with _bar(args, combination_count(sweep), "expanding") as bar:
+        points, dropped = expand(sweep, progress=bar.update)
+    phase.name = "validating the runs"
+    with _bar(args, count, "validating") as bar:
+        stats = validate_points(points, sweep.source, checks_from(args), progress=bar.update)
     print(
         f"{sweep.source}: {len(points)} runs ({stats.distinct} distinct scenarios) "
         f"validated in {stats.seconds:.2f} s"
@@ -98,7 +162,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         retry_failed=args.retry_failed, timeout=args.timeout, keep_runs=keep,
         rerun=args.rerun, progress=False if args.no_progress else None, batch=args.batch,
     )  # fmt: skip
+    phase.name, phase.out = "running", out
     report = run_sweep(sweep, points, options)
+    if report.interrupted:
+        raise KeyboardInterrupt  # the one line of cmd_sweep, not a summary of a part
+    phase.name = "printing the summary"
+    _print_summary(out, by)
+    print(
+        f"{out}: {report.ok} ok, {report.failed} failed, {report.skipped} skipped (resumed), "
+        f"{report.retried} retried after a crash, in {report.wall_time:.1f} s",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _print_summary(out: Path, by: list[str]) -> None:
+    """The summary table, the confusion matrix and the signature tables on stdout."""
+    from anat_mj.sweeps.results import read_results
+    from anat_mj.sweeps.summary import format_confusion, format_table, group_table, signature_tables
+
     rows = read_results(out)
     print(format_table(group_table(rows, by)))
     print("\nisolation (true fault down, isolated as across):")
@@ -106,15 +188,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for family, table in signature_tables(rows).items():
         print(f"\nmeasured signature table, {family} (share of runs each residual fired):")
         print(format_table(table))
-    print(
-        f"{out}: {report.ok} ok, {report.failed} failed, {report.skipped} skipped (resumed), "
-        f"{report.retried} retried after a crash, in {report.wall_time:.1f} s",
-        file=sys.stderr,
-    )
-    if report.interrupted:
-        print(f"interrupted: finished rows are in {out}; --resume continues", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -164,6 +237,14 @@ def add_parsers(sub: Any) -> None:
         help="run on Dask: a scheduler address, or local:N for a LocalCluster",
     )
     sweep.add_argument("--resume", action="store_true", help="skip runs already finished")
+    sweep.add_argument(
+        "--max-runs",
+        type=_positive_int,
+        default=DEFAULT_MAX_RUNS,
+        metavar="N",
+        help=f"refuse a sweep of more than N runs, counted before it expands "
+        f"(default {DEFAULT_MAX_RUNS:,})",
+    )
     sweep.add_argument(
         "--retry-failed", action="store_true", help="with --resume, run failed runs again too"
     )

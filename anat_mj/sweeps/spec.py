@@ -28,6 +28,7 @@ import itertools
 import json
 import math
 import os
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -381,19 +382,20 @@ def load_sweep(path: str | Path) -> Sweep:
     return parse_sweep(data, str(path), path.parent)
 
 
-def _combinations(sweep: Sweep) -> list[tuple[int, dict[str, Any]]]:
-    """(base index, axis values) for every point, in expansion order."""
+def _combinations(sweep: Sweep) -> Iterator[tuple[int, dict[str, Any]]]:
+    """(base index, axis values) for every point, in expansion order, one at a time
+    (a list of a million points' values would be built before the first is used)."""
     rng = np.random.default_rng(sweep.seed)
     draws = [{a.key: a.draw(rng) for a in sweep.random} for _ in range(sweep.count)] or [{}]
     columns = zip(*sweep.zipped.values(), strict=True)
     zip_rows = [dict(zip(sweep.zipped, row, strict=True)) for row in columns] or [{}]
     products = itertools.product(*sweep.grid.values())
     grid_rows = [dict(zip(sweep.grid, row, strict=True)) for row in products]
-    return [
+    return (
         (b, {**({"base": rel} if len(sweep.bases) > 1 else {}), **g, **z, **d})
         for b, (rel, _) in enumerate(sweep.bases)
         for g, z, d in itertools.product(grid_rows, zip_rows, draws)
-    ]
+    )
 
 
 def _section_of(sweep: Sweep, key: str) -> str:
@@ -424,8 +426,20 @@ def _replicate_seeds(sweep: Sweep, mapping: dict[str, Any]) -> list[Any]:
     return [first + i for i in range(sweep.seeds)]
 
 
-def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
+#: Points between two calls of ``expand``'s progress callback.
+PROGRESS_EVERY = 1000
+
+
+def expand(
+    sweep: Sweep, progress: Callable[[int], None] | None = None
+) -> tuple[list[RunPoint], int]:
     """Every concrete run, in order; duplicates (same scenario and seed) dropped.
+
+    Args:
+        sweep: The parsed sweep.
+        progress: Called with the number of combinations resolved since its last
+            call, every :data:`PROGRESS_EVERY` combinations and once at the end
+            (a progress bar's ``update``); None for none.
 
     Returns:
         The run points, and how many duplicates were dropped.
@@ -437,6 +451,7 @@ def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
     seen: set[str] = set()
     digests: dict[str, str] = {}
     dropped = 0
+    step = 0
     for b, values in _combinations(sweep):
         mapping = _resolve(sweep, b, values)
         for seed in _replicate_seeds(sweep, mapping):
@@ -451,4 +466,102 @@ def expand(sweep: Sweep) -> tuple[list[RunPoint], int]:
             seen.add(rid)
             point_values = {**values, "seed": seed}
             points.append(RunPoint(rid, len(points), point_values, scenario, seed, sweep.changed))
+        step += 1
+        if progress is not None and step == PROGRESS_EVERY:
+            progress(step)
+            step = 0
+    if progress is not None and step:
+        progress(step)
     return points, dropped
+
+
+def combination_count(sweep: Sweep) -> int:
+    """How many base × grid × zip × random points the sweep has (seeds left out):
+    the length of ``expand``'s loop, for its progress bar."""
+    grid = math.prod(len(v) for v in sweep.grid.values())
+    zipped = len(next(iter(sweep.zipped.values()))) if sweep.zipped else 1
+    return len(sweep.bases) * grid * zipped * max(sweep.count, 1)
+
+
+def max_runs(sweep: Sweep) -> int:
+    """How many runs the sweep expands to before duplicates are dropped: the
+    combinations times the seeds per point (a bound on ``len(expand(sweep)[0])``)."""
+    seeds = len(sweep.seeds) if isinstance(sweep.seeds, list) else sweep.seeds
+    return combination_count(sweep) * seeds
+
+
+def _key(value: Any) -> str:
+    return canonical_json(value)
+
+
+def _overlapping(paths: list[tuple[str | int, ...]]) -> bool:
+    """Some path is a prefix of another (or equal): one axis then writes inside
+    another's value, and only the resolved scenarios tell duplicates apart."""
+    ordered = sorted(paths, key=len)
+    return any(q[: len(p)] == p for i, p in enumerate(ordered) for q in ordered[i + 1 :])
+
+
+def quick_count(sweep: Sweep) -> int | None:
+    """``len(expand(sweep)[0])`` without expanding: the distinct values of each
+    section multiplied, the bases that resolve to the same scenario counted once.
+
+    Exact whenever no axis key path is a prefix of another and none writes the
+    detector's calibration (whose id names the file by path and digest): every axis
+    then sets its own part of the scenario, so two points are the same run exactly
+    when their values are (compared as the JSON a run id hashes). Such a sweep
+    costs one resolved scenario per base and one draw per random point.
+
+    Returns:
+        The count, or None for a sweep outside that case (:func:`count_runs`
+        expands it).
+
+    Raises:
+        SweepError: An axis key path that does not fit a base.
+    """
+    axes = [*sweep.grid, *sweep.zipped, *(a.key for a in sweep.random)]
+    paths = [parse_key_path(k) for k in axes]
+    calibration = ("fdi", "detector", "calibration")
+    touches = any(p[:3] == calibration[: len(p)] for p in paths)
+    if _overlapping(paths) or touches:
+        return None
+    grid = math.prod(len({_key(v) for v in values}) for values in sweep.grid.values())
+    zipped = len({_key(row) for row in zip(*sweep.zipped.values(), strict=True)} or {""})
+    rng = np.random.default_rng(sweep.seed)
+    draws = {_key([a.draw(rng) for a in sweep.random]) for _ in range(sweep.count)}
+    return _distinct_bases(sweep) * grid * zipped * max(len(draws), 1)
+
+
+def _distinct_bases(sweep: Sweep) -> int:
+    """The bases' share of :func:`quick_count`: each class of bases whose scenarios
+    (resolved at the first point, seed aside) are equal counts the seeds of its
+    members once. With independent key paths, bases equal at one point are equal at
+    every point: the axes overwrite the same places in both."""
+    values = _first_values(sweep)
+    digests: dict[str, str] = {}
+    seeds_by_class: dict[str, set[str]] = {}
+    for b in range(len(sweep.bases)):
+        mapping = _resolve(sweep, b, values)
+        seeds = _replicate_seeds(sweep, mapping)
+        if "seed" in values:  # the seed is an axis: one seed per point, counted there
+            seeds = [None]
+        rest = {k: v for k, v in mapping.items() if k != "seed"}
+        key = _key(_identity(rest, sweep.root, digests))
+        seeds_by_class.setdefault(key, set()).update(_key(s) for s in seeds)
+    return sum(len(s) for s in seeds_by_class.values())
+
+
+def _first_values(sweep: Sweep) -> dict[str, Any]:
+    """The axis values of the sweep's first point (the base axis left out)."""
+    rng = np.random.default_rng(sweep.seed)
+    values = {k: v[0] for k, v in sweep.grid.items()}
+    values |= {k: v[0] for k, v in sweep.zipped.items()}
+    if sweep.count:
+        values |= {a.key: a.draw(rng) for a in sweep.random}
+    return values
+
+
+def count_runs(sweep: Sweep) -> int:
+    """``len(expand(sweep)[0])``: :func:`quick_count`, or the expansion itself for
+    a sweep outside its case."""
+    count = quick_count(sweep)
+    return len(expand(sweep)[0]) if count is None else count

@@ -1,0 +1,258 @@
+"""``anat-mj sweep`` on a runaway or interrupted sweep (issue 27): the run count
+before expansion (``count_runs`` equals the expansion's length), the ``--max-runs``
+refusal, and Ctrl-C (a real SIGINT to the child's process group) in each phase: exit
+130, one line, no traceback; a sweep stopped while running resumes to the rows of an
+uninterrupted one."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from anat_mj.sweeps.results import read_journal, read_results
+from anat_mj.sweeps.spec import (
+    count_runs,
+    expand,
+    load_sweep,
+    max_runs,
+    parse_sweep,
+    quick_count,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = sorted((ROOT / "scenarios" / "sweeps").glob("*.yaml"))
+EXAMPLE = ROOT / "scenarios" / "examples" / "sensor_bias.yaml"
+#: A scenario mapping that fits every synthetic axis below (expansion only).
+BASE = {"duration": 1.0, "seed": 0, "faults": [{"joint": "q2", "magnitude": 0.1}]}
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_count_runs_equals_the_expansion_of_every_shipped_sweep(path):
+    sweep = load_sweep(path)
+    n = len(expand(sweep)[0])
+    assert quick_count(sweep) == n  # counted, not expanded
+    assert count_runs(sweep) == n
+
+
+SYNTHETIC = {
+    "grid with repeated values": {"grid": {"duration": [1.0, 2.0, 1.0], "seed": [3, 4]}},
+    "grid x zip x seeds": {
+        "grid": {"faults[0].joint": ["q1", "q2", "q3"]},
+        "zip": {"duration": [1.0, 2.0, 1.0], "faults[0].magnitude": [0.1, 0.2, 0.1]},
+        "seeds": 3,
+    },
+    "1 and 1.0 and true are different values": {"grid": {"duration": [1, 1.0, True]}},
+    "random choice repeats itself": {
+        "random": {"count": 25, "faults[0].joint": {"choice": ["q1", "q2"]}},
+        "grid": {"duration": [1.0, 2.0]},
+    },
+    "random integers and uniform": {
+        "random": {
+            "count": 30,
+            "faults[0].magnitude": {"integers": [1, 3]},
+            "duration": {"uniform": [1.0, 2.0]},
+        },
+        "seeds": [5, 6, 5],
+    },
+    "seed list with a repeat": {"seeds": [1, 2, 2, 7], "grid": {"duration": [1.0, 2.0]}},
+    "set and a new key": {"set": {"output.rerun": False}, "grid": {"fdi.observer.type": ["a"]}},
+}
+
+
+@pytest.mark.parametrize("extra", SYNTHETIC.values(), ids=SYNTHETIC.keys())
+def test_count_runs_equals_the_expansion_of_synthetic_sweeps(extra):
+    sweep = parse_sweep({"base": BASE, **extra}, "s.yaml", ROOT)
+    n = len(expand(sweep)[0])
+    assert quick_count(sweep) == n
+    assert count_runs(sweep) == n <= max_runs(sweep)
+
+
+def test_overlapping_key_paths_are_counted_by_expanding():
+    # faults[0].joint writes inside faults[0]'s values: only the resolved scenarios
+    # show that two of the four points are the same run
+    extra = {
+        "grid": {
+            "faults[0]": [{"joint": "q1", "magnitude": 0.1}, {"joint": "q2", "magnitude": 0.1}],
+            "faults[0].joint": ["q3", "q4"],
+        }
+    }
+    sweep = parse_sweep({"base": BASE, **extra}, "s.yaml", ROOT)
+    assert quick_count(sweep) is None
+    assert count_runs(sweep) == len(expand(sweep)[0]) == 2 < max_runs(sweep) == 4
+
+
+def test_bases_that_resolve_alike_are_counted_once_with_their_seeds(tmp_path):
+    # b0 and b1 differ only in a key the grid overwrites, and in their seed: their
+    # replicate seeds overlap (0, 1 and 1, 2); b2 differs for good
+    for name, data in {
+        "b0.yaml": {**BASE, "duration": 5.0},
+        "b1.yaml": {**BASE, "seed": 1},
+        "b2.yaml": {**BASE, "faults": [{"joint": "q5", "magnitude": 0.1}]},
+    }.items():
+        (tmp_path / name).write_text(yaml.safe_dump(data))
+    data = {"base": ["b0.yaml", "b1.yaml", "b2.yaml", "b0.yaml"], "seeds": 2}
+    sweep = parse_sweep({**data, "grid": {"duration": [1.0, 2.0]}}, "s.yaml", tmp_path)
+    assert count_runs(sweep) == len(expand(sweep)[0]) == 2 * (3 + 2)
+
+
+# --- the CLI, in a child process as a user runs it --------------------------------
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def _start(args: list[str], cwd: Path) -> subprocess.Popen:
+    """``anat-mj sweep ARGS`` in its own process group: a Ctrl-C goes to the group."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "anat_mj.cli", "sweep", *args],
+        cwd=cwd,
+        env=_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+
+
+def _wait_line(child: subprocess.Popen, needle: str, limit: float = 20.0) -> list[str]:
+    """stderr lines up to the first that holds ``needle``."""
+    lines: list[str] = []
+    deadline = time.monotonic() + limit
+    while time.monotonic() < deadline:
+        line = child.stderr.readline()
+        if not line:
+            break
+        lines.append(line)
+        if needle in line:
+            return lines
+    child.kill()
+    pytest.fail(f"no {needle!r} on stderr: {lines}")
+
+
+def _ctrl_c(child: subprocess.Popen, lines: list[str]) -> tuple[int, str]:
+    os.killpg(child.pid, signal.SIGINT)
+    rest = child.communicate(timeout=30)[1]
+    return child.returncode, "".join(lines) + rest
+
+
+def _million(tmp_path: Path) -> Path:
+    grid = {
+        "faults[0].magnitude": [round(0.001 * (i + 1), 6) for i in range(100)],
+        "faults[0].onset": [0.1 * (i + 1) for i in range(10)],
+        "fdi.detector.startup": [0.01 * (i + 1) for i in range(10)],
+        "output.settling_time": [0.1 * (i + 1) for i in range(10)],
+        "sensors.noise_std": [0.001 * i for i in range(10)],
+    }
+    path = tmp_path / "million.yaml"
+    path.write_text(yaml.safe_dump({"name": "million", "base": str(EXAMPLE), "grid": grid}))
+    assert math.prod(len(v) for v in grid.values()) == 10**6
+    return path
+
+
+def test_a_million_run_sweep_is_refused_in_seconds_with_its_count(tmp_path):
+    path = _million(tmp_path)
+    t0 = time.monotonic()
+    child = subprocess.run(
+        [sys.executable, "-m", "anat_mj.cli", "sweep", str(path), "--out", str(tmp_path / "o")],
+        env=_env(), capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    seconds = time.monotonic() - t0
+    assert child.returncode == 2, child.stderr
+    assert seconds < 5, seconds
+    assert "Traceback" not in child.stderr
+    assert "expands to 1000000 runs, more than --max-runs 100000" in child.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_max_runs_2000000_accepts_it_and_ctrl_c_while_expanding_exits_130(tmp_path):
+    child = _start([str(_million(tmp_path)), "--max-runs", "2000000", "--dry-run"], tmp_path)
+    t0 = time.monotonic()
+    lines = _wait_line(child, "1000000 runs")
+    assert time.monotonic() - t0 < 5  # the count comes first, in about a second
+    time.sleep(0.5)  # into the expansion (about 1 min for a million runs)
+    code, err = _ctrl_c(child, lines)
+    assert code == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.count("anat-mj: interrupted while expanding the sweep: nothing ran") == 1, err
+
+
+def _tiny(tmp_path: Path, runs: dict) -> Path:
+    """A ci_small.yaml-like sweep of short runs, in ``tmp_path``."""
+    data = {
+        "name": "tiny",
+        "base": str(EXAMPLE),
+        "set": {
+            "duration": 0.6,
+            "faults[0].onset": 0.3,
+            "fdi.detector.startup": 0.1,
+            "output.settling_time": 0.1,
+            "output.rerun": False,
+        },
+        **runs,
+    }
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_ctrl_c_while_validating_exits_130_and_writes_nothing(tmp_path):
+    # 3000 distinct scenarios take about 25 s to validate, their expansion 0.5 s
+    magnitudes = [round(0.001 + 1e-5 * i, 8) for i in range(3000)]
+    path = _tiny(tmp_path, {"grid": {"faults[0].magnitude": magnitudes}})
+    child = _start([str(path), "--out", str(tmp_path / "o")], tmp_path)
+    lines = _wait_line(child, "3000 runs")
+    time.sleep(2.5)
+    code, err = _ctrl_c(child, lines)
+    assert code == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.count("anat-mj: interrupted while validating the runs: nothing ran") == 1, err
+    assert not (tmp_path / "o").exists()
+
+
+#: Columns that differ between two runs of the same sweep: wall-clock figures.
+_CLOCK = ("wall_time", "realtime_factor", "attempts")
+
+
+def _rows(out: Path) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in _CLOCK} for r in read_results(out)]
+
+
+def test_ctrl_c_while_running_exits_130_and_resume_gives_the_uninterrupted_rows(tmp_path):
+    path = _tiny(tmp_path, {"grid": {"faults[0].joint": ["q2", "q3"]}, "seeds": 2})
+    out = tmp_path / "o"
+    common = ["-j", "1", "--batch", "1", "--out", str(out)]
+    child = _start([str(path), *common], tmp_path)
+    lines = _wait_line(child, "validated in")
+    deadline = time.monotonic() + 30
+    while not read_journal(out / "results.jsonl") and time.monotonic() < deadline:
+        time.sleep(0.05)  # until the first row is journalled
+    code, err = _ctrl_c(child, lines)
+    assert code == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    line = f"anat-mj: interrupted while running: finished rows are in {out}; --resume continues"
+    assert err.count(line) == 1, err
+    assert 1 <= len(read_journal(out / "results.jsonl")) < 4
+
+    resumed = subprocess.run(
+        [sys.executable, "-m", "anat_mj.cli", "sweep", str(path), *common, "--resume"],
+        env=_env(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert resumed.returncode == 0, resumed.stderr
+    again = subprocess.run(
+        [sys.executable, "-m", "anat_mj.cli", "sweep", str(path), "-j", "1", "--batch", "1",
+         "--out", str(tmp_path / "ref")],
+        env=_env(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert again.returncode == 0, again.stderr
+    rows, reference = _rows(out), _rows(tmp_path / "ref")
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    assert rows == reference
