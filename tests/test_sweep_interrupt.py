@@ -19,12 +19,17 @@ import yaml
 
 from anat_mj.sweeps.results import read_journal, read_results
 from anat_mj.sweeps.spec import (
+    _combinations,
+    _identity,
+    _replicate_seeds,
+    _resolve,
     count_runs,
     expand,
     load_sweep,
     max_runs,
     parse_sweep,
     quick_count,
+    run_id_of,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,6 +106,83 @@ def test_bases_that_resolve_alike_are_counted_once_with_their_seeds(tmp_path):
     data = {"base": ["b0.yaml", "b1.yaml", "b2.yaml", "b0.yaml"], "seeds": 2}
     sweep = parse_sweep({**data, "grid": {"duration": [1.0, 2.0]}}, "s.yaml", tmp_path)
     assert count_runs(sweep) == len(expand(sweep)[0]) == 2 * (3 + 2)
+
+
+def _deep_copy_expansion(sweep) -> list[tuple[str, dict]]:
+    """(run id, scenario) of every run as expand made them before it shared the
+    unswept parts of the scenarios: a deep copy of the base per point."""
+    points, seen, named = [], set(), {}
+    for b, values in _combinations(sweep):
+        mapping = _resolve(sweep, b, values)
+        for seed in _replicate_seeds(sweep, mapping):
+            scenario = {**mapping, "seed": seed}
+            rid = run_id_of(_identity(scenario, sweep.root, named), seed)
+            if rid not in seen:
+                seen.add(rid)
+                points.append((rid, scenario))
+    return points
+
+
+#: ci_small.yaml's run ids (the file read by its absolute path) as they were before
+#: expand shared scenario parts: they name the run directories and the resume journal.
+CI_SMALL_IDS = [
+    "2d1da6ce40ee172c", "c4c4d13b49609433", "3020d401e3fd2ef0", "c8f7e63cd870065a",
+    "f5c5f6cd69dc0937", "6a3eb89b42e5633f", "47e00a4fca3bb08f", "ba0143ec395a31c0",
+]  # fmt: skip
+
+
+def test_run_ids_are_those_of_the_deep_copy_expansion():
+    points = expand(load_sweep(SHIPPED[0]))[0]
+    assert [p.run_id for p in points] == CI_SMALL_IDS
+    # the parts no axis writes are shared, not copied per point (the speed-up) ...
+    assert points[0].scenario["controller"] is points[7].scenario["controller"]
+    # ... and the written ones are the point's own
+    assert points[0].scenario["faults"][0] is not points[7].scenario["faults"][0]
+    for path in SHIPPED:
+        sweep = load_sweep(path)
+        expected = _deep_copy_expansion(sweep)
+        got = [(p.run_id, p.scenario) for p in expand(sweep)[0]]
+        assert got == expected, path.name
+        assert [list(s) for _, s in got] == [list(s) for _, s in expected]  # key order too
+
+
+ALIASED = """
+base:
+  duration: 1.0
+  faults:
+    - &fault {joint: q2, magnitude: 0.1}
+    - *fault
+grid:
+  faults[0].joint: [q3, q4]
+  output.rerun: [false]
+  sensors.noise_std: [0.0, 0.001]
+"""
+
+
+def test_a_yaml_alias_is_written_through_as_before(tmp_path):
+    # faults[0] and faults[1] are one mapping: a write through one shows in both, as a
+    # deep copy of the whole base keeps it
+    sweep = parse_sweep(yaml.safe_load(ALIASED), "s.yaml", tmp_path)
+    points = expand(sweep)[0]
+    assert [(p.run_id, p.scenario) for p in points] == _deep_copy_expansion(sweep)
+    assert points[0].scenario["faults"][1]["joint"] == "q3"
+    # the points share no written part: one point's scenario is not another's
+    assert points[0].scenario["faults"][0] is not points[2].scenario["faults"][0]
+    assert len({p.run_id for p in points}) == len(points) == 4
+
+
+@pytest.mark.parametrize("extra", SYNTHETIC.values(), ids=SYNTHETIC.keys())
+def test_synthetic_sweeps_expand_as_the_deep_copy_did(extra):
+    sweep = parse_sweep({"base": BASE, **extra}, "s.yaml", ROOT)
+    points = expand(sweep)[0]
+    assert [(p.run_id, p.scenario) for p in points] == _deep_copy_expansion(sweep)
+    assert BASE == {"duration": 1.0, "seed": 0, "faults": [{"joint": "q2", "magnitude": 0.1}]}
+
+
+def test_a_key_path_that_does_not_fit_still_names_its_section():
+    sweep = parse_sweep({"base": BASE, "grid": {"faults[3].joint": ["q1"]}}, "s.yaml", ROOT)
+    with pytest.raises(Exception, match=r"s\.yaml: grid\.faults\[3\]\.joint: .*out of range"):
+        expand(sweep)
 
 
 # --- the CLI, in a child process as a user runs it --------------------------------

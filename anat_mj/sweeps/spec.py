@@ -172,23 +172,27 @@ def run_id_of(scenario: dict[str, Any], seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _identity(scenario: dict[str, Any], root: Path | None, digests: dict[str, str]) -> dict:
+def _identity(
+    scenario: dict[str, Any], root: Path | None, named: dict[str, dict[str, str]]
+) -> dict:
     """What a run id hashes: ``scenario`` with its calibration file (an absolute path once
     resolved against its base) named by its path relative to the sweep file and the
     SHA-256 of its bytes. Ids then survive moving the checkout, and change when the file
-    is recalibrated."""
+    is recalibrated. ``named`` caches each file's entry (its digest, and the relative
+    path, which took a third of an expanded point's time)."""
     fdi = scenario.get("fdi")
     detector = fdi.get("detector") if isinstance(fdi, dict) else None
     path = detector.get("calibration") if isinstance(detector, dict) else None
     if not isinstance(path, str) or root is None or not os.path.isabs(path):
         return scenario
-    if path not in digests:
+    if path not in named:
         try:
-            digests[path] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+            digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
         except OSError:
-            digests[path] = "missing"  # validation names the file
-    named = {"path": os.path.relpath(path, root), "sha256": digests[path]}
-    return {**scenario, "fdi": {**fdi, "detector": {**detector, "calibration": named}}}
+            digest = "missing"  # validation names the file
+        named[path] = {"path": os.path.relpath(path, root), "sha256": digest}
+    entry = named[path]
+    return {**scenario, "fdi": {**fdi, "detector": {**detector, "calibration": entry}}}
 
 
 def is_int(value: Any, least: int) -> bool:
@@ -417,6 +421,94 @@ def _resolve(sweep: Sweep, base_index: int, values: dict[str, Any]) -> dict[str,
     return mapping
 
 
+def _shares_containers(value: Any) -> bool:
+    """Some dict or list appears twice inside ``value`` (a YAML alias): a write
+    through one appearance then shows through the other, which only a deep copy of
+    the whole keeps."""
+    seen: set[int] = set()
+    stack = [value]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict | list):
+            if id(node) in seen:
+                return True
+            seen.add(id(node))
+            stack.extend(node.values() if isinstance(node, dict) else node)
+    return False
+
+
+class _Resolver:
+    """``_resolve`` without a deep copy per point: each base is resolved with the
+    ``set:`` overrides once, and a point copies only the dicts and lists along its
+    axes' key paths, sharing the rest with the other points (as seed replicates
+    already share their mapping). The result equals ``_resolve``'s, so run ids are
+    unchanged; a base or value holding a YAML alias goes through ``_resolve``.
+    Nothing downstream modifies a point's scenario (parse_scenario copies before it
+    resolves files; workers get pickled copies)."""
+
+    def __init__(self, sweep: Sweep) -> None:
+        self.sweep = sweep
+        self.bases: dict[int, dict[str, Any] | None] = {}
+        values = [*sweep.grid.values(), *sweep.zipped.values()]
+        values += [list(a.args) for a in sweep.random]
+        self.aliased = any(_shares_containers(v) for v in values)
+        self.paths = {k: parse_key_path(k) for k in [*sweep.grid, *sweep.zipped]}
+        self.paths |= {a.key: parse_key_path(a.key) for a in sweep.random}
+
+    def _base(self, b: int) -> dict[str, Any] | None:
+        if b not in self.bases:
+            resolved = _resolve(self.sweep, b, {})
+            self.bases[b] = None if _shares_containers(resolved) else resolved
+        return self.bases[b]
+
+    def __call__(self, b: int, values: dict[str, Any]) -> dict[str, Any]:
+        base = None if self.aliased else self._base(b)
+        if base is None:
+            return _resolve(self.sweep, b, values)
+        mapping = dict(base)
+        for key, value in values.items():
+            if key == "base":
+                continue
+            node = _copy_along(mapping, self.paths[key])
+            last = self.paths[key][-1]
+            if _fits(node, last, new=True):
+                node[last] = value
+            else:  # a missing level to create, or a misfit: set_path names it
+                try:
+                    set_path(mapping, key, value)
+                except KeyPathError:
+                    return _resolve(self.sweep, b, values)  # raises with the key
+        return mapping
+
+
+def _fits(node: Any, part: str | int, new: bool) -> bool:
+    """``node[part]`` is a key of a dict (``new``: or may become one) or an index of
+    a list."""
+    if isinstance(node, dict):
+        return isinstance(part, str) and (new or part in node)
+    return isinstance(node, list) and isinstance(part, int) and part < len(node)
+
+
+def _copy_along(mapping: dict[str, Any], parts: tuple[str | int, ...]) -> Any:
+    """Replace each dict or list on the way to ``parts[-1]`` by a shallow copy (in
+    place, from ``mapping`` down) and return the last one; None where a level is
+    missing or of another type (the caller then lets set_path create or refuse)."""
+    node: Any = mapping
+    for part in parts[:-1]:
+        if not _fits(node, part, new=False):
+            return None
+        child = node[part]
+        if isinstance(child, dict):
+            child = dict(child)
+        elif isinstance(child, list):
+            child = list(child)
+        else:
+            return None
+        node[part] = child
+        node = child
+    return node
+
+
 def _replicate_seeds(sweep: Sweep, mapping: dict[str, Any]) -> list[Any]:
     if isinstance(sweep.seeds, list):
         return list(sweep.seeds)
@@ -449,11 +541,13 @@ def expand(
     """
     points: list[RunPoint] = []
     seen: set[str] = set()
-    digests: dict[str, str] = {}
+    digests: dict[str, dict[str, str]] = {}
+    changed = sweep.changed  # a property: computed once, not per point
     dropped = 0
     step = 0
+    resolve = _Resolver(sweep)
     for b, values in _combinations(sweep):
-        mapping = _resolve(sweep, b, values)
+        mapping = resolve(b, values)
         for seed in _replicate_seeds(sweep, mapping):
             scenario = {**mapping, "seed": seed}
             try:
@@ -465,7 +559,7 @@ def expand(
                 continue
             seen.add(rid)
             point_values = {**values, "seed": seed}
-            points.append(RunPoint(rid, len(points), point_values, scenario, seed, sweep.changed))
+            points.append(RunPoint(rid, len(points), point_values, scenario, seed, changed))
         step += 1
         if progress is not None and step == PROGRESS_EVERY:
             progress(step)
@@ -537,7 +631,7 @@ def _distinct_bases(sweep: Sweep) -> int:
     members once. With independent key paths, bases equal at one point are equal at
     every point: the axes overwrite the same places in both."""
     values = _first_values(sweep)
-    digests: dict[str, str] = {}
+    digests: dict[str, dict[str, str]] = {}
     seeds_by_class: dict[str, set[str]] = {}
     for b in range(len(sweep.bases)):
         mapping = _resolve(sweep, b, values)
