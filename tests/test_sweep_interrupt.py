@@ -6,11 +6,16 @@ uninterrupted one."""
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import math
 import os
+import pty
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 from pathlib import Path
 
@@ -297,7 +302,30 @@ def test_ctrl_c_while_validating_exits_130_and_writes_nothing(tmp_path):
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.count("anat-mj: interrupted while validating the runs: nothing ran") == 1, err
+    assert "expanding" not in err and "validating:" not in err  # no bar off a terminal
     assert not (tmp_path / "o").exists()
+
+
+def test_progress_bars_over_expansion_and_validation_on_a_terminal(tmp_path):
+    path = _tiny(tmp_path, {"grid": {"faults[0].joint": ["q2", "q3"]}})
+    main, child_end = pty.openpty()  # stderr a terminal, as a user's, 100 columns wide
+    fcntl.ioctl(child_end, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    child = subprocess.Popen(
+        [sys.executable, "-m", "anat_mj.cli", "sweep", str(path), "--dry-run"],
+        cwd=tmp_path, env=_env(), stdout=subprocess.DEVNULL, stderr=child_end,
+    )  # fmt: skip
+    os.close(child_end)
+    text = b""
+    with contextlib.suppress(OSError):  # EIO once the child has closed its end
+        while chunk := os.read(main, 4096):
+            text += chunk
+    os.close(main)
+    assert child.wait(timeout=60) == 0
+    err = text.decode("utf-8", "replace")
+    count = err.index("tiny.yaml: 2 runs")
+    assert count < err.index("expanding: ") < err.index("validating: "), err
+    assert "0/2 [00:00<?, ?point/s]" in err and "0/2 [00:00<?, ?run/s]" in err, err
+    assert "validated in" in err
 
 
 #: Columns that differ between two runs of the same sweep: wall-clock figures.

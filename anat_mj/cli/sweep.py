@@ -98,18 +98,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
 
 
-def _bar(args: argparse.Namespace, total: int, what: str) -> Any:
-    """A tqdm bar on stderr, shown as the run's bar is (a terminal, no --no-progress)."""
+def _bar(args: argparse.Namespace, total: int, what: str, unit: str = "run") -> Any:
+    """A tqdm bar on stderr, shown as the runs' bar is (on a terminal, without
+    --no-progress), and cleared when done."""
     from tqdm import tqdm
 
     disable = True if args.no_progress else None  # None: only on a terminal
     return tqdm(
-        total=total, desc=what, unit="run", file=sys.stderr, disable=disable, leave=False,
+        total=total, desc=what, unit=unit, file=sys.stderr, disable=disable, leave=False,
         dynamic_ncols=True, mininterval=0.2,
     )  # fmt: skip
 
 
-def _count(sweep: Any, max_runs: int) -> int:
+def _count(sweep: Any, max_runs: int) -> None:
     """The sweep's run count, printed (or refused above ``max_runs``) before any run
     is expanded. A sweep whose count needs its expansion (overlapping key paths) is
     judged by its count before duplicates are dropped."""
@@ -126,7 +127,6 @@ def _count(sweep: Any, max_runs: int) -> int:
             "shrink the sweep, or pass a larger --max-runs"
         )
     print(f"{sweep.source}: {what}", file=sys.stderr, flush=True)
-    return count
 
 
 def _sweep(args: argparse.Namespace, phase: _Phase) -> int:
@@ -138,15 +138,16 @@ def _sweep(args: argparse.Namespace, phase: _Phase) -> int:
     by = _group_by(args.group_by) or sweep.default_group_by
     sweep.check_group_by(by, "--group-by")
     phase.name = "counting the runs"
-    count = _count(sweep, args.max_runs)
+    _count(sweep, args.max_runs)
     out = Path(args.out) if args.out else default_out("sweeps", sweep.name, sweep.source)
     if not args.dry_run:
         check_out(out, sweep.name, args.resume)
     phase.name = "expanding the sweep"
-    with _bar(args, combination_count(sweep), "expanding") as bar:
+    # one tick per point of the axes; the seeds of a point come with it
+    with _bar(args, combination_count(sweep), "expanding", "point") as bar:
         points, dropped = expand(sweep, progress=bar.update)
     phase.name = "validating the runs"
-    with _bar(args, count, "validating") as bar:
+    with _bar(args, len(points), "validating") as bar:
         stats = validate_points(points, sweep.source, checks_from(args), progress=bar.update)
     print(
         f"{sweep.source}: {len(points)} runs ({stats.distinct} distinct scenarios) "
