@@ -11,6 +11,7 @@ import fcntl
 import math
 import os
 import pty
+import select
 import signal
 import struct
 import subprocess
@@ -197,38 +198,54 @@ def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(ROOT)}
 
 
-def _start(args: list[str], cwd: Path) -> subprocess.Popen:
-    """``anat-mj sweep ARGS`` in its own process group: a Ctrl-C goes to the group."""
-    return subprocess.Popen(
-        [sys.executable, "-m", "anat_mj.cli", "sweep", *args],
-        cwd=cwd,
-        env=_env(),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
+def _terminal() -> tuple[int, int]:
+    """A pseudo-terminal 100 columns wide: (our end, the child's end)."""
+    main, child_end = pty.openpty()
+    fcntl.ioctl(child_end, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    return main, child_end
 
 
-def _wait_line(child: subprocess.Popen, needle: str, limit: float = 20.0) -> list[str]:
-    """stderr lines up to the first that holds ``needle``."""
-    lines: list[str] = []
-    deadline = time.monotonic() + limit
-    while time.monotonic() < deadline:
-        line = child.stderr.readline()
-        if not line:
-            break
-        lines.append(line)
-        if needle in line:
-            return lines
-    child.kill()
-    pytest.fail(f"no {needle!r} on stderr: {lines}")
+class _Sweep:
+    """``anat-mj sweep ARGS`` at a terminal (its stderr a pseudo-terminal), in its own
+    process group: a Ctrl-C goes to the whole group, as a terminal sends it."""
 
+    def __init__(self, args: list[str], cwd: Path) -> None:
+        self.main, child_end = _terminal()
+        self.child = subprocess.Popen(
+            [sys.executable, "-m", "anat_mj.cli", "sweep", *args],
+            cwd=cwd, env=_env(), stdout=subprocess.DEVNULL, stderr=child_end,
+            start_new_session=True,
+        )  # fmt: skip
+        os.close(child_end)
+        self.text = ""
 
-def _ctrl_c(child: subprocess.Popen, lines: list[str]) -> tuple[int, str]:
-    os.killpg(child.pid, signal.SIGINT)
-    rest = child.communicate(timeout=30)[1]
-    return child.returncode, "".join(lines) + rest
+    def _read(self, timeout: float) -> bool:
+        """Append what the child wrote within ``timeout`` [s]; False at its end."""
+        if not select.select([self.main], [], [], timeout)[0]:
+            return True
+        try:
+            chunk = os.read(self.main, 4096)
+        except OSError:  # EIO: the child closed its end
+            return False
+        self.text += chunk.decode("utf-8", "replace")
+        return bool(chunk)
+
+    def wait_for(self, done, limit: float = 30.0) -> None:
+        """Read on (the child must not block on a full terminal) until ``done()``."""
+        deadline = time.monotonic() + limit
+        while not done():
+            if not self._read(0.05) or time.monotonic() > deadline:
+                self.child.kill()
+                pytest.fail(f"gave up waiting; stderr so far: {self.text!r}")
+
+    def ctrl_c(self) -> tuple[int, str]:
+        """SIGINT to the group; the exit code and the whole of stderr."""
+        os.killpg(self.child.pid, signal.SIGINT)
+        deadline = time.monotonic() + 30
+        while self._read(0.1) and time.monotonic() < deadline:
+            pass
+        os.close(self.main)
+        return self.child.wait(timeout=30), self.text
 
 
 def _million(tmp_path: Path) -> Path:
@@ -257,16 +274,17 @@ def test_a_million_run_sweep_is_refused_in_seconds_with_its_count(tmp_path):
     assert seconds < 5, seconds
     assert "Traceback" not in child.stderr
     assert "expands to 1000000 runs, more than --max-runs 100000" in child.stderr
+    assert len(child.stderr.splitlines()) == 1  # off a terminal: the error alone
     assert not (tmp_path / "o").exists()
 
 
 def test_max_runs_2000000_accepts_it_and_ctrl_c_while_expanding_exits_130(tmp_path):
-    child = _start([str(_million(tmp_path)), "--max-runs", "2000000", "--dry-run"], tmp_path)
     t0 = time.monotonic()
-    lines = _wait_line(child, "1000000 runs")
+    sweep = _Sweep([str(_million(tmp_path)), "--max-runs", "2000000", "--dry-run"], tmp_path)
+    sweep.wait_for(lambda: "million.yaml: 1000000 runs\r\n" in sweep.text)
     assert time.monotonic() - t0 < 5  # the count comes first, in about a second
-    time.sleep(0.5)  # into the expansion (about 1 min for a million runs)
-    code, err = _ctrl_c(child, lines)
+    sweep.wait_for(lambda: "expanding:" in sweep.text)  # its bar: about 50 s to go
+    code, err = sweep.ctrl_c()
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.count("anat-mj: interrupted while expanding the sweep: nothing ran") == 1, err
@@ -295,21 +313,18 @@ def test_ctrl_c_while_validating_exits_130_and_writes_nothing(tmp_path):
     # 3000 distinct scenarios take about 25 s to validate, their expansion 0.5 s
     magnitudes = [round(0.001 + 1e-5 * i, 8) for i in range(3000)]
     path = _tiny(tmp_path, {"grid": {"faults[0].magnitude": magnitudes}})
-    child = _start([str(path), "--out", str(tmp_path / "o")], tmp_path)
-    lines = _wait_line(child, "3000 runs")
-    time.sleep(2.5)
-    code, err = _ctrl_c(child, lines)
+    sweep = _Sweep([str(path), "--out", str(tmp_path / "o")], tmp_path)
+    sweep.wait_for(lambda: "validating:" in sweep.text)
+    code, err = sweep.ctrl_c()
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.count("anat-mj: interrupted while validating the runs: nothing ran") == 1, err
-    assert "expanding" not in err and "validating:" not in err  # no bar off a terminal
     assert not (tmp_path / "o").exists()
 
 
 def test_progress_bars_over_expansion_and_validation_on_a_terminal(tmp_path):
     path = _tiny(tmp_path, {"grid": {"faults[0].joint": ["q2", "q3"]}})
-    main, child_end = pty.openpty()  # stderr a terminal, as a user's, 100 columns wide
-    fcntl.ioctl(child_end, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    main, child_end = _terminal()  # stderr a terminal, as a user's
     child = subprocess.Popen(
         [sys.executable, "-m", "anat_mj.cli", "sweep", str(path), "--dry-run"],
         cwd=tmp_path, env=_env(), stdout=subprocess.DEVNULL, stderr=child_end,
@@ -340,12 +355,9 @@ def test_ctrl_c_while_running_exits_130_and_resume_gives_the_uninterrupted_rows(
     path = _tiny(tmp_path, {"grid": {"faults[0].joint": ["q2", "q3"]}, "seeds": 2})
     out = tmp_path / "o"
     common = ["-j", "1", "--batch", "1", "--out", str(out)]
-    child = _start([str(path), *common], tmp_path)
-    lines = _wait_line(child, "validated in")
-    deadline = time.monotonic() + 30
-    while not read_journal(out / "results.jsonl") and time.monotonic() < deadline:
-        time.sleep(0.05)  # until the first row is journalled
-    code, err = _ctrl_c(child, lines)
+    sweep = _Sweep([str(path), *common], tmp_path)
+    sweep.wait_for(lambda: read_journal(out / "results.jsonl"))  # the first row is in
+    code, err = sweep.ctrl_c()
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     line = f"anat-mj: interrupted while running: finished rows are in {out}; --resume continues"

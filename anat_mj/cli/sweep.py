@@ -111,9 +111,10 @@ def _bar(args: argparse.Namespace, total: int, what: str, unit: str = "run") -> 
 
 
 def _count(sweep: Any, max_runs: int) -> None:
-    """The sweep's run count, printed (or refused above ``max_runs``) before any run
-    is expanded. A sweep whose count needs its expansion (overlapping key paths) is
-    judged by its count before duplicates are dropped."""
+    """Refuse a sweep of more than ``max_runs`` runs before any is expanded; print the
+    count on a terminal (elsewhere the line after validation gives it, and bad input
+    gets only its error lines). A sweep whose count needs its expansion (overlapping
+    key paths) is judged by its count before duplicates are dropped."""
     from anat_mj.sweeps.spec import max_runs as bound
     from anat_mj.sweeps.spec import quick_count
 
@@ -126,7 +127,8 @@ def _count(sweep: Any, max_runs: int) -> None:
             f"{sweep.source}: expands to {what}, more than --max-runs {max_runs}; "
             "shrink the sweep, or pass a larger --max-runs"
         )
-    print(f"{sweep.source}: {what}", file=sys.stderr, flush=True)
+    if sys.stderr.isatty():
+        print(f"{sweep.source}: {what}", file=sys.stderr, flush=True)
 
 
 def _sweep(args: argparse.Namespace, phase: _Phase) -> int:
@@ -137,11 +139,11 @@ def _sweep(args: argparse.Namespace, phase: _Phase) -> int:
     sweep = load_sweep(args.sweep)
     by = _group_by(args.group_by) or sweep.default_group_by
     sweep.check_group_by(by, "--group-by")
-    phase.name = "counting the runs"
-    _count(sweep, args.max_runs)
     out = Path(args.out) if args.out else default_out("sweeps", sweep.name, sweep.source)
     if not args.dry_run:
         check_out(out, sweep.name, args.resume)
+    phase.name = "counting the runs"
+    _count(sweep, args.max_runs)
     phase.name = "expanding the sweep"
     # one tick per point of the axes; the seeds of a point come with it
     with _bar(args, combination_count(sweep), "expanding", "point") as bar:
