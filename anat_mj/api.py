@@ -102,7 +102,17 @@ def run(
     -------
     RunResult
         Typed summary, columns, ``to_pandas()``, ``plot()``, ``show()``, ``save()``.
+
+    Raises
+    ------
+    RunInterrupted
+        Ctrl-C (SIGINT) or SIGTERM during the run: the loop stops at its next control
+        tick and this KeyboardInterrupt is raised, carrying the run so far as
+        ``.result`` (status ``interrupted``); with ``record``, after that run is
+        written to the directory (``.result.run_dir``). A signal before the first
+        tick (loading, building) is a plain KeyboardInterrupt.
     """
+    from anat_mj.loop.interrupt import RunInterrupted
     from anat_mj.loop.runner import run_scenario
 
     if isinstance(scenario_or_path, Scenario):
@@ -119,10 +129,18 @@ def run(
         text = Path(path).read_text(encoding="utf-8") if path is not None else ""
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise ScenarioError(f"anat_mj.run: seed: expected an integer >= 0, got {seed!r}")
-    result = run_scenario(scenario, seed=seed)
-    result.scenario_yaml = text
+    out = None
     if record is not False:
         out = Path("runs") / scenario.name if record is True else Path(record)
+    try:
+        result = run_scenario(scenario, seed=seed)
+    except RunInterrupted as stopped:  # the run so far, written where it was asked for
+        stopped.result.scenario_yaml = text
+        if out is not None:
+            stopped.result.save(out, record=True)
+        raise
+    result.scenario_yaml = text
+    if out is not None:
         result.save(out, record=True)
     return result
 

@@ -1,4 +1,6 @@
-"""The ``anat-mj`` command line. Exit codes: 0 done, 2 invalid input, 3 diverged."""
+"""The ``anat-mj`` command line. Exit codes: 0 done, 2 invalid input, 3 diverged,
+130 interrupted (Ctrl-C or SIGTERM, at any phase of any subcommand: one line, no
+traceback; ``anat-mj run`` writes the run so far first)."""
 
 from __future__ import annotations
 
@@ -23,6 +25,10 @@ from anat_mj.cli.common import (
     run_command,
 )
 from anat_mj.errors import AnatWarning, ScenarioError, UsageError
+from anat_mj.loop.interrupt import RunInterrupted
+
+#: Exit status of an interrupted command: 128 + SIGINT, as a shell reports a Ctrl-C.
+EXIT_INTERRUPTED = 130
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -226,11 +232,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    with warnings.catch_warnings():
-        warnings.simplefilter("default")  # each distinct warning once
-        warnings.showwarning = _show_warning
-        return run_command(args)
+    """``anat-mj ARGS``; the exit status (see the module's docstring)."""
+    try:
+        args = build_parser().parse_args(argv)
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")  # each distinct warning once
+            warnings.showwarning = _show_warning
+            return run_command(args)
+    except KeyboardInterrupt as exc:
+        # any phase (imports, loading, validating, running, writing): a run stopped at
+        # a tick says where and what it wrote; anything else just that it stopped
+        text = str(exc) if isinstance(exc, RunInterrupted) else "interrupted"
+        print(f"anat-mj: {clip_line(text)}", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kw: Any) -> None:

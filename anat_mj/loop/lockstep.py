@@ -24,6 +24,7 @@ from anat_mj.errors import ScenarioError
 from anat_mj.ftc.history import ReadingHistory
 from anat_mj.ftc.supervisor import Supervisor
 from anat_mj.loop.build import build_run
+from anat_mj.loop.interrupt import StopFlag, signal_name
 from anat_mj.loop.reference import SineStack, stackable_sine
 from anat_mj.loop.result import RunResult
 from anat_mj.loop.world import ROWS, SUPERVISOR_ROWS, World, WorldRows
@@ -327,12 +328,24 @@ class Lockstep:
         return still
 
     # ------------------------------------------------------------------- run
-    def run(self, progress: Callable[[int, int], None] | None = None) -> list[float]:
+    def run(
+        self, progress: Callable[[int, int], None] | None = None, stop: StopFlag | None = None
+    ) -> list[float]:
         """Step every world to its end; each world's wall time [s]: a run alone its
-        whole loop, a world of a batch an even share of every tick it was live."""
+        whole loop, a world of a batch an even share of every tick it was live.
+
+        Parameters
+        ----------
+        progress : callable, optional
+            ``progress(done_ticks, total_ticks)``, every 1000 ticks.
+        stop : StopFlag, optional
+            Read after each tick (anat_mj.loop.interrupt): once set, every live world
+            ends there, with status ``interrupted`` and the rows it reached.
+        """
         walls = np.zeros(self.W)
         clock = time.perf_counter
         wall0 = clock()
+        flag = StopFlag() if stop is None else stop
         with self._callbacks():
             self.start()
             self.live[:] = [steps > 0 for steps in self.steps]
@@ -350,9 +363,21 @@ class Lockstep:
                 k += 1
                 if progress is not None and k % 1000 == 0:
                     progress(k, longest)
+                if flag.signum is not None and live:  # the one per-tick cost of a stop
+                    self.interrupt(live, flag.signum)
+                    walls[live] = shared
+                    live = []
         if self.W == 1:
             walls[0] = clock() - wall0
         return walls.tolist()
+
+    def interrupt(self, live: list[int], signum: int) -> None:
+        """End the live worlds after the last tick recorded, as a stop signal asked."""
+        reached = self._row * self.period  # the physics ran through the last tick
+        for w in live:
+            self.worlds[w].interrupted(signal_name(signum), reached)
+            self.live[w] = False
+            self.worlds[w].rows = self.recorder.rows[w] = self._row
 
     def _callbacks(self) -> Any:
         """MuJoCo's global hooks: one plant owns them alone; a batch's dispatchers hand

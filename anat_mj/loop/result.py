@@ -64,8 +64,10 @@ class Summary(Mapping[str, Any]):
     Attributes:
         scenario: The scenario's name.
         seed: The seed the run used.
-        status: ``ok`` or ``diverged``.
-        sim_time: Simulated time [s].
+        status: ``ok``, ``diverged`` or ``interrupted`` (a stop signal ended the run
+            at a control tick; summary.json then has ``interrupted_at``, the time
+            reached [s], equal to ``sim_time``).
+        sim_time: Simulated time [s]: the time the run reached.
         steps: Control ticks recorded.
         wall_time: Wall-clock time of the loop [s].
         robot: The robot as the scenario named it (anat5), or its module structure's name.
@@ -158,7 +160,7 @@ class Summary(Mapping[str, Any]):
 
 
 class RunResult:
-    """A finished (or diverged) run: what :func:`anat_mj.run`, ``run_scenario`` and
+    """A finished (or diverged, or interrupted) run: what :func:`anat_mj.run`, ``run_scenario`` and
     ``run_batch`` return, the one result type of the package.
 
     Attributes:
@@ -189,7 +191,7 @@ class RunResult:
 
     @property
     def status(self) -> str:
-        """``ok`` or ``diverged``."""
+        """``ok``, ``diverged`` or ``interrupted``."""
         return self.summary.status
 
     @property

@@ -1,5 +1,6 @@
 """One scenario → one run: a lockstep loop of one world (anat_mj.loop.lockstep), and
-its run directory."""
+its run directory. SIGINT or SIGTERM stops a run at its next control tick and keeps
+what it ran (anat_mj.loop.interrupt)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from anat_mj.config.scenario import Scenario
+from anat_mj.loop.interrupt import RunInterrupted, stop_on_signals
 from anat_mj.loop.lockstep import Lockstep, finish
 from anat_mj.loop.result import RunResult
 
@@ -39,11 +41,22 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress: Any = No
         scenario: A validated scenario.
         seed: Overrides the scenario's seed.
         progress: Optional callable ``progress(done_ticks, total_ticks)``.
+
+    Raises:
+        RunInterrupted: SIGINT or SIGTERM stopped the loop at a control tick (the
+            signal only sets a flag while the loop runs: anat_mj.loop.interrupt). It
+            is a KeyboardInterrupt; its ``result`` is the run up to that tick, status
+            ``interrupted``. Nothing is written here.
     """
     seed = scenario.seed if seed is None else seed
     loop = Lockstep([scenario], [seed])
-    (wall,) = loop.run(progress)
-    return finish(loop, 0, wall)
+    # from the first tick on: a signal before it (building the run) has nothing to keep
+    with stop_on_signals() as stop:
+        (wall,) = loop.run(progress, stop)
+    result = finish(loop, 0, wall)
+    if stop.signum is not None:
+        raise RunInterrupted(result, stop.signum)
+    return result
 
 
 def run_to_directory(
@@ -65,8 +78,18 @@ def run_to_directory(
         rerun: Record run.rrd; None takes the scenario's ``output.rerun``.
         scenario_yaml: The scenario's text, stored in the recording.
         progress: Optional callable ``progress(done_ticks, total_ticks)``.
+
+    Raises:
+        RunInterrupted: As :func:`run_scenario`, after writing the run so far to
+            ``out`` (its ``result.run_dir``).
     """
-    result = run_scenario(scenario, seed=seed, progress=progress)
+    record = scenario.output.rerun if rerun is None else rerun
+    try:
+        result = run_scenario(scenario, seed=seed, progress=progress)
+    except RunInterrupted as stopped:
+        stopped.result.scenario_yaml = scenario_yaml
+        stopped.result.save(out, record=record)  # the run so far, then the interrupt
+        raise
     result.scenario_yaml = scenario_yaml
-    result.save(out, record=scenario.output.rerun if rerun is None else rerun)
+    result.save(out, record=record)
     return result

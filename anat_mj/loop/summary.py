@@ -33,6 +33,8 @@ def run_summary(
         "seed": seed,
         "status": loop.status,
         "diverged_at": loop.diverged_at,
+        # only an interrupted run has the key (the summaries of the others stay as they were)
+        **({"interrupted_at": loop.interrupted_at} if loop.status == "interrupted" else {}),
         "error": loop.message,
         "sim_time": sim_time,
         "steps": loop.rows,

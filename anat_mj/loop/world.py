@@ -85,6 +85,7 @@ class World:
             setattr(self.supervisor, key, row)
         self.status: str = "ok"
         self.diverged_at: float | None = None
+        self.interrupted_at: float | None = None
         self.message: str | None = None
         self.rows = 0
         self.alarm_events: list[dict[str, Any]] = []
@@ -212,6 +213,13 @@ class World:
         """The world's plant diverged: its status, message and time."""
         self.status, self.message = "diverged", str(exc)
         self.diverged_at = getattr(exc, "time", None) or self.plant.time
+
+    def interrupted(self, signal: str, reached: float) -> None:
+        """A stop signal ended the world at ``reached`` [s]: its status, message and time."""
+        self.status, self.interrupted_at = "interrupted", reached
+        self.message = (
+            f"interrupted by {signal} at t = {reached:.6g} s of {self.scenario.duration:.6g} s"
+        )
 
     def residual_rows(self) -> dict[str, dict[str, Any]]:
         """Each residual's bank target and signature row (the joints it fires for)."""
