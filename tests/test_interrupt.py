@@ -54,10 +54,15 @@ CHEAP = {
     "controller": {"type": "pd", "kp": [2000.0, 5.8, 5.8], "kd": [400.0, 4.2, 4.2]},
 }  # fmt: skip
 
+#: A child's Ctrl-C as at a terminal: a shell starts a background job (a CI's pytest,
+#: say) with SIGINT ignored, which its children inherit, and the run keeps an ignored
+#: signal ignored (anat_mj.loop.interrupt).
+_AS_AT_A_TERMINAL = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+
 #: ``anat-mj ARGS`` in the child, its progress bar drawn on the (piped) stderr from
 #: the first call, as a terminal shows it after 2 s: the test signals at a percentage.
 _CLI_CHILD = (
-    "import sys; import anat_mj.cli.common as common, anat_mj.cli.main as cli; "
+    f"{_AS_AT_A_TERMINAL}import sys; import anat_mj.cli.common as common, anat_mj.cli.main as cli; "
     "cli.progress_bar = lambda label: common.ProgressBar(label, after=0.0); "
     "sys.argv[0] = 'anat-mj'; sys.exit(cli.main(sys.argv[1:]))"
 )
@@ -204,6 +209,8 @@ _API_CHILD = """
 import json, os, signal, sys, threading, time
 import anat_mj
 
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as at a terminal
+
 def ctrl_c_once_running():
     # the loop has started once its stop handler is in place; then Ctrl-C a bit later
     while signal.getsignal(signal.SIGINT) is signal.default_int_handler:
@@ -255,6 +262,18 @@ def test_the_api_raises_keyboard_interrupt_after_the_partial_write(tmp_path):
 
 
 # ------------------------------------------------------ the loop's stop, to the tick
+@pytest.fixture
+def python_sigint():
+    """SIGINT and SIGTERM as a Python program at a terminal starts with them (the test
+    process may have inherited an ignored SIGINT), restored afterwards."""
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    signal.signal(signal.SIGINT, before[0])
+    signal.signal(signal.SIGTERM, before[1])
+
+
 def _signal_at(tick: int, sig: int = signal.SIGINT):
     """A progress callback that sends ``sig`` to this process at ``tick`` (a multiple of
     1000), once the run's own handler is in place (else it fails the test rather than
@@ -269,7 +288,7 @@ def _signal_at(tick: int, sig: int = signal.SIGINT):
 
 
 def test_the_loop_stops_at_the_tick_after_the_signal_with_the_rows_of_a_shorter_run(
-    tmp_path,
+    tmp_path, python_sigint
 ):
     scenario = anat_mj.load(EXAMPLE, overrides={"duration": 60.0})
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
@@ -300,7 +319,9 @@ def test_the_loop_stops_at_the_tick_after_the_signal_with_the_rows_of_a_shorter_
     )
 
 
-def test_a_run_that_is_not_interrupted_keeps_the_handlers_and_its_summary_keys():
+def test_a_run_that_is_not_interrupted_keeps_the_handlers_and_its_summary_keys(
+    python_sigint,
+):
     scenario = anat_mj.load(_cheap_mapping(duration=1.5))
     seen = []
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
