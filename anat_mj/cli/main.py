@@ -1,6 +1,6 @@
 """The ``anat-mj`` command line. Exit codes: 0 done, 2 invalid input, 3 diverged,
-130 interrupted (Ctrl-C or SIGTERM, at any phase of any subcommand: one line, no
-traceback; ``anat-mj run`` writes the run so far first)."""
+130 interrupted (Ctrl-C at any phase of any subcommand, or SIGTERM while a run steps:
+one line, no traceback; ``anat-mj run`` writes the run so far first)."""
 
 from __future__ import annotations
 
