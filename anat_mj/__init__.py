@@ -23,6 +23,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "FaultOutcome",
+    "RunInterrupted",
     "RunResult",
     "Scenario",
     "ScenarioError",
@@ -39,6 +40,7 @@ _LAZY = {
     "run": "anat_mj.api",
     "sweep": "anat_mj.api",
     "SweepResult": "anat_mj.api",
+    "RunInterrupted": "anat_mj.loop.interrupt",
     "RunResult": "anat_mj.loop.result",
     "Summary": "anat_mj.loop.result",
     "FaultOutcome": "anat_mj.loop.result",
@@ -50,6 +52,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from anat_mj.api import SweepResult, load, run, sweep
     from anat_mj.config.scenario import Scenario
     from anat_mj.errors import ScenarioError
+    from anat_mj.loop.interrupt import RunInterrupted
     from anat_mj.loop.result import FaultOutcome, RunResult, Summary
 
 
