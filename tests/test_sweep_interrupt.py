@@ -138,7 +138,7 @@ CI_SMALL_IDS = [
 
 
 def test_run_ids_are_those_of_the_deep_copy_expansion():
-    points = expand(load_sweep(SHIPPED[0]))[0]
+    points = expand(load_sweep(ROOT / "scenarios" / "sweeps" / "ci_small.yaml"))[0]
     assert [p.run_id for p in points] == CI_SMALL_IDS
     # the parts no axis writes are shared, not copied per point (the speed-up) ...
     assert points[0].scenario["controller"] is points[7].scenario["controller"]
