@@ -113,7 +113,7 @@ def run(
         tick (loading, building) is a plain KeyboardInterrupt.
     """
     from anat_mj.loop.interrupt import RunInterrupted
-    from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.runner import run_scenario, run_to_directory
 
     if isinstance(scenario_or_path, Scenario):
         scenario = scenario_or_path
@@ -129,19 +129,15 @@ def run(
         text = Path(path).read_text(encoding="utf-8") if path is not None else ""
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise ScenarioError(f"anat_mj.run: seed: expected an integer >= 0, got {seed!r}")
-    out = None
-    if record is not False:
+    if record is not False:  # run_to_directory writes an interrupted run first too
         out = Path("runs") / scenario.name if record is True else Path(record)
+        return run_to_directory(scenario, out, seed=seed, rerun=True, scenario_yaml=text)
     try:
         result = run_scenario(scenario, seed=seed)
-    except RunInterrupted as stopped:  # the run so far, written where it was asked for
+    except RunInterrupted as stopped:
         stopped.result.scenario_yaml = text
-        if out is not None:
-            stopped.result.save(out, record=True)
         raise
     result.scenario_yaml = text
-    if out is not None:
-        result.save(out, record=True)
     return result
 
 

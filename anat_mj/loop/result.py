@@ -160,8 +160,8 @@ class Summary(Mapping[str, Any]):
 
 
 class RunResult:
-    """A finished (or diverged, or interrupted) run: what :func:`anat_mj.run`, ``run_scenario`` and
-    ``run_batch`` return, the one result type of the package.
+    """A finished (or diverged, or interrupted) run: what :func:`anat_mj.run`,
+    ``run_scenario`` and ``run_batch`` return, the one result type of the package.
 
     Attributes:
         summary: The typed summary; it also reads as the summary.json mapping

@@ -28,15 +28,13 @@ as in the summary (:func:`anat_mj.sweeps.summary.fault_records`):
 from __future__ import annotations
 
 import json
-import os
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from anat_mj.faults.spec import MENU
-from anat_mj.sweeps.summary import fault_ids, fault_records
+from anat_mj.sweeps.summary import fault_ids, fault_records, natural_order
 
 __all__ = [
     "NA",
@@ -51,7 +49,6 @@ __all__ = [
     "format_coverage",
     "joints_of",
     "modes",
-    "write_json_atomic",
 ]
 
 #: Tolerated: post-fault tracking RMSE at most this many times the fault-free run's.
@@ -90,11 +87,6 @@ class Cell:
     runs: list[str] = field(default_factory=list)
 
 
-def _natural(name: str) -> tuple[str, int]:
-    digits = "".join(c for c in name if c.isdigit())
-    return (name.rstrip("0123456789"), int(digits) if digits else -1)
-
-
 def joints_of(rows: Sequence[dict[str, Any]]) -> list[str]:
     """The robot's joints, from the per-joint metric columns (``tracking_rmse.<joint>``...)
     and the faults' joints, in natural order (q2 before q10)."""
@@ -105,7 +97,7 @@ def joints_of(rows: Sequence[dict[str, Any]]) -> list[str]:
             for r in rows
             if r.get(f"{fid}.joint") is not None and r.get(f"{fid}.type") != "payload"
         }
-    return sorted(joints, key=_natural)
+    return sorted(joints, key=natural_order)
 
 
 def component_key(target: Any, joint: Any, fault_type: Any) -> str:
@@ -209,7 +201,7 @@ def coverage(rows: Sequence[dict[str, Any]], axes: Sequence[str] = ("seed",)) ->
         else:
             cell.unjudged[verdict] = cell.unjudged.get(verdict, 0) + 1
     names = components(joints)
-    names += sorted({k for k, _ in cells} - set(names), key=_natural)
+    names += sorted({k for k, _ in cells} - set(names), key=natural_order)
     columns = modes([m for _, m in cells])
     table: dict[str, dict[str, dict[str, Any]]] = {}
     missing = []
@@ -294,10 +286,3 @@ def format_coverage(block: dict[str, Any]) -> str:
     lines.append(f"{NOT_EXECUTED} ({len(missing)} of the applicable cells):")
     lines += [f"- {block['labels'][k]}: {m}" for k, m in missing] or ["- none"]
     return "\n".join(lines)
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """``data`` as indented JSON at ``path``, through a temporary sibling renamed over it."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
-    os.replace(tmp, path)

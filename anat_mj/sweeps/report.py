@@ -23,6 +23,7 @@ docs/sweeps.md describes them):
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -39,10 +40,9 @@ from anat_mj.sweeps.coverage import (
     cell_text,
     coverage,
     format_coverage,
-    write_json_atomic,
 )
 from anat_mj.sweeps.intervals import t_interval, wilson_interval
-from anat_mj.sweeps.results import read_manifest, read_results
+from anat_mj.sweeps.results import read_manifest, read_results, write_text_atomic
 from anat_mj.sweeps.spec import SweepError
 from anat_mj.sweeps.summary import (
     as_list,
@@ -656,9 +656,7 @@ def write_report(
         md += ["## Failed runs", "", format_table(
             [{"run_id": r["run_id"], "status": r["status"], "error": r.get("error")}
              for r in failed[:100]], markdown=True), ""]  # fmt: skip
-    write_json_atomic(out / "report.json", {"sweep": title, "runs": len(rows), "coverage": block})
-    path = out / "report.md"
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text("\n".join(md))
-    os.replace(tmp, path)
-    return path
+    report = {"sweep": title, "runs": len(rows), "coverage": block}
+    write_text_atomic(out / "report.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+    write_text_atomic(out / "report.md", "\n".join(md))
+    return out / "report.md"

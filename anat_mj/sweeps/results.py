@@ -91,6 +91,14 @@ def rows_to_table(rows: Sequence[dict[str, Any]], first: Sequence[str] = ()) -> 
     return pa.table(arrays, schema=pa.schema(fields))
 
 
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary sibling, then rename it over ``path`` (a reader
+    never sees half a file)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
 def write_table_atomic(table: pa.Table, path: Path) -> None:
     """Write parquet to a temporary sibling, then rename it over ``path``."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -162,9 +170,7 @@ class ResultsStore:
 
 def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
     """sweep.json: the sweep's name, axes, default grouping and source."""
-    tmp = out / f".{MANIFEST}.tmp"
-    tmp.write_text(json.dumps(manifest, indent=2) + "\n")
-    os.replace(tmp, out / MANIFEST)
+    write_text_atomic(out / MANIFEST, json.dumps(manifest, indent=2) + "\n")
 
 
 def read_manifest(sweep_dir: Path) -> dict[str, Any]:

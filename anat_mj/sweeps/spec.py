@@ -584,10 +584,6 @@ def max_runs(sweep: Sweep) -> int:
     return combination_count(sweep) * seeds
 
 
-def _key(value: Any) -> str:
-    return canonical_json(value)
-
-
 def _overlapping(paths: list[tuple[str | int, ...]]) -> bool:
     """Some path is a prefix of another (or equal): one axis then writes inside
     another's value, and only the resolved scenarios tell duplicates apart."""
@@ -618,10 +614,10 @@ def quick_count(sweep: Sweep) -> int | None:
     touches = any(p[:3] == calibration[: len(p)] for p in paths)
     if _overlapping(paths) or touches:
         return None
-    grid = math.prod(len({_key(v) for v in values}) for values in sweep.grid.values())
-    zipped = len({_key(row) for row in zip(*sweep.zipped.values(), strict=True)} or {""})
+    grid = math.prod(len({canonical_json(v) for v in values}) for values in sweep.grid.values())
+    zipped = len({canonical_json(row) for row in zip(*sweep.zipped.values(), strict=True)} or {""})
     rng = np.random.default_rng(sweep.seed)
-    draws = {_key([a.draw(rng) for a in sweep.random]) for _ in range(sweep.count)}
+    draws = {canonical_json([a.draw(rng) for a in sweep.random]) for _ in range(sweep.count)}
     return _distinct_bases(sweep) * grid * zipped * max(len(draws), 1)
 
 
@@ -639,8 +635,8 @@ def _distinct_bases(sweep: Sweep) -> int:
         if "seed" in values:  # the seed is an axis: one seed per point, counted there
             seeds = [None]
         rest = {k: v for k, v in mapping.items() if k != "seed"}
-        key = _key(_identity(rest, sweep.root, digests))
-        seeds_by_class.setdefault(key, set()).update(_key(s) for s in seeds)
+        key = canonical_json(_identity(rest, sweep.root, digests))
+        seeds_by_class.setdefault(key, set()).update(canonical_json(s) for s in seeds)
     return sum(len(s) for s in seeds_by_class.values())
 
 

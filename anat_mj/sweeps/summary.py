@@ -186,9 +186,9 @@ def signature_tables(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str,
             cell.setdefault(r, []).append(int(r in fired))
     out: dict[str, list[dict[str, Any]]] = {}
     for (fam, true), cell in sorted(
-        fired_by.items(), key=lambda kv: (kv[0][0], _natural(kv[0][1]))
+        fired_by.items(), key=lambda kv: (kv[0][0], natural_order(kv[0][1]))
     ):
-        ordered = sorted(cell.items(), key=lambda kv: _natural(kv[0]))
+        ordered = sorted(cell.items(), key=lambda kv: natural_order(kv[0]))
         row = {"fault \\ residual": true}
         row.update((r.rsplit(".", 1)[1], float(np.mean(v))) for r, v in ordered)
         out.setdefault(fam, []).append(row)
@@ -202,6 +202,7 @@ def as_list(value: Any) -> list[Any]:
     return json.loads(value) if isinstance(value, str) else list(value)
 
 
-def _natural(name: str) -> tuple[str, int]:
+def natural_order(name: str) -> tuple[str, int]:
+    """Sort key of names ending in a number: q2 before q10 (after the last dot)."""
     digits = "".join(c for c in name.rsplit(".", 1)[-1] if c.isdigit())
     return (name.rstrip("0123456789"), int(digits) if digits else -1)
