@@ -39,6 +39,19 @@ import numpy as np
 
 from anat_mj.errors import UsageError
 
+__all__ = [
+    "RunFigures",
+    "active_passive_table",
+    "add_parsers",
+    "claims_table",
+    "label_of",
+    "run_all",
+    "run_compare",
+    "run_one",
+    "tabulate",
+    "write_report",
+]
+
 #: Claims of issue 7: (a) chattering ratio, (b) and (c) RMSE ratios.
 CHATTER_MAX, STW_DEGRADE_MAX, PD_DEGRADE_MIN = 0.2, 2.0, 5.0
 

@@ -26,6 +26,8 @@ import numpy as np
 from anat_mj.model.nominal import NominalModel
 from anat_mj.stages import ControlInput, Controller
 
+__all__ = ["NominalProbe", "estimation_error", "main", "measure_epsilon_bar"]
+
 #: Quantile of |ε| taken as ε̄.
 QUANTILE = 0.999
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+__all__ = ["print_run_table", "run_table"]
+
 
 def _fmt(value: Any, unit: str = "") -> str:
     if value is None:

@@ -28,6 +28,8 @@ from anat_mj.config.scenario import read_yaml
 from anat_mj.errors import UsageError
 from anat_mj.loop.validate import parse_scenario
 
+__all__ = ["Scheme", "add_parsers", "measure", "report", "run_one", "scaled"]
+
 #: The thesis scenarios in a source checkout.
 THESIS_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "thesis"
 JOINTS = ("q1", "q2", "q3", "q4", "q5")

@@ -27,6 +27,8 @@ from anat_mj.cli.common import (
 from anat_mj.errors import AnatWarning, ScenarioError, UsageError
 from anat_mj.loop.interrupt import RunInterrupted
 
+__all__ = ["build_parser", "main"]
+
 #: Exit status of an interrupted command: 128 + SIGINT, as a shell reports a Ctrl-C.
 EXIT_INTERRUPTED = 130
 

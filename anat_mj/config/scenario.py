@@ -46,6 +46,28 @@ from anat_mj.errors import ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
 from anat_mj.model import CHECKED_IN, Configuration
 
+__all__ = [
+    "BankConfig",
+    "BoxConfig",
+    "ControllerConfig",
+    "DetectorConfig",
+    "FdiConfig",
+    "IkConfig",
+    "InitialState",
+    "ModelError",
+    "Output",
+    "RobotConfig",
+    "Scenario",
+    "SceneConfig",
+    "Sensors",
+    "SphereConfig",
+    "StageConfig",
+    "SupervisorConfig",
+    "format_key_path",
+    "parse_schema",
+    "resolve_relative_files",
+]
+
 _STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 ScalarOrJoints = float | dict[str, float] | None
 

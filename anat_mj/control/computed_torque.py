@@ -15,6 +15,8 @@ from anat_mj.control.ftc_common import WorldAxisController
 from anat_mj.model.nominal import NominalModel, NominalStack
 from anat_mj.stages import ControlInput
 
+__all__ = ["ComputedTorqueController"]
+
 
 class ComputedTorqueController(WorldAxisController):
     """Feedback linearisation on the nominal model.

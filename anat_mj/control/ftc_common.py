@@ -26,6 +26,8 @@ from anat_mj.config.params import (
 from anat_mj.model.nominal import NominalModel, NominalStack
 from anat_mj.stages import ControlInput, Controller, lift_input, world_axis
 
+__all__ = ["SlidingSurfaceController", "WorldAxisController", "check_fhat_source_name"]
+
 #: ε̄, the bound of the STW-TOSM estimation error |(Δ + φ) − ẑ_eq| [rad/s² or m/s²],
 #: measured on ch4_ftc_stw_sosm_ftc_free.yaml, seeds 7–9 (docs/control.md): the max over
 #: joints and ticks after 2 s was 1.32 rad/s² (q5); rounded up.

@@ -10,6 +10,8 @@ from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel, NominalStack
 from anat_mj.stages import ControlInput
 
+__all__ = ["PDController", "gain_vector"]
+
 
 def gain_vector(name: str, value: float | list[float], n: int) -> np.ndarray:
     """A per-joint gain from a scalar or a list of n values, all finite and >= 0."""

@@ -16,6 +16,8 @@ from anat_mj.config.params import GainLike, broadcast_gain, check_gain
 from anat_mj.control.ftc_common import EPSILON_BAR, GAIN_MARGIN, SlidingSurfaceController
 from anat_mj.stages import ControlInput
 
+__all__ = ["SMC", "SMCFTC"]
+
 
 class SMCFTC(SlidingSurfaceController):
     """Active SMC-FTC, eqs. 4.24–4.27.

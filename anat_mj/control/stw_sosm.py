@@ -26,6 +26,8 @@ from anat_mj.control.ftc_common import EPSILON_BAR, GAIN_MARGIN, SlidingSurfaceC
 from anat_mj.errors import ScenarioError
 from anat_mj.stages import ControlInput
 
+__all__ = ["STWSOSM", "STWSOSMFTC", "check_eq432", "eq432_gains", "eq432_k2_bound"]
+
 
 def eq432_k2_bound(k1: np.ndarray, eps: np.ndarray) -> np.ndarray:
     """The right-hand side of eq. 4.32's k2 condition (needs k1 > 2ε̄)."""

@@ -23,6 +23,8 @@ import numpy as np
 from anat_mj.faults.profiles import Profile
 from anat_mj.faults.spec import FaultSpec
 
+__all__ = ["ActuatorChannel", "ActuatorFault"]
+
 GAIN_TYPES = frozenset({"loss_of_effectiveness", "float", "stuck"})
 BIAS_TYPES = frozenset({"bias", "stuck", "saturation"})
 

@@ -22,6 +22,8 @@ import numpy as np
 from anat_mj.faults.profiles import Profile
 from anat_mj.faults.spec import FaultSpec
 
+__all__ = ["ComponentFault"]
+
 
 class ComponentFault:
     """One component fault on the plant's private model.

@@ -13,6 +13,8 @@ import numpy as np
 
 from anat_mj.faults.spec import FaultSpec
 
+__all__ = ["Profile"]
+
 #: Times within this much of an onset/end/edge count as reached [s]. MuJoCo's
 #: ``d.time`` is a running sum of timesteps, so step k sits at k·dt only to ~1e-13 s.
 TIME_TOL = 1e-9

@@ -19,6 +19,8 @@ import numpy as np
 from anat_mj.faults.profiles import Profile
 from anat_mj.faults.spec import FaultSpec
 
+__all__ = ["SensorFault"]
+
 
 class SensorFault:
     """One sensor fault on encoder ``index``; :meth:`apply` edits y[index] in place.

@@ -17,6 +17,8 @@ from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
 
 from anat_mj.errors import FaultDefinitionError
 
+__all__ = ["FaultModelError", "FaultSpec", "fault_error", "resolved_id"]
+
 Target = Literal["sensor", "actuator", "component"]
 ProfileName = Literal["abrupt", "incipient", "ramp", "intermittent"]
 

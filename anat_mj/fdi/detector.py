@@ -32,6 +32,8 @@ from anat_mj.fdi.thresholds import load_calibration, resolve_thresholds
 from anat_mj.model.nominal import NominalModel, NominalStack
 from anat_mj.stages import Decision, Detector, ObserverOutput, ResidualSpec
 
+__all__ = ["ThresholdDetector"]
+
 
 class ThresholdDetector(Detector):
     """Fixed or calibrated thresholds with persistence and signature-table isolation.

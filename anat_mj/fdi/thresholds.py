@@ -20,6 +20,15 @@ from anat_mj.config.params import refuse_booleans
 from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel
 
+__all__ = [
+    "calibrate_thresholds",
+    "calibration_path",
+    "eq423_bound",
+    "load_calibration",
+    "resolve_thresholds",
+    "save_calibration",
+]
+
 CALIBRATION_VERSION = 1
 
 

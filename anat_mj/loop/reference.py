@@ -23,6 +23,15 @@ from anat_mj.stages import ReferenceSample
 if TYPE_CHECKING:
     from anat_mj.config.reference import Reference as ReferenceConfig
 
+__all__ = [
+    "SineStack",
+    "Trajectory",
+    "bind_reference",
+    "check_limits",
+    "sine_law",
+    "stackable_sine",
+]
+
 
 class Trajectory:
     """A reference bound to a robot: plain arrays, evaluated every control tick.

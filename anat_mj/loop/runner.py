@@ -12,6 +12,8 @@ from anat_mj.loop.interrupt import RunInterrupted, stop_on_signals
 from anat_mj.loop.lockstep import Lockstep, finish
 from anat_mj.loop.result import RunResult
 
+__all__ = ["native_line", "run_scenario", "run_to_directory"]
+
 
 def native_line() -> str:
     """Which paths a run takes, C or Python, and why, in one line (``anat-mj run``

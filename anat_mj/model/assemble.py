@@ -21,6 +21,8 @@ from anat_mj.errors import ModelParameterError
 from anat_mj.model.parameters import MAX_TRUNK_MODULES, ModelParameters
 from anat_mj.model.paths import modules_dir
 
+__all__ = ["Configuration", "build", "build_spec", "to_xml"]
+
 #: Name of the ``user`` sensor that makes MuJoCo call ``mjcb_sensor`` (stage pos).
 FAULT_HOOK_SENSOR = "fault_hook"
 #: Prefix of the custom numerics holding each encoder's resolution [m or rad].

@@ -12,6 +12,8 @@ import numpy as np
 
 from anat_mj.model.parameters import ModelParameters
 
+__all__ = ["anat7_dh_table", "dh_tool_pose", "dh_transform", "tool_jacobian", "tool_pose"]
+
 TOOL_SITE = "tool"
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+__all__ = ["apply_model_error"]
+
 
 def _factors(size: int, error: float, random: bool, rng: np.random.Generator) -> np.ndarray:
     if random:

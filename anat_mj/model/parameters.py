@@ -13,6 +13,8 @@ from dataclasses import dataclass, fields
 
 from anat_mj.errors import ModelParameterError
 
+__all__ = ["ModelParameters"]
+
 #: Thesis appendix, "Kinematic parameters": module length [m].
 THESIS_LINK_LENGTH = 0.1228
 #: Thesis appendix, "Estimated dynamics parameters": module mass [kg].

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+__all__ = ["models_dir", "modules_dir"]
+
 _PACKAGE = Path(__file__).resolve().parents[1]
 
 

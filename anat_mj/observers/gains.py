@@ -12,6 +12,15 @@ import numpy as np
 
 from anat_mj.errors import ScenarioError
 
+__all__ = [
+    "companion",
+    "eigenvalues_from_w",
+    "exp_hgo_gain",
+    "exp_hgo_s_matrix",
+    "hgo_scaled_gains",
+    "vandermonde_gains",
+]
+
 
 def eigenvalues_from_w(w: float, order: int) -> np.ndarray:
     """The eigenvalue set λ_j = −w^j, j = 1..order, of eq. 3.26 (distinct for w ≠ 1).

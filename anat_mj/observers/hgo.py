@@ -23,6 +23,8 @@ from anat_mj.errors import ScenarioError
 from anat_mj.observers.bank import BankObserver
 from anat_mj.observers.gains import exp_hgo_gain, hgo_scaled_gains
 
+__all__ = ["ExponentialHighGainObserver", "HighGainObserver"]
+
 
 def _check_euler(owner: str, gains: np.ndarray, h: float) -> None:
     """Explicit Euler of the linear error dynamics must be stable: every pole p of

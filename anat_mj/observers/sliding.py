@@ -18,6 +18,8 @@ from anat_mj.config.params import per_joint, positive
 from anat_mj.errors import ScenarioError
 from anat_mj.observers.bank import BankObserver
 
+__all__ = ["SuperTwistingTOSMO", "SuperTwistingUIO"]
+
 #: Levant (2003), recursive differentiator of order 2: λ0, λ1, λ2.
 LEVANT_COEFFICIENTS = (1.1, 1.5, 2.0)
 #: Thesis §4.3: α0 = 1.1 f⁺, α1 = 1.5 f⁺^½, α2 = 1.9 f⁺^⅓.

@@ -12,6 +12,8 @@ import numpy as np
 from anat_mj.errors import ModelParameterError
 from anat_mj.faults.spec import FaultSpec, fault_error, resolved_id
 
+__all__ = ["ModelLayout", "check_faults"]
+
 
 @dataclass(frozen=True)
 class ModelLayout:

@@ -20,6 +20,14 @@ import numpy as np
 from anat_mj.errors import AnatError
 from anat_mj.record.dictionary import field_metadata
 
+__all__ = [
+    "RunDirectoryError",
+    "read_timeseries",
+    "write_run_directory",
+    "write_summary",
+    "write_timeseries",
+]
+
 TIMESERIES = "timeseries.parquet"
 SUMMARY = "summary.json"
 RECORDING = "run.rrd"

@@ -13,6 +13,18 @@ import numpy as np
 
 from anat_mj.faults import FaultSpec
 
+__all__ = [
+    "any_alarm",
+    "control_metrics",
+    "false_alarm_count",
+    "fault_activity",
+    "fault_metrics",
+    "run_metrics",
+    "sample_rates",
+    "signature_residuals",
+    "tracking_metrics",
+]
+
 
 def _first_at_or_after(times: np.ndarray, mask: np.ndarray, t0: float) -> float | None:
     hits = np.flatnonzero(mask & (times >= t0 - 1e-12))

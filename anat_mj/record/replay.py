@@ -21,6 +21,16 @@ from pathlib import Path
 from anat_mj.errors import AnatError
 from anat_mj.record.files import RECORDING, SUMMARY
 
+__all__ = [
+    "ReplayError",
+    "newest_run",
+    "replay",
+    "rerun_executable",
+    "resolve",
+    "viewer_command",
+    "web_url",
+]
+
 #: Ports of the web viewer (HTTP) and of its gRPC proxy when none is given.
 DEFAULT_WEB_PORT, DEFAULT_GRPC_PORT = 9090, 9876
 

@@ -40,6 +40,19 @@ from anat_mj.record import rerun_task
 from anat_mj.record.files import RECORDING
 from anat_mj.record.rerun_blueprint import default_blueprint
 
+__all__ = [
+    "RecordingError",
+    "joint_signals",
+    "log_arm",
+    "log_documents",
+    "log_joint_signals",
+    "log_properties",
+    "log_residuals",
+    "log_run",
+    "send_series",
+    "write_recording",
+]
+
 APPLICATION_ID = "anat-mj"
 TIMELINE = "sim_time"
 #: (column prefix, series name, colour, panel) of each joint's signals.

@@ -13,6 +13,8 @@ from collections.abc import Mapping, Sequence
 import rerun as rr
 import rerun.blueprint as rrb
 
+__all__ = ["default_blueprint", "joint_view", "residual_view"]
+
 
 def _grid(views: list[rrb.View], name: str) -> rrb.Grid:
     return rrb.Grid(*views, name=name, grid_columns=1 if len(views) <= 3 else 2)

@@ -15,6 +15,18 @@ import rerun as rr
 
 from anat_mj.record.rerun_geometry import GeomEntity
 
+__all__ = [
+    "change_rows",
+    "edges",
+    "log_alarm_events",
+    "log_decisions",
+    "log_fault_events",
+    "log_module_colours",
+    "module_states",
+    "send_log",
+    "send_timed",
+]
+
 #: Module colours [RGBA, 0-255]: fault active, fault isolated on this joint, joint braked.
 ACTIVE_RGBA = np.array([255, 140, 0, 255], dtype=np.uint8)
 ISOLATED_RGBA = np.array([220, 20, 60, 255], dtype=np.uint8)

@@ -16,6 +16,15 @@ import mujoco
 import numpy as np
 import rerun as rr
 
+__all__ = [
+    "GeomEntity",
+    "body_paths",
+    "body_poses",
+    "log_body_transforms",
+    "log_geometry",
+    "relative_poses",
+]
+
 GROUP_NAMES = {2: "visual", 3: "collision"}
 #: Half thickness of a drawn plane [m] and the half size of an infinite one [m].
 PLANE_HALF_THICKNESS, INFINITE_PLANE_HALF_SIZE = 1e-3, 2.0

@@ -40,6 +40,20 @@ import numpy as np
 from anat_mj.errors import ScenarioError
 from anat_mj.model.nominal import NominalModel, NominalStack
 
+__all__ = [
+    "ControlInput",
+    "Controller",
+    "Decision",
+    "Detector",
+    "Observer",
+    "ObserverOutput",
+    "OneWorld",
+    "ReferenceSample",
+    "ResidualSpec",
+    "lift_input",
+    "world_axis",
+]
+
 #: What a bank's signature isolates: a faulty encoder or a faulty actuator.
 Target = Literal["sensor", "actuator"]
 #: How a controller receives an isolated actuator fault's estimate (Controller).

@@ -17,6 +17,8 @@ from collections.abc import Sequence
 
 from scipy import stats
 
+__all__ = ["t_interval", "wilson_interval"]
+
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Wilson score interval of the proportion k/n.

@@ -14,6 +14,8 @@ from typing import Any
 from anat_mj.config.scenario import format_key_path
 from anat_mj.errors import AnatError
 
+__all__ = ["KeyPathError", "parse_key_path", "set_path"]
+
 _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
 _TOKEN = re.compile(rf"({_NAME})|\[(\d+)\]")
 #: A whole key path: a name, then ``.name``, ``[index]`` or ``.[index]`` steps.

@@ -54,6 +54,17 @@ from anat_mj.sweeps.summary import (
     signature_tables,
 )
 
+__all__ = [
+    "confusion_fractions",
+    "joint_unit",
+    "magnitude_table",
+    "magnitude_unit",
+    "residual_unit",
+    "roc_table",
+    "threshold_unit",
+    "write_report",
+]
+
 #: Resolution of every PNG [dots per inch].
 DPI = 200
 #: Confidence level of every interval in the plots and the magnitude table.

@@ -31,6 +31,17 @@ import pyarrow.parquet as pq
 
 from anat_mj.record.dictionary import field_metadata
 
+__all__ = [
+    "ResultsStore",
+    "read_journal",
+    "read_manifest",
+    "read_results",
+    "rows_to_table",
+    "write_manifest",
+    "write_table_atomic",
+    "write_text_atomic",
+]
+
 JOURNAL = "results.jsonl"
 TABLE = "results.parquet"
 MANIFEST = "sweep.json"

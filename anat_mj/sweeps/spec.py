@@ -40,6 +40,23 @@ from anat_mj.config.suggest import did_you_mean
 from anat_mj.errors import ScenarioError
 from anat_mj.sweeps.keypath import KeyPathError, parse_key_path, set_path
 
+__all__ = [
+    "RandomAxis",
+    "RunPoint",
+    "Sweep",
+    "SweepError",
+    "canonical_json",
+    "combination_count",
+    "count_runs",
+    "expand",
+    "is_int",
+    "load_sweep",
+    "max_runs",
+    "parse_sweep",
+    "quick_count",
+    "run_id_of",
+]
+
 _TOP_KEYS = {"name", "description", "base", "set", "grid", "zip", "random", "seeds", "seed"}
 _TOP_KEYS |= {"group_by"}
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")

@@ -24,6 +24,19 @@ import numpy as np
 
 from anat_mj.sweeps.spec import SweepError
 
+__all__ = [
+    "as_list",
+    "check_group_by",
+    "confusion_matrix",
+    "fault_ids",
+    "fault_records",
+    "format_confusion",
+    "format_table",
+    "group_table",
+    "natural_order",
+    "signature_tables",
+]
+
 _FAULT_COLUMN = re.compile(r"^fault\d+\.")
 _DETECTED = re.compile(r"^(fault\d+)\.detected$")
 

@@ -16,6 +16,8 @@ from anat_mj.config.limits import Checks
 from anat_mj.errors import ScenarioError
 from anat_mj.sweeps.spec import RunPoint, SweepError, canonical_json, is_int
 
+__all__ = ["ValidationStats", "validate_points"]
+
 
 @dataclass(frozen=True)
 class ValidationStats:
