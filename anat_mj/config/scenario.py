@@ -44,6 +44,7 @@ from anat_mj.config.suggest import did_you_mean, keys_at
 from anat_mj.config.yaml_io import read_yaml as read_yaml  # re-exported
 from anat_mj.errors import ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
+from anat_mj.faults.triggers import TRIGGER_TAGS
 from anat_mj.model import CHECKED_IN, Configuration
 
 __all__ = [
@@ -383,6 +384,7 @@ _UNION_TAGS = {
     model.model_fields["type"].default
     for model in (Hold, Step, Sine, MultiSine, Quintic, ToolPathReference, SphereConfig, BoxConfig)
 } | {tag for name in ("StageConfig", "DetectorConfig") for tag in (name, f"list[{name}]")}
+_UNION_TAGS |= TRIGGER_TAGS
 
 
 def _bools_for_numbers(source: str, data: dict[str, Any]) -> None:

@@ -39,8 +39,12 @@ class Profile:
 
     def __init__(self, spec: FaultSpec, rng: np.random.Generator) -> None:
         self.kind = spec.profile
-        self.onset = spec.onset
-        self.end = math.inf if spec.end is None else spec.end
+        #: As defined: a start (stop) trigger leaves the onset (end) at +inf until it fires.
+        self._window = (
+            math.inf if spec.onset is None else spec.onset,
+            math.inf if spec.end is None else spec.end,
+        )
+        self.onset, self.end = self._window
         self.rate = spec.rate or 0.0
         self.ramp_time = spec.ramp_time or 0.0
         self.period = spec.period or 0.0
@@ -48,6 +52,10 @@ class Profile:
         self._rng = rng
         self._jitter: list[float] = [0.0]
         self.beta = getattr(self, f"_{self.kind}")
+
+    def rearm(self) -> None:
+        """Back to the window as defined (a new run: no trigger has fired)."""
+        self.onset, self.end = self._window
 
     def started(self, t: float) -> bool:
         """Whether t [s] is at or after the onset."""

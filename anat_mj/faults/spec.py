@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
 
 from anat_mj.errors import FaultDefinitionError
+from anat_mj.faults.triggers import Trigger
 
 __all__ = ["FaultModelError", "FaultSpec", "fault_error", "resolved_id"]
 
@@ -68,8 +69,13 @@ class FaultSpec(BaseModel):
             except for ``payload``, which sits at the ``tool`` site and ignores it.
         type: A type from the target's menu (:data:`MENU`).
         magnitude: Size m of the fault, in the type's units (see docs/faults.md).
-        onset: Fault time T_f [s], >= 0.
+        onset: Fault time T_f [s], >= 0; or None with a ``start`` trigger.
+        start: What starts the fault instead of a time (:mod:`anat_mj.faults.triggers`:
+            a condition on a recorded signal, or an event); exactly one of onset and
+            start is given.
         end: Optional end [s], > onset; the fault is absent from ``end`` on.
+        stop: Optional trigger that ends the fault instead of a time (not with ``end``);
+            it is checked from the fault's onset on.
         profile: Time profile β(t) ∈ [0, 1] that scales the effect.
         rate: Incipient evolution rate φ [1/s], > 0 (eq. 4.7).
         ramp_time: Ramp duration [s], > 0.
@@ -84,8 +90,10 @@ class FaultSpec(BaseModel):
     joint: str | None = None
     type: str
     magnitude: float = Field(0.0, allow_inf_nan=False)
-    onset: float = Field(ge=0.0, allow_inf_nan=False)
+    onset: float | None = Field(None, ge=0.0, allow_inf_nan=False)
+    start: Trigger | None = None
     end: float | None = Field(None, allow_inf_nan=False)
+    stop: Trigger | None = None
     profile: ProfileName = "abrupt"
     rate: float | None = Field(None, allow_inf_nan=False)
     ramp_time: float | None = Field(None, allow_inf_nan=False)
@@ -121,7 +129,13 @@ def _cross_field_errors(f: FaultSpec) -> list[tuple[str, str]]:
     limits = menu[f.type]
     if limits is not None and not limits[0] <= f.magnitude <= limits[1]:
         out.append(("magnitude", f"expected in [{limits[0]}, {limits[1]}] for '{f.type}'"))
-    if f.end is not None and not f.end > f.onset:
+    if f.onset is None and f.start is None:
+        out.append(("onset", "required: a time [s], or a 'start' trigger instead"))
+    elif f.onset is not None and f.start is not None:
+        out.append(("start", f"expected either onset or start, not both (onset = {f.onset} s)"))
+    if f.end is not None and f.stop is not None:
+        out.append(("stop", f"expected either end or stop, not both (end = {f.end} s)"))
+    if f.end is not None and f.onset is not None and not f.end > f.onset:
         out.append(("end", f"expected > onset = {f.onset} s"))
     wanted = PROFILE_PARAMS[f.profile]
     for name in ("rate", "ramp_time", "period", "duty"):

@@ -19,6 +19,7 @@ from anat_mj.errors import AnatError, FaultDefinitionError, ScenarioError
 from anat_mj.faults import FaultSpec
 from anat_mj.loop.reference import bind_reference, check_limits
 from anat_mj.loop.registry import Stages, instantiate_stages
+from anat_mj.loop.triggers import check_triggers
 from anat_mj.model import build
 from anat_mj.model.model_error import apply_model_error
 from anat_mj.model.nominal import NominalModel
@@ -221,13 +222,14 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
             raise ScenarioError(f"{source}: reference: {exc}") from None
     ids = scenario.resolved_fault_ids()
     for i, fault in enumerate(scenario.faults):
-        if fault.onset >= scenario.duration:
+        if fault.onset is not None and fault.onset >= scenario.duration:
             raise ScenarioError(
                 f"{source}: faults[{i}].onset: {fault.onset} s is not before the duration "
                 f"{scenario.duration} s"
             )
     if len(set(ids)) != len(ids):
         raise ScenarioError(f"{source}: faults: fault ids must be unique, got {ids}")
+    check_triggers(scenario, source, joints)
     try:
         build_plant(scenario, model, resolved_faults(scenario), np.random.default_rng(0))
     except FaultDefinitionError as exc:

@@ -178,6 +178,11 @@ class Lockstep:
             for bank, prev in zip(self.banks, self._alarm_prev, strict=True)
         ]
         self._loop_compensates = controller.fault_compensation == "loop"
+        self._triggered = False  # whether a world has fault triggers to check per tick
+        for w, world in enumerate(self.worlds):
+            if world.triggers is not None:
+                world.triggers.arm(world, self.recorder, w)
+                self._triggered = True
 
     def _remapper(self, w: int) -> Callable[[int, float, float, float | None], None]:
         def remap(joint: int, scale: float, shift: float, velocity: float | None) -> None:
@@ -222,6 +227,11 @@ class Lockstep:
             self._check_shape("controller", "compute", "torque", tau, (self.W, self.n))
         self._limit(tau, fhat, live)
         self._record(k, t, live)
+        if self._triggered:  # row k is recorded, the plant not yet stepped
+            for w in live:
+                triggers = worlds[w].triggers
+                if triggers is not None:
+                    triggers.check(k, t)
 
     def _check_bank(self, b: int, out: ObserverOutput, decisions: Any) -> None:
         """A stage written for one world's (n,) arrays would be broadcast over every

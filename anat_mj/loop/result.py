@@ -18,6 +18,10 @@ import numpy as np
 __all__ = ["FaultOutcome", "RunResult", "Summary"]
 
 
+def _optional_bool(value: Any) -> bool | None:
+    return None if value is None else bool(value)
+
+
 def _joint_pair(value: Mapping[str, Any] | None) -> tuple[str, str] | None:
     return None if value is None else (str(value["target"]), str(value["joint"]))
 
@@ -32,8 +36,10 @@ class FaultOutcome:
         joint: The joint it acts on (None for a payload).
         type: Its type (``bias``, ``stuck``, …).
         magnitude: Its magnitude [unit of the type], or None.
-        onset: Onset [s].
-        detected: An alarm of its signature row rose at or after the onset.
+        onset: Onset [s]: the actual one of a triggered fault; None where its start
+            trigger never fired (the fault was not injected: no detection is due).
+        detected: An alarm of its signature row rose at or after the onset (None
+            for a fault that never started).
         detection_delay: First such alarm − onset [s], or None.
         isolated_as: ``(target, joint)`` credited to it, or None.
         isolation_correct: Whether that names this fault; None if not isolated.
@@ -46,8 +52,8 @@ class FaultOutcome:
     joint: str | None
     type: str
     magnitude: float | None
-    onset: float
-    detected: bool
+    onset: float | None
+    detected: bool | None
     detection_delay: float | None
     isolated_as: tuple[str, str] | None
     isolation_correct: bool | None
@@ -109,8 +115,8 @@ class Summary(Mapping[str, Any]):
                 joint=f.get("joint"),
                 type=str(f["type"]),
                 magnitude=f.get("magnitude"),
-                onset=float(f["onset"]),
-                detected=bool(metrics[f["id"]]["detected"]),
+                onset=None if f["onset"] is None else float(f["onset"]),
+                detected=_optional_bool(metrics[f["id"]]["detected"]),
                 detection_delay=metrics[f["id"]]["detection_delay"],
                 isolated_as=_joint_pair(metrics[f["id"]]["isolated_as"]),
                 isolation_correct=metrics[f["id"]]["isolation_correct"],

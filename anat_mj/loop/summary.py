@@ -44,7 +44,7 @@ def run_summary(
         "modules": {"name": cfg.name, **asdict(cfg)},
         "joints": list(loop.joints),
         "joint_units": _joint_units(loop.model, loop.joints),
-        "faults": [f.model_dump(mode="json") for f in loop.faults],
+        "faults": fault_entries(loop),
         "residuals": list(loop.residual_names),
         "residual_signatures": loop.residual_rows(),
         "detections": loop.alarm_events,
@@ -61,17 +61,52 @@ def run_summary(
             "mean_solve_time": task.solve_time / task.solves if task.solves else None,
             "share_of_loop": task.solve_time / wall if wall > 0 else None,
         }
+    started = started_faults(loop)
     summary.update(
         run_metrics(
             columns,
             loop.joints,
-            loop.faults,
+            started,
             loop.supervisor.isolations,
             s.output.settling_time,
             summary["residual_signatures"],
         )
     )
+    for f in loop.faults:  # a trigger that never fired: no fault, for every metric
+        summary["metrics"].setdefault(str(f.id), dict(NOT_TRIGGERED))
     return summary
+
+
+#: The metrics entry of a fault whose start never fired (it counts as no fault).
+NOT_TRIGGERED: dict[str, Any] = {
+    "status": "not triggered",
+    "detected": None,
+    "detection_delay": None,
+    "isolated_as": None,
+    "isolation_correct": None,
+    "isolation_delay": None,
+    "residuals_fired": [],
+}
+
+
+def started_faults(loop: Any) -> list[Any]:
+    """The faults that started, with their actual onset and end [s] (all of them,
+    as defined, where no fault has a trigger)."""
+    return list(loop.faults) if loop.triggers is None else loop.triggers.resolved()[0]
+
+
+def fault_entries(loop: Any) -> list[dict[str, Any]]:
+    """The summary's ``faults``: each as resolved; a triggered one with its actual
+    ``onset`` and ``end`` (null where it never fired) and its ``trigger`` block."""
+    entries = {} if loop.triggers is None else loop.triggers.resolved()[1]
+    out = []
+    for f in loop.faults:
+        timed = f.start is None and f.stop is None  # its summary entry stays as it was
+        dump = f.model_dump(
+            mode="json", by_alias=True, exclude={"start", "stop"} if timed else None
+        )
+        out.append(dump | entries.get(str(f.id), {}))
+    return out
 
 
 def task_columns(loop: Any, columns: dict[str, np.ndarray]) -> None:
@@ -95,7 +130,7 @@ def _task_summary(loop: Any, columns: dict[str, np.ndarray]) -> dict[str, Any]:
     t = columns["t"]
     tool = np.stack([columns[f"tool.{a}"] for a in "xyz"], axis=1)
     ref = np.stack([columns[f"tool_ref.{a}"] for a in "xyz"], axis=1)
-    onsets = [f.onset for f in loop.faults]
+    onsets = [f.onset for f in started_faults(loop)]
     path = task.path
     t_path = t - task.start
     on_path = t_path >= 0

@@ -28,6 +28,7 @@ from anat_mj.loop.build import (
     obstacle_names,
 )
 from anat_mj.loop.reference import bind_reference
+from anat_mj.loop.triggers import WorldTriggers
 from anat_mj.plant.encoders import EncoderConfig, encoder_arrays
 from anat_mj.plant.layout import ModelLayout
 from anat_mj.stages import Decision, ReferenceSample, ResidualSpec
@@ -93,6 +94,8 @@ class World:
         self.hold: JumpHold | None = None
         #: Whether the loop samples the reference over the world axis (SineStack)
         self.sampled = False
+        #: The faults' start/stop triggers; None where every fault has a time
+        self.triggers = WorldTriggers.of(self.faults, self.period)
 
     # ----------------------------------------------------------------- start
     def start(self) -> np.ndarray:
@@ -100,6 +103,7 @@ class World:
         s = self.scenario
         q0, qd0 = initial_position(s, self.model), initial_velocity(s, self.model)
         y = self.plant.reset(q0, qd0).copy()
+        self.obstacle_geom_names = obstacle_names(s)
         if is_task_space(s):
             # the IK starts from the controller's estimate (the first reading), and a
             # total actuator failure is answered by the brake (docs/task.md)

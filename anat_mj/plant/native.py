@@ -251,6 +251,10 @@ class NativeWorld:
         self.table[:, F_HAS_HOLD] = 0.0
         self._steady = (math.inf, -math.inf)
 
+    def forget_steady(self) -> None:
+        """Evaluate the actuators afresh at the next step (a fault's window moved)."""
+        self._steady = (math.inf, -math.inf)
+
     def prepare_sensors(self, t: float, k: int) -> None:
         """What the sensor hook reads at time t [s], physics step k: the encoder row and
         each sensor fault's β, draw, lag and onset state, drawn in the Python order."""

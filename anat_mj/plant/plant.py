@@ -247,6 +247,8 @@ class Plant:
         d.qpos[:] = q0
         d.qvel[:] = qd0
         self._enc.reset()
+        for p in self._profiles:
+            p.rearm()  # a trigger of the last run had moved its window
         self._betas_steady = (math.inf, -math.inf)  # truth.beta evaluated afresh
         for f in self._sensor_faults:
             f.reset()
@@ -353,6 +355,24 @@ class Plant:
         m.jnt_limited[j] = 1
         m.jnt_solref[j] = (2.0 * m.opt.timestep, 1.0)
         return q
+
+    def set_fault_window(
+        self, index: int, onset: float | None = None, end: float | None = None
+    ) -> None:
+        """Move fault ``index``'s onset or end [s] (a trigger fired; the loop's
+        :mod:`anat_mj.loop.triggers` calls it before the physics step that may use it).
+
+        Every cache of what the profiles hold still over is dropped, so the next step
+        evaluates the faults afresh (a run without triggers never calls this).
+        """
+        profile = self._profiles[index]
+        if onset is not None:
+            profile.onset = onset
+        if end is not None:
+            profile.end = end
+        self._betas_steady = (math.inf, -math.inf)
+        if self._native is not None:
+            self._native.forget_steady()
 
     @property
     def braked(self) -> tuple[int, ...]:

@@ -83,7 +83,21 @@ def log_fault_events(rec, t: np.ndarray, columns, faults: Sequence[Mapping[str, 
         active = f"fault {fault['id']} active: {_describe_fault(fault)}"
         rows += [(t[i], active, "WARN") for i in on]
         rows += [(t[i], f"fault {fault['id']} inactive", "INFO") for i in off]
+        rows += _trigger_rows(fault)
     send_log(rec, "events/faults", rows)
+
+
+def _trigger_rows(fault: Mapping[str, Any]) -> list[tuple[float, str, str]]:
+    """A line when a fault's start or stop trigger fired (summary ``trigger`` block)."""
+    rows = []
+    for edge, entry in (fault.get("trigger") or {}).items():
+        if entry.get("fired_at") is None:
+            continue
+        when = fault.get("onset" if edge == "start" else "end")
+        at = f"{edge} at t = {when:.6g} s"
+        text = f"fault {fault['id']} {edge} trigger fired: {entry['when']} ({at})"
+        rows.append((float(entry["fired_at"]), text, "WARN"))
+    return rows
 
 
 def log_alarm_events(rec, t: np.ndarray, columns, residuals: Sequence[str]) -> None:
