@@ -29,7 +29,7 @@ already states ``response: none`` is its own baseline and is not run twice.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -171,7 +171,7 @@ def run_one(task: str | tuple[str, str | None] | Task) -> RunFigures:
         path=str(path),
         controller=sc.controller.type,
         case=str(faults[0].joint) if faults else "free",
-        onset=float(faults[0].onset) if faults else None,
+        onset=_first_onset(res.summary["faults"]),
         status=res.summary["status"],
         t=np.asarray(c["t"]),
         err=err,
@@ -280,6 +280,14 @@ def active_passive_table(by: dict, cases: Sequence[str]) -> list[str]:
             cells.append(f"{a.rmse(a.onset)[j] / p.rmse(p.onset)[j]:.3g}")
         out.append(f"| {case} | " + " | ".join(cells) + " |")
     return out
+
+
+def _first_onset(faults: Sequence[Mapping[str, Any]]) -> float | None:
+    """The first actual onset [s] of the run's faults (actuator faults first, as the
+    comparison's case), None where none started."""
+    chosen = [f for f in faults if f["target"] == "actuator"] or list(faults)
+    onsets = [f["onset"] for f in chosen if f["onset"] is not None]
+    return float(onsets[0]) if onsets else None
 
 
 def claims_table(by: dict, cases: Sequence[str], onset: float | None) -> list[str]:

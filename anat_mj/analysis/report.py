@@ -39,8 +39,9 @@ def run_table(summary: dict[str, Any], run_dir: Any = None) -> str:
                 else f"{iso['target']} {iso['joint']}"
                 + (" (correct)" if m["isolation_correct"] else " (wrong)")
             )
+            onset = "never" if fault["onset"] is None else f"{fault['onset']:>7.3g}s"
             lines.append(
-                f"{fault['id']:<34}{fault['onset']:>7.3g}s{_fmt(m['detected']):>10}"
+                f"{fault['id']:<34}{onset:>8}{_fmt(m['detected']):>10}"
                 f"{_fmt(m['detection_delay'], ' s'):>10}  {iso_text}"
             )
     task = summary.get("task")

@@ -114,7 +114,10 @@ RESULTS: tuple[Entry, ...] = (
     Entry("fault<i>.joint_unit", "-", "that joint's position unit: m on a slide, rad on a hinge"),
     Entry("fault<i>.type", "-", "its type (bias, scale, stuck, …)"),
     Entry("fault<i>.magnitude", "type's own", "its magnitude (docs/faults.md)"),
-    Entry("fault<i>.onset", "s", "its onset"),
+    Entry("fault<i>.onset", "s", "its onset: the actual one of a triggered fault, null if never"),
+    Entry(
+        "fault<i>.status", "-", "not triggered: its start never fired (no fault; docs/faults.md)"
+    ),
     Entry("fault<i>.profile", "-", "abrupt, incipient, ramp or intermittent"),
     Entry("fault<i>.detected", "-", "an alarm of its signature row rose at or after onset"),
     Entry("fault<i>.detection_delay", "s", "that alarm − onset (null if not detected)"),
