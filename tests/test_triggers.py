@@ -320,3 +320,24 @@ def test_the_documented_cascade_example_runs_as_docs_faults_md_says():
     on = np.flatnonzero(c["fault.overload_q2"] > 0)
     assert c["t"][on[0]] == pytest.approx(motor["onset"] + 0.2, abs=1e-9)
     assert on.size == 1000 and overload["end"] == pytest.approx(overload["onset"] + 1.0)
+
+
+def test_worlds_of_a_lockstep_batch_trigger_as_they_do_alone():
+    """Four worlds, each with its own threshold (one never reached), stepped together
+    (the SineStack path too), give each world's lone run bit for bit."""
+    from anat_mj.loop.batch import run_batch
+    from anat_mj.loop.runner import run_scenario
+
+    scenarios = []
+    for above in (0.1, 0.15, 0.19, 0.5):
+        faults = copy.deepcopy(CASCADE[:2])
+        faults[0]["start"]["above"] = above
+        scenarios.append(anat_mj.load(momentum_run(faults, duration=2.5)))
+    batch = run_batch(scenarios, [0, 0, 0, 0])
+    for scenario, together in zip(scenarios, batch, strict=True):
+        alone = run_scenario(scenario, seed=0)
+        assert together.summary["faults"] == alone.summary["faults"]
+        for key, values in alone.columns.items():
+            np.testing.assert_array_equal(together.columns[key], values, err_msg=key)
+    assert batch[3].summary["faults"][0]["onset"] is None  # q3 never reaches 0.5 rad
+    assert batch[3].summary["faults"][1]["onset"] is None  # so its cascade never starts
