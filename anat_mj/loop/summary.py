@@ -12,6 +12,7 @@ import numpy as np
 
 from anat_mj.loop.build import obstacle_names
 from anat_mj.record.metrics import run_metrics
+from anat_mj.record.scores import run_scores
 
 __all__ = ["run_summary", "task_columns"]
 
@@ -72,9 +73,25 @@ def run_summary(
             summary["residual_signatures"],
         )
     )
+    scores = run_scores(
+        columns, started, summary["residual_signatures"], loop.period, *detector_timing(s)
+    )
+    summary["fault_free_time"] = scores["fault_free_time"]
+    summary["fault_free_peak_score"] = scores["fault_free_peak_score"]
+    for fid, peak in scores["peak_score"].items():
+        summary["metrics"][fid]["peak_score"] = peak
     for f in loop.faults:  # a trigger that never fired: no fault, for every metric
         summary["metrics"].setdefault(str(f.id), dict(NOT_TRIGGERED))
     return summary
+
+
+def detector_timing(scenario: Any) -> tuple[float, float]:
+    """The first bank's detector ``persistence`` and ``startup`` [s], as the threshold
+    detector reads them (its defaults where unset); (0, 0) without FDI."""
+    if scenario.fdi is None:
+        return 0.0, 0.0
+    params = scenario.fdi.banks()[0].detector.params()
+    return float(params.get("persistence", 0.02)), float(params.get("startup", 0.0))
 
 
 #: The metrics entry of a fault whose start never fired (it counts as no fault).
@@ -86,6 +103,7 @@ NOT_TRIGGERED: dict[str, Any] = {
     "isolation_correct": None,
     "isolation_delay": None,
     "residuals_fired": [],
+    "peak_score": None,
 }
 
 

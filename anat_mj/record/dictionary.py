@@ -102,6 +102,12 @@ RESULTS: tuple[Entry, ...] = (
         "fault was detected: that is fault<i>.detected)",
     ),
     Entry("residuals", "-", "the run's residual names (list)"),
+    Entry("fault_free_time", "s", "time with no fault active, from the detector's startup on"),
+    Entry(
+        "fault_free_peak_score",
+        "-",
+        "largest threshold multiple at which the fault-free ticks alarm (record/scores.py)",
+    ),
     Entry("tracking_rmse.<joint>", _POS, f"RMSE of q_ref − q, {_PER_JOINT}"),
     Entry("tracking_max_error.<joint>", _POS, f"max |q_ref − q|, {_PER_JOINT}"),
     Entry("tracking_rmse_pre_fault.<joint>", _POS, "RMSE of q_ref − q before the first onset"),
@@ -126,6 +132,11 @@ RESULTS: tuple[Entry, ...] = (
     Entry("fault<i>.isolation_correct", "-", "whether that isolation names this fault"),
     Entry("fault<i>.isolation_delay", "s", "isolation − onset (null if not isolated)"),
     Entry("fault<i>.residuals_fired", "-", "residuals in alarm while it was on (list)"),
+    Entry(
+        "fault<i>.peak_score",
+        "-",
+        "largest threshold multiple at which its signature residuals alarm while it is on",
+    ),
     # the summary's task block (tool_path runs; docs/task.md)
     Entry("task.solver", "-", "ik.solver of the run (pinv or mink)"),
     Entry("task.ik_rate", "Hz", "ik.rate: IK solves per second"),

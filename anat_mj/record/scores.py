@@ -1,0 +1,93 @@
+"""Threshold-free detection scores of a run, from its recorded residuals (per run).
+
+A detector with thresholds h_r and persistence P alarms on residual r at tick k when
+|r(t)| > h_r at every tick of the persistence window ending at k. Scaling every
+threshold by λ, it alarms when λ < s_r(k), where
+
+    s_r(k) = min over the window of |r(t)| / h_r(t)        (a running minimum)
+
+so the largest λ at which the run alarms is the **peak score** max_k max_r s_r(k). A
+receiver operating curve over λ compares the peak scores of faulty runs (over the
+ticks from the fault's onset to its end, on its signature residuals) with those of
+fault-free runs (over the ticks with no fault active, after the detector's startup,
+on every residual): its area is the AUROC per run (anat_mj.bench, docs/benchmark.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from anat_mj.faults import FaultSpec
+from anat_mj.record.metrics import fault_activity, signature_residuals
+
+__all__ = ["normalised_residuals", "peak_score", "run_scores"]
+
+
+def normalised_residuals(columns: Mapping[str, np.ndarray], residuals: Sequence[str]) -> np.ndarray:
+    """(T, r) |residual| / threshold; 0 where a threshold is not a positive finite number."""
+    t = np.asarray(columns["t"])
+    out = np.zeros((t.size, len(residuals)))
+    for i, r in enumerate(residuals):
+        h = np.asarray(columns.get(f"threshold.{r}", np.full(t.size, np.nan)), float)
+        value = np.abs(np.asarray(columns[f"residual.{r}"], float))
+        ok = np.isfinite(h) & (h > 0) & np.isfinite(value)
+        out[ok, i] = value[ok] / h[ok]
+    return out
+
+
+def peak_score(s: np.ndarray, ticks: np.ndarray, window: int) -> float | None:
+    """max over the rows k in ``ticks`` (bool (T,), every row of the window ending at k
+    in it too) and the columns of the running minimum of ``s`` (T, r) over ``window``
+    rows; None when no row qualifies."""
+    if s.shape[1] == 0 or s.shape[0] < window:
+        return None
+    lows = np.lib.stride_tricks.sliding_window_view(s, window, axis=0).min(axis=-1)
+    inside = np.lib.stride_tricks.sliding_window_view(ticks, window).all(axis=-1)
+    if not inside.any():
+        return None
+    return float(lows[inside].max())
+
+
+def run_scores(
+    columns: Mapping[str, np.ndarray],
+    faults: Sequence[FaultSpec],
+    residual_rows: Mapping[str, Mapping[str, Any]] | None,
+    period: float,
+    persistence: float = 0.0,
+    startup: float = 0.0,
+) -> dict[str, Any]:
+    """The summary's ``fault_free_time`` [s] (ticks with no fault active from
+    ``startup`` on), ``fault_free_peak_score`` and per fault id its ``peak_score``.
+
+    Parameters
+    ----------
+    columns : mapping
+        The run's recorded columns.
+    faults : sequence of FaultSpec
+        The faults that started, with their actual onsets [s].
+    residual_rows : mapping, optional
+        Each residual's bank target and signature joints (the summary's
+        ``residual_signatures``).
+    period : float
+        Control period [s].
+    persistence, startup : float
+        The detector's persistence and startup [s].
+    """
+    t = np.asarray(columns["t"])
+    residuals = [k.removeprefix("residual.") for k in columns if k.startswith("residual.")]
+    quiet = ~fault_activity(columns, [str(f.id) for f in faults]) & (t >= startup - 1e-12)
+    out: dict[str, Any] = {"fault_free_time": float(np.count_nonzero(quiet) * period)}
+    s = normalised_residuals(columns, residuals)
+    window = max(1, math.ceil(persistence / period - 1e-9))
+    out["fault_free_peak_score"] = peak_score(s, quiet, window)
+    peaks: dict[str, float | None] = {}
+    for f in faults:
+        on = (t >= f.onset - 1e-12) & (t < (math.inf if f.end is None else f.end))
+        own = [residuals.index(r) for r in signature_residuals(f, residuals, residual_rows)]
+        peaks[str(f.id)] = peak_score(s[:, own], on, window)
+    out["peak_score"] = peaks
+    return out
