@@ -28,7 +28,13 @@ from anat_mj.config.scenario import Scenario, read_yaml
 from anat_mj.errors import ScenarioError, UsageError
 from anat_mj.loop.validate import parse_scenario
 
-__all__ = ["calibrate", "check_resolvable", "fault_free_variant", "pooled_samples"]
+__all__ = [
+    "calibrate",
+    "calibrate_mapping",
+    "check_resolvable",
+    "fault_free_variant",
+    "pooled_samples",
+]
 
 #: Threshold used while calibrating: high enough that no alarm ever fires.
 _NEVER = 1e30
@@ -129,33 +135,62 @@ def calibrate(
     Returns:
         The calibration file's path.
     """
-    from anat_mj.fdi.thresholds import calibrate_thresholds, calibration_path, save_calibration
+    from anat_mj.fdi.thresholds import calibration_path
 
     path = Path(path)
-    source = str(path)
     if runs < 1:
         raise ScenarioError(f"--runs: expected >= 1, got {runs}")
-    variant = fault_free_variant(read_yaml(path), source)
+    return calibrate_mapping(
+        read_yaml(path),
+        str(path),
+        list(range(seed0, seed0 + runs)),
+        calibration_path(path),
+        target_false_alarm_rate=target_false_alarm_rate,
+        margin=margin,
+        jobs=jobs,
+        checks=checks,
+    )
+
+
+def calibrate_mapping(
+    data: dict[str, Any],
+    source: str,
+    seeds: list[int],
+    out: Path,
+    *,
+    target_false_alarm_rate: float = 1e-5,
+    margin: float = 1.2,
+    jobs: int | None = None,
+    checks: Checks | None = None,
+) -> Path:
+    """:func:`calibrate` on a scenario mapping (relative file names already resolved)
+    and these seeds, written to ``out`` (the benchmark calibrates on its train split).
+
+    Returns:
+        ``out``.
+    """
+    from anat_mj.fdi.thresholds import calibrate_thresholds, save_calibration
+
+    variant = fault_free_variant(data, source)
     # Validate once, and check the pool can resolve the rate, before starting workers.
     scenario = parse_scenario(variant, source, checks=checks)
     startup = detector_startup(variant)
-    check_resolvable(scenario, startup, runs, target_false_alarm_rate)
-    seeds = list(range(seed0, seed0 + runs))
+    check_resolvable(scenario, startup, len(seeds), target_false_alarm_rate)
     tasks = [(variant, source, s) for s in seeds]
-    with ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
+    with ProcessPoolExecutor(max_workers=min(jobs or os.cpu_count() or 1, len(seeds))) as pool:
         results = list(pool.map(_residuals, tasks))
     names = results[0][0]
     samples = np.concatenate([block for _, block in results], axis=0)
     thresholds = calibrate_thresholds(samples, target_false_alarm_rate, margin)
     return save_calibration(
-        calibration_path(path),
+        out,
         names,
         thresholds,
-        seeds=seeds,
+        seeds=list(seeds),
         duration=float(variant["duration"]),
         target_false_alarm_rate=target_false_alarm_rate,
         margin=margin,
-        scenario=path.name,
+        scenario=Path(source).name,
         samples_per_residual=int(samples.shape[0]),
         max_fault_free=[float(v) for v in samples.max(axis=0)],
         fingerprint=fingerprint(scenario),

@@ -226,9 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     replay.set_defaults(func=_cmd_replay)
 
     from anat_mj.analysis import compare, thesis_fdi
-    from anat_mj.cli import sweep
+    from anat_mj.cli import bench, sweep
 
-    for module in (sweep, compare, thesis_fdi):  # sweep and report, compare, fdi-tables
+    for module in (sweep, compare, thesis_fdi, bench):  # sweep, report, compare, fdi-tables, bench
         module.add_parsers(sub)
     return parser
 

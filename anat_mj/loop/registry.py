@@ -40,6 +40,7 @@ __all__ = [
     "Bank",
     "Stages",
     "add_scenario_dir",
+    "import_stage",
     "instantiate_stages",
     "resolve",
     "scenario_dirs",
@@ -79,15 +80,24 @@ def _import(module_name: str, key: str) -> Any:
         ) from None
 
 
+def import_stage(name: str, key: str) -> Any:
+    """The object ``module:Attr`` names, its module looked for as a stage's is.
+
+    Raises:
+        ScenarioError: Naming ``key``: no such module or attribute.
+    """
+    module_name, _, attr = name.partition(":")
+    obj = getattr(_import(module_name, key), attr, None)
+    if obj is None:
+        raise ScenarioError(f"{key}: module {module_name!r} has no attribute {attr!r}")
+    return obj
+
+
 def resolve(kind: str, name: str, key: str) -> type:
     """The class for a stage name; ``key`` is the scenario key path for errors."""
     base = _BASES[kind]
     if ":" in name:
-        module_name, _, attr = name.partition(":")
-        module = _import(module_name, key)
-        cls = getattr(module, attr, None)
-        if cls is None:
-            raise ScenarioError(f"{key}: module {module_name!r} has no attribute {attr!r}")
+        cls = import_stage(name, key)
     else:
         known = _builtin(kind)
         if name not in known:

@@ -1,0 +1,1 @@
+"""The benchmark: versioned suites, methods, scorecards (docs/benchmark.md)."""

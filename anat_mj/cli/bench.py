@@ -1,0 +1,91 @@
+"""``anat-mj bench SUITE --method FILE.yaml|module:Class``: score a method on a suite
+split and write its scorecard (docs/benchmark.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from anat_mj.cli.common import EXIT_OK
+
+__all__ = ["add_parsers", "cmd_bench", "resolve_suite"]
+
+EXIT_INTERRUPTED = 130
+
+
+def resolve_suite(name: str) -> Path:
+    """A suite file: a path, or the name of a suite in the suites folder
+    (``fdi-anat5-v1``, with or without ``.yaml``).
+
+    Raises:
+        SuiteError: Neither, with the suites there are.
+    """
+    from anat_mj.bench.suite import SuiteError, suites_dir
+
+    path = Path(name)
+    if path.is_file():
+        return path
+    folder = suites_dir()
+    candidate = folder / (name if name.endswith(".yaml") else f"{name}.yaml")
+    if candidate.is_file():
+        return candidate
+    known = sorted(p.stem for p in folder.glob("*.yaml"))
+    raise SuiteError(f"suite {name!r}: no such file or suite; expected a path or one of {known}")
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Load the suite and the method, run the split, write the scorecard."""
+    from anat_mj.bench.method import load_method
+    from anat_mj.bench.runner import BenchOptions, run_bench
+    from anat_mj.bench.suite import SPLITS, SuiteError, load_suite
+
+    try:
+        suite = load_suite(resolve_suite(args.suite))
+        if args.split not in suite.splits:
+            raise SuiteError(f"--split {args.split}: expected one of {list(SPLITS)}")
+        method = load_method(args.method, suite.kind)
+        out = Path(args.out) if args.out else Path("bench") / suite.label / method.name / args.split
+        options = BenchOptions(
+            out=out, split=args.split, jobs=args.jobs, scheduler=args.scheduler,
+            resume=args.resume, progress=False if args.no_progress else None, batch=args.batch,
+        )  # fmt: skip
+        n = len(suite.runs(args.split))
+        print(f"{suite.label}: {n} runs on the {args.split} split for {method.name}",
+              file=sys.stderr)  # fmt: skip
+        card = run_bench(suite, method, options)
+    except KeyboardInterrupt:
+        print("anat-mj: interrupted; finished runs are kept (--resume goes on)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    fa = card["false_alarms"]["all_runs"]["per_hour"]
+    auc = card["threshold_free"]["all"]["auroc"]
+    print(
+        f"{out}: scorecard.md, scorecard.json; {card['ok']}/{card['runs']} runs ok, "
+        f"false alarms/h {fa if fa is None else round(fa, 3)}, AUROC (per run) "
+        f"{auc if auc is None else round(auc, 4)}",
+        file=sys.stderr,
+    )
+    return EXIT_OK
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text}")
+    return value
+
+
+def add_parsers(sub: Any) -> None:
+    """Add ``bench`` to anat-mj's subcommands."""
+    bench = sub.add_parser("bench", help="score a detector or controller on a benchmark suite")
+    bench.add_argument("suite", help="suite file or name (suites/, docs/benchmark.md)")
+    bench.add_argument("--method", required=True, help="method file (.yaml) or module:Class")
+    bench.add_argument("--split", default="test", help="train, validation or test (default)")
+    bench.add_argument("--out", help="output folder (default bench/<suite>/<method>/<split>)")
+    bench.add_argument("-j", "--jobs", type=_positive_int, help="local worker processes")
+    bench.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, or local:N")
+    bench.add_argument("--resume", action="store_true", help="skip runs already finished")
+    bench.add_argument("--batch", type=_positive_int, help="runs stepped in lockstep per unit")
+    bench.add_argument("--no-progress", action="store_true", help="no progress bar")
+    bench.set_defaults(func=cmd_bench)
