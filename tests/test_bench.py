@@ -145,14 +145,14 @@ def test_the_scorecard_counts_equal_the_per_run_rows(tiny_bench):
     cell = card["detection"]["actuator.bias"]["x10"]
     assert cell["runs"] == len(bias_x10) == 2
     assert cell["detection_rate"] == np.mean([bool(r["fault0.detected"]) for r in bias_x10])
-    alarms = sum(r["false_alarms"] for r in rows)
+    alarms = sum(r["fault_free_alarms"] for r in rows)
     hours = sum(r["fault_free_time"] for r in rows) / 3600
     assert card["false_alarms"]["all_runs"]["false_alarms"] == alarms
     assert card["false_alarms"]["all_runs"]["fault_free_hours"] == pytest.approx(hours)
     # the fault-free time of a faulty run is its time before the onset, after startup
     fault_run = next(r for r in faulty if r["fault0.onset"] is not None)
     assert fault_run["fault_free_time"] == pytest.approx(2.5 - 1.0)
-    pos = [r["fault0.peak_score"] or 0.0 for r in faulty]
+    pos = [r["fault0.peak_score"] for r in faulty if r["fault0.peak_score"] is not None]
     neg = [r["fault_free_peak_score"] or 0.0 for r in rows if r["name"].startswith("fault_free")]
     assert card["threshold_free"]["all"]["auroc"] == auroc(pos, neg)
     truth = {f"actuator/{j}": f"actuator/{j}" for j in ("q2", "q3")}

@@ -40,6 +40,7 @@ def test_synthetic_columns_give_the_analytic_scores():
     rows = {"r.tau3": {"isolates": "actuator", "joints": ["q3"]}}
     out = run_scores(columns, [fault], rows, 1e-3, persistence=0.02, startup=0.1)
     assert out["fault_free_time"] == pytest.approx(0.5)
+    assert out["fault_free_alarms"] == 0  # no alarm column: nothing in alarm
     assert out["fault_free_peak_score"] == pytest.approx(0.8)
     assert out["peak_score"] == {"f": pytest.approx(6.0)}
 
@@ -62,4 +63,5 @@ def test_a_run_is_detected_exactly_when_its_peak_score_exceeds_one(magnitude, se
     summary = anat_mj.run(SCENARIO, overrides=overrides, seed=seed).summary
     (metrics,) = summary["metrics"].values()
     assert metrics["detected"] == (metrics["peak_score"] > 1.0)
-    assert (summary["false_alarms"] == 0) == (summary["fault_free_peak_score"] <= 1.0)
+    assert (summary["fault_free_alarms"] == 0) == (summary["fault_free_peak_score"] <= 1.0)
+    assert summary["fault_free_alarms"] <= summary["false_alarms"]  # before the onset only

@@ -59,7 +59,7 @@ def auprc(positives: Sequence[float], negatives: Sequence[float]) -> float | Non
 
 
 def _score(value: Any) -> float:
-    """A peak score; a run without one (no residual could alarm) scores 0."""
+    """A peak score (a fault-free run without residuals scores 0)."""
     return 0.0 if value is None else float(value)
 
 
@@ -77,7 +77,7 @@ def _false_alarms(rows: list[dict[str, Any]], free: set[int]) -> dict[str, Any]:
     runs alone."""
     out = {}
     for key, chosen in (("all_runs", range(len(rows))), ("fault_free_runs", sorted(free))):
-        alarms = sum(int(rows[i].get("false_alarms") or 0) for i in chosen)
+        alarms = sum(int(rows[i].get("fault_free_alarms") or 0) for i in chosen)
         seconds = sum(float(rows[i].get("fault_free_time") or 0.0) for i in chosen)
         out[key] = {
             "false_alarms": alarms,
@@ -151,21 +151,33 @@ def _isolation(faulty: list[tuple[dict[str, Any], Case]]) -> dict[str, Any]:
 
 
 def _areas(faulty: list[tuple[dict[str, Any], Case]], negatives: list[float]) -> dict[str, Any]:
-    """AUROC and AUPRC per class and over every fault, per run: a faulty run's peak
-    score against the fault-free runs' (anat_mj/record/scores.py)."""
-    by_class: dict[str, list[float]] = defaultdict(list)
+    """AUROC and AUPRC per class and over every fault the method can see, per run: a
+    faulty run's peak score against the fault-free runs' (anat_mj/record/scores.py).
+    A run whose fault no residual of the method can see (no bank isolates its target)
+    has no score; a class of such runs has no areas (``covered`` false)."""
+    by_class: dict[str, list[float | None]] = defaultdict(list)
     for row, case in faulty:
-        by_class[case.fault_class].append(_score(row.get("fault0.peak_score")))
-    every = [s for scores in by_class.values() for s in scores]
+        by_class[case.fault_class].append(row.get("fault0.peak_score"))
+    seen = [float(s) for scores in by_class.values() for s in scores if s is not None]
     out = {
         "unit": "per run",
         "negatives": len(negatives),
-        "all": {"auroc": auroc(every, negatives), "auprc": auprc(every, negatives)},
+        "all": {
+            "runs": len(seen),
+            "auroc": auroc(seen, negatives),
+            "auprc": auprc(seen, negatives),
+        },
+        "per_class": {},
     }
-    out["per_class"] = {
-        cls: {"runs": len(s), "auroc": auroc(s, negatives), "auprc": auprc(s, negatives)}
-        for cls, s in by_class.items()
-    }
+    for cls, scores in by_class.items():
+        mine = [float(s) for s in scores if s is not None]
+        covered = bool(mine)
+        out["per_class"][cls] = {
+            "runs": len(scores),
+            "covered": covered,
+            "auroc": auroc(mine, negatives) if covered else None,
+            "auprc": auprc(mine, negatives) if covered else None,
+        }
     return out
 
 

@@ -77,6 +77,7 @@ def run_summary(
         columns, started, summary["residual_signatures"], loop.period, *detector_timing(s)
     )
     summary["fault_free_time"] = scores["fault_free_time"]
+    summary["fault_free_alarms"] = scores["fault_free_alarms"]
     summary["fault_free_peak_score"] = scores["fault_free_peak_score"]
     for fid, peak in scores["peak_score"].items():
         summary["metrics"][fid]["peak_score"] = peak

@@ -102,7 +102,10 @@ RESULTS: tuple[Entry, ...] = (
         "fault was detected: that is fault<i>.detected)",
     ),
     Entry("residuals", "-", "the run's residual names (list)"),
-    Entry("fault_free_time", "s", "time with no fault active, from the detector's startup on"),
+    Entry(
+        "fault_free_time", "s", "time from the detector's startup to the first onset (or the end)"
+    ),
+    Entry("fault_free_alarms", "-", "alarm onsets in that time (the benchmark's false alarms)"),
     Entry(
         "fault_free_peak_score",
         "-",

@@ -9,8 +9,8 @@ threshold by λ, it alarms when λ < s_r(k), where
 so the largest λ at which the run alarms is the **peak score** max_k max_r s_r(k). A
 receiver operating curve over λ compares the peak scores of faulty runs (over the
 ticks from the fault's onset to its end, on its signature residuals) with those of
-fault-free runs (over the ticks with no fault active, after the detector's startup,
-on every residual): its area is the AUROC per run (anat_mj.bench, docs/benchmark.md).
+fault-free runs (over the ticks after the detector's startup, on every residual):
+its area is the AUROC per run (anat_mj.bench, docs/benchmark.md).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from anat_mj.faults import FaultSpec
-from anat_mj.record.metrics import fault_activity, signature_residuals
+from anat_mj.record.metrics import any_alarm, signature_residuals
 
 __all__ = ["normalised_residuals", "peak_score", "run_scores"]
 
@@ -60,8 +60,13 @@ def run_scores(
     persistence: float = 0.0,
     startup: float = 0.0,
 ) -> dict[str, Any]:
-    """The summary's ``fault_free_time`` [s] (ticks with no fault active from
-    ``startup`` on), ``fault_free_peak_score`` and per fault id its ``peak_score``.
+    """The summary's fault-free figures and per fault id its ``peak_score``.
+
+    The fault-free ticks are those from the detector's ``startup`` on and before the
+    first fault's onset (every tick from startup on in a run without faults): after an
+    onset, a residual still shows the fault while its profile is 0 (between an
+    intermittent fault's on-windows, while it settles after an end), so an alarm there
+    is no false alarm.
 
     Parameters
     ----------
@@ -76,11 +81,24 @@ def run_scores(
         Control period [s].
     persistence, startup : float
         The detector's persistence and startup [s].
+
+    Returns
+    -------
+    dict
+        ``fault_free_time`` [s], ``fault_free_alarms`` (rising edges of "some
+        residual in alarm" on those ticks), ``fault_free_peak_score`` and
+        ``peak_score`` (fault id → score, None where no residual can see it).
     """
     t = np.asarray(columns["t"])
     residuals = [k.removeprefix("residual.") for k in columns if k.startswith("residual.")]
-    quiet = ~fault_activity(columns, [str(f.id) for f in faults]) & (t >= startup - 1e-12)
-    out: dict[str, Any] = {"fault_free_time": float(np.count_nonzero(quiet) * period)}
+    first = min((f.onset for f in faults), default=math.inf)
+    quiet = (t >= startup - 1e-12) & (t < first - 1e-12)
+    alarm = any_alarm(columns)
+    rising = alarm & ~np.r_[False, alarm[:-1]]
+    out: dict[str, Any] = {
+        "fault_free_time": float(np.count_nonzero(quiet) * period),
+        "fault_free_alarms": int(np.count_nonzero(rising & quiet)),
+    }
     s = normalised_residuals(columns, residuals)
     window = max(1, math.ceil(persistence / period - 1e-9))
     out["fault_free_peak_score"] = peak_score(s, quiet, window)
