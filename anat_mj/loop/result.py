@@ -22,6 +22,17 @@ def _joint_pair(value: Mapping[str, Any] | None) -> tuple[str, str] | None:
     return None if value is None else (str(value["target"]), str(value["joint"]))
 
 
+#: FaultOutcome's fault-tolerance fields, as named in ``summary["metrics"][id]``.
+_TOLERANCE_KEYS = (
+    "peak_deviation",
+    "tool_peak_deviation",
+    "recovery_time",
+    "recovery_status",
+    "rmse_after_recovery",
+    "control_effort",
+)
+
+
 @dataclass(frozen=True)
 class FaultOutcome:
     """One injected fault against its detection and isolation (docs/metrics.md).
@@ -39,6 +50,18 @@ class FaultOutcome:
         isolation_correct: Whether that names this fault; None if not isolated.
         isolation_delay: Isolation − onset [s], or None.
         residuals_fired: The residuals in alarm while it was on.
+        peak_deviation: Per joint, max |q_ref − q| from the onset to the fault's end
+            or the run's [m or rad]; None if the run ended first.
+        tool_peak_deviation: Max ‖tool − tool_ref‖ over the same window [m]
+            (``tool_path`` runs; else None).
+        recovery_time: Delay from the onset [s] to the first tick from which the
+            fault's joint stays within the summary's ``recovery_band`` limit for its
+            hold (0.5 s); None where ``recovery_status`` says why.
+        recovery_status: ``recovered``, ``never_recovered``, ``run_ended``,
+            ``fault_ended`` or ``no_band`` (docs/metrics.md, "Fault tolerance").
+        rmse_after_recovery: Per joint, RMSE of q_ref − q from the recovery to the
+            window's end [m or rad]; None if not recovered.
+        control_effort: Per joint, RMS τ_cmd over the window [N·m or N].
     """
 
     id: str
@@ -53,6 +76,12 @@ class FaultOutcome:
     isolation_correct: bool | None
     isolation_delay: float | None
     residuals_fired: tuple[str, ...]
+    peak_deviation: Mapping[str, float] | None = None
+    tool_peak_deviation: float | None = None
+    recovery_time: float | None = None
+    recovery_status: str | None = None
+    rmse_after_recovery: Mapping[str, float] | None = None
+    control_effort: Mapping[str, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +108,9 @@ class Summary(Mapping[str, Any]):
         response: The supervisor's mode, ``auto`` or ``none``.
         responses: The supervisor's event log, in order.
         task: The task-space figures of a ``tool_path`` run (docs/task.md), else None.
+        recovery_band: The error band the faults' recovery figures used: its
+            ``source`` (``pre_fault``, ``reference``, ``fault_free`` or None), window,
+            ``band``, ``floor`` and ``limit`` per joint (docs/metrics.md).
     """
 
     scenario: str
@@ -96,6 +128,7 @@ class Summary(Mapping[str, Any]):
     response: str
     responses: tuple[Mapping[str, Any], ...]
     task: Mapping[str, Any] | None = None
+    recovery_band: Mapping[str, Any] | None = None
     _raw: Mapping[str, Any] = field(repr=False, compare=False, default_factory=dict)
 
     @classmethod
@@ -116,6 +149,8 @@ class Summary(Mapping[str, Any]):
                 isolation_correct=metrics[f["id"]]["isolation_correct"],
                 isolation_delay=metrics[f["id"]]["isolation_delay"],
                 residuals_fired=tuple(metrics[f["id"]]["residuals_fired"]),
+                # summaries written before these figures existed lack them
+                **{k: metrics[f["id"]].get(k) for k in _TOLERANCE_KEYS},
             )
             for f in data.get("faults", [])
         )
@@ -135,6 +170,7 @@ class Summary(Mapping[str, Any]):
             response=str(data.get("response", "auto")),
             responses=tuple(data.get("responses", ())),
             task=data.get("task"),
+            recovery_band=data.get("recovery_band"),
             _raw=dict(data),
         )
 

@@ -123,6 +123,50 @@ RESULTS: tuple[Entry, ...] = (
     Entry("fault<i>.isolation_correct", "-", "whether that isolation names this fault"),
     Entry("fault<i>.isolation_delay", "s", "isolation − onset (null if not isolated)"),
     Entry("fault<i>.residuals_fired", "-", "residuals in alarm while it was on (list)"),
+    # its fault-tolerance figures over its window, onset to its end or the run's end
+    # (anat_mj/record/recovery.py; docs/metrics.md, "Fault tolerance")
+    Entry("fault<i>.peak_deviation.<joint>", _POS, "max |q_ref − q| from its onset"),
+    Entry(
+        "fault<i>.tool_peak_deviation",
+        "m",
+        "max ‖tool − tool_ref‖ from its onset (tool_path runs; null otherwise)",
+    ),
+    Entry(
+        "fault<i>.recovery_time",
+        "s",
+        "first tick − onset from which its joint's |q_ref − q| stays within "
+        "recovery_band.limit for recovery_band.hold (null: see recovery_status)",
+    ),
+    Entry(
+        "fault<i>.recovery_status",
+        "-",
+        "recovered, never_recovered, run_ended, fault_ended (before the hold was "
+        "complete) or no_band",
+    ),
+    Entry(
+        "fault<i>.rmse_after_recovery.<joint>",
+        _POS,
+        "RMSE of q_ref − q from the recovery to its window's end",
+    ),
+    Entry("fault<i>.control_effort.<joint>", _FORCE, "RMS τ_cmd from its onset"),
+    Entry(
+        "recovery_band.source",
+        "-",
+        "the band the recovery figures used: pre_fault (the run's own), reference "
+        "(passed by the caller), fault_free (a run without faults), null (none)",
+    ),
+    Entry("recovery_band.start", "s", "start of the band's window (settling_time)"),
+    Entry("recovery_band.stop", "s", "end of the band's window (the first onset)"),
+    Entry("recovery_band.factor", "-", "limit = factor × max(band, floor) (2)"),
+    Entry("recovery_band.hold", "s", "how long the error must stay within the limit (0.5)"),
+    Entry("recovery_band.floor_sigmas", "-", "floor = floor_sigmas × std(y − q) (3)"),
+    Entry("recovery_band.band.<joint>", _POS, "max |q_ref − q| over the band's window"),
+    Entry(
+        "recovery_band.floor.<joint>",
+        _POS,
+        "floor_sigmas × std(y − q) over the fault-free ticks: the encoder's spread",
+    ),
+    Entry("recovery_band.limit.<joint>", _POS, "factor × max(band, floor)"),
     # the summary's task block (tool_path runs; docs/task.md)
     Entry("task.solver", "-", "ik.solver of the run (pinv or mink)"),
     Entry("task.ik_rate", "Hz", "ik.rate: IK solves per second"),

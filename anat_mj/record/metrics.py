@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from anat_mj.faults import FaultSpec
+from anat_mj.record.recovery import recovery_metrics
 
 __all__ = [
     "any_alarm",
@@ -246,11 +247,20 @@ def run_metrics(
     isolations: Sequence[Mapping[str, Any]],
     settling_time: float,
     residual_rows: Mapping[str, Mapping[str, Any]] | None = None,
+    band: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
-    """Every metric of a run, as written under summary.json's keys."""
+    """Every metric of a run, as written under summary.json's keys.
+
+    ``band`` is the reference error band per joint [m or rad] of the recovery figures
+    (the fault-free run's on the same seed); None: the run's own pre-fault band
+    (:func:`anat_mj.record.recovery.recovery_band`)."""
     ids = [str(f.id) for f in faults]
     first_onset = min((f.onset for f in faults), default=None)
-    out: dict[str, Any] = {"metrics": fault_metrics(columns, faults, isolations, residual_rows)}
+    per_fault = fault_metrics(columns, faults, isolations, residual_rows)
+    tolerance = recovery_metrics(columns, joints, faults, settling_time, band)
+    for fid, figures in tolerance["metrics"].items():
+        per_fault[fid].update(figures)
+    out: dict[str, Any] = {"metrics": per_fault, "recovery_band": tolerance["recovery_band"]}
     out["false_alarms"] = false_alarm_count(columns, ids)
     out.update(sample_rates(columns, ids))
     out.update(tracking_metrics(columns, joints, settling_time, first_onset))

@@ -57,6 +57,11 @@ MAPPING_KEYS = frozenset(
         "chattering",
         "control_effort",
         "isolated_as",
+        # per fault and in recovery_band (anat_mj/record/recovery.py)
+        "peak_deviation",
+        "rmse_after_recovery",
+        "band",
+        "limit",
     }
 )
 KEEP_CHOICES = ("none", "failed", "all")
