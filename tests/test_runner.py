@@ -33,6 +33,7 @@ SUMMARY_KEYS = {
     "faults",
     "detections",
     "metrics",
+    "recovery_band",
     "false_alarms",
     "tracking_rmse",
     "chattering",
@@ -79,7 +80,17 @@ def test_examples_write_the_contract_files(tmp_path, example):
             "isolation_correct",
             "isolation_delay",
             "residuals_fired",
+            # fault tolerance (anat_mj/record/recovery.py)
+            "peak_deviation",
+            "tool_peak_deviation",
+            "recovery_time",
+            "recovery_status",
+            "rmse_after_recovery",
+            "control_effort",
         }
+        assert set(summary["metrics"][fault["id"]]["peak_deviation"]) == set(joints)
+    source = summary["recovery_band"]["source"]
+    assert source == "pre_fault" if summary["faults"] else source == "fault_free"
     assert set(summary["tracking_rmse"]) == set(joints)
 
 
