@@ -80,6 +80,7 @@ def test_examples_write_the_contract_files(tmp_path, example):
             "isolation_correct",
             "isolation_delay",
             "residuals_fired",
+            "peak_score",  # anat_mj/record/scores.py
             # fault tolerance (anat_mj/record/recovery.py)
             "peak_deviation",
             "tool_peak_deviation",
@@ -89,8 +90,11 @@ def test_examples_write_the_contract_files(tmp_path, example):
             "control_effort",
         }
         assert set(summary["metrics"][fault["id"]]["peak_deviation"]) == set(joints)
-    source = summary["recovery_band"]["source"]
-    assert source == "pre_fault" if summary["faults"] else source == "fault_free"
+    band = summary["recovery_band"]
+    if not summary["faults"]:
+        assert band["source"] == "fault_free"
+    else:  # the pre-fault window [settling_time, first onset) may be empty (cascade.yaml)
+        assert band["source"] == ("pre_fault" if band["stop"] > band["start"] else None)
     assert set(summary["tracking_rmse"]) == set(joints)
 
 

@@ -105,6 +105,12 @@ NOT_TRIGGERED: dict[str, Any] = {
     "isolation_delay": None,
     "residuals_fired": [],
     "peak_score": None,
+    "peak_deviation": None,
+    "tool_peak_deviation": None,
+    "recovery_time": None,
+    "recovery_status": "not triggered",
+    "rmse_after_recovery": None,
+    "control_effort": None,
 }
 
 
