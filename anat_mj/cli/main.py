@@ -33,10 +33,35 @@ __all__ = ["build_parser", "main"]
 EXIT_INTERRUPTED = 130
 
 
-def _cmd_model(args: argparse.Namespace) -> int:
-    from anat_mj.model import to_xml
+def _model_xml(args: argparse.Namespace) -> str:
+    """The MJCF ``anat-mj model`` writes: ``--modules``, or the arm options."""
+    if args.modules is None:
+        from anat_mj.model import to_xml
 
-    xml = to_xml(trunk=args.trunk, prismatic=not args.no_prismatic, wrist=not args.no_wrist)
+        trunk = 3 if args.trunk is None else args.trunk
+        return to_xml(trunk=trunk, prismatic=not args.no_prismatic, wrist=not args.no_wrist)
+    given = [
+        name
+        for name, value in (
+            ("--trunk", args.trunk is not None),
+            ("--no-prismatic", args.no_prismatic),
+            ("--no-wrist", args.no_wrist),
+        )
+        if value
+    ]
+    if given:
+        raise UsageError(
+            f"--modules: expected either --modules or {'/'.join(given)}: the module list "
+            "already says which modules the robot has"
+        )
+    from anat_mj.model.chain import ModuleChain
+    from anat_mj.model.robot import robot_xml
+
+    return robot_xml(ModuleChain.parse(args.modules, key="--modules"))
+
+
+def _cmd_model(args: argparse.Namespace) -> int:
+    xml = _model_xml(args)
     if args.output is None:
         sys.stdout.write(xml)
         return EXIT_OK
@@ -177,10 +202,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"anat-mj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    model = sub.add_parser("model", help="write an assembled ANAT arm as MJCF")
-    model.add_argument("--trunk", type=int, default=3, help="rotary trunk modules, 1..32")
+    model = sub.add_parser("model", help="write an assembled ANAT robot as MJCF")
+    model.add_argument("--trunk", type=int, help="rotary trunk modules, 1..32 (3)")
     model.add_argument("--no-prismatic", action="store_true", help="no lift joint q1")
     model.add_argument("--no-wrist", action="store_true", help="no 3-DOF wrist")
+    model.add_argument(
+        "--modules",
+        metavar="LIST",
+        help="the robot as comma-separated modules from the root, NAME*COUNT for copies: "
+        "wheeled, rotary, prismatic, wrist (e.g. wheeled*2,prismatic,rotary*4); "
+        "instead of --trunk/--no-prismatic/--no-wrist",
+    )
     model.add_argument("-o", "--output", help="file to write (default: stdout)")
     model.set_defaults(func=_cmd_model)
 

@@ -17,6 +17,7 @@ Every key and its default: docs/scenarios.md.
 from __future__ import annotations
 
 import copy
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, NamedTuple
 
@@ -44,7 +45,7 @@ from anat_mj.config.suggest import did_you_mean, keys_at
 from anat_mj.config.yaml_io import read_yaml as read_yaml  # re-exported
 from anat_mj.errors import ScenarioError, quote
 from anat_mj.faults import FaultSpec, resolved_id
-from anat_mj.model import CHECKED_IN, Configuration
+from anat_mj.model import CHECKED_IN, Configuration, ModuleChain, ModuleChainError
 
 __all__ = [
     "BankConfig",
@@ -73,18 +74,21 @@ ScalarOrJoints = float | dict[str, float] | None
 
 
 class RobotConfig(BaseModel):
-    """Which arm: a checked-in name, or a module configuration."""
+    """Which arm: a checked-in name, a module configuration, or a module list."""
 
     model_config = _STRICT
     model: Literal["anat7", "anat5", "anat3_planar"] | None = None
     trunk: int | None = Field(None, ge=1, le=32)
     prismatic: bool = True
     wrist: bool = True
+    modules: list[str] | None = None
 
     @model_validator(mode="after")
     def _one_description(self) -> RobotConfig:
         """A checked-in ``model`` fixes the modules: a differing trunk, prismatic or
         wrist next to it would be ignored, so it is an error."""
+        if self.modules is not None:
+            return self._check_modules()
         if self.model is None:
             return self
         cfg = CHECKED_IN[self.model]
@@ -96,10 +100,38 @@ class RobotConfig(BaseModel):
             )
         return self
 
+    def _check_modules(self) -> RobotConfig:
+        """A module list says everything: nothing else may be set next to it; a mobile
+        robot is refused until the plant runs a floating base."""
+        others = sorted(self.model_fields_set & {"model", "trunk", "prismatic", "wrist"})
+        if others:
+            raise ValueError(
+                f"expected either modules or {'/'.join(others)}: the module list already "
+                "says which modules the robot has"
+            )
+        try:
+            chain = ModuleChain.parse(self.modules or [])
+        except ModuleChainError as exc:
+            where = "" if exc.index is None else f"[{exc.index}]: "
+            raise ValueError(f"{MODULES_AT}{where}{exc.reason}") from None
+        if chain.mobile:
+            raise ValueError(
+                f"{MODULES_AT}a mobile robot (wheeled modules first) is modelled (anat-mj model "
+                "--modules ...) but the plant does not run a floating base yet: expected a "
+                "fixed-base arm, prismatic? rotary{1..32} wrist?"
+            )
+        return self
+
     def configuration(self) -> Configuration:
+        if self.modules is not None:
+            return ModuleChain.parse(self.modules).configuration()
         if self.model is not None:
             return CHECKED_IN[self.model]
         return Configuration(trunk=self.trunk or 3, prismatic=self.prismatic, wrist=self.wrist)
+
+
+#: Marks a module-list error whose item index extends the key path (``robot.modules[2]``).
+MODULES_AT = "modules item "
 
 
 class InitialState(BaseModel):
@@ -362,6 +394,16 @@ def format_key_path(loc: tuple[int | str, ...]) -> str:
     return path or "(top level)"
 
 
+def _item_in_message(loc: tuple[Any, ...], message: str) -> tuple[tuple[Any, ...], str]:
+    """A module-list error names its item (``modules item [2]: ...``): move the index
+    into the key path, ``robot.modules[2]``."""
+    match = re.match(rf"{MODULES_AT}(?:\[(\d+)\]: )?(.*)", message, re.S)
+    if match is None:
+        return loc, message
+    index = () if match[1] is None else (int(match[1]),)
+    return (*loc, "modules", *index), match[2]
+
+
 def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
     lines = []
     for e in err.errors(include_url=False):
@@ -371,6 +413,7 @@ def _format_pydantic(source: str, err: ValidationError) -> ScenarioError:
         given = e.get("input")
         given_text = "" if e["type"] == "missing" else f" (got {quote(given)})"
         message = e["msg"].removeprefix("Value error, ")
+        loc, message = _item_in_message(loc, message)
         if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
             message += did_you_mean(loc[-1], keys_at(Scenario, e["loc"][:-1]))
         lines.append(f"{source}: {format_key_path(loc)}: {message}{given_text}")

@@ -18,10 +18,24 @@ import mujoco
 import numpy as np
 
 from anat_mj.errors import ModelParameterError
-from anat_mj.model.parameters import MAX_TRUNK_MODULES, ModelParameters
+from anat_mj.model.parameters import MAX_TRUNK_MODULES, ModelParameters, WheeledParameters
 from anat_mj.model.paths import modules_dir
 
-__all__ = ["Configuration", "build", "build_spec", "to_xml"]
+__all__ = [
+    "Configuration",
+    "add_fault_hook",
+    "adopt_root_classes",
+    "apply_parameters",
+    "attach_module",
+    "build",
+    "build_spec",
+    "rename_module",
+    "root_spec",
+    "shape_lift",
+    "shape_rotary",
+    "shape_wrist",
+    "to_xml",
+]
 
 #: Name of the ``user`` sensor that makes MuJoCo call ``mjcb_sensor`` (stage pos).
 FAULT_HOOK_SENSOR = "fault_hook"
@@ -58,7 +72,7 @@ class Configuration:
         return int(self.prismatic) + self.trunk + 3 * int(self.wrist)
 
 
-def _rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
+def rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
     """Give a freshly attached module's joints, actuators, sensors, bodies, geoms
     and sites their contract names. Returns the number of joints renamed."""
     suffixes = ("", "_b", "_c")
@@ -82,7 +96,7 @@ def _rename_module(spec: mujoco.MjSpec, prefix: str, first_joint: int) -> int:
     return len(suffixes)
 
 
-def _adopt_root_classes(spec: mujoco.MjSpec, prefixes: list[str]) -> None:
+def adopt_root_classes(spec: mujoco.MjSpec, prefixes: list[str]) -> None:
     """Point attached elements at the root's default classes and drop the
     per-module copies that attach makes, so the file has one set of classes."""
 
@@ -113,30 +127,89 @@ def _apply_parameters(spec: mujoco.MjSpec, p: ModelParameters, cfg: Configuratio
     """Write the parameters onto the attached elements (and the classes, so the
     written MJCF stays compact)."""
     mass = cfg.trunk * p.module_mass + (p.lift_mass if cfg.prismatic else 0.0)
-    lift_force = p.lift_force(mass + (sum(p.wrist_masses) if cfg.wrist else 0.0))
-    limits = {"lift": lift_force, "rotary": p.rotary_torque_limit, "wrist": p.wrist_torque_limit}
+    apply_parameters(spec, p, mass + (sum(p.wrist_masses) if cfg.wrist else 0.0))
+
+
+def _joint_roles(
+    p: ModelParameters, arm_mass: float, wheel: WheeledParameters | None
+) -> dict[str, tuple[float, float, float, float, float, float]]:
+    """Per default class: armature, damping, frictionloss, force limit, encoder noise
+    std and encoder resolution, in the joint's units."""
+    rotary_encoder = (p.rotary_encoder_noise, p.rotary_encoder_resolution)
+    roles = {
+        "lift": (
+            p.lift_armature,
+            p.lift_damping,
+            p.lift_frictionloss,
+            p.lift_force(arm_mass),
+            p.lift_encoder_noise,
+            p.lift_encoder_resolution,
+        ),
+        "rotary": (
+            p.rotary_armature,
+            p.rotary_damping,
+            p.rotary_frictionloss,
+            p.rotary_torque_limit,
+            *rotary_encoder,
+        ),
+        "wrist": (
+            p.wrist_armature,
+            p.wrist_damping,
+            p.wrist_frictionloss,
+            p.wrist_torque_limit,
+            *rotary_encoder,
+        ),
+    }
+    if wheel is not None:
+        roles["wheel"] = (
+            wheel.armature,
+            wheel.damping,
+            wheel.frictionloss,
+            wheel.torque_limit,
+            wheel.encoder_noise,
+            wheel.encoder_resolution,
+        )
+    return roles
+
+
+def apply_parameters(
+    spec: mujoco.MjSpec,
+    p: ModelParameters,
+    arm_mass: float,
+    wheel: WheeledParameters | None = None,
+) -> None:
+    """Write the joint, actuator and encoder parameters onto every actuated joint and
+    onto the default classes (so the written MJCF stays compact).
+
+    Args:
+        spec: The assembled robot; a free joint (a mobile base) is left alone.
+        p: The arm modules' parameters.
+        arm_mass: Mass the lift carries [kg], which sizes its force limit.
+        wheel: The wheeled modules' parameters; None on a robot without wheels.
+    """
+    roles = _joint_roles(p, arm_mass, wheel)
 
     def put(joint: mujoco.MjsJoint, actuator: mujoco.MjsActuator, cls: str) -> None:
-        joint.armature = getattr(p, f"{cls}_armature")
-        joint.damping = [getattr(p, f"{cls}_damping"), 0.0, 0.0]
-        joint.frictionloss = getattr(p, f"{cls}_frictionloss")
-        actuator.ctrlrange = [-limits[cls], limits[cls]]
-        actuator.forcerange = [-limits[cls], limits[cls]]
+        armature, damping, frictionloss, limit = roles[cls][:4]
+        joint.armature = armature
+        joint.damping = [damping, 0.0, 0.0]
+        joint.frictionloss = frictionloss
+        actuator.ctrlrange = [-limit, limit]
+        actuator.forcerange = [-limit, limit]
 
-    for cls in limits:
+    for cls in roles:
         default = spec.find_default(cls)
         put(default.joint, default.actuator, cls)
     for joint in spec.joints:
+        if joint.type == mujoco.mjtJoint.mjJNT_FREE:
+            continue
         cls = joint.classname.name
         put(joint, spec.actuator(joint.name), cls)
-        sensor = spec.sensor(joint.name)
-        lift = cls == "lift"
-        sensor.noise = p.lift_encoder_noise if lift else p.rotary_encoder_noise
-        resolution = p.lift_encoder_resolution if lift else p.rotary_encoder_resolution
+        spec.sensor(joint.name).noise, resolution = roles[cls][4:]
         spec.add_numeric(name=f"{RESOLUTION_PREFIX}{joint.name}", data=[resolution])
 
 
-def _shape_lift(body: mujoco.MjsBody, p: ModelParameters) -> None:
+def shape_lift(body: mujoco.MjsBody, p: ModelParameters) -> None:
     body.mass = p.lift_mass
     body.ipos = [p.l1, 0, 0]
     body.inertia = [p.module_ixx, p.module_ixx, p.module_izz]
@@ -146,7 +219,7 @@ def _shape_lift(body: mujoco.MjsBody, p: ModelParameters) -> None:
     arm.pos = [p.l1 / 2, 0, 0]
 
 
-def _shape_rotary(body: mujoco.MjsBody, p: ModelParameters) -> None:
+def shape_rotary(body: mujoco.MjsBody, p: ModelParameters) -> None:
     length = p.link_length
     body.mass = p.module_mass
     body.ipos = [length, 0, 0]
@@ -163,7 +236,7 @@ def _shape_rotary(body: mujoco.MjsBody, p: ModelParameters) -> None:
             geom.fromto = [0, 0, 0, length, 0, 0]
 
 
-def _shape_wrist(spec: mujoco.MjSpec, first: int, p: ModelParameters) -> None:
+def shape_wrist(spec: mujoco.MjSpec, first: int, p: ModelParameters) -> None:
     a, b, c = (spec.body(f"link{first + k}") for k in range(3))
     a.pos, b.pos, c.pos = [0, 0, p.l2], [p.l3, 0, 0], [0, -p.l4, 0]
     ipos = ([p.l3, 0, 0], [0, -p.l4, 0], [0, 0, -p.l5])
@@ -177,15 +250,30 @@ def _shape_wrist(spec: mujoco.MjSpec, first: int, p: ModelParameters) -> None:
                 geom.fromto = [0, 0, 0, *end]
 
 
-def _attach(
+def root_spec(wheels: bool) -> mujoco.MjSpec:
+    """The shared default classes, the empty world every robot is assembled in.
+
+    Args:
+        wheels: Keep the ``wheel`` class (and ``tread``) and the ``anat_tyre``
+            material; without wheels they are dropped, so that a fixed arm's file is
+            what it was before the wheeled module existed.
+    """
+    spec = mujoco.MjSpec.from_file(str(modules_dir() / "defaults.xml"))
+    if not wheels:
+        spec.delete(spec.find_default("wheel"))  # and its child class, tread
+        spec.delete(spec.material("anat_tyre"))
+    return spec
+
+
+def attach_module(
     spec: mujoco.MjSpec, tip: mujoco.MjsSite, module: str, body: str, prefix: str, first: int
 ) -> int:
     """Attach a copy of ``module``'s ``body`` at ``tip`` and name its elements from joint
-    ``first`` on (:func:`_rename_module`). Returns the number of its joints."""
+    ``first`` on (:func:`rename_module`). Returns the number of its joints."""
     tip.attach_body(
         mujoco.MjSpec.from_file(str(modules_dir() / f"{module}.xml")).body(body), prefix, ""
     )
-    return _rename_module(spec, prefix, first)
+    return rename_module(spec, prefix, first)
 
 
 def build_spec(
@@ -197,17 +285,17 @@ def build_spec(
     """Assemble an ANAT arm as an MjSpec (not compiled). See :func:`build`."""
     cfg = Configuration(trunk=trunk, prismatic=prismatic, wrist=wrist)
     p = params if params is not None else ModelParameters()
-    spec = mujoco.MjSpec.from_file(str(modules_dir() / "defaults.xml"))
+    spec = root_spec(wheels=False)
     spec.modelname = cfg.name
     prefixes: list[str] = []
     next_joint = 1
     if prismatic:
         mount = spec.worldbody.add_site(name="mount")
         prefixes.append("lift_")
-        next_joint += _attach(spec, mount, "prismatic", "base", "lift_", next_joint)
+        next_joint += attach_module(spec, mount, "prismatic", "base", "lift_", next_joint)
         spec.body("lift_base").name = "base"
         spec.delete(spec.site("mount"))
-        _shape_lift(spec.body("link1"), p)
+        shape_lift(spec.body("link1"), p)
         tip = spec.site("link1_tip")
     else:
         base = spec.worldbody.add_body(name="base", childclass="anat")
@@ -224,24 +312,24 @@ def build_spec(
     for k in range(trunk):
         prefixes.append(f"trunk{k + 1}_")
         index = next_joint
-        next_joint += _attach(spec, tip, "rotary", "link", prefixes[-1], next_joint)
-        _shape_rotary(spec.body(f"link{index}"), p)
+        next_joint += attach_module(spec, tip, "rotary", "link", prefixes[-1], next_joint)
+        shape_rotary(spec.body(f"link{index}"), p)
         tip = spec.site(f"link{index}_tip")
     if wrist:
         prefixes.append("wrist_")
-        _attach(spec, tip, "wrist", "link", "wrist_", next_joint)
-        _shape_wrist(spec, next_joint, p)
+        attach_module(spec, tip, "wrist", "link", "wrist_", next_joint)
+        shape_wrist(spec, next_joint, p)
     else:
         # Arms without the wrist end at the last module's tip: mark it as the tool.
         tip.parent.add_site(name="tool", pos=list(tip.pos))
-    _adopt_root_classes(spec, prefixes)
+    adopt_root_classes(spec, prefixes)
     _apply_parameters(spec, p, cfg)
-    _add_fault_hook(spec)
+    add_fault_hook(spec)
     _add_home_key(spec, cfg)
     return spec
 
 
-def _add_fault_hook(spec: mujoco.MjSpec) -> None:
+def add_fault_hook(spec: mujoco.MjSpec) -> None:
     """A ``user`` sensor at the position stage: without one, MuJoCo never calls
     ``mjcb_sensor``. It is computed after the encoders, so the callback can
     overwrite their readings."""

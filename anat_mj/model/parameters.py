@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 
 from anat_mj.errors import ModelParameterError
 
-__all__ = ["ModelParameters"]
+__all__ = ["ModelParameters", "WheeledParameters"]
 
 #: Thesis appendix, "Kinematic parameters": module length [m].
 THESIS_LINK_LENGTH = 0.1228
@@ -98,3 +98,68 @@ class ModelParameters:
         if self.lift_force_limit is not None:
             return self.lift_force_limit
         return max(500.0, 50.0 * math.ceil(1.5 * total_mass * 9.81 / 50.0))
+
+
+@dataclass(frozen=True)
+class WheeledParameters:
+    """Parameters of the wheeled module (patent type 300). Lengths in meters, masses
+    in kg, inertias in kg·m², torques in N·m, damping in N·m·s/rad.
+
+    The thesis gives none of them: each is a documented choice (models/README.md).
+    The wheel motor is the rotary module's geared motor, so its armature, damping,
+    friction, torque limit and encoder default to the rotary module's values.
+    """
+
+    module_length: float = 3 * THESIS_LINK_LENGTH  # chassis, mount to tip (x)
+    chassis_width: float = 0.3  # along the axle (y)
+    chassis_height: float = 0.08
+    chassis_mass: float = 8.0
+    track: float = 0.4  # wheel centre to wheel centre, along the axle
+    wheel_radius: float = 0.075
+    wheel_width: float = 0.04
+    wheel_mass: float = 1.0
+    tyre_friction: float = 0.8  # sliding, tyre on floor (the tyre's priority sets it)
+    armature: float = 0.005
+    damping: float = 0.1
+    frictionloss: float = 0.02
+    torque_limit: float = 20.0
+    encoder_noise: float = 1e-4  # [rad], std
+    encoder_resolution: float = 2 * math.pi / 2**17  # [rad], a 17-bit encoder
+    column_mass: float = 3.0  # the lift's column, carried by a mobile base
+    imu_gyro_noise: float = 1e-3  # [rad/s], std
+    imu_accel_noise: float = 1e-2  # [m/s²], std
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ModelParameterError(
+                    f"WheeledParameters.{f.name}: expected a finite number, got {v!r}"
+                )
+            zero_ok = f.name in {"armature", "damping", "frictionloss"} or "noise" in f.name
+            if v < 0 or (v == 0 and not zero_ok):
+                raise ModelParameterError(f"WheeledParameters.{f.name}: expected > 0, got {v!r}")
+        if self.track - self.wheel_width <= self.chassis_width:
+            raise ModelParameterError(
+                "WheeledParameters: the wheels must clear the chassis: expected track - "
+                f"wheel_width > chassis_width, got {self.track!r} - {self.wheel_width!r} "
+                f"<= {self.chassis_width!r}"
+            )
+        if self.chassis_height / 2 >= self.wheel_radius:
+            raise ModelParameterError(
+                "WheeledParameters: the chassis must clear the floor: expected "
+                f"chassis_height / 2 < wheel_radius, got {self.chassis_height!r} / 2 >= "
+                f"{self.wheel_radius!r}"
+            )
+
+    def chassis_inertia(self) -> tuple[float, float, float]:
+        """Principal inertias of the chassis, a solid box [kg·m²]."""
+        a, b, c = self.module_length, self.chassis_width, self.chassis_height
+        k = self.chassis_mass / 12.0
+        return (k * (b * b + c * c), k * (a * a + c * c), k * (a * a + b * b))
+
+    def wheel_inertia(self) -> tuple[float, float, float]:
+        """Principal inertias of a wheel, a solid cylinder about the y axle [kg·m²]."""
+        r, w, m = self.wheel_radius, self.wheel_width, self.wheel_mass
+        radial = m * (3 * r * r + w * w) / 12.0
+        return (radial, m * r * r / 2.0, radial)
