@@ -18,14 +18,15 @@ import mujoco
 import numpy as np
 
 from anat_mj.errors import ModelParameterError
-from anat_mj.model.parameters import MAX_TRUNK_MODULES, ModelParameters, WheeledParameters
+from anat_mj.model.parameters import MAX_TRUNK_MODULES, ModelParameters
 from anat_mj.model.paths import modules_dir
+from anat_mj.model.roles import RESOLUTION_PREFIX as RESOLUTION_PREFIX  # re-exported
+from anat_mj.model.roles import apply_parameters
 
 __all__ = [
     "Configuration",
     "add_fault_hook",
     "adopt_root_classes",
-    "apply_parameters",
     "attach_module",
     "build",
     "build_spec",
@@ -39,8 +40,6 @@ __all__ = [
 
 #: Name of the ``user`` sensor that makes MuJoCo call ``mjcb_sensor`` (stage pos).
 FAULT_HOOK_SENSOR = "fault_hook"
-#: Prefix of the custom numerics holding each encoder's resolution [m or rad].
-RESOLUTION_PREFIX = "encoder_resolution_"
 #: Height of the lift carriage in the ``home`` keyframe [m].
 HOME_LIFT_HEIGHT = 0.9
 
@@ -128,85 +127,6 @@ def _apply_parameters(spec: mujoco.MjSpec, p: ModelParameters, cfg: Configuratio
     written MJCF stays compact)."""
     mass = cfg.trunk * p.module_mass + (p.lift_mass if cfg.prismatic else 0.0)
     apply_parameters(spec, p, mass + (sum(p.wrist_masses) if cfg.wrist else 0.0))
-
-
-def _joint_roles(
-    p: ModelParameters, arm_mass: float, wheel: WheeledParameters | None
-) -> dict[str, tuple[float, float, float, float, float, float]]:
-    """Per default class: armature, damping, frictionloss, force limit, encoder noise
-    std and encoder resolution, in the joint's units."""
-    rotary_encoder = (p.rotary_encoder_noise, p.rotary_encoder_resolution)
-    roles = {
-        "lift": (
-            p.lift_armature,
-            p.lift_damping,
-            p.lift_frictionloss,
-            p.lift_force(arm_mass),
-            p.lift_encoder_noise,
-            p.lift_encoder_resolution,
-        ),
-        "rotary": (
-            p.rotary_armature,
-            p.rotary_damping,
-            p.rotary_frictionloss,
-            p.rotary_torque_limit,
-            *rotary_encoder,
-        ),
-        "wrist": (
-            p.wrist_armature,
-            p.wrist_damping,
-            p.wrist_frictionloss,
-            p.wrist_torque_limit,
-            *rotary_encoder,
-        ),
-    }
-    if wheel is not None:
-        roles["wheel"] = (
-            wheel.armature,
-            wheel.damping,
-            wheel.frictionloss,
-            wheel.torque_limit,
-            wheel.encoder_noise,
-            wheel.encoder_resolution,
-        )
-    return roles
-
-
-def apply_parameters(
-    spec: mujoco.MjSpec,
-    p: ModelParameters,
-    arm_mass: float,
-    wheel: WheeledParameters | None = None,
-) -> None:
-    """Write the joint, actuator and encoder parameters onto every actuated joint and
-    onto the default classes (so the written MJCF stays compact).
-
-    Args:
-        spec: The assembled robot; a free joint (a mobile base) is left alone.
-        p: The arm modules' parameters.
-        arm_mass: Mass the lift carries [kg], which sizes its force limit.
-        wheel: The wheeled modules' parameters; None on a robot without wheels.
-    """
-    roles = _joint_roles(p, arm_mass, wheel)
-
-    def put(joint: mujoco.MjsJoint, actuator: mujoco.MjsActuator, cls: str) -> None:
-        armature, damping, frictionloss, limit = roles[cls][:4]
-        joint.armature = armature
-        joint.damping = [damping, 0.0, 0.0]
-        joint.frictionloss = frictionloss
-        actuator.ctrlrange = [-limit, limit]
-        actuator.forcerange = [-limit, limit]
-
-    for cls in roles:
-        default = spec.find_default(cls)
-        put(default.joint, default.actuator, cls)
-    for joint in spec.joints:
-        if joint.type == mujoco.mjtJoint.mjJNT_FREE:
-            continue
-        cls = joint.classname.name
-        put(joint, spec.actuator(joint.name), cls)
-        spec.sensor(joint.name).noise, resolution = roles[cls][4:]
-        spec.add_numeric(name=f"{RESOLUTION_PREFIX}{joint.name}", data=[resolution])
 
 
 def shape_lift(body: mujoco.MjsBody, p: ModelParameters) -> None:

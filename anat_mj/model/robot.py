@@ -24,7 +24,6 @@ from anat_mj.model.assemble import (
     HOME_LIFT_HEIGHT,
     add_fault_hook,
     adopt_root_classes,
-    apply_parameters,
     attach_module,
     build_spec,
     root_spec,
@@ -34,6 +33,7 @@ from anat_mj.model.assemble import (
 )
 from anat_mj.model.chain import ModuleChain
 from anat_mj.model.parameters import ModelParameters, WheeledParameters
+from anat_mj.model.roles import apply_parameters
 from anat_mj.model.wheeled import add_deck, add_imu, attach_wheeled, home_qpos, shape_column
 
 __all__ = ["build_robot", "robot_spec", "robot_xml"]
