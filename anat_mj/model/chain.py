@@ -60,6 +60,7 @@ class ModuleChain:
     modules: tuple[str, ...]
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "modules", tuple(self.modules))  # hashable, frozen
         _check_layout(self.modules, tuple(range(len(self.modules))), "modules")
 
     @classmethod
@@ -68,7 +69,7 @@ class ModuleChain:
         ``NAME*COUNT`` stands for COUNT copies (``rotary*4``). Errors name ``key`` and
         the index of the item as given."""
         if isinstance(items, str):
-            items = [s for s in items.split(",")] if items.strip() else []
+            items = items.split(",") if items.strip() else []
         modules, origin = _expand(items, key)
         _check_layout(modules, origin, key)
         return cls(modules)
