@@ -321,3 +321,14 @@ def test_scenario_robot_modules():
 def test_bad_wheeled_parameters_are_refused(field, value):
     with pytest.raises(ModelParameterError, match=field if field != "track" else "clear"):
         WheeledParameters(**{field: value})
+
+
+def test_wheeled_parameters_reach_the_model():
+    w = WheeledParameters(wheel_radius=0.1, track=0.5, chassis_mass=12.0, torque_limit=30.0)
+    m = build_robot(CHECKED_IN_MOBILE["anat_mobile5"], wheel=w)
+    np.testing.assert_allclose(m.key("home").qpos[:3], [0, 0, 0.1])
+    np.testing.assert_allclose(m.geom("wheel3_tread").size[:2], [0.1, w.wheel_width / 2])
+    np.testing.assert_allclose(m.body("wheel4").pos, [W.module_length / 2, -0.25, 0])
+    assert m.body("chassis2").mass[0] == 12.0
+    assert m.actuator("w2").forcerange[1] == 30.0 and m.actuator("q2").forcerange[1] == 20.0
+    assert m.numeric("encoder_resolution_w1").data[0] == W.encoder_resolution
