@@ -19,14 +19,27 @@ def _ordered(suite: Suite, rows: Sequence[dict[str, Any]]) -> list[dict[str, Any
     """Rows in the suite's case order, then by seed: the order runs finished in (which
     the worker count sets) changes no sum."""
     index = {c.id: i for i, c in enumerate(suite.cases)}
-    return sorted(rows, key=lambda r: (index.get(r.get("name"), len(index)), r.get("seed", 0)))
+
+    def key(r: dict[str, Any]) -> tuple[int, str, int]:
+        case, _, variant = str(r.get("name")).partition("#")
+        return index.get(case, len(index)), variant, int(r.get("seed", 0))
+
+    return sorted(rows, key=key)
 
 
 def write_scorecard(
-    out: Path, suite: Suite, method: Method, split: str, rows: Sequence[dict[str, Any]]
+    out: Path,
+    suite: Suite,
+    method: Method,
+    split: str,
+    rows: Sequence[dict[str, Any]],
+    fault_free: Sequence[dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
-    """scorecard.json, scorecard.md and the plots in ``out``; the scorecard mapping."""
+    """scorecard.json, scorecard.md and the plots in ``out``; the scorecard mapping.
+    ``fault_free``: an FTC suite's fault-free twins."""
     from anat_mj.bench.fdi_card import fdi_scorecard
+    from anat_mj.bench.ftc import ftc_scorecard
+    from anat_mj.bench.ftc_report import ftc_markdown, ftc_plots
     from anat_mj.sweeps.results import write_text_atomic
 
     rows = _ordered(suite, rows)
@@ -43,10 +56,18 @@ def write_scorecard(
         seeds = json.loads(calibration.read_text())["provenance"]["seeds"]
         card["calibration"] = {"split": "train", "seeds": len(seeds), "first": min(seeds),
                                "last": max(seeds)}  # fmt: skip
-    card.update(fdi_scorecard(suite, rows))
+    if fault_free is not None:
+        card.update(ftc_scorecard(suite, rows, _ordered(suite, fault_free)))
+        text = ftc_markdown(card)
+    else:
+        card.update(fdi_scorecard(suite, rows))
+        text = render_markdown(card)
     write_text_atomic(out / "scorecard.json", json.dumps(card, indent=2, default=str) + "\n")
-    write_text_atomic(out / "scorecard.md", render_markdown(card))
-    _plots(out, suite, rows, card)
+    write_text_atomic(out / "scorecard.md", text)
+    if fault_free is not None:
+        ftc_plots(out, card)
+    else:
+        _plots(out, suite, rows, card)
     return card
 
 

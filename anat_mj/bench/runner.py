@@ -107,28 +107,40 @@ def split_sweep(suite: Suite, method: Method, split: str, overrides: dict[str, A
     return parse_sweep(data, f"{suite.source} [{split}]", Path(suite.source).parent)
 
 
-def run_bench(suite: Suite, method: Method, options: BenchOptions) -> dict[str, Any]:
-    """Calibrate (if needed), run the split, and write the scorecard; its mapping."""
-    from anat_mj.bench.report import write_scorecard
+def _run_sweep(sweep: Any, out: Path, options: BenchOptions) -> list[dict[str, Any]]:
+    """Expand, validate and run one sweep into ``out``; its rows."""
     from anat_mj.sweeps.driver import SweepOptions, run_sweep
     from anat_mj.sweeps.results import read_results
     from anat_mj.sweeps.spec import expand
     from anat_mj.sweeps.validate import validate_points
     from anat_mj.sweeps.worker import DEFAULT_BATCH
 
-    out = options.out
-    out.mkdir(parents=True, exist_ok=True)
-    overrides = calibrate_method(suite, method, out, options.jobs)
-    sweep = split_sweep(suite, method, options.split, overrides)
     points, _ = expand(sweep)
     validate_points(points, sweep.source)
     sweep_options = SweepOptions(
-        out=out / "runs", jobs=options.jobs, scheduler=options.scheduler,
-        resume=options.resume, progress=options.progress,
-        batch=options.batch or DEFAULT_BATCH,
+        out=out, jobs=options.jobs, scheduler=options.scheduler, resume=options.resume,
+        progress=options.progress, batch=options.batch or DEFAULT_BATCH,
     )  # fmt: skip
-    report = run_sweep(sweep, points, sweep_options)
-    if report.interrupted:
+    if run_sweep(sweep, points, sweep_options).interrupted:
         raise KeyboardInterrupt
-    rows = read_results(out / "runs")
-    return write_scorecard(out, suite, method, options.split, rows)
+    return read_results(out)
+
+
+def run_bench(suite: Suite, method: Method, options: BenchOptions) -> dict[str, Any]:
+    """Calibrate (if needed), run the split, and write the scorecard; its mapping."""
+    from anat_mj.bench.report import write_scorecard
+
+    out = options.out
+    out.mkdir(parents=True, exist_ok=True)
+    overrides = calibrate_method(suite, method, out, options.jobs)
+    if suite.kind == "fdi":
+        sweep = split_sweep(suite, method, options.split, overrides)
+        rows = _run_sweep(sweep, out / "runs", options)
+        return write_scorecard(out, suite, method, options.split, rows)
+    from anat_mj.bench.ftc import ftc_sweeps, twin_bands
+
+    free = _run_sweep(ftc_sweeps(suite, method, options.split, overrides, None),
+                      out / "fault_free", options)  # fmt: skip
+    sweep = ftc_sweeps(suite, method, options.split, overrides, twin_bands(free))
+    rows = _run_sweep(sweep, out / "runs", options)
+    return write_scorecard(out, suite, method, options.split, rows, free)

@@ -58,15 +58,27 @@ def cmd_bench(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("anat-mj: interrupted; finished runs are kept (--resume goes on)", file=sys.stderr)
         return EXIT_INTERRUPTED
-    fa = card["false_alarms"]["all_runs"]["per_hour"]
-    auc = card["threshold_free"]["all"]["auroc"]
-    print(
-        f"{out}: scorecard.md, scorecard.json; {card['ok']}/{card['runs']} runs ok, "
-        f"false alarms/h {fa if fa is None else round(fa, 3)}, AUROC (per run) "
-        f"{auc if auc is None else round(auc, 4)}",
-        file=sys.stderr,
-    )
+    print(f"{out}: scorecard.md, scorecard.json; {_headline(card)}", file=sys.stderr)
     return EXIT_OK
+
+
+def _headline(card: dict[str, Any]) -> str:
+    """One line of the scorecard for the terminal."""
+    if "false_alarms" in card:  # FDI
+        fa = card["false_alarms"]["all_runs"]["per_hour"]
+        auc = card["threshold_free"]["all"]["auroc"]
+        return (
+            f"{card['ok']}/{card['runs']} runs ok, false alarms/h "
+            f"{fa if fa is None else round(fa, 3)}, AUROC (per run) "
+            f"{auc if auc is None else round(auc, 4)}"
+        )
+    target = card["abrupt_actuator_target"]
+    within = sum(e["within"] for e in target["per_joint"].values())
+    runs = sum(e["runs"] for e in target["per_joint"].values())
+    return (
+        f"{card['runs']} faulty runs, {card['not_ok']} not ok; abrupt actuator faults "
+        f"recovered within {target['target_s']:g} s: {within}/{runs}"
+    )
 
 
 def _positive_int(text: str) -> int:

@@ -342,6 +342,10 @@ class Output(BaseModel):
     settling_time: float = Field(2.0, ge=0)
     #: ``anat-mj run`` also runs response: none and the fault-free run (same seed).
     baseline: bool = False
+    #: The error band [m or rad] per joint the recovery figures judge against (the
+    #: fault-free run's on the same seed, as ``anat-mj bench`` passes it); None: the
+    #: run's own pre-fault band (docs/metrics.md, "Fault tolerance").
+    recovery_band: dict[str, Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = None
 
 
 class Scenario(BaseModel):

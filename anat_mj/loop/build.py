@@ -207,6 +207,14 @@ def check_against_robot(scenario: Scenario, source: str) -> None:
                 f"[{lo}, {hi}]"
             )
     _joint_error(source, "reference", scenario.reference.joints(), joints)
+    band = scenario.output.recovery_band
+    if band is not None:
+        _joint_error(source, "output.recovery_band", set(band), joints)
+        if set(band) != set(joints):
+            raise ScenarioError(
+                f"{source}: output.recovery_band: expected a band for every joint "
+                f"{list(joints)}, got {sorted(band)}"
+            )
     if is_task_space(scenario):
         check_task(scenario, source, nominal, q0)
     elif "ik" in scenario.model_fields_set:

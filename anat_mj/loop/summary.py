@@ -71,6 +71,7 @@ def run_summary(
             loop.supervisor.isolations,
             s.output.settling_time,
             summary["residual_signatures"],
+            band=s.output.recovery_band,
         )
     )
     scores = run_scores(
