@@ -206,3 +206,45 @@ def test_bad_input_exits_2_with_the_choices(args, text, tmp_path):
     proc = bench(*args, "--out", str(tmp_path / "o"))
     assert proc.returncode == 2, proc.stderr
     assert text in proc.stderr and "Traceback" not in proc.stderr
+
+
+def write_ftc_suite(path: Path) -> Path:
+    """A small FTC suite from ftc-anat5-v1: 5 s runs, a 2 N*m actuator bias and a
+    0.01 rad sensor bias on q3, calibrated on 3 train seeds."""
+    data = yaml.safe_load((SUITES / "ftc-anat5-v1.yaml").read_text())
+    data.update(suite="tinyftc", joints=["q3"], multipliers=[1], onsets=[2.5], fault_free=2.0,
+                calibration_runs=3, calibration_rate=1.0e-3,
+                splits={"train": 2, "validation": 1, "test": 1})  # fmt: skip
+    data["base"]["duration"] = 5.0
+    data["classes"] = {"actuator.bias": {"floor": {"q3": 2.0}},
+                       "sensor.bias": {"floor": {"q3": 0.01}}}  # fmt: skip
+    data["content_hash"] = content_hash(data)
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_an_ftc_bench_judges_each_run_on_its_fault_free_twin(tmp_path):
+    suite = write_ftc_suite(tmp_path / "tinyftc.yaml")
+    method = SUITES / "methods" / "ftc_computed_torque.yaml"
+    proc = bench(str(suite), "--method", str(method), "--out", str(tmp_path / "o"), "-j", "2")
+    assert proc.returncode == 0, proc.stderr
+    card = json.loads((tmp_path / "o" / "scorecard.json").read_text())
+    free = pq.read_table(tmp_path / "o" / "fault_free" / "results.parquet").to_pylist()
+    rows = pq.read_table(tmp_path / "o" / "runs" / "results.parquet").to_pylist()
+    assert len(free) == 2 and len(rows) == 4  # two cases: a twin, the method and none
+    twins = {(r["name"].removesuffix("#free"), r["seed"]): r for r in free}
+    for r in rows:
+        case, _, variant = r["name"].partition("#")
+        twin = twins[case, r["seed"]]
+        assert r["supervisor.response"] == ("auto" if variant == "method" else "none")
+        assert r["recovery_band.source"] == "reference"
+        assert r["recovery_band.band.q3"] == twin["recovery_band.band.q3"]
+    cell = card["per_class"]["actuator.bias"]["q3"]
+    none = next(r for r in rows if r["name"] == "actuator.bias/q3/x1/abrupt#none")
+    auto = next(r for r in rows if r["name"] == "actuator.bias/q3/x1/abrupt#method")
+    assert cell["none"]["peak_deviation"]["max"] == none["fault0.peak_deviation.q3"]
+    assert cell["method"]["peak_deviation"]["max"] == auto["fault0.peak_deviation.q3"]
+    # the momentum f-hat compensation pulls the arm back: a smaller peak than none's
+    assert auto["fault0.peak_deviation.q3"] < none["fault0.peak_deviation.q3"]
+    target = card["abrupt_actuator_target"]["per_joint"]["q3"]
+    assert target["runs"] == 1 and target["within"] + sum(target["misses"].values()) == 1
