@@ -263,3 +263,46 @@ def test_exact_fault_estimate_with_true_velocity_leaves_tracking_unchanged():
         _, err, _ = simulate(ctrl, HOME + 0.2 * OFFSET, 1.0, force)
         errs.append(err)
     assert np.abs(errs[1] - errs[0]).max() < 1e-6
+
+
+def test_computed_torque_always_subtracts_fhat_and_loop_leaves_it_to_the_loop():
+    nominal = NominalModel(exact_model(), DT)
+    n = nominal.n
+    fhat = np.array([3.0, 0.2, -0.1, 0.05, 0.02])
+    taus = {}
+    for compensation in ("loop", "always"):
+        ctrl = CONTROLLERS["computed_torque"](kp=100.0, kd=20.0, compensation=compensation)
+        ctrl.reset(nominal)
+        u = make_input(n)
+        u.q[:] = HOME + OFFSET
+        u.fhat = fhat
+        taus[compensation] = ctrl.compute(u).copy()
+        assert ctrl.fault_compensation == compensation
+    np.testing.assert_allclose(taus["always"], taus["loop"] - fhat, rtol=0, atol=1e-12)
+
+
+def test_a_disturbance_observer_based_computed_torque_cancels_a_constant_disturbance():
+    """With f̂ the true disturbance, the always-compensated law is the exact computed
+    torque again: the designed response with the disturbance applied."""
+    d_force = np.array([20.0, 0.5, -0.3, 0.2, 0.1])
+    ctrl = CONTROLLERS["computed_torque"](kp=100.0, kd=20.0, compensation="always")
+
+    class Ideal:  # the compensation's input: the applied disturbance itself
+        def __getattr__(self, name):
+            return getattr(ctrl, name)
+
+        def reset(self, nominal):
+            ctrl.reset(nominal)
+
+        def compute(self, u):
+            u.fhat = d_force
+            return ctrl.compute(u)
+
+    t, err, _ = simulate(Ideal(), HOME + OFFSET, 1.0, d_force)
+    designed = OFFSET * ((1 + 10.0 * t) * np.exp(-10.0 * t))[:, None]
+    assert np.abs(err - designed).max() <= 0.01 * np.abs(OFFSET).max()
+
+
+def test_computed_torque_refuses_an_unknown_compensation():
+    with pytest.raises(ScenarioError, match=r"computed_torque.compensation: expected 'loop'"):
+        CONTROLLERS["computed_torque"](compensation="sometimes")
