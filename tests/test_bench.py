@@ -128,8 +128,9 @@ def tiny_bench(tmp_path_factory):
 def test_two_runs_give_the_same_scorecard_whatever_the_workers(tiny_bench):
     _, (one, two) = tiny_bench
     assert (one / "scorecard.json").read_bytes() == (two / "scorecard.json").read_bytes()
-    for name in ("scorecard.md", "detection.png", "roc.png", "calibration.json"):
+    for name in ("scorecard.md", "detection.png", "roc.png"):
         assert (one / name).is_file()
+    assert len(list(one.glob("calibration-*.json"))) == 1
 
 
 def test_the_scorecard_counts_equal_the_per_run_rows(tiny_bench):
@@ -162,7 +163,8 @@ def test_the_scorecard_counts_equal_the_per_run_rows(tiny_bench):
 
 def test_the_calibration_reads_only_train_seeds(tiny_bench):
     _, (out, _) = tiny_bench
-    seeds = json.loads((out / "calibration.json").read_text())["provenance"]["seeds"]
+    (path,) = out.glob("calibration-*.json")
+    seeds = json.loads(path.read_text())["provenance"]["seeds"]
     assert len(seeds) == 3 and all(split_of_seed(s) == "train" for s in seeds)
 
 
@@ -177,7 +179,8 @@ def test_no_committed_calibration_reads_a_test_seed():
 
 def test_a_method_calibrated_on_test_seeds_is_refused(tmp_path, tiny_bench):
     suite_path, (out, _) = tiny_bench
-    calibration = json.loads((out / "calibration.json").read_text())
+    (path,) = out.glob("calibration-*.json")
+    calibration = json.loads(path.read_text())
     calibration["provenance"]["seeds"][0] = 2**32 + 5  # a test-split seed
     (tmp_path / "tuned.calibration.json").write_text(json.dumps(calibration))
     method = yaml.safe_load(MOMENTUM.read_text())

@@ -51,7 +51,9 @@ def write_scorecard(
         "kind": method.kind,
         "method_keys": method.overrides,
     }
-    calibration = out / "calibration.json"
+    from anat_mj.bench.runner import calibration_file
+
+    calibration = calibration_file(out, suite, method)
     if calibration.is_file():
         seeds = json.loads(calibration.read_text())["provenance"]["seeds"]
         card["calibration"] = {"split": "train", "seeds": len(seeds), "first": min(seeds),

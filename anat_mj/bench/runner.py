@@ -3,7 +3,8 @@ machinery (batched, resumable, on Dask where asked), then its scorecard written.
 
 Layout of the output folder::
 
-    <out>/calibration.json   the detector's thresholds, from the train split (if made)
+    <out>/calibration-<key>.json  the detector's thresholds, from the train split (if
+                             made; the key hashes the suite's content and the method)
     <out>/runs/              the sweep directory of the split's runs (results.parquet)
     <out>/scorecard.json     the figures (identical for identical runs)
     <out>/scorecard.md       the same as tables
@@ -13,6 +14,7 @@ Layout of the output folder::
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +24,13 @@ from anat_mj.bench.method import Method
 from anat_mj.bench.suite import Suite, SuiteError, split_of_seed
 from anat_mj.errors import UsageError
 
-__all__ = ["BenchOptions", "calibrate_method", "run_bench", "split_sweep"]
+__all__ = [
+    "BenchOptions",
+    "calibrate_method",
+    "calibration_file",
+    "run_bench",
+    "split_sweep",
+]
 
 
 @dataclass
@@ -51,7 +59,7 @@ def calibrate_method(suite: Suite, method: Method, out: Path, jobs: int | None) 
     from anat_mj.analysis.calibrate import calibrate_mapping
 
     overrides = copy.deepcopy(method.overrides)
-    target = out / "calibration.json"
+    target = calibration_file(out, suite, method)
     if method.needs_calibration:
         if not target.is_file():
             data = {**copy.deepcopy(suite.base), **copy.deepcopy(overrides)}
@@ -72,6 +80,14 @@ def calibrate_method(suite: Suite, method: Method, out: Path, jobs: int | None) 
     for d in _detectors(overrides) if "fdi" in overrides else []:
         _check_calibration_seeds(d.get("calibration"), method)
     return overrides
+
+
+def calibration_file(out: Path, suite: Suite, method: Method) -> Path:
+    """Where the benchmark keeps the thresholds it calibrated: named by what they
+    depend on (the suite's content and the method's keys), so that a changed method
+    is calibrated afresh and a resumed one reuses its file."""
+    key = json.dumps([suite.content_hash, method.overrides], sort_keys=True, default=str)
+    return out / f"calibration-{hashlib.sha256(key.encode()).hexdigest()[:12]}.json"
 
 
 def _check_calibration_seeds(path: Any, method: Method) -> None:
