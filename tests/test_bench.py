@@ -24,6 +24,7 @@ MOMENTUM = SUITES / "methods" / "momentum.yaml"
 #: version (a new file), never this hash.
 COMMITTED = {
     "fdi-anat5-v1": "09add783d3435319fe45e3e2952f19b2ab2295ea3a4bbc7f6cf020de79062f94",
+    "ftc-anat5-v1": "9c458bd243e42baf24048ff0fcdfcf97947d92a450223f12dcbb25c82265248e",
 }
 
 
