@@ -154,7 +154,10 @@ def test_the_scorecard_counts_equal_the_per_run_rows(tiny_bench):
     # the fault-free time of a faulty run is its time before the onset, after startup
     fault_run = next(r for r in faulty if r["fault0.onset"] is not None)
     assert fault_run["fault_free_time"] == pytest.approx(2.5 - 1.0)
-    pos = [r["fault0.peak_score"] for r in faulty if r["fault0.peak_score"] is not None]
+    # a fault-free run is scored from its drawn onset, as long a window as a faulty run's
+    free = [r for r in rows if r["name"].startswith("fault_free")]
+    assert {r["output.score_from"] for r in free} == {2.5}
+    pos = [r["fault0.detection_score"] or 0.0 for r in faulty]
     neg = [r["fault_free_peak_score"] or 0.0 for r in rows if r["name"].startswith("fault_free")]
     assert card["threshold_free"]["all"]["auroc"] == auroc(pos, neg)
     truth = {f"actuator/{j}": f"actuator/{j}" for j in ("q2", "q3")}

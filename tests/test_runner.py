@@ -81,6 +81,7 @@ def test_examples_write_the_contract_files(tmp_path, example):
             "isolation_delay",
             "residuals_fired",
             "peak_score",  # anat_mj/record/scores.py
+            "detection_score",
             # fault tolerance (anat_mj/record/recovery.py)
             "peak_deviation",
             "tool_peak_deviation",

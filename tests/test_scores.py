@@ -43,6 +43,9 @@ def test_synthetic_columns_give_the_analytic_scores():
     assert out["fault_free_alarms"] == 0  # no alarm column: nothing in alarm
     assert out["fault_free_peak_score"] == pytest.approx(0.8)
     assert out["peak_score"] == {"f": pytest.approx(6.0)}
+    assert out["detection_score"] == {"f": pytest.approx(6.0)}  # the one residual
+    later = run_scores(columns, [], rows, 1e-3, persistence=0.02, startup=0.1, score_from=0.7)
+    assert later["fault_free_peak_score"] == pytest.approx(6.0)  # no fault: from 0.7 s
 
 
 #: (magnitude [N·m], seed, a fixed threshold or None for the calibrated ones): runs

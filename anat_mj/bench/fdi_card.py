@@ -151,33 +151,29 @@ def _isolation(faulty: list[tuple[dict[str, Any], Case]]) -> dict[str, Any]:
 
 
 def _areas(faulty: list[tuple[dict[str, Any], Case]], negatives: list[float]) -> dict[str, Any]:
-    """AUROC and AUPRC per class and over every fault the method can see, per run: a
-    faulty run's peak score against the fault-free runs' (anat_mj/record/scores.py).
-    A run whose fault no residual of the method can see (no bank isolates its target)
-    has no score; a class of such runs has no areas (``covered`` false)."""
-    by_class: dict[str, list[float | None]] = defaultdict(list)
+    """Detection AUROC and AUPRC per class and over every fault, per run: a faulty
+    run's detection score (every residual, from its onset) against the fault-free
+    runs' (every residual, from their drawn onset: windows of the same length;
+    anat_mj/record/scores.py)."""
+    by_class: dict[str, list[float]] = defaultdict(list)
     for row, case in faulty:
-        by_class[case.fault_class].append(row.get("fault0.peak_score"))
-    seen = [float(s) for scores in by_class.values() for s in scores if s is not None]
+        by_class[case.fault_class].append(_score(row.get("fault0.detection_score")))
+    every = [s for scores in by_class.values() for s in scores]
     out = {
         "unit": "per run",
+        "score": "detection_score: every residual, from the onset (the drawn onset in a "
+        "fault-free run)",
         "negatives": len(negatives),
         "all": {
-            "runs": len(seen),
-            "auroc": auroc(seen, negatives),
-            "auprc": auprc(seen, negatives),
+            "runs": len(every),
+            "auroc": auroc(every, negatives),
+            "auprc": auprc(every, negatives),
         },
-        "per_class": {},
+        "per_class": {
+            cls: {"runs": len(s), "auroc": auroc(s, negatives), "auprc": auprc(s, negatives)}
+            for cls, s in by_class.items()
+        },
     }
-    for cls, scores in by_class.items():
-        mine = [float(s) for s in scores if s is not None]
-        covered = bool(mine)
-        out["per_class"][cls] = {
-            "runs": len(scores),
-            "covered": covered,
-            "auroc": auroc(mine, negatives) if covered else None,
-            "auprc": auprc(mine, negatives) if covered else None,
-        }
     return out
 
 

@@ -118,16 +118,10 @@ def render_markdown(card: dict[str, Any]) -> str:
         "| --- | --- | --- | --- |",
     ]
     for cls, a in tf["per_class"].items():
-        areas = (
-            f"{_fmt(a['auroc'])} | {_fmt(a['auprc'])}" if a["covered"] else "not seen | not seen"
-        )
-        lines.append(f"| {cls} | {a['runs']} | {areas} |")
-    lines.append(f"| all it sees | {tf['all']['runs']} | {_fmt(tf['all']['auroc'])} | "
+        lines.append(f"| {cls} | {a['runs']} | {_fmt(a['auroc'])} | {_fmt(a['auprc'])} |")
+    lines.append(f"| all | {tf['all']['runs']} | {_fmt(tf['all']['auroc'])} | "
                  f"{_fmt(tf['all']['auprc'])} |")  # fmt: skip
-    lines += [
-        "",
-        "Not seen: no residual of the method isolates that target (its runs have no score).",
-    ]
+    lines += ["", f"Score: {tf['score']}."]
     md = card["min_detectable"]
     lines += ["", f"## Minimum detectable fault ({md['rule']})", ""]
     if not md["false_alarm_rule_met"]:
@@ -172,9 +166,8 @@ def _plots(out: Path, suite: Suite, rows: list[dict[str, Any]], card: dict[str, 
                     if cases[r["name"]].target is None])  # fmt: skip
     fig, ax = plt.subplots(figsize=(5, 5))
     for target in ("sensor", "actuator", "component"):
-        pos = np.array([r["fault0.peak_score"] for r in ok
-                        if cases[r["name"]].target == target
-                        and r.get("fault0.peak_score") is not None])  # fmt: skip
+        pos = np.array([r.get("fault0.detection_score") or 0.0 for r in ok
+                        if cases[r["name"]].target == target])  # fmt: skip
         if pos.size and neg.size:
             levels = np.unique(np.concatenate([pos, neg, [np.inf]]))[::-1]
             fpr = [(neg >= x).mean() for x in levels]

@@ -118,6 +118,8 @@ def split_sweep(suite: Suite, method: Method, split: str, overrides: dict[str, A
             "name": [case.id for case, _, _ in runs],
             "faults": [[f] if (f := case.fault(onset)) else [] for case, _, onset in runs],
             "seed": [seed for _, seed, _ in runs],
+            # a fault-free run is scored from its drawn onset on, as a faulty one is
+            "output.score_from": [None if c.target else onset for c, _, onset in runs],
         },
     }
     return parse_sweep(data, f"{suite.source} [{split}]", Path(suite.source).parent)

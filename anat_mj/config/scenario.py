@@ -346,6 +346,9 @@ class Output(BaseModel):
     #: fault-free run's on the same seed, as ``anat-mj bench`` passes it); None: the
     #: run's own pre-fault band (docs/metrics.md, "Fault tolerance").
     recovery_band: dict[str, Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = None
+    #: Start [s] of the fault-free peak score's window (default: the detector's
+    #: startup); the benchmark sets a fault-free run's drawn onset (record/scores.py).
+    score_from: float | None = Field(None, ge=0, allow_inf_nan=False)
 
 
 class Scenario(BaseModel):

@@ -75,13 +75,15 @@ def run_summary(
         )
     )
     scores = run_scores(
-        columns, started, summary["residual_signatures"], loop.period, *detector_timing(s)
-    )
+        columns, started, summary["residual_signatures"], loop.period, *detector_timing(s),
+        score_from=s.output.score_from,
+    )  # fmt: skip
     summary["fault_free_time"] = scores["fault_free_time"]
     summary["fault_free_alarms"] = scores["fault_free_alarms"]
     summary["fault_free_peak_score"] = scores["fault_free_peak_score"]
     for fid, peak in scores["peak_score"].items():
         summary["metrics"][fid]["peak_score"] = peak
+        summary["metrics"][fid]["detection_score"] = scores["detection_score"][fid]
     for f in loop.faults:  # a trigger that never fired: no fault, for every metric
         summary["metrics"].setdefault(str(f.id), dict(NOT_TRIGGERED))
     return summary
@@ -106,6 +108,7 @@ NOT_TRIGGERED: dict[str, Any] = {
     "isolation_delay": None,
     "residuals_fired": [],
     "peak_score": None,
+    "detection_score": None,
     "peak_deviation": None,
     "tool_peak_deviation": None,
     "recovery_time": None,

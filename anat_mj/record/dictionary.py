@@ -106,6 +106,7 @@ RESULTS: tuple[Entry, ...] = (
         "fault_free_time", "s", "time from the detector's startup to the first onset (or the end)"
     ),
     Entry("fault_free_alarms", "-", "alarm onsets in that time (the benchmark's false alarms)"),
+    Entry("output.score_from", "s", "start of the fault-free peak score's window (bench)"),
     Entry(
         "fault_free_peak_score",
         "-",
@@ -135,6 +136,11 @@ RESULTS: tuple[Entry, ...] = (
     Entry("fault<i>.isolation_correct", "-", "whether that isolation names this fault"),
     Entry("fault<i>.isolation_delay", "s", "isolation − onset (null if not isolated)"),
     Entry("fault<i>.residuals_fired", "-", "residuals in alarm while it was on (list)"),
+    Entry(
+        "fault<i>.detection_score",
+        "-",
+        "largest threshold multiple at which any residual alarms while it is on",
+    ),
     Entry(
         "fault<i>.peak_score",
         "-",

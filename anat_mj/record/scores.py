@@ -59,8 +59,9 @@ def run_scores(
     period: float,
     persistence: float = 0.0,
     startup: float = 0.0,
+    score_from: float | None = None,
 ) -> dict[str, Any]:
-    """The summary's fault-free figures and per fault id its ``peak_score``.
+    """The summary's fault-free figures and per fault id its scores.
 
     The fault-free ticks are those from the detector's ``startup`` on and before the
     first fault's onset (every tick from startup on in a run without faults): after an
@@ -81,13 +82,19 @@ def run_scores(
         Control period [s].
     persistence, startup : float
         The detector's persistence and startup [s].
+    score_from : float, optional
+        Where the fault-free peak score's window starts [s] (default ``startup``):
+        the benchmark sets a fault-free run's drawn onset, so that its window is as
+        long as a faulty run's from its onset.
 
     Returns
     -------
     dict
         ``fault_free_time`` [s], ``fault_free_alarms`` (rising edges of "some
-        residual in alarm" on those ticks), ``fault_free_peak_score`` and
-        ``peak_score`` (fault id → score, None where no residual can see it).
+        residual in alarm" on those ticks), ``fault_free_peak_score`` (every
+        residual, from ``score_from`` on), and per fault id ``peak_score`` (its
+        signature residuals: the detection as credited; None where no residual can
+        see it) and ``detection_score`` (every residual: whether anything alarms).
     """
     t = np.asarray(columns["t"])
     residuals = [k.removeprefix("residual.") for k in columns if k.startswith("residual.")]
@@ -101,11 +108,15 @@ def run_scores(
     }
     s = normalised_residuals(columns, residuals)
     window = max(1, math.ceil(persistence / period - 1e-9))
-    out["fault_free_peak_score"] = peak_score(s, quiet, window)
+    scored = quiet if score_from is None else quiet & (t >= score_from - 1e-12)
+    out["fault_free_peak_score"] = peak_score(s, scored, window)
     peaks: dict[str, float | None] = {}
+    anything: dict[str, float | None] = {}
     for f in faults:
         on = (t >= f.onset - 1e-12) & (t < (math.inf if f.end is None else f.end))
         own = [residuals.index(r) for r in signature_residuals(f, residuals, residual_rows)]
         peaks[str(f.id)] = peak_score(s[:, own], on, window)
+        anything[str(f.id)] = peak_score(s, on, window)
     out["peak_score"] = peaks
+    out["detection_score"] = anything
     return out
