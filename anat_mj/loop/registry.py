@@ -2,10 +2,10 @@
 
 Built-in names: controllers ``pd``, ``computed_torque``, ``smc_ftc``,
 ``stw_sosm_ftc`` and the passive ``smc`` and ``stw_sosm``; observers ``hgo``,
-``hgo_exp``, ``stw_uio``, ``stw_tosmo``, ``momentum``; detector ``threshold``. A user's class is
-named ``package.module:ClassName`` and must derive from the matching base in
-:mod:`anat_mj.stages` (docs/extending.md). Its module is looked for next to the
-scenario file first, then on the Python path.
+``hgo_exp``, ``stw_uio``, ``stw_tosmo``, ``momentum``, ``kalman``; detector
+``threshold``. A user's class is named ``package.module:ClassName`` and must derive
+from the matching base in :mod:`anat_mj.stages` (docs/extending.md). Its module is
+looked for next to the scenario file first, then on the Python path.
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """Observers of thesis chapters 3 and 4, as vectorised banks (DOS or GOS), and the
-generalized-momentum residual (``momentum``, De Luca & Mattone 2003).
+generalized-momentum residual (``momentum``, De Luca & Mattone 2003), and an extended
+Kalman filter's innovation test (``kalman``).
 
 ``OBSERVERS`` maps the scenario names to the classes; see docs/observers.md.
 """
@@ -14,6 +15,7 @@ from anat_mj.observers.gains import (
     vandermonde_gains,
 )
 from anat_mj.observers.hgo import ExponentialHighGainObserver, HighGainObserver
+from anat_mj.observers.kalman import KalmanObserver
 from anat_mj.observers.momentum import MomentumObserver
 from anat_mj.observers.sliding import SuperTwistingTOSMO, SuperTwistingUIO
 from anat_mj.stages import Observer
@@ -24,6 +26,7 @@ OBSERVERS: dict[str, type[Observer]] = {
     "stw_uio": SuperTwistingUIO,
     "stw_tosmo": SuperTwistingTOSMO,
     "momentum": MomentumObserver,
+    "kalman": KalmanObserver,
 }
 
 __all__ = [
@@ -31,6 +34,7 @@ __all__ = [
     "BankObserver",
     "ExponentialHighGainObserver",
     "HighGainObserver",
+    "KalmanObserver",
     "MomentumObserver",
     "SuperTwistingTOSMO",
     "SuperTwistingUIO",
