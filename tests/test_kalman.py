@@ -18,6 +18,7 @@ from test_observers_sim import DT, nominal, run_observer, simulate
 
 from anat_mj.analysis.thesis_fdi import THESIS_DIR, scaled
 from anat_mj.errors import ScenarioError
+from anat_mj.fdi.thresholds import load_calibration
 from anat_mj.loop.batch import run_batch
 from anat_mj.loop.runner import run_scenario
 from anat_mj.loop.validate import parse_scenario
@@ -115,6 +116,11 @@ def _free_run(seed: int, duration: float, **observer):
     data = scaled(FREE, duration)
     data["seed"] = seed
     data["fdi"]["observer"] = {"type": "kalman_probe:ProbeKalman", **observer}
+    # the committed calibration's thresholds as numbers: its fingerprint names the
+    # built-in type, and the loader rightly calls it stale for the probe
+    det = data["fdi"]["detector"]
+    names = [f"kalman.tau{j}" for j in range(1, 6)]
+    det["threshold"] = load_calibration(det.pop("calibration"), names).tolist()
     kalman_probe.clear()
     res = run_scenario(parse_scenario(data, str(FREE)))
     nu = np.array(kalman_probe.NU)[STARTUP:, 0]
