@@ -9,7 +9,10 @@ calibration (scenarios/thesis/ch3_{momentum,kalman}_fault_free.calibration.json)
 A fault on another joint: ``--joint q2 --magnitude 2`` (the q3 scenario with its
 fault moved; 50 N is the lift's 10 %). ``--cost`` times both observers' updates
 instead (process time per tick and world, W = 1 and 8, on tests/test_observers_sim.py's
-recorded run: run from the repository root).
+recorded run: run from the repository root). ``--crosstalk 0.5 2 2 2 2`` prints, for
+that ``process_noise``, each rotary fault's residual and the other joints' largest
+residual after the onset over their fault-free 8 s maximum (seed 0; no detector:
+threshold 100), and the fault-free var(e_j/√S_jj).
 """
 
 from __future__ import annotations
@@ -25,12 +28,14 @@ import numpy as np
 
 from anat_mj.analysis.thesis_fdi import THESIS_DIR, run_one, scaled
 
-__all__ = ["cost", "main", "tasks"]
+__all__ = ["cost", "crosstalk", "main", "tasks"]
 
 OBSERVERS = ("momentum", "kalman")
 
 
 def _seeds(text: str) -> list[int]:
+    if text == "none":
+        return []
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))
 
@@ -75,10 +80,46 @@ def cost(ticks: int = 2000) -> None:
             print(f"W = {W}: {name} {ms:.4f} ms per tick and world")
 
 
+def _probe_run(sigma: list[float], joint: str | None, duration: float):
+    """(t, (T, 5) residuals, (T, 5) ν) of a ch3 run with the kalman probe observer."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    import kalman_probe
+
+    from anat_mj.loop.runner import run_scenario
+    from anat_mj.loop.validate import parse_scenario
+
+    path = THESIS_DIR / "ch3_kalman_actuator_q3.yaml"
+    data = scaled(path, duration)
+    if joint is None:
+        data.pop("faults")
+    else:
+        data["faults"][0]["joint"] = joint
+    data["fdi"]["observer"] = {"type": "kalman_probe:ProbeKalman", "process_noise": sigma}
+    data["fdi"]["detector"] = {"type": "threshold", "threshold": 100.0, "startup": 1.0}
+    kalman_probe.clear()
+    c = run_scenario(parse_scenario(data, str(path))).columns
+    R = np.stack([c[f"residual.kalman.tau{j}"] for j in range(1, 6)], axis=1)
+    return c["t"], R, np.array(kalman_probe.NU)[:, 0]
+
+
+def crosstalk(sigma: list[float]) -> None:
+    """Print the cross-talk figures of docs/observers.md for one process noise."""
+    t, R, nu = _probe_run(sigma, None, 8.0)
+    free = R[t > 1.0].max(axis=0)
+    print(f"process_noise {sigma}: fault-free max {free.round(2).tolist()}, "
+          f"var(nu) {nu[t > 1.0].var(axis=0).round(3).tolist()}")  # fmt: skip
+    for joint in ("q2", "q3", "q4", "q5"):
+        t, R, _ = _probe_run(sigma, joint, 4.0)
+        i, after = int(joint[1]) - 1, t >= 3.0
+        others = np.delete(R[after].max(axis=0) / free, i)
+        print(f"{joint} 2 N·m: own {R[t > 3.5, i].mean() / free[i]:.2f}x, others max "
+              f"{others.round(2).tolist()}x their fault-free max")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--fault-seeds", default="0-9", help="first-last (0-9)")
-    p.add_argument("--free-seeds", default="0-19", help="first-last (0-19)")
+    p.add_argument("--free-seeds", default="0-19", help="first-last (0-19), or none")
     p.add_argument("--fault-duration", type=float, default=6.0, help="[s] (6)")
     p.add_argument("--free-duration", type=float, default=40.0, help="[s] (40)")
     p.add_argument("--onset", type=float, default=3.0, help="[s] (3)")
@@ -86,9 +127,13 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--magnitude", type=float, default=2.0, help="[N or N·m] (2)")
     p.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--cost", action="store_true", help="time the updates instead")
+    p.add_argument("--crosstalk", type=float, nargs=5, help="cross-talk of a process noise")
     args = p.parse_args(argv)
     if args.cost:
         cost()
+        return
+    if args.crosstalk:
+        crosstalk(list(args.crosstalk))
         return
     plan = tasks(args)
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:

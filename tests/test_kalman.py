@@ -95,9 +95,9 @@ def reference_ekf(run: _Inputs, sw: np.ndarray, sy: np.ndarray, window: float, t
 
 
 def test_is_the_ekf_written_out_per_world():
-    """300 ticks of a plain-MuJoCo run with a 1 N·m fault on q3 from tick 150: every
+    """300 ticks of a plain-MuJoCo run with a 2 N·m fault on q3 from tick 150: every
     output equals the per-world EKF (mj_solveM against np.linalg.solve: rounding only)."""
-    run = _Inputs(simulate(3.0, actuator=(2, 1.0, 0.15)))
+    run = _Inputs(simulate(3.0, actuator=(2, 2.0, 0.15)))
     sw, sy = np.array(DEFAULT_PROCESS_NOISE), datasheet_noise(nominal().model)
     ticks = 300
     short = type("Run", (), {"t": run.t[:ticks], "y": run.y[:ticks], "tau": run.tau[:ticks]})
@@ -136,9 +136,9 @@ def test_fault_free_innovation_is_consistent_and_no_false_alarm():
     """Default noise and mismatch, seed 3, 5 s: ν_j = e_j/√S_jj has variance 1 within
     5 σ of the sample variance of N white unit normals (5 √(2/N) = 0.11 at N = 4000)
     plus 0.05 for what the white process noise does not model (the mismatch is a
-    slow force; measured 0.90–1.04 on seeds 0, 1), a lag-1 correlation under 0.15
-    (white: 1/√N = 0.016; measured −0.09 to 0.02), and E[NIS] = n = 5 within 0.3
-    (measured 4.8–4.9). With the committed calibration the run has no false alarm."""
+    slow force; measured 0.90–1.11 on seeds 0, 1), a lag-1 correlation under 0.15
+    (white: 1/√N = 0.016; measured −0.09 to 0.05), and E[NIS] = n = 5 within 0.3
+    (measured 4.8–5.0). With the committed calibration the run has no false alarm."""
     nu, nis, res = _free_run(3, 5.0)
     N = nu.shape[0]
     bound = 5 * math.sqrt(2 / N) + 0.05

@@ -46,10 +46,11 @@ from anat_mj.stages import Observer, ObserverOutput, OneWorld, ResidualSpec, wor
 
 __all__ = ["DEFAULT_PROCESS_NOISE", "KalmanObserver", "datasheet_noise"]
 
-#: σ_w [m/s² on the lift, rad/s² on the rotaries], per tick: measured on the fault-free
-#: ch3 runs as the smallest that keeps the filter consistent (var of e_j/√S_jj near 1,
-#: docs/observers.md); q5, the lightest link, sees the largest mismatch acceleration.
-DEFAULT_PROCESS_NOISE = (0.5, 1.0, 1.0, 1.0, 3.0)
+#: σ_w [m/s² on the lift, rad/s² on the rotaries], per tick: one value on every rotary
+#: joint (an anisotropic gain spreads a fault's transient onto the neighbours), the
+#: smallest that keeps q5, the lightest link, near consistent (var of e_j/√S_jj near 1
+#: on the fault-free ch3 runs, docs/observers.md).
+DEFAULT_PROCESS_NOISE = (0.5, 2.0, 2.0, 2.0, 2.0)
 #: Forward-difference step of the Jacobian [m or rad, m/s or rad/s].
 JACOBIAN_STEP = 1e-6
 #: Initial velocity standard deviation [m/s or rad/s] (the arm starts at rest).
