@@ -15,7 +15,8 @@ the ticks, that stands for what the model does not know (mismatch, friction). It
 given in acceleration, the same on the rotary joints, so that the filter's gain is
 alike on every joint and an unknown force on one joint, M⁻¹ f, is followed by the same
 lag in every direction (in joint-force space: no cross-talk); σ_w in joint-force units
-(M⁻¹ Σ M⁻¹) was measured to spread a q3 fault onto q2 and q4. Then
+(M⁻¹ Σ M⁻¹), or a larger value on q5 alone, was measured to spread a fault's
+transient onto the neighbours. Then
 e = y − q⁻, S = P⁻_qq + R, K = P⁻Hᵀ S⁻¹, x ← x⁻ + K e, P ← (I − KH) P⁻ (I − KH)ᵀ + K R Kᵀ.
 
 The innovation test is in joint-force coordinates: u = M K_q̇ e / dt [N or N·m] is the
