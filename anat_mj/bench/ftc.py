@@ -20,7 +20,7 @@ import numpy as np
 from anat_mj.bench.method import Method
 from anat_mj.bench.suite import Case, Suite
 
-__all__ = ["RECOVERY_TARGET", "VARIANTS", "ftc_scorecard", "ftc_sweeps"]
+__all__ = ["RECOVERY_TARGET", "VARIANTS", "WHY", "ftc_scorecard", "ftc_sweeps", "twin_bands"]
 
 #: The recovery time the issue asks of abrupt actuator faults of >= 10 % of the limit [s].
 RECOVERY_TARGET = 0.5
@@ -154,27 +154,56 @@ def ftc_scorecard(
     }
 
 
+#: Why a class of abrupt actuator faults is outside the 0.5 s target where it is.
+WHY = {
+    "actuator.stuck": "the joint's only actuator is frozen: no joint-space law can move it "
+    "(the task-space answer is the brake and the redundant trunk, docs/task.md)",
+    "actuator.float": "the joint's only actuator is lost: no joint-space law can hold it "
+    "(the task-space answer is the brake and the redundant trunk, docs/task.md)",
+    "actuator.loss_of_effectiveness": "a share of the command, not of the limit: the "
+    "lost torque is small where the command is, and is judged against the same tight band",
+}
+
+
 def _target(suite: Suite, groups: dict, cases: dict[str, Case]) -> dict[str, Any]:
-    """Per joint, the method's abrupt actuator runs: the share recovered within 0.5 s,
-    the longest recovery, and why the others did not (their recovery status)."""
-    out: dict[str, Any] = {"target_s": RECOVERY_TARGET, "per_joint": {}}
+    """Per joint, the method's abrupt actuator bias runs (the faults of >= 10 % of the
+    force limit): the share recovered within 0.5 s and the longest recovery; and, per
+    other actuator class, how its runs ended and why it is outside the target."""
+    out: dict[str, Any] = {"target_s": RECOVERY_TARGET, "per_joint": {}, "other_classes": {}}
     for (cls, joint), by_variant in sorted(groups.items()):
         if not cls.startswith("actuator."):
             continue
         rows = [r for r in by_variant.get("method", [])
                 if cases[r["name"].partition("#")[0]].profile == "abrupt"]  # fmt: skip
+        if cls != "actuator.bias":
+            other = out["other_classes"].setdefault(cls, {"why": WHY.get(cls), "status": {}})
+            for r in rows:
+                key = _status(r)
+                other["status"][key] = other["status"].get(key, 0) + 1
+            continue
         entry = out["per_joint"].setdefault(joint, {"runs": 0, "within": 0, "longest": None,
-                                                    "misses": defaultdict(int)})  # fmt: skip
+                                                    "misses": {}})  # fmt: skip
         for r in rows:
             entry["runs"] += 1
-            t = r.get("fault0.recovery_time")
-            if r.get("fault0.recovery_status") == "recovered" and t <= RECOVERY_TARGET:
+            key = _status(r)
+            if key == "recovered":
                 entry["within"] += 1
             else:
-                entry["misses"][f"{cls}: {r.get('fault0.recovery_status')}"] += 1
+                entry["misses"][key] = entry["misses"].get(key, 0) + 1
+            t = r.get("fault0.recovery_time")
             if t is not None:
                 entry["longest"] = max(entry["longest"] or 0.0, float(t))
-    for entry in out["per_joint"].values():
-        entry["misses"] = dict(sorted(entry["misses"].items()))
+    for block in (*out["per_joint"].values(), *out["other_classes"].values()):
+        for key in ("misses", "status"):
+            if key in block:
+                block[key] = dict(sorted(block[key].items()))
     out["met"] = all(e["within"] == e["runs"] for e in out["per_joint"].values())
     return out
+
+
+def _status(row: dict[str, Any]) -> str:
+    """``recovered`` (within the target), ``recovered later``, or the recovery status."""
+    status = str(row.get("fault0.recovery_status"))
+    if status == "recovered":
+        return "recovered" if row["fault0.recovery_time"] <= RECOVERY_TARGET else "recovered later"
+    return status

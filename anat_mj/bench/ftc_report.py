@@ -63,14 +63,30 @@ def ftc_markdown(card: dict[str, Any]) -> str:
     verdict = "met" if target["met"] else "not met"
     lines += [
         "",
-        f"## Abrupt actuator faults: recovery within {target['target_s']:g} s ({verdict})",
+        f"## Abrupt actuator biases (10 % and 20 % of the force limit): recovery within "
+        f"{target['target_s']:g} s ({verdict})",
         "",
-        "| joint | runs | within | longest recovery [s] | the others (class: status) |",
+        "| joint | runs | within | longest recovery [s] | the others (status) |",
         "| --- | --- | --- | --- | --- |",
     ]
     for joint, e in target["per_joint"].items():
         misses = "; ".join(f"{k} ×{v}" for k, v in e["misses"].items()) or "–"
         lines.append(f"| {joint} | {e['runs']} | {e['within']} | {_fmt(e['longest'])} | {misses} |")
+    if target["other_classes"]:
+        lines += ["", "The other abrupt actuator faults, every joint:", "",
+                  "| class | how the runs ended | why |", "| --- | --- | --- |"]  # fmt: skip
+        for cls, block in target["other_classes"].items():
+            ended = "; ".join(f"{k} ×{v}" for k, v in block["status"].items())
+            lines.append(f"| {cls} | {ended} | {block['why'] or '–'} |")
+    controller = (card.get("method_keys") or {}).get("controller") or {}
+    if controller.get("compensation") == "always":
+        lines += [
+            "",
+            "This controller compensates f̂ on every joint from t = 0 (`compensation: "
+            "always`): that is its law, not a supervisor response, so `response: none` runs "
+            "the same law and gives the same figures. Compare it with the plain "
+            "controllers' `none` columns instead.",
+        ]
     return "\n".join(lines) + "\n"
 
 
