@@ -19,6 +19,8 @@ or a :class:`~anat_mj.stages.Controller` (docs/benchmark.md).
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,7 +28,7 @@ from typing import Any
 from anat_mj.bench.suite import SuiteError
 from anat_mj.config.scenario import read_yaml, resolve_relative_files
 
-__all__ = ["KINDS", "METHOD_KEYS", "Method", "load_method"]
+__all__ = ["KINDS", "METHOD_KEYS", "Method", "calibration_file", "load_method"]
 
 #: What a method may be, and the suite kind that scores it.
 KINDS = {"detector": "fdi", "controller": "ftc"}
@@ -150,3 +152,11 @@ def _from_class(spec: str) -> Method:
         f"controller{why}; expected a subclass of anat_mj.stages.Observer (a detector) or "
         "anat_mj.stages.Controller (a controller), or a method file"
     )
+
+
+def calibration_file(out: Path, suite: Any, method: Method) -> Path:
+    """Where the benchmark keeps the thresholds it calibrated: named by what they
+    depend on (the suite's content and the method's keys), so that a changed method
+    is calibrated afresh and a resumed one reuses its file."""
+    key = json.dumps([suite.content_hash, method.overrides], sort_keys=True, default=str)
+    return out / f"calibration-{hashlib.sha256(key.encode()).hexdigest()[:12]}.json"

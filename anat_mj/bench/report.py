@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from anat_mj.bench.method import Method
+from anat_mj.bench.method import Method, calibration_file
 from anat_mj.bench.suite import Suite
 
 __all__ = ["render_markdown", "write_scorecard"]
@@ -51,8 +51,6 @@ def write_scorecard(
         "kind": method.kind,
         "method_keys": method.overrides,
     }
-    from anat_mj.bench.runner import calibration_file
-
     calibration = calibration_file(out, suite, method)
     if calibration.is_file():
         seeds = json.loads(calibration.read_text())["provenance"]["seeds"]

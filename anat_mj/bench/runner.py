@@ -14,20 +14,18 @@ Layout of the output folder::
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from anat_mj.bench.method import Method
+from anat_mj.bench.method import Method, calibration_file
 from anat_mj.bench.suite import Suite, SuiteError, split_of_seed
 from anat_mj.errors import UsageError
 
 __all__ = [
     "BenchOptions",
     "calibrate_method",
-    "calibration_file",
     "run_bench",
     "split_sweep",
 ]
@@ -80,14 +78,6 @@ def calibrate_method(suite: Suite, method: Method, out: Path, jobs: int | None) 
     for d in _detectors(overrides) if "fdi" in overrides else []:
         _check_calibration_seeds(d.get("calibration"), method)
     return overrides
-
-
-def calibration_file(out: Path, suite: Suite, method: Method) -> Path:
-    """Where the benchmark keeps the thresholds it calibrated: named by what they
-    depend on (the suite's content and the method's keys), so that a changed method
-    is calibrated afresh and a resumed one reuses its file."""
-    key = json.dumps([suite.content_hash, method.overrides], sort_keys=True, default=str)
-    return out / f"calibration-{hashlib.sha256(key.encode()).hexdigest()[:12]}.json"
 
 
 def _check_calibration_seeds(path: Any, method: Method) -> None:

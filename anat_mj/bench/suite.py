@@ -48,6 +48,7 @@ __all__ = [
     "Suite",
     "SuiteError",
     "load_suite",
+    "resolve_suite",
     "split_of_seed",
     "suites_dir",
 ]
@@ -352,3 +353,21 @@ def _class_cases(
                     magnitude=magnitude, profile=profile, params=dict(params),
                 ))  # fmt: skip
     return out
+
+
+def resolve_suite(name: str) -> Path:
+    """A suite file: a path, or the name of a suite in the suites folder
+    (``fdi-anat5-v1``, with or without ``.yaml``).
+
+    Raises:
+        SuiteError: Neither, with the suites there are.
+    """
+    path = Path(name)
+    if path.is_file():
+        return path
+    folder = suites_dir()
+    candidate = folder / (name if name.endswith(".yaml") else f"{name}.yaml")
+    if candidate.is_file():
+        return candidate
+    known = sorted(p.stem for p in folder.glob("*.yaml"))
+    raise SuiteError(f"suite {name!r}: no such file or suite; expected a path or one of {known}")

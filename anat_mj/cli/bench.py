@@ -10,36 +10,16 @@ from typing import Any
 
 from anat_mj.cli.common import EXIT_OK
 
-__all__ = ["add_parsers", "cmd_bench", "resolve_suite"]
+__all__ = ["add_parsers", "cmd_bench"]
 
 EXIT_INTERRUPTED = 130
-
-
-def resolve_suite(name: str) -> Path:
-    """A suite file: a path, or the name of a suite in the suites folder
-    (``fdi-anat5-v1``, with or without ``.yaml``).
-
-    Raises:
-        SuiteError: Neither, with the suites there are.
-    """
-    from anat_mj.bench.suite import SuiteError, suites_dir
-
-    path = Path(name)
-    if path.is_file():
-        return path
-    folder = suites_dir()
-    candidate = folder / (name if name.endswith(".yaml") else f"{name}.yaml")
-    if candidate.is_file():
-        return candidate
-    known = sorted(p.stem for p in folder.glob("*.yaml"))
-    raise SuiteError(f"suite {name!r}: no such file or suite; expected a path or one of {known}")
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Load the suite and the method, run the split, write the scorecard."""
     from anat_mj.bench.method import load_method
     from anat_mj.bench.runner import BenchOptions, run_bench
-    from anat_mj.bench.suite import SPLITS, SuiteError, load_suite
+    from anat_mj.bench.suite import SPLITS, SuiteError, load_suite, resolve_suite
 
     try:
         suite = load_suite(resolve_suite(args.suite))

@@ -493,6 +493,12 @@ def resolve_relative_files(data: dict[str, Any], base: Path) -> None:
     if _names_a_plugin(data):
         add_scenario_dir(base)
     fdi = data.get("fdi")
+    observers = fdi.get("observer") if isinstance(fdi, dict) else None
+    for observer in observers if isinstance(observers, list) else [observers]:
+        # a learned observer's weights file (anat_mj/observers/learned.py)
+        model = observer.get("model") if isinstance(observer, dict) else None
+        if isinstance(model, str) and not Path(model).is_absolute():
+            observer["model"] = str(base / model)
     detectors = fdi.get("detector") if isinstance(fdi, dict) else None
     for detector in detectors if isinstance(detectors, list) else [detectors]:
         if isinstance(detector, dict) and isinstance(detector.get("calibration"), str):

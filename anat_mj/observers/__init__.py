@@ -16,6 +16,7 @@ from anat_mj.observers.gains import (
 )
 from anat_mj.observers.hgo import ExponentialHighGainObserver, HighGainObserver
 from anat_mj.observers.kalman import KalmanObserver
+from anat_mj.observers.learned import LearnedObserver
 from anat_mj.observers.momentum import MomentumObserver
 from anat_mj.observers.sliding import SuperTwistingTOSMO, SuperTwistingUIO
 from anat_mj.stages import Observer
@@ -27,6 +28,7 @@ OBSERVERS: dict[str, type[Observer]] = {
     "stw_tosmo": SuperTwistingTOSMO,
     "momentum": MomentumObserver,
     "kalman": KalmanObserver,
+    "learned": LearnedObserver,
 }
 
 __all__ = [
@@ -35,6 +37,7 @@ __all__ = [
     "ExponentialHighGainObserver",
     "HighGainObserver",
     "KalmanObserver",
+    "LearnedObserver",
     "MomentumObserver",
     "SuperTwistingTOSMO",
     "SuperTwistingUIO",
