@@ -89,8 +89,11 @@ def train(suite: Suite, out: Path, jobs: int | None = None, every: int = 10) -> 
     n = phi.shape[1]
     mean = phi.mean(axis=0)
     scale = phi.std(axis=0) + 1e-12
-    weights, bias = np.zeros((n, len(FEATURES))), np.zeros(n)
+    # a joint without a fault in the training set says "no fault" (p = σ(−20) ≈ 2e-9)
+    weights, bias = np.zeros((n, len(FEATURES))), np.full(n, -20.0)
     for j in range(n):
+        if not labels[:, j].any():
+            continue
         x = (phi[:, j, :] - mean[j]) / scale[j]
         fit = LogisticRegression(class_weight="balanced", max_iter=1000).fit(x, labels[:, j])
         weights[j], bias[j] = fit.coef_[0], fit.intercept_[0]
