@@ -109,6 +109,26 @@ def test_a_blip_out_of_the_band_restarts_the_hold():
     assert m["recovery_time"] == c["t"][blip + 1] - ONSET
 
 
+def test_an_error_that_leaves_the_band_after_a_held_stretch_has_not_recovered():
+    """Recovered means back in the band for good: a joint that stays inside for the
+    first 0.5 s after the onset (its error still small) and then drifts out, as a
+    stuck joint does while its reference moves away, is never recovered; a late
+    excursion out and back restarts the recovery at the return."""
+    c = synthetic(10_000)
+    t = c["t"]
+    drift = np.where(t >= ONSET, 1e-3 * (t - ONSET) ** 2, 0.0)  # inside until ~1.4 s
+    c["q.q3"] = np.where(t >= ONSET, -drift, c["q.q3"])
+    c["y.q3"] = c["q.q3"] + 1e-5 * np.where(np.arange(t.size) % 2, 1.0, -1.0)
+    _, m = figures(c)
+    assert m["recovery_status"] == "never_recovered" and m["recovery_time"] is None
+    c = synthetic(10_000)
+    k = crossing_tick(2e-3)
+    late = 3000 + k + 2000  # out of the band 2 s after it came back, for one tick
+    c["q.q3"][late] = 0.01
+    _, m = figures(c)
+    assert m["recovery_time"] == c["t"][late + 1] - ONSET
+
+
 def test_the_fault_end_closes_the_window():
     k = crossing_tick(2e-3)
     end = ONSET + (k + HOLD_TICKS - 1) * DT - DT / 2  # one tick short of the hold

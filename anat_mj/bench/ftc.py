@@ -4,7 +4,8 @@ and the fault-free run of every seed (docs/benchmark.md, "The FTC scorecard").
 Two sweeps: first the fault-free twin of every (case, seed), whose error band the
 summary reports (``recovery_band.band``); then the faulty runs, with the method's
 response and with ``supervisor.response: none``, each judged on its twin's band
-(``output.recovery_band``): recovered = back within 2× that band and held 0.5 s.
+(``output.recovery_band``): recovered = back within 2× that band for good (to the
+end, at least 0.5 s).
 """
 
 from __future__ import annotations
@@ -148,7 +149,8 @@ def ftc_scorecard(
         "runs": len(rows),
         "fault_free_twins": len(free_rows),
         "not_ok": not_ok,
-        "recovery_rule": "back within 2x the fault-free twin's error band, held 0.5 s",
+        "recovery_rule": "back within 2x the fault-free twin's error band and held there to "
+        "the end (at least 0.5 s)",
         "per_class": dict(per_class),
         "abrupt_actuator_target": _target(suite, groups, cases),
     }

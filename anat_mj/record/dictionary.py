@@ -158,7 +158,8 @@ RESULTS: tuple[Entry, ...] = (
         "fault<i>.recovery_time",
         "s",
         "first tick − onset from which its joint's |q_ref − q| stays within "
-        "recovery_band.limit for recovery_band.hold (null: see recovery_status)",
+        "recovery_band.limit to the end, for at least recovery_band.hold (null: see "
+        "recovery_status)",
     ),
     Entry(
         "fault<i>.recovery_status",

@@ -194,14 +194,16 @@ def recovery_band(
     }
 
 
-def _first_held(inside: np.ndarray, ticks: int) -> int | None:
-    """Index of the first tick from which ``inside`` stays True for ``ticks`` ticks
-    (all within the array), or None: the start of the first run of True that long."""
+def _held_to_end(inside: np.ndarray, ticks: int) -> int | None:
+    """Index of the first tick of the last run of True, where that run reaches the
+    array's end and is ``ticks`` long or more; else None. A joint that passes through
+    the band on its way out (a stuck joint the reference sweeps past, an error that
+    grows slowly from the onset) is not recovered: it must come back and stay."""
+    if not inside.size or not inside[-1]:
+        return None
     out = np.flatnonzero(~inside)
-    starts = np.r_[0, out + 1]
-    lengths = np.r_[out, inside.size] - starts
-    long_enough = np.flatnonzero(lengths >= ticks)
-    return int(starts[long_enough[0]]) if long_enough.size else None
+    start = int(out[-1]) + 1 if out.size else 0
+    return start if inside.size - start >= ticks else None
 
 
 def _per_joint(joints: Sequence[str], values: np.ndarray) -> dict[str, float]:
@@ -248,7 +250,7 @@ def _recovery(
     judged = recovery_joints(fault, joints)
     cols = [list(joints).index(j) for j in judged]
     inside = (np.abs(e[:, cols]) <= np.array([limit[j] for j in judged])).all(axis=1)
-    k = _first_held(inside, hold)
+    k = _held_to_end(inside, hold)
     if k is not None:
         return {
             "recovery_time": float(t[k] - fault.onset),
@@ -286,8 +288,9 @@ def fault_recovery(
     dict
         ``peak_deviation`` (per joint, max |e| [m or rad]); ``tool_peak_deviation``
         (max ‖tool − tool_ref‖ [m], None without tool columns); ``recovery_time``
-        (t_k − onset [s] of the first tick k from which |e| stays <= its limit for
-        HOLD s, all inside the window, on each of :func:`recovery_joints`);
+        (t_k − onset [s] of the first tick k from which |e| stays <= its limit to
+        the window's end, that stretch at least HOLD s long, on each of
+        :func:`recovery_joints`);
         ``recovery_status`` (``recovered``, ``never_recovered``, ``run_ended``,
         ``fault_ended`` or ``no_band``); ``rmse_after_recovery`` (per joint, from t_k
         to the window's end [m or rad]); ``control_effort`` (per joint, RMS τ_cmd
