@@ -5,10 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ftc_markdown", "ftc_plots"]
+__all__ = ["cell", "ftc_markdown", "ftc_plots"]
 
 
-def _fmt(value: Any, digits: int = 3) -> str:
+def cell(value: Any, digits: int = 3) -> str:
+    """A scorecard table cell: ``–`` for None, floats to ``digits`` significant digits."""
     if value is None:
         return "–"
     if isinstance(value, float):
@@ -39,24 +40,24 @@ def ftc_markdown(card: dict[str, Any]) -> str:
             m, n = f["method"], f["none"]
 
             def pair(key: str, stat: str, m: dict = m, n: dict = n) -> str:
-                return f"{_fmt(m[key][stat])} / {_fmt(n[key][stat])}"
+                return f"{cell(m[key][stat])} / {cell(n[key][stat])}"
 
             time = (
-                f"{_fmt(m['recovery_time']['median'])} ({_fmt(m['recovery_time']['max'])})"
-                f" / {_fmt(n['recovery_time']['median'])}"
+                f"{cell(m['recovery_time']['median'])} ({cell(m['recovery_time']['max'])})"
+                f" / {cell(n['recovery_time']['median'])}"
             )
             peak = (
-                f"{_fmt(m['peak_deviation']['median'])} ({_fmt(m['peak_deviation']['max'])})"
-                f" / {_fmt(n['peak_deviation']['median'])}"
+                f"{cell(m['peak_deviation']['median'])} ({cell(m['peak_deviation']['max'])})"
+                f" / {cell(n['peak_deviation']['median'])}"
             )
             effort = (
                 f"{pair('control_effort', 'median')} "
-                f"({_fmt(f['fault_free_control_effort']['median'])})"
+                f"({cell(f['fault_free_control_effort']['median'])})"
             )
             lines.append(
-                f"| {cls} | {joint} | {m['runs']} | {_fmt(m['recovered'])} / "
-                f"{_fmt(n['recovered'])} | {_fmt(m['within_target'])} / "
-                f"{_fmt(n['within_target'])} | {time} | {peak} | "
+                f"| {cls} | {joint} | {m['runs']} | {cell(m['recovered'])} / "
+                f"{cell(n['recovered'])} | {cell(m['within_target'])} / "
+                f"{cell(n['within_target'])} | {time} | {peak} | "
                 f"{pair('rmse_after_recovery_over_fault_free', 'median')} | {effort} |"
             )
     target = card["abrupt_actuator_target"]
@@ -71,7 +72,7 @@ def ftc_markdown(card: dict[str, Any]) -> str:
     ]
     for joint, e in target["per_joint"].items():
         misses = "; ".join(f"{k} ×{v}" for k, v in e["misses"].items()) or "–"
-        lines.append(f"| {joint} | {e['runs']} | {e['within']} | {_fmt(e['longest'])} | {misses} |")
+        lines.append(f"| {joint} | {e['runs']} | {e['within']} | {cell(e['longest'])} | {misses} |")
     if target["other_classes"]:
         lines += ["", "The other abrupt actuator faults, every joint:", "",
                   "| class | how the runs ended | why |", "| --- | --- | --- |"]  # fmt: skip

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from anat_mj.bench.ftc_report import cell
 from anat_mj.bench.method import Method, calibration_file
 from anat_mj.bench.suite import Suite
 
@@ -71,14 +72,6 @@ def write_scorecard(
     return card
 
 
-def _fmt(value: Any, digits: int = 3) -> str:
-    if value is None:
-        return "–"
-    if isinstance(value, float):
-        return f"{value:.{digits}g}"
-    return str(value)
-
-
 def render_markdown(card: dict[str, Any]) -> str:
     """The scorecard as markdown tables (docs/benchmark.md explains each)."""
     fa = card["false_alarms"]
@@ -98,15 +91,15 @@ def render_markdown(card: dict[str, Any]) -> str:
         ("fault_free_runs", "fault-free runs"),
     ):
         f = fa[key]
-        lines.append(f"| {label} | {f['false_alarms']} | {_fmt(f['fault_free_hours'])} | "
-                     f"{_fmt(f['per_hour'])} |")  # fmt: skip
+        lines.append(f"| {label} | {f['false_alarms']} | {cell(f['fault_free_hours'])} | "
+                     f"{cell(f['per_hour'])} |")  # fmt: skip
     lines += ["", "## Detection per class and magnitude (multiple of the floor)", ""]
     lines += ["| class | bin | runs | detection rate | delay median [s] | delay p95 [s] |",
               "| --- | --- | --- | --- | --- | --- |"]  # fmt: skip
     for cls, bins in card["detection"].items():
         for bin_, d in bins.items():
-            lines.append(f"| {cls} | {bin_} | {d['runs']} | {_fmt(d['detection_rate'])} | "
-                         f"{_fmt(d['delay_median'])} | {_fmt(d['delay_p95'])} |")  # fmt: skip
+            lines.append(f"| {cls} | {bin_} | {d['runs']} | {cell(d['detection_rate'])} | "
+                         f"{cell(d['delay_median'])} | {cell(d['delay_p95'])} |")  # fmt: skip
     tf = card["threshold_free"]
     lines += [
         "",
@@ -116,9 +109,9 @@ def render_markdown(card: dict[str, Any]) -> str:
         "| --- | --- | --- | --- |",
     ]
     for cls, a in tf["per_class"].items():
-        lines.append(f"| {cls} | {a['runs']} | {_fmt(a['auroc'])} | {_fmt(a['auprc'])} |")
-    lines.append(f"| all | {tf['all']['runs']} | {_fmt(tf['all']['auroc'])} | "
-                 f"{_fmt(tf['all']['auprc'])} |")  # fmt: skip
+        lines.append(f"| {cls} | {a['runs']} | {cell(a['auroc'])} | {cell(a['auprc'])} |")
+    lines.append(f"| all | {tf['all']['runs']} | {cell(tf['all']['auroc'])} | "
+                 f"{cell(tf['all']['auprc'])} |")  # fmt: skip
     lines += ["", f"Score: {tf['score']}."]
     md = card["min_detectable"]
     lines += ["", f"## Minimum detectable fault ({md['rule']})", ""]
@@ -127,11 +120,11 @@ def render_markdown(card: dict[str, Any]) -> str:
     joints = sorted({j for per in md["per_class"].values() for j in per})
     lines += ["| class | " + " | ".join(joints) + " |", "| --- |" + " --- |" * len(joints)]
     for cls, per in md["per_class"].items():
-        lines.append(f"| {cls} | " + " | ".join(_fmt(per.get(j)) for j in joints) + " |")
+        lines.append(f"| {cls} | " + " | ".join(cell(per.get(j)) for j in joints) + " |")
     iso = card["isolation"]
     lines += ["", "## Isolation", "",
-              f"Accuracy {_fmt(iso['accuracy'])} of faulty runs, "
-              f"{_fmt(iso['accuracy_of_detected'])} of detected ones. Confusion (true down, "
+              f"Accuracy {cell(iso['accuracy'])} of faulty runs, "
+              f"{cell(iso['accuracy_of_detected'])} of detected ones. Confusion (true down, "
               "isolated across):", ""]  # fmt: skip
     cols = sorted({c for row in iso["confusion"].values() for c in row})
     lines += ["| true | " + " | ".join(cols) + " |", "| --- |" + " --- |" * len(cols)]

@@ -46,22 +46,28 @@ class FeatureState:
         self.m1 = np.zeros(shape)
         self.m2 = np.zeros(shape)
         self.s1 = np.zeros(shape)
+        self._scratch = np.zeros(shape)  # the per-tick path allocates nothing
         self.out = np.zeros((*shape, len(FEATURES)))
 
     def step(self, r: np.ndarray) -> np.ndarray:
         """Advance with r (W, n) [N or N·m]; the features (W, n, 4)."""
-        af, as_ = self.a_fast, self.a_slow
+        af, as_, tmp, out = self.a_fast, self.a_slow, self._scratch, self.out
         self.m1 *= af
-        self.m1 += (1.0 - af) * r
+        np.multiply(1.0 - af, r, out=tmp)
+        self.m1 += tmp
         self.m2 *= af
-        self.m2 += (1.0 - af) * r * r
+        tmp *= r  # ((1 − a) r) r
+        self.m2 += tmp
         self.s1 *= as_
-        self.s1 += (1.0 - as_) * np.abs(r)
-        out = self.out
+        np.abs(r, out=tmp)
+        tmp *= 1.0 - as_
+        self.s1 += tmp
         out[..., 0] = self.m1
-        out[..., 1] = np.abs(self.m1)
+        np.abs(self.m1, out=out[..., 1])
         out[..., 2] = self.s1
-        out[..., 3] = np.maximum(self.m2 - self.m1 * self.m1, 0.0)
+        np.multiply(self.m1, self.m1, out=tmp)
+        np.subtract(self.m2, tmp, out=tmp)
+        np.maximum(tmp, 0.0, out=out[..., 3])
         return out
 
 
@@ -115,16 +121,23 @@ class LearnedObserver(Observer):
         shape = np.shape(y0)
         self.features = FeatureState(shape, nominal.dt)
         self.p = np.zeros(shape)
+        self._phi = np.zeros((*shape, len(FEATURES)))  # scratch of the standardised terms
         names = tuple(f"learned.tau{j + 1}" for j in range(n))
         return ResidualSpec(names, np.eye(n, dtype=bool), self.isolates)
 
     def update(self, t: float, y: np.ndarray, tau: np.ndarray) -> ObserverOutput:
         out = self.inner.update(t, y, tau)
-        phi = self.features.step(out.fhat)
-        z = ((phi - self.mean) / self.scale * self.weights).sum(axis=-1) + self.bias
+        terms, z = self._phi, self.p
+        np.subtract(self.features.step(out.fhat), self.mean, out=terms)
+        terms /= self.scale
+        terms *= self.weights
+        terms.sum(axis=-1, out=z)
+        z += self.bias
         np.negative(z, out=z)
-        np.exp(np.minimum(z, 700.0), out=z)
-        np.divide(1.0, 1.0 + z, out=self.p)
+        np.minimum(z, 700.0, out=z)
+        np.exp(z, out=z)
+        z += 1.0
+        np.divide(1.0, z, out=z)
         return ObserverOutput(out.qhat, out.qdhat, out.fhat, self.p)
 
     def remap_sensor(
